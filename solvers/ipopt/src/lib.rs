@@ -1,0 +1,1 @@
+//! Ipopt back-end (under construction).

@@ -1,0 +1,1 @@
+//! colloc library (under construction).
