@@ -1,1 +1,9 @@
-//! colloc library (under construction).
+//! colloc: direct-collocation optimal control of the swing phase of gait
+//! (Davy & Audu 1987).
+//!
+//! Data flows one way: problem file -> model -> transcription -> NLP ->
+//! back-end -> solution -> writers.
+
+pub mod model;
+pub mod problem;
+pub mod reference;

@@ -1,0 +1,445 @@
+//! Real Ipopt solves (Debian's Ipopt 3.11.9 with MUMPS).
+
+use colloc_ipopt::{solve, solve_with_observer, IpoptError, OptionValue, Options, SolveStatus};
+use colloc_nlp::{Nlp, Scaling};
+
+/// Hock-Schittkowski problem 71.
+#[derive(Default)]
+struct Hs071 {
+    /// Panic in the objective on this call (1-based), if set.
+    panic_on_objective_call: Option<usize>,
+    /// Panic in the Hessian on its first call.
+    panic_in_hessian: bool,
+    calls: usize,
+    scaled: bool,
+}
+
+const HS071_JAC: [(usize, usize); 8] = [
+    (0, 0),
+    (0, 1),
+    (0, 2),
+    (0, 3),
+    (1, 0),
+    (1, 1),
+    (1, 2),
+    (1, 3),
+];
+const HS071_HESS: [(usize, usize); 10] = [
+    (0, 0),
+    (1, 0),
+    (1, 1),
+    (2, 0),
+    (2, 1),
+    (2, 2),
+    (3, 0),
+    (3, 1),
+    (3, 2),
+    (3, 3),
+];
+
+impl Nlp for Hs071 {
+    fn num_variables(&self) -> usize {
+        4
+    }
+    fn num_constraints(&self) -> usize {
+        2
+    }
+    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l.fill(1.0);
+        u.fill(5.0);
+    }
+    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l[0] = 25.0;
+        u[0] = f64::INFINITY;
+        l[1] = 40.0;
+        u[1] = 40.0;
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&[1.0, 5.0, 5.0, 1.0]);
+    }
+    fn objective(&mut self, x: &[f64]) -> Option<f64> {
+        self.calls += 1;
+        if self.panic_on_objective_call == Some(self.calls) {
+            panic!("deliberate panic in objective");
+        }
+        Some(x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2])
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> bool {
+        g[0] = x[0] * x[3] + x[3] * (x[0] + x[1] + x[2]);
+        g[1] = x[0] * x[3];
+        g[2] = x[0] * x[3] + 1.0;
+        g[3] = x[0] * (x[0] + x[1] + x[2]);
+        true
+    }
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> bool {
+        g[0] = x[0] * x[1] * x[2] * x[3];
+        g[1] = x.iter().map(|v| v * v).sum();
+        true
+    }
+    fn jacobian_structure(&self) -> &[(usize, usize)] {
+        &HS071_JAC
+    }
+    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> bool {
+        v[0] = x[1] * x[2] * x[3];
+        v[1] = x[0] * x[2] * x[3];
+        v[2] = x[0] * x[1] * x[3];
+        v[3] = x[0] * x[1] * x[2];
+        for i in 0..4 {
+            v[4 + i] = 2.0 * x[i];
+        }
+        true
+    }
+    fn hessian_structure(&self) -> &[(usize, usize)] {
+        &HS071_HESS
+    }
+    fn hessian_values(&mut self, x: &[f64], s: f64, l: &[f64], v: &mut [f64]) -> bool {
+        if self.panic_in_hessian {
+            panic!("deliberate panic in hessian");
+        }
+        v[0] = s * 2.0 * x[3] + l[1] * 2.0;
+        v[1] = s * x[3] + l[0] * x[2] * x[3];
+        v[2] = l[1] * 2.0;
+        v[3] = s * x[3] + l[0] * x[1] * x[3];
+        v[4] = l[0] * x[0] * x[3];
+        v[5] = l[1] * 2.0;
+        v[6] = s * (2.0 * x[0] + x[1] + x[2]) + l[0] * x[1] * x[2];
+        v[7] = s * x[0] + l[0] * x[0] * x[2];
+        v[8] = s * x[0] + l[0] * x[0] * x[1];
+        v[9] = l[1] * 2.0;
+        true
+    }
+    fn scaling(&self) -> Option<Scaling> {
+        self.scaled.then(|| Scaling {
+            objective: 0.1,
+            variables: vec![1.0, 0.5, 0.5, 1.0],
+            constraints: vec![0.01, 0.05],
+        })
+    }
+}
+
+const X_STAR: [f64; 4] = [1.0, 4.7429994, 3.8211503, 1.3794082];
+const F_STAR: f64 = 17.0140173;
+
+fn quiet() -> Options {
+    Options::new().with("print_level", 0)
+}
+
+fn assert_hs071_optimum(sol: &colloc_ipopt::IpoptSolution) {
+    assert!(sol.status.is_success(), "status {}", sol.status);
+    assert!(
+        (sol.objective - F_STAR).abs() < 1e-6,
+        "f = {}",
+        sol.objective
+    );
+    for (x, xs) in sol.x.iter().zip(X_STAR) {
+        assert!((x - xs).abs() < 1e-6, "x = {:?}", sol.x);
+    }
+    assert!(sol.iterations > 0);
+    assert!(!sol.history.is_empty());
+    assert_eq!(sol.history.last().unwrap().iter, sol.iterations);
+    assert!(sol.final_inf_pr < 1e-6 && sol.final_inf_du < 1e-6);
+    assert!(sol.finalized);
+    assert_eq!(sol.g.len(), 2);
+    assert!((sol.g[1] - 40.0).abs() < 1e-6 && sol.g[0] >= 25.0 - 1e-6);
+    assert_eq!(sol.lambda.len(), 2);
+    assert_eq!(sol.z_lower.len(), 4);
+    assert!(
+        sol.z_lower[0] > 1.0,
+        "x0 sits on its lower bound: {:?}",
+        sol.z_lower
+    );
+}
+
+#[test]
+fn hs071_exact_hessian() {
+    let sol = solve(&mut Hs071::default(), &quiet().with("tol", 1e-9)).unwrap();
+    assert_hs071_optimum(&sol);
+    assert_eq!(sol.status, SolveStatus::SolveSucceeded);
+    assert_eq!(sol.status.name(), "Solve_Succeeded");
+    let t = sol.eval_times;
+    assert!(t.objective_calls > 0 && t.gradient_calls > 0 && t.constraints_calls > 0);
+    assert!(t.jacobian_calls > 0 && t.hessian_calls > 0);
+    assert!(t.total_s() > 0.0 && t.total_s() <= sol.solve_time_s);
+    assert!(sol.history.windows(2).all(|w| w[0].time_s <= w[1].time_s));
+    assert!(sol.callback_panic.is_none());
+}
+
+#[test]
+fn hs071_limited_memory() {
+    let opts = quiet()
+        .with("tol", 1e-9)
+        .with("hessian_approximation", "limited-memory");
+    let sol = solve(&mut Hs071::default(), &opts).unwrap();
+    assert_hs071_optimum(&sol);
+    assert_eq!(sol.eval_times.hessian_calls, 0);
+}
+
+#[test]
+fn hs071_user_scaling() {
+    let sol = solve(
+        &mut Hs071 {
+            scaled: true,
+            ..Default::default()
+        },
+        &quiet().with("tol", 1e-9),
+    )
+    .unwrap();
+    assert_hs071_optimum(&sol);
+}
+
+#[test]
+fn rejected_options_name_the_option() {
+    for (name, value) in [
+        ("tol", OptionValue::Num(-1.0)),
+        ("no_such_option", OptionValue::Num(1.0)),
+        ("max_iter", OptionValue::Num(10.0)), // integer option given as a float
+        ("mu_strategy", OptionValue::Str("sideways".into())),
+    ] {
+        let err = solve(&mut Hs071::default(), &quiet().with(name, value.clone())).unwrap_err();
+        assert_eq!(
+            err,
+            IpoptError::RejectedOption {
+                name: name.into(),
+                value
+            }
+        );
+        assert!(err.to_string().contains(name), "{err}");
+    }
+}
+
+#[test]
+fn number_typing_helper() {
+    assert_eq!(
+        OptionValue::from_number("max_iter", 100.0),
+        OptionValue::Int(100)
+    );
+    assert_eq!(
+        OptionValue::from_number("print_level", 0.0),
+        OptionValue::Int(0)
+    );
+    assert_eq!(OptionValue::from_number("tol", 1.0), OptionValue::Num(1.0));
+    assert_eq!(
+        OptionValue::from_number("max_iter", 2.5),
+        OptionValue::Num(2.5)
+    );
+    let mut o = Options::new();
+    o.set_number("max_iter", 50.0)
+        .set_number("acceptable_tol", 1e-4);
+    let sol = solve(&mut Hs071::default(), &o.with("print_level", 0)).unwrap();
+    assert!(sol.status.is_success());
+    // User values replace defaults in place.
+    let eff = Options::new().with("tol", 1e-3).effective();
+    assert_eq!(eff.get("tol"), Some(&OptionValue::Num(1e-3)));
+    assert_eq!(eff.iter().filter(|(n, _)| *n == "tol").count(), 1);
+}
+
+#[test]
+fn other_linear_solvers_rejected_before_ipopt() {
+    for s in ["ma27", "ma57", "ma97", "pardiso"] {
+        let mut nlp = Hs071::default();
+        let err = solve(&mut nlp, &quiet().with("linear_solver", s)).unwrap_err();
+        assert_eq!(err, IpoptError::UnsupportedLinearSolver(s.into()));
+        assert!(err.to_string().contains("only mumps"));
+        assert_eq!(nlp.calls, 0, "Ipopt must not have run");
+    }
+    let sol = solve(
+        &mut Hs071::default(),
+        &quiet().with("linear_solver", "mumps"),
+    )
+    .unwrap();
+    assert!(sol.status.is_success());
+}
+
+#[test]
+fn panicking_callback_gives_failed_status() {
+    // Panic on the first call (the start point), mid-solve, and in the Hessian.
+    for nlp in [
+        Hs071 {
+            panic_on_objective_call: Some(1),
+            ..Default::default()
+        },
+        Hs071 {
+            panic_on_objective_call: Some(5),
+            ..Default::default()
+        },
+        Hs071 {
+            panic_in_hessian: true,
+            ..Default::default()
+        },
+    ] {
+        let mut nlp = nlp;
+        let sol = solve(&mut nlp, &quiet()).unwrap();
+        assert!(!sol.status.is_success(), "status {}", sol.status);
+        let msg = sol.callback_panic.as_deref().unwrap_or("");
+        assert!(msg.contains("deliberate panic"), "{msg:?}");
+        assert_eq!(sol.x.len(), 4);
+        eprintln!(
+            "panic case: status {} ({}), finalized {}",
+            sol.status,
+            sol.status.code(),
+            sol.finalized
+        );
+    }
+    // Ipopt is still usable afterwards.
+    assert!(solve(&mut Hs071::default(), &quiet())
+        .unwrap()
+        .status
+        .is_success());
+}
+
+#[test]
+fn two_threads_at_once() {
+    let handles: Vec<_> = (0..2)
+        .map(|_| {
+            std::thread::spawn(|| {
+                (0..5)
+                    .map(|_| solve(&mut Hs071::default(), &quiet().with("tol", 1e-9)).unwrap())
+                    .collect::<Vec<_>>()
+            })
+        })
+        .collect();
+    for h in handles {
+        for sol in h.join().unwrap() {
+            assert_hs071_optimum(&sol);
+        }
+    }
+}
+
+/// min x^2  s.t.  x^2 + 1 = 0 (never satisfiable).
+struct Infeasible;
+impl Nlp for Infeasible {
+    fn num_variables(&self) -> usize {
+        1
+    }
+    fn num_constraints(&self) -> usize {
+        1
+    }
+    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l[0] = f64::NEG_INFINITY;
+        u[0] = 1e20;
+    }
+    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l[0] = 0.0;
+        u[0] = 0.0;
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        x[0] = 2.0;
+    }
+    fn objective(&mut self, x: &[f64]) -> Option<f64> {
+        Some(x[0] * x[0])
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> bool {
+        g[0] = 2.0 * x[0];
+        true
+    }
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> bool {
+        g[0] = x[0] * x[0] + 1.0;
+        true
+    }
+    fn jacobian_structure(&self) -> &[(usize, usize)] {
+        &[(0, 0)]
+    }
+    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> bool {
+        v[0] = 2.0 * x[0];
+        true
+    }
+    fn hessian_structure(&self) -> &[(usize, usize)] {
+        &[(0, 0)]
+    }
+    fn hessian_values(&mut self, _x: &[f64], s: f64, l: &[f64], v: &mut [f64]) -> bool {
+        v[0] = 2.0 * s + 2.0 * l[0];
+        true
+    }
+}
+
+#[test]
+fn infeasible_problem_reports_ipopt_status() {
+    let sol = solve(&mut Infeasible, &quiet()).unwrap();
+    assert!(!sol.status.is_success());
+    eprintln!(
+        "infeasible: {} ({}) after {} iterations",
+        sol.status,
+        sol.status.code(),
+        sol.iterations
+    );
+    assert_eq!(sol.status, SolveStatus::InfeasibleProblemDetected);
+    assert_eq!(sol.status.name(), "Infeasible_Problem_Detected");
+    assert_eq!(sol.x.len(), 1);
+    assert!(sol.final_inf_pr > 0.5);
+}
+
+#[test]
+fn max_iter_two() {
+    let sol = solve(&mut Hs071::default(), &quiet().with("max_iter", 2)).unwrap();
+    assert_eq!(sol.status, SolveStatus::MaximumIterationsExceeded);
+    assert_eq!(sol.status.name(), "Maximum_Iterations_Exceeded");
+    assert_eq!(sol.status.code(), -1);
+    assert_eq!(sol.iterations, 2);
+    assert_eq!(sol.history.len(), 3, "iterates 0, 1, 2");
+    assert!(sol.finalized);
+    assert_eq!(sol.x.len(), 4);
+    assert!(
+        sol.x != [1.0, 5.0, 5.0, 1.0],
+        "x moved from the start point"
+    );
+    assert!(sol.x.iter().all(|v| (1.0..=5.0).contains(v)));
+}
+
+#[test]
+fn observer_can_stop_the_solve() {
+    let mut seen = Vec::new();
+    let mut obs = |it: &colloc_nlp::Iterate| {
+        seen.push(it.iter);
+        it.iter < 3
+    };
+    let sol = solve_with_observer(&mut Hs071::default(), &quiet(), &mut obs).unwrap();
+    assert_eq!(sol.status, SolveStatus::UserRequestedStop);
+    assert_eq!(seen, vec![0, 1, 2, 3]);
+    assert_eq!(sol.history.len(), 4);
+    assert!(sol.callback_panic.is_none());
+}
+
+#[test]
+fn bad_structure_is_an_error() {
+    struct Bad(Hs071);
+    impl Nlp for Bad {
+        fn num_variables(&self) -> usize {
+            4
+        }
+        fn num_constraints(&self) -> usize {
+            2
+        }
+        fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+            self.0.variable_bounds(l, u)
+        }
+        fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+            self.0.constraint_bounds(l, u)
+        }
+        fn initial_point(&self, x: &mut [f64]) {
+            self.0.initial_point(x)
+        }
+        fn objective(&mut self, x: &[f64]) -> Option<f64> {
+            self.0.objective(x)
+        }
+        fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> bool {
+            self.0.gradient(x, g)
+        }
+        fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> bool {
+            self.0.constraints(x, g)
+        }
+        fn jacobian_structure(&self) -> &[(usize, usize)] {
+            &[(2, 0)]
+        }
+        fn jacobian_values(&mut self, _: &[f64], _: &mut [f64]) -> bool {
+            true
+        }
+        fn hessian_structure(&self) -> &[(usize, usize)] {
+            &[]
+        }
+        fn hessian_values(&mut self, _: &[f64], _: f64, _: &[f64], _: &mut [f64]) -> bool {
+            true
+        }
+    }
+    let err = solve(&mut Bad(Hs071::default()), &quiet()).unwrap_err();
+    assert!(matches!(err, IpoptError::InvalidProblem(_)), "{err}");
+}

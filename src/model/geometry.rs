@@ -1,0 +1,136 @@
+//! Muscle paths: straight lines through points fixed in segment frames.
+//! Muscle-tendon length L(q), its first and second derivatives in the joint
+//! angles; moment arm r_j = -dL/dq_j; lengthening velocity L' = sum_j dL/dq_j q_j'.
+//!
+//! A point P fixed in moving segment s (proximal joint s-1) moves with every
+//! joint j < s: dP/dq_j = J (P - O_j), d2P/dq_j dq_k = -(P - O_max(j,k)), with
+//! O_j the centre of joint j and J the rotation by +90 deg. For a straight
+//! piece D = P_b - P_a of length l and direction u,
+//! dl = u . dD and d2l = (dD_j . dD_k - (u . dD_j)(u . dD_k)) / l + u . d2D_jk.
+
+use super::linkage::{Kinematics, MAX_JOINTS, V2};
+use super::real::{c, Real};
+
+/// A path point: segment index (0 pelvis, 1 thigh, 2 shank, 3 foot) and
+/// its position in that segment's frame, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathPoint {
+    pub segment: usize,
+    pub local: [f64; 2],
+}
+
+/// A muscle's path from origin to insertion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MusclePath {
+    pub points: Vec<PathPoint>,
+}
+
+/// L and its derivatives at one configuration.
+#[derive(Debug, Clone, Copy)]
+pub struct PathState<T> {
+    pub length: T,
+    /// dL/dq_j.
+    pub dlength: [T; MAX_JOINTS],
+    /// d2L/dq_j dq_k.
+    pub d2length: [[T; MAX_JOINTS]; MAX_JOINTS],
+}
+
+impl<T: Real> PathState<T> {
+    /// Moment arm about joint j, r_j = -dL/dq_j, m.
+    #[inline]
+    pub fn moment_arm(&self, j: usize) -> T {
+        -self.dlength[j]
+    }
+    /// Lengthening velocity L' = sum_j dL/dq_j q_j', m/s.
+    #[inline]
+    pub fn velocity(&self, qd: &[T], n: usize) -> T {
+        let mut v = c::<T>(0.0);
+        for j in 0..n {
+            v += self.dlength[j] * qd[j];
+        }
+        v
+    }
+}
+
+impl MusclePath {
+    /// Joints the path crosses: joint j connects segment j and j+1, so it is
+    /// crossed when points lie on both sides.
+    pub fn crosses(&self, joint: usize) -> bool {
+        let lo = self.points.iter().map(|p| p.segment).min().unwrap_or(0);
+        let hi = self.points.iter().map(|p| p.segment).max().unwrap_or(0);
+        lo <= joint && hi > joint
+    }
+
+    /// Length and its first and second derivatives in q.
+    pub fn evaluate<T: Real>(&self, kin: &Kinematics<T>) -> PathState<T> {
+        let n = kin.n;
+        let zero = c::<T>(0.0);
+        let mut out = PathState {
+            length: zero,
+            dlength: [zero; MAX_JOINTS],
+            d2length: [[zero; MAX_JOINTS]; MAX_JOINTS],
+        };
+        let mut prev = self.points[0];
+        let mut p_prev = kin.point(prev.segment, prev.local);
+        for &pt in &self.points[1..] {
+            let p = kin.point(pt.segment, pt.local);
+            let d: V2<T> = [p[0] - p_prev[0], p[1] - p_prev[1]];
+            let l = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            let u = [d[0] / l, d[1] / l];
+            out.length += l;
+            // dD/dq_j: J (P - O_j) [j < segment] for each end.
+            let mut dd = [[zero; 2]; MAX_JOINTS];
+            let mut ud = [zero; MAX_JOINTS];
+            for j in 0..n {
+                let a = point_derivative(kin, pt.segment, p, j);
+                let b = point_derivative(kin, prev.segment, p_prev, j);
+                dd[j] = [a[0] - b[0], a[1] - b[1]];
+                ud[j] = u[0] * dd[j][0] + u[1] * dd[j][1];
+                out.dlength[j] += ud[j];
+            }
+            for j in 0..n {
+                for k in 0..=j {
+                    let a = point_second_derivative(kin, pt.segment, p, j, k);
+                    let b = point_second_derivative(kin, prev.segment, p_prev, j, k);
+                    let u2 = u[0] * (a[0] - b[0]) + u[1] * (a[1] - b[1]);
+                    let v = (dd[j][0] * dd[k][0] + dd[j][1] * dd[k][1] - ud[j] * ud[k]) / l + u2;
+                    out.d2length[j][k] += v;
+                    if k != j {
+                        out.d2length[k][j] += v;
+                    }
+                }
+            }
+            prev = pt;
+            p_prev = p;
+        }
+        out
+    }
+}
+
+#[inline]
+fn point_derivative<T: Real>(kin: &Kinematics<T>, segment: usize, p: V2<T>, j: usize) -> V2<T> {
+    if j + 1 <= segment {
+        let o = kin.joint[j];
+        // J (P - O) = (-(y), x)
+        [-(p[1] - o[1]), p[0] - o[0]]
+    } else {
+        [c(0.0), c(0.0)]
+    }
+}
+
+#[inline]
+fn point_second_derivative<T: Real>(
+    kin: &Kinematics<T>,
+    segment: usize,
+    p: V2<T>,
+    j: usize,
+    k: usize,
+) -> V2<T> {
+    let m = j.max(k);
+    if m + 1 <= segment {
+        let o = kin.joint[m];
+        [-(p[0] - o[0]), -(p[1] - o[1])]
+    } else {
+        [c(0.0), c(0.0)]
+    }
+}

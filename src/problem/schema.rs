@@ -1,0 +1,344 @@
+//! The problem file: one JSON document that says everything a solve needs.
+//! Field names carry their units; every section may carry a `source` note.
+//! Unknown fields are rejected. See problems/README.md for the schema.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemFile {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Free-text notes on the choices made.
+    #[serde(default)]
+    pub notes: Vec<String>,
+    pub gravity_m_per_s2: f64,
+    pub linkage: LinkageSpec,
+    /// One per moving segment, proximal first (hip, knee, ankle).
+    pub joints: Vec<JointSpec>,
+    pub muscles: Vec<MuscleSpec>,
+    #[serde(default)]
+    pub smoothing: SmoothingSpec,
+    pub reference: ReferenceSpec,
+    pub grid: GridSpec,
+    #[serde(default)]
+    pub initial_state: InitialStateSpec,
+    pub objective: ObjectiveSpec,
+    #[serde(default)]
+    pub bounds: BoundsSpec,
+    pub solver: SolverSpec,
+    #[serde(default)]
+    pub simulation: SimulationSpec,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkageSpec {
+    /// Constant pelvis orientation about the lateral axis, rad.
+    pub pelvis_tilt_rad: f64,
+    pub hip_path: HipPathSpec,
+    /// Moving segments, proximal first (thigh, shank, foot).
+    pub segments: Vec<SegmentSpec>,
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// Hip-centre path (18): y(t) = h sin(4 pi f t + b).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HipPathSpec {
+    #[serde(default)]
+    pub forward_speed_m_per_s: f64,
+    pub vertical_amplitude_m: f64,
+    pub stride_frequency_hz: f64,
+    pub phase_rad: f64,
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentSpec {
+    pub name: String,
+    pub mass_kg: f64,
+    /// Centre of mass in the segment frame (origin at the proximal joint), m.
+    pub com_m: [f64; 2],
+    /// Moment of inertia about the centre of mass, kg m^2.
+    pub inertia_kg_m2: f64,
+    /// Distal joint in the segment frame, m (required except for the last segment).
+    #[serde(default)]
+    pub distal_joint_m: Option<[f64; 2]>,
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// A joint with its passive moment (15) and damping (16).
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointSpec {
+    pub name: String,
+    pub k1_N_m: f64,
+    pub k2_per_rad: f64,
+    pub k3_N_m: f64,
+    pub k4_per_rad: f64,
+    pub theta1_rad: f64,
+    pub theta2_rad: f64,
+    pub damping_N_m_s_per_rad: f64,
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MuscleSpec {
+    pub name: String,
+    /// b4 = P, N.
+    pub max_isometric_force_N: f64,
+    /// b5 = L_CE0, m.
+    pub optimal_ce_length_m: f64,
+    /// L_SR, m.
+    pub tendon_slack_length_m: f64,
+    /// L_SO - L_SR, m.
+    pub tendon_stretch_at_max_force_m: f64,
+    /// b1.
+    pub active_state_rate: f64,
+    /// b2.
+    pub length_tension_width: f64,
+    /// b9, 1/s.
+    pub excitation_rate_per_s: f64,
+    /// b11, 1/s.
+    pub shortening_rate_per_s: f64,
+    /// b12, 1/s.
+    pub lengthening_rate_per_s: f64,
+    /// b13.
+    pub hill_a_over_p0: f64,
+    /// F_SE/F_I at which the yielding branch is singular.
+    #[serde(default = "default_yield")]
+    pub yield_force_ratio: f64,
+    /// k5, N.
+    pub parallel_scale_N: f64,
+    /// k6, 1/m.
+    pub parallel_exponent_per_m: f64,
+    /// L0, m.
+    pub rest_length_m: f64,
+    /// c, N s/m.
+    pub damping_N_s_per_m: f64,
+    /// A_m, m^2.
+    pub cross_section_area_m2: f64,
+    /// rho, kg/m^3 (muscle mass W_m = rho A_m L0).
+    #[serde(default = "default_density")]
+    pub density_kg_per_m3: f64,
+    /// f_A, W/kg.
+    pub activation_heat_W_per_kg: f64,
+    /// f_m, W/kg.
+    pub maintenance_heat_W_per_kg: f64,
+    pub path: Vec<PathPointSpec>,
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+fn default_yield() -> f64 {
+    1.33
+}
+fn default_density() -> f64 {
+    1000.0
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathPointSpec {
+    /// `pelvis` or the name of a linkage segment.
+    pub segment: String,
+    pub point_m: [f64; 2],
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SmoothingSpec {
+    pub tendon_slack: f64,
+    pub parallel_slack_m: f64,
+    pub branch_blend: f64,
+    pub yield_margin: f64,
+}
+
+impl Default for SmoothingSpec {
+    fn default() -> Self {
+        let s = crate::model::muscle::Smoothing::default();
+        SmoothingSpec {
+            tendon_slack: s.tendon_slack,
+            parallel_slack_m: s.parallel_slack,
+            branch_blend: s.branch_blend,
+            yield_margin: s.yield_margin,
+        }
+    }
+}
+
+/// Measured joint angles: a table in the problem's time, which may extend
+/// beyond the grid (a spline through more than the window gives better
+/// end velocities).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSpec {
+    pub time_s: Vec<f64>,
+    /// Joint name -> angles, degrees, in the model's convention.
+    pub angles_deg: BTreeMap<String, Vec<f64>>,
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    pub t0_s: f64,
+    pub tf_s: f64,
+    #[serde(default = "default_nodes")]
+    pub nodes: usize,
+}
+
+fn default_nodes() -> usize {
+    101
+}
+
+/// Initial state: angles and velocities from the reference at t0; the
+/// muscle states fixed to given values, or free (null).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialStateSpec {
+    #[serde(default)]
+    pub calcium: Option<Vec<f64>>,
+    #[serde(default)]
+    pub ce_length_norm: Option<Vec<f64>>,
+}
+
+/// Weights of eq. (1): I = z(tf)' B z(tf) + int z' H z + G E dt, z = x_d - x,
+/// diagonal B and H; plus a penalty on the stimulation rate.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveSpec {
+    /// H on angle errors, per joint, 1/(rad^2 s).
+    pub angle_weight: Vec<f64>,
+    /// H on velocity errors, per joint, s/rad^2.
+    #[serde(default)]
+    pub velocity_weight: Option<Vec<f64>>,
+    /// B on terminal angle errors, per joint, 1/rad^2.
+    #[serde(default)]
+    pub terminal_angle_weight: Option<Vec<f64>>,
+    /// B on terminal velocity errors, per joint, s^2/rad^2.
+    #[serde(default)]
+    pub terminal_velocity_weight: Option<Vec<f64>>,
+    /// G, per joule of metabolic energy.
+    pub energy_weight: f64,
+    /// Weight of the integral of (ds/dt)^2 over all muscles, s.
+    #[serde(default)]
+    pub stimulation_rate_weight: f64,
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsSpec {
+    pub calcium: [f64; 2],
+    pub ce_length_norm: [f64; 2],
+    pub stimulation: [f64; 2],
+    pub velocity_rad_per_s: [f64; 2],
+}
+
+impl Default for BoundsSpec {
+    fn default() -> Self {
+        BoundsSpec {
+            calcium: [0.0, 1.0],
+            ce_length_norm: [0.3, 2.0],
+            stimulation: [0.0, 1.0],
+            velocity_rad_per_s: [-50.0, 50.0],
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// `ipopt`, `static` or `cg`.
+    pub name: String,
+    /// `trapezoidal` or `hermite-simpson`.
+    #[serde(default = "default_scheme")]
+    pub scheme: String,
+    /// Ipopt options, by name (strings and numbers).
+    #[serde(default)]
+    pub ipopt: BTreeMap<String, serde_json::Value>,
+    /// Start stimulation for the NLP (constant).
+    #[serde(default = "default_start_stimulation")]
+    pub start_stimulation: f64,
+    #[serde(default, rename = "static")]
+    pub static_opt: StaticSpec,
+    #[serde(default)]
+    pub cg: CgSpec,
+}
+
+fn default_scheme() -> String {
+    "trapezoidal".into()
+}
+fn default_start_stimulation() -> f64 {
+    0.02
+}
+
+/// Static optimization settings (MODEL.md section 7).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StaticSpec {
+    pub nerd_half_length: usize,
+    pub nerd_passband: f64,
+    pub nerd_ripple: f64,
+    /// Exponent of the stress criterion (3: Crowninshield-Brand; 2: squares).
+    pub exponent: f64,
+    /// Subtract the passive joint moments before sharing (the paper does not).
+    pub subtract_passive: bool,
+}
+
+impl Default for StaticSpec {
+    fn default() -> Self {
+        StaticSpec {
+            nerd_half_length: 30,
+            nerd_passband: 0.08,
+            nerd_ripple: 0.01,
+            exponent: 3.0,
+            subtract_passive: false,
+        }
+    }
+}
+
+/// Conjugate-gradient shooting settings (the paper's method).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CgSpec {
+    pub max_iter: usize,
+    pub tol: f64,
+}
+
+impl Default for CgSpec {
+    fn default() -> Self {
+        CgSpec { max_iter: 200, tol: 1e-6 }
+    }
+}
+
+/// Forward simulation settings.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Classical Runge-Kutta steps per grid interval.
+    pub substeps: usize,
+    /// Initial calcium for `simulate` when the initial state leaves it free
+    /// (the CE length then starts where SE and CE forces balance).
+    pub calcium: f64,
+}
+
+impl Default for SimulationSpec {
+    fn default() -> Self {
+        SimulationSpec { substeps: 8, calcium: 0.01 }
+    }
+}

@@ -1,0 +1,1158 @@
+//! NERD (Nearly Equal Ripple Derivative) low-pass differentiating FIR filter
+//! after Kaiser & Reed (1977), as used by Davy & Audu (1987) to differentiate
+//! measured joint angles twice before inverse dynamics (MODEL.md §7).
+//!
+//! # Filter
+//!
+//! The filter is antisymmetric with half-length `N`:
+//!
+//! ```text
+//! y'(n) = (1/dt) Σ_{k=1..N} d_k [x(n+k) - x(n-k)],     H(w) = 2 Σ_{k=1..N} d_k sin(k w)
+//! ```
+//!
+//! where `w` is the frequency in radians per sample (`w = 2 π f dt`, Nyquist at
+//! `w = π`) and `H(w)` is the response per unit `dt`: an ideal differentiator has
+//! `H(w) = w`.
+//!
+//! # Design
+//!
+//! Design parameters ([`NerdDesign`]): half-length `N`, passband edge `B` and
+//! transition width `D`, both as fractions of Nyquist, and ripple `delta`.
+//! The specification is: `H(w) ≈ w` for `w <= π B` (the passband), `H(w) ≈ 0`
+//! for `w >= π (B + D)` (the stopband), with errors of order `delta`.
+//!
+//! * **Transition width.** Kaiser's relation between length, transition width
+//!   and ripple, `N = ceil(K / (2 D) + 0.75)` with `K = 0.13927 (L - 7.95)` for
+//!   `L = -20 log10(delta) > 21` (else `K = 1.8445`), is inverted to
+//!   `D_w = K / (2 (N - 0.75))` ([`kaiser_transition`]). For `N = 30`,
+//!   `delta = 0.01` this is `D_w ≈ 0.0763`. `D_w` is the width over which the
+//!   Kaiser window smears a step of the target response; it is the default and
+//!   also the smallest transition this `N` and `delta` can achieve. A wider
+//!   transition may be requested with [`NerdDesign::transition`].
+//! * **Target response** `w T(w)` with `T = 1` in `[0, w_a]`, a **linear** fall
+//!   from 1 to 0 across `[w_a, w_b]`, and `T = 0` beyond, where
+//!   `w_a = π (B + D_w/2)` and `w_b = π (B + D - D_w/2)`. The window widens each
+//!   corner of the target by `± π D_w / 2`, so the *achieved* transition is
+//!   `[π B, π (B + D)]` as specified. With the default `D = D_w` the ramp
+//!   degenerates into an ideal cutoff at the band centre `w_c = π (B + D_w/2)`,
+//!   which is Kaiser's classical window design; the ideal-cutoff coefficients are
+//!   then `d_k = [sin(w_c k)/k² - w_c cos(w_c k)/k] / π`.
+//!
+//!   *Why not a ramp across the whole `[π B, π (B + D)]`?* Measured for `N = 30`,
+//!   `B = 0.08`, `delta = 0.01`: windowing such a target (which already spans the
+//!   full transition band) widens it again, giving a 12 % gain error at the
+//!   passband edge and a stopband level of 16 % of `π B` at `π (B + D)`; the
+//!   design here gives about 2 % and 1.7 % respectively (see the tests).
+//!   A linear ramp (rather than a raised cosine) was chosen because, for
+//!   moderately widened transitions (`D` up to about `2 D_w`), it gave the lower
+//!   passband and stopband error of the two in the same measurement.
+//! * **Coefficients** `d_k = (1/π) ∫_0^π w T(w) sin(k w) dw`: the flat part in
+//!   closed form (`∫ w sin(kw) dw = sin(kw)/k² - w cos(kw)/k`), the ramp by
+//!   composite 16-point Gauss–Legendre quadrature with at most 2 rad of phase
+//!   `k w` per panel (accurate to rounding, with no cancellation for narrow
+//!   ramps).
+//! * **Kaiser window** `w_k = I0(α sqrt(1 - (k/N)²)) / I0(α)`, with
+//!   `α = 0.1102 (L - 8.7)` for `L > 50`, `0.5842 (L - 21)^0.4 + 0.07886 (L - 21)`
+//!   for `21 < L <= 50`, else 0 ([`kaiser_alpha`]).
+//! * **DC normalisation** ([`DcNormalisation`]). An antisymmetric filter
+//!   differentiates linear data exactly iff `Σ 2 k d_k = 1` (its slope
+//!   `H'(0)`). The windowed design does not satisfy this: the passband ripple of
+//!   amplitude about `delta w_c` has a period of about `2π / N`, so its slope at
+//!   DC is of order `delta w_c N` (for `N = 30`, `delta = 0.01` the raw
+//!   `Σ 2 k d_k` is 1.090 for `B = 0.08` and 0.904 for `B = 0.05`, see
+//!   [`NerdFilter::raw_dc_gain`]). [`NerdFilter::design`] therefore corrects the
+//!   coefficients by the smallest change that makes `Σ 2 k d_k = 1` exactly
+//!   ([`DcNormalisation::Linear`]): `Δd_k = c k / (2 Σ k²)`, `c = 1 - Σ 2 k d_k`,
+//!   which by Parseval is also the change of least `∫_0^π ΔH(w)² dw`.
+//!   Simply rescaling all `d_k` by `1/Σ 2 k d_k` would also fix the slope, but it
+//!   multiplies the whole passband by up to 10 % (measured: 8.9 % gain error at
+//!   the passband edge for `B = 0.08`, 11 % for `B = 0.05`), whereas the
+//!   minimum-norm correction only reshapes the ripple near DC
+//!   (2.0 % resp. 3.2 % of `π B`, worst case over the passband).
+//!
+//!   The remaining ripple is nearly equal in *absolute* terms (about
+//!   `delta w_c`), so at low frequencies the *relative* gain error is larger
+//!   than `delta`: with `N = 30`, `B = 0.08`, `delta = 0.01` a 2 Hz sinusoid
+//!   sampled at 4.5 ms is differentiated with a gain error of -1.9 %.
+//!   [`DcNormalisation::Cubic`] (via [`NerdFilter::design_with`]) adds the
+//!   condition `Σ k³ d_k = 0`, which makes the filter exact for cubic
+//!   polynomials (error `O(w⁵)` at DC), again with the least-norm change: the
+//!   2 Hz gain error drops to 0.09 % and the worst relative passband error is
+//!   unchanged (3.6 %), at the cost of a higher stopband level (1.5 instead of
+//!   1.1 `delta w_c`). [`DcNormalisation::Raw`] keeps the windowed coefficients.
+//!
+//! # End handling
+//!
+//! [`NerdFilter::derivative`] returns one value per input sample. Outside the
+//! data the signal is continued by **odd (point-symmetric) reflection about each
+//! end sample**, `x(-k) = 2 x(0) - x(k)` and `x(L-1+k) = 2 x(L-1) - x(L-1-k)`,
+//! repeated as often as needed (which amounts to a periodic continuation plus
+//! the linear trend `2 (x(L-1) - x(0))` per period `2 (L-1)`, so any length
+//! works). This continuation is exact for linear data, so linear trends are
+//! differentiated exactly everywhere, but near the ends (within `N` samples)
+//! curvature is not: a quadratic is differentiated exactly only in the interior.
+//! [`NerdFilter::derivative_interior`] returns only the `L - 2N` samples with
+//! full support, for callers that pad their data themselves.
+
+use std::f64::consts::PI;
+
+use thiserror::Error;
+
+/// Largest accepted half-length (gait data need `N` of a few tens).
+pub const MAX_HALF_LENGTH: usize = 1024;
+
+/// Smallest accepted ripple: a double-precision FIR cannot do better.
+pub const MIN_RIPPLE: f64 = 1e-15;
+
+/// Relative slack when comparing a requested transition with Kaiser's minimum.
+const TRANSITION_SLACK: f64 = 1e-9;
+
+/// Gauss–Legendre order used for the transition-band integral.
+const GL_ORDER: usize = 16;
+
+/// Largest phase `k Δw` (radians) covered by one Gauss–Legendre panel.
+const GL_MAX_PHASE_PER_PANEL: f64 = 2.0;
+
+/// Errors from designing or applying a NERD filter.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum NerdError {
+    /// `half_length` outside `min..=MAX_HALF_LENGTH` (`min` is 1, or 2 with
+    /// [`DcNormalisation::Cubic`]).
+    #[error("half_length must be in {min}..={max} samples, got {value}")]
+    HalfLength {
+        /// The value given.
+        value: usize,
+        /// The smallest accepted value.
+        min: usize,
+        /// The largest accepted value.
+        max: usize,
+    },
+    /// `passband` not in the open interval (0, 1).
+    #[error("passband must be a fraction of Nyquist in (0, 1), got {value}")]
+    Passband {
+        /// The value given.
+        value: f64,
+    },
+    /// `ripple` not in `[MIN_RIPPLE, 1)`.
+    #[error("ripple must be in [{min:e}, 1), got {value}")]
+    Ripple {
+        /// The value given.
+        value: f64,
+        /// The smallest accepted value.
+        min: f64,
+    },
+    /// An explicit `transition` outside the achievable range.
+    #[error(
+        "transition must be a fraction of Nyquist in [{min}, {max}] (at least Kaiser's width \
+         for this half_length and ripple, at most 1 - passband), got {value}"
+    )]
+    Transition {
+        /// The value given.
+        value: f64,
+        /// Kaiser's width `D_w` for the given half-length and ripple.
+        min: f64,
+        /// `1 - passband`.
+        max: f64,
+    },
+    /// `passband + transition` beyond Nyquist with the default (Kaiser) transition.
+    #[error(
+        "passband must be at most 1 - transition = {max} (Kaiser transition {transition} for \
+         this half_length and ripple), got {value}"
+    )]
+    PassbandTooWide {
+        /// The passband given.
+        value: f64,
+        /// The transition width in use.
+        transition: f64,
+        /// The largest passband compatible with it.
+        max: f64,
+    },
+    /// Sampling interval not finite and positive.
+    #[error("dt must be a finite sampling interval > 0 s, got {value}")]
+    SamplingInterval {
+        /// The value given.
+        value: f64,
+    },
+    /// Too few samples for an interior-only derivative.
+    #[error("x has {len} samples, but {what} needs at least {min}")]
+    SignalTooShort {
+        /// Number of samples given.
+        len: usize,
+        /// Minimum number of samples.
+        min: usize,
+        /// Which operation (and why that minimum).
+        what: &'static str,
+    },
+}
+
+/// Design parameters of a NERD filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NerdDesign {
+    /// Half-length `N` (number of coefficients `d_1..d_N`); the paper uses 30.
+    pub half_length: usize,
+    /// Passband edge `B` as a fraction of Nyquist, in (0, 1); the paper uses
+    /// 0.08 (also 0.05 and 0.1). At sampling interval `dt` the passband ends at
+    /// `B / (2 dt)` Hz.
+    pub passband: f64,
+    /// Ripple `delta`, in `[1e-15, 1)`; the paper uses 0.01. It sets the Kaiser
+    /// window's `α` and, with `half_length`, the default transition width.
+    pub ripple: f64,
+    /// Transition width `D` (fraction of Nyquist) from the passband edge to the
+    /// stopband edge. `None` uses Kaiser's relation `D = K / (2 (N - 0.75))`
+    /// (the narrowest achievable); an explicit value must be at least that and
+    /// at most `1 - passband`.
+    pub transition: Option<f64>,
+}
+
+impl NerdDesign {
+    /// The paper's design (`N = 30`, `delta = 0.01`, Kaiser transition) with the
+    /// given passband edge (0.05, 0.08 or 0.1 in the paper).
+    pub fn paper(passband: f64) -> Self {
+        Self {
+            half_length: 30,
+            passband,
+            ripple: 0.01,
+            transition: None,
+        }
+    }
+
+    /// Checks the parameters and returns the transition width to use.
+    pub fn validate(&self) -> Result<f64, NerdError> {
+        let n = self.half_length;
+        if n == 0 || n > MAX_HALF_LENGTH {
+            return Err(NerdError::HalfLength {
+                value: n,
+                min: 1,
+                max: MAX_HALF_LENGTH,
+            });
+        }
+        let b = self.passband;
+        if !(b > 0.0 && b < 1.0) {
+            return Err(NerdError::Passband { value: b });
+        }
+        let delta = self.ripple;
+        if !(delta >= MIN_RIPPLE && delta < 1.0) {
+            return Err(NerdError::Ripple {
+                value: delta,
+                min: MIN_RIPPLE,
+            });
+        }
+        let d_min = kaiser_transition(n, delta);
+        match self.transition {
+            None => {
+                if b + d_min > 1.0 {
+                    return Err(NerdError::PassbandTooWide {
+                        value: b,
+                        transition: d_min,
+                        max: 1.0 - d_min,
+                    });
+                }
+                Ok(d_min)
+            }
+            Some(d) => {
+                let max = 1.0 - b;
+                if !(d >= d_min * (1.0 - TRANSITION_SLACK) && d <= max) {
+                    return Err(NerdError::Transition {
+                        value: d,
+                        min: d_min,
+                        max,
+                    });
+                }
+                Ok(d.max(d_min))
+            }
+        }
+    }
+}
+
+impl Default for NerdDesign {
+    /// The paper's main design: `N = 30`, `B = 0.08`, `delta = 0.01`.
+    fn default() -> Self {
+        Self::paper(0.08)
+    }
+}
+
+/// How the windowed coefficients are corrected at DC (see the module
+/// documentation). Every correction is the least-norm change of the
+/// coefficients (equivalently, by Parseval, of least `∫_0^π ΔH(w)² dw`) that
+/// meets its conditions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DcNormalisation {
+    /// The Kaiser-windowed coefficients as designed (`Σ 2 k d_k ≠ 1` in general).
+    Raw,
+    /// `Σ 2 k d_k = 1`: unit derivative gain at DC, exact for linear (and, in the
+    /// interior, quadratic) data. The default.
+    #[default]
+    Linear,
+    /// `Σ 2 k d_k = 1` and `Σ k³ d_k = 0`: exact for cubic polynomials in the
+    /// interior. Needs `half_length >= 2`.
+    Cubic,
+}
+
+/// Stopband attenuation `L = -20 log10(delta)` in dB.
+pub fn attenuation_db(ripple: f64) -> f64 {
+    -20.0 * ripple.log10()
+}
+
+/// Kaiser's transition width `D_w = K / (2 (N - 0.75))` (fraction of Nyquist),
+/// the inverse of `N = ceil(K / (2 D) + 0.75)` with `K = 0.13927 (L - 7.95)` for
+/// `L = -20 log10(ripple) > 21`, else `K = 1.8445`.
+pub fn kaiser_transition(half_length: usize, ripple: f64) -> f64 {
+    let l = attenuation_db(ripple);
+    let k = if l > 21.0 {
+        0.13927 * (l - 7.95)
+    } else {
+        1.8445
+    };
+    k / (2.0 * (half_length as f64 - 0.75))
+}
+
+/// Kaiser window shape parameter `α` for the given ripple:
+/// `0.1102 (L - 8.7)` for `L > 50`, `0.5842 (L - 21)^0.4 + 0.07886 (L - 21)` for
+/// `21 < L <= 50`, else 0 (rectangular window).
+pub fn kaiser_alpha(ripple: f64) -> f64 {
+    let l = attenuation_db(ripple);
+    if l > 50.0 {
+        0.1102 * (l - 8.7)
+    } else if l > 21.0 {
+        0.5842 * (l - 21.0).powf(0.4) + 0.07886 * (l - 21.0)
+    } else {
+        0.0
+    }
+}
+
+/// Modified Bessel function of the first kind, order 0, by its power series
+/// `Σ ((x/2)^m / m!)²` (all terms positive, so no cancellation; converges for
+/// the `|x| <= 40` that ripples down to 1e-15 need).
+fn bessel_i0(x: f64) -> f64 {
+    let q = 0.25 * x * x;
+    let mut term = 1.0;
+    let mut sum = 1.0;
+    let mut m = 1.0;
+    while term > 1e-17 * sum {
+        term *= q / (m * m);
+        sum += term;
+        m += 1.0;
+    }
+    sum
+}
+
+/// Gauss–Legendre nodes and weights on [-1, 1] (Newton iteration on `P_n`).
+fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut nodes = Vec::with_capacity(n);
+    let mut weights = Vec::with_capacity(n);
+    for i in 1..=n {
+        let mut x = (PI * (i as f64 - 0.25) / (n as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, x);
+            for k in 2..=n {
+                let kf = k as f64;
+                let p2 = ((2.0 * kf - 1.0) * x * p1 - (kf - 1.0) * p0) / kf;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+            let dx = p1 / dp;
+            x -= dx;
+            if dx.abs() < 1e-16 {
+                break;
+            }
+        }
+        nodes.push(x);
+        weights.push(2.0 / ((1.0 - x * x) * dp * dp));
+    }
+    (nodes, weights)
+}
+
+/// `∫_0^a w sin(k w) dw` in closed form.
+fn flat_integral(k: f64, a: f64) -> f64 {
+    (k * a).sin() / (k * k) - a * (k * a).cos() / k
+}
+
+/// `∫_a^b w (b - w)/(b - a) sin(k w) dw` (the linear ramp) by composite
+/// Gauss–Legendre quadrature.
+fn ramp_integral(k: f64, a: f64, b: f64, nodes: &[f64], weights: &[f64]) -> f64 {
+    let width = b - a;
+    if width <= 0.0 {
+        return 0.0;
+    }
+    let panels = ((k * width / GL_MAX_PHASE_PER_PANEL).ceil() as usize).max(1);
+    let h = width / panels as f64;
+    let mut sum = 0.0;
+    for p in 0..panels {
+        let mid = a + (p as f64 + 0.5) * h;
+        for (&x, &wt) in nodes.iter().zip(weights) {
+            let w = mid + 0.5 * h * x;
+            sum += wt * w * ((b - w) / width) * (k * w).sin();
+        }
+    }
+    0.5 * h * sum
+}
+
+/// A designed NERD differentiating filter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NerdFilter {
+    design: NerdDesign,
+    transition: f64,
+    window_transition: f64,
+    alpha: f64,
+    normalisation: DcNormalisation,
+    raw_dc_gain: f64,
+    coefficients: Vec<f64>,
+}
+
+impl NerdFilter {
+    /// Designs the filter with the default [`DcNormalisation::Linear`]
+    /// (`Σ 2 k d_k = 1`); see the module documentation for the method.
+    pub fn design(design: &NerdDesign) -> Result<Self, NerdError> {
+        Self::design_with(design, DcNormalisation::default())
+    }
+
+    /// Designs the filter with the given DC normalisation.
+    pub fn design_with(
+        design: &NerdDesign,
+        normalisation: DcNormalisation,
+    ) -> Result<Self, NerdError> {
+        let transition = design.validate()?;
+        let n = design.half_length;
+        if normalisation == DcNormalisation::Cubic && n < 2 {
+            return Err(NerdError::HalfLength {
+                value: n,
+                min: 2,
+                max: MAX_HALF_LENGTH,
+            });
+        }
+        let window_transition = kaiser_transition(n, design.ripple);
+        let alpha = kaiser_alpha(design.ripple);
+
+        // Target: flat to w_a, linear ramp to w_b, zero beyond.
+        let w_a = PI * (design.passband + 0.5 * window_transition);
+        let w_b = (PI * (design.passband + transition - 0.5 * window_transition)).max(w_a);
+        let (nodes, weights) = gauss_legendre(GL_ORDER);
+
+        let i0_alpha = bessel_i0(alpha);
+        let nf = n as f64;
+        let mut coefficients: Vec<f64> = (1..=n)
+            .map(|k| {
+                let kf = k as f64;
+                let ideal = (flat_integral(kf, w_a) + ramp_integral(kf, w_a, w_b, &nodes, &weights))
+                    / PI;
+                let r = kf / nf;
+                let window = bessel_i0(alpha * (1.0 - r * r).max(0.0).sqrt()) / i0_alpha;
+                ideal * window
+            })
+            .collect();
+
+        let raw_dc_gain = dc_gain(&coefficients);
+        normalise(&mut coefficients, normalisation);
+
+        Ok(Self {
+            design: *design,
+            transition,
+            window_transition,
+            alpha,
+            normalisation,
+            raw_dc_gain,
+            coefficients,
+        })
+    }
+
+    /// The design parameters this filter was built from.
+    pub fn parameters(&self) -> &NerdDesign {
+        &self.design
+    }
+
+    /// The DC normalisation applied.
+    pub fn normalisation(&self) -> DcNormalisation {
+        self.normalisation
+    }
+
+    /// Coefficients `d_1..d_N` (index 0 holds `d_1`), after DC normalisation.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.coefficients
+    }
+
+    /// Half-length `N`.
+    pub fn half_length(&self) -> usize {
+        self.coefficients.len()
+    }
+
+    /// Passband edge `B` (fraction of Nyquist).
+    pub fn passband(&self) -> f64 {
+        self.design.passband
+    }
+
+    /// Transition width `D` in use (fraction of Nyquist): stopband from `B + D`.
+    pub fn transition(&self) -> f64 {
+        self.transition
+    }
+
+    /// Kaiser's transition width `D_w` for this half-length and ripple.
+    pub fn window_transition(&self) -> f64 {
+        self.window_transition
+    }
+
+    /// Kaiser window parameter `α`.
+    pub fn kaiser_alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    /// `Σ 2 k d_k` of the windowed coefficients before DC normalisation (after
+    /// [`DcNormalisation::Linear`] or [`DcNormalisation::Cubic`] it is 1 up to
+    /// rounding).
+    pub fn raw_dc_gain(&self) -> f64 {
+        self.raw_dc_gain
+    }
+
+    /// Passband edge in Hz at sampling interval `dt` (s): `B / (2 dt)`.
+    pub fn passband_hz(&self, dt: f64) -> f64 {
+        self.design.passband / (2.0 * dt)
+    }
+
+    /// Stopband edge in Hz at sampling interval `dt` (s): `(B + D) / (2 dt)`.
+    pub fn stopband_hz(&self, dt: f64) -> f64 {
+        (self.design.passband + self.transition) / (2.0 * dt)
+    }
+
+    /// Frequency response per unit `dt`, `H(w) = 2 Σ d_k sin(k w)`, at `w` in
+    /// radians per sample (an ideal differentiator gives `w`).
+    pub fn response(&self, w: f64) -> f64 {
+        2.0 * self
+            .coefficients
+            .iter()
+            .enumerate()
+            .map(|(k, d)| d * ((k + 1) as f64 * w).sin())
+            .sum::<f64>()
+    }
+
+    /// White-noise gain `sqrt(2 Σ d_k²)`: the derivative of white noise of
+    /// standard deviation `σ` has standard deviation `σ sqrt(2 Σ d_k²) / dt`
+    /// (central differences: `σ / (sqrt(2) dt)`).
+    pub fn noise_gain(&self) -> f64 {
+        (2.0 * self.coefficients.iter().map(|d| d * d).sum::<f64>()).sqrt()
+    }
+
+    /// Derivative of the samples `x` taken every `dt` seconds, one value per
+    /// sample, with odd reflection about each end sample (see the module
+    /// documentation: exact for linear data everywhere). An empty `x` gives an
+    /// empty result; a single sample gives 0.
+    pub fn derivative(&self, x: &[f64], dt: f64) -> Result<Vec<f64>, NerdError> {
+        let inv_dt = inverse_dt(dt)?;
+        let n = self.half_length();
+        let len = x.len();
+        if len == 0 {
+            return Ok(Vec::new());
+        }
+        let mut padded = Vec::with_capacity(len + 2 * n);
+        padded.extend((0..len + 2 * n).map(|j| odd_extension(x, j as isize - n as isize)));
+        let mut out = vec![0.0; len];
+        self.apply(&padded, inv_dt, &mut out);
+        Ok(out)
+    }
+
+    /// Derivative at the `x.len() - 2N` samples with full filter support, i.e.
+    /// output `m` is the derivative at sample `m + N`. Needs at least `2N + 1`
+    /// samples.
+    pub fn derivative_interior(&self, x: &[f64], dt: f64) -> Result<Vec<f64>, NerdError> {
+        let inv_dt = inverse_dt(dt)?;
+        let n = self.half_length();
+        let min = 2 * n + 1;
+        if x.len() < min {
+            return Err(NerdError::SignalTooShort {
+                len: x.len(),
+                min,
+                what: "derivative_interior (2 * half_length + 1)",
+            });
+        }
+        let mut out = vec![0.0; x.len() - 2 * n];
+        self.apply(x, inv_dt, &mut out);
+        Ok(out)
+    }
+
+    /// Second derivative: [`derivative`](Self::derivative) applied twice (odd
+    /// reflection at each pass; samples within `2N` of an end are affected by
+    /// the end handling).
+    pub fn second_derivative(&self, x: &[f64], dt: f64) -> Result<Vec<f64>, NerdError> {
+        let first = self.derivative(x, dt)?;
+        self.derivative(&first, dt)
+    }
+
+    /// Second derivative at the `x.len() - 4N` samples with full support
+    /// ([`derivative_interior`](Self::derivative_interior) applied twice):
+    /// output `m` belongs to sample `m + 2N`. Needs at least `4N + 1` samples.
+    pub fn second_derivative_interior(&self, x: &[f64], dt: f64) -> Result<Vec<f64>, NerdError> {
+        let n = self.half_length();
+        let min = 4 * n + 1;
+        if x.len() < min {
+            inverse_dt(dt)?;
+            return Err(NerdError::SignalTooShort {
+                len: x.len(),
+                min,
+                what: "second_derivative_interior (4 * half_length + 1)",
+            });
+        }
+        let first = self.derivative_interior(x, dt)?;
+        self.derivative_interior(&first, dt)
+    }
+
+    /// Convolution core: `out[m] = inv_dt Σ d_k (x[m+N+k] - x[m+N-k])`, with
+    /// `x.len() == out.len() + 2N`.
+    fn apply(&self, x: &[f64], inv_dt: f64, out: &mut [f64]) {
+        let n = self.half_length();
+        debug_assert_eq!(x.len(), out.len() + 2 * n);
+        for (m, y) in out.iter_mut().enumerate() {
+            let centre = m + n;
+            let ahead = &x[centre + 1..=centre + n];
+            let behind = &x[centre - n..centre];
+            let mut acc = 0.0;
+            // d_k pairs x[centre + k] with x[centre - k] = behind[n - k].
+            for ((d, a), b) in self.coefficients.iter().zip(ahead).zip(behind.iter().rev()) {
+                acc += d * (a - b);
+            }
+            *y = acc * inv_dt;
+        }
+    }
+}
+
+/// Least-norm correction of `d` (in place) to the conditions of `mode`.
+///
+/// The conditions are written with `u_k = k/N` (for conditioning):
+/// `Σ u_k d_k = 1/(2N)` (unit DC slope) and, for `Cubic`, `Σ u_k³ d_k = 0`. The
+/// least-norm change is `Δd = Σ_j λ_j c_j` over the condition vectors `c_j`, with
+/// the Gram system `G λ = residual`.
+fn normalise(d: &mut [f64], mode: DcNormalisation) {
+    let n = d.len() as f64;
+    let u = |k: usize| (k + 1) as f64 / n;
+    match mode {
+        DcNormalisation::Raw => {}
+        DcNormalisation::Linear => {
+            let (mut g, mut r) = (0.0, 1.0 / (2.0 * n));
+            for (k, dk) in d.iter().enumerate() {
+                g += u(k) * u(k);
+                r -= u(k) * dk;
+            }
+            let lambda = r / g;
+            for (k, dk) in d.iter_mut().enumerate() {
+                *dk += lambda * u(k);
+            }
+        }
+        DcNormalisation::Cubic => {
+            let (mut g11, mut g12, mut g22) = (0.0, 0.0, 0.0);
+            let (mut r1, mut r2) = (1.0 / (2.0 * n), 0.0);
+            for (k, dk) in d.iter().enumerate() {
+                let (a, b) = (u(k), u(k).powi(3));
+                g11 += a * a;
+                g12 += a * b;
+                g22 += b * b;
+                r1 -= a * dk;
+                r2 -= b * dk;
+            }
+            // G is positive definite for N >= 2 (u and u³ independent); its
+            // determinant ratio tends to 4/25 of g11 g22, so no cancellation.
+            let det = g11 * g22 - g12 * g12;
+            let l1 = (r1 * g22 - g12 * r2) / det;
+            let l2 = (g11 * r2 - g12 * r1) / det;
+            for (k, dk) in d.iter_mut().enumerate() {
+                *dk += l1 * u(k) + l2 * u(k).powi(3);
+            }
+        }
+    }
+}
+
+/// `Σ 2 k d_k`, the slope `H'(0)`.
+fn dc_gain(coefficients: &[f64]) -> f64 {
+    coefficients
+        .iter()
+        .enumerate()
+        .map(|(k, d)| 2.0 * (k + 1) as f64 * d)
+        .sum()
+}
+
+fn inverse_dt(dt: f64) -> Result<f64, NerdError> {
+    if dt.is_finite() && dt > 0.0 {
+        Ok(1.0 / dt)
+    } else {
+        Err(NerdError::SamplingInterval { value: dt })
+    }
+}
+
+/// Value at (possibly out-of-range) index `i` of the odd-reflected
+/// continuation of `x` (non-empty): reflection about `x[0]` and `x[L-1]`, i.e.
+/// period `2 (L-1)` plus a trend of `2 (x[L-1] - x[0])` per period.
+fn odd_extension(x: &[f64], i: isize) -> f64 {
+    let last = x.len() - 1;
+    if last == 0 {
+        return x[0];
+    }
+    let p = last as isize;
+    let period = 2 * p;
+    let q = i.div_euclid(period);
+    let r = i.rem_euclid(period);
+    let base = if r <= p {
+        x[r as usize]
+    } else {
+        2.0 * x[last] - x[(period - r) as usize]
+    };
+    base + q as f64 * 2.0 * (x[last] - x[0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand::Rng;
+
+    const DT: f64 = 0.0045;
+
+    fn filter(b: f64) -> NerdFilter {
+        NerdFilter::design(&NerdDesign::paper(b)).expect("paper design is valid")
+    }
+
+    /// Worst passband error |H(w) - w| over w in (0, π B], and worst relative error.
+    fn passband_errors(f: &NerdFilter) -> (f64, f64) {
+        let wp = PI * f.passband();
+        let m = 4000;
+        let mut abs = 0.0f64;
+        let mut rel = 0.0f64;
+        for i in 1..=m {
+            let w = wp * i as f64 / m as f64;
+            let e = (f.response(w) - w).abs();
+            abs = abs.max(e);
+            rel = rel.max(e / w);
+        }
+        (abs, rel)
+    }
+
+    /// Worst |H(w)| over the stopband [π (B + D), π].
+    fn stopband_level(f: &NerdFilter) -> f64 {
+        let ws = PI * (f.passband() + f.transition());
+        let m = 4000;
+        (0..=m)
+            .map(|i| f.response(ws + (PI - ws) * i as f64 / m as f64).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Gaussian noise by Box–Muller (rand 0.9 without rand_distr).
+    fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
+        let u1: f64 = 1.0 - rng.random::<f64>();
+        let u2: f64 = rng.random::<f64>();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
+    }
+
+    fn rms(e: impl Iterator<Item = f64>) -> f64 {
+        let (s, n) = e.fold((0.0, 0usize), |(s, n), v| (s + v * v, n + 1));
+        (s / n as f64).sqrt()
+    }
+
+    #[test]
+    fn kaiser_relations() {
+        // MODEL.md: N = 30, delta = 0.01 gives D of about 0.076.
+        let d = kaiser_transition(30, 0.01);
+        assert!((d - 0.13927 * (40.0 - 7.95) / 58.5).abs() < 1e-15);
+        assert!((d - 0.0763).abs() < 1e-4, "D = {d}");
+        // Round trip through N = ceil(K/(2D) + 0.75).
+        let k = 0.13927 * (40.0 - 7.95);
+        assert_eq!((k / (2.0 * d) + 0.75 - 1e-9).ceil() as usize, 30);
+        // alpha for 40 dB: 0.5842 * 19^0.4 + 0.07886 * 19 = 3.3953.
+        assert!((kaiser_alpha(0.01) - 3.3953).abs() < 1e-4);
+        assert_eq!(kaiser_alpha(0.1), 0.0);
+        let l = attenuation_db(0.005);
+        assert!(l > 21.0 && l <= 50.0);
+        let expect = 0.5842 * (l - 21.0).powf(0.4) + 0.07886 * (l - 21.0);
+        assert!((kaiser_alpha(0.005) - expect).abs() < 1e-12);
+        assert!((kaiser_alpha(1e-6) - 0.1102 * (120.0 - 8.7)).abs() < 1e-9);
+        // Small ripple boundary K.
+        assert!((kaiser_transition(10, 0.2) - 1.8445 / 18.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn bessel_i0_values() {
+        // Reference values of I0 (Abramowitz & Stegun table 9.8).
+        assert_eq!(bessel_i0(0.0), 1.0);
+        assert!((bessel_i0(1.0) - 1.266_065_877_752_008_4).abs() < 1e-15);
+        assert!((bessel_i0(5.0) / 27.239_871_823_604_44 - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn ramp_quadrature_matches_closed_form() {
+        // ∫ w (b - w)/(b - a) sin(kw) dw via ∫ w sin = F1, ∫ w² sin = F2.
+        let f1 = |k: f64, w: f64| (k * w).sin() / (k * k) - w * (k * w).cos() / k;
+        let f2 = |k: f64, w: f64| {
+            -w * w * (k * w).cos() / k + 2.0 * w * (k * w).sin() / (k * k)
+                + 2.0 * (k * w).cos() / (k * k * k)
+        };
+        let (nodes, weights) = gauss_legendre(GL_ORDER);
+        let weight_sum: f64 = weights.iter().sum();
+        assert!((weight_sum - 2.0).abs() < 1e-14);
+        for &(a, b) in &[(0.3, 0.6), (0.2, 2.9), (1.0, 1.05)] {
+            for k in [1.0, 7.0, 30.0, 200.0] {
+                let exact = (b * (f1(k, b) - f1(k, a)) - (f2(k, b) - f2(k, a))) / (b - a);
+                let quad = ramp_integral(k, a, b, &nodes, &weights);
+                assert!((quad - exact).abs() < 1e-13, "k={k} a={a} b={b}: {quad} vs {exact}");
+            }
+        }
+    }
+
+    #[test]
+    fn default_design_is_ideal_cutoff_at_band_centre() {
+        // With D = D_w the ramp degenerates into a step at w_c = π (B + D_w/2):
+        // before the DC correction, d_k = [sin(w_c k)/k² - w_c cos(w_c k)/k]/π · w_k.
+        let f = filter(0.08);
+        let n = 30.0;
+        let wc = PI * (0.08 + 0.5 * f.window_transition());
+        let alpha = f.kaiser_alpha();
+        let mut raw: Vec<f64> = (1..=30)
+            .map(|k| {
+                let k = k as f64;
+                let r = k / n;
+                ((wc * k).sin() / (k * k) - wc * (wc * k).cos() / k) / PI
+                    * bessel_i0(alpha * (1.0 - r * r).sqrt())
+                    / bessel_i0(alpha)
+            })
+            .collect();
+        let g = dc_gain(&raw);
+        assert!((g - f.raw_dc_gain()).abs() < 1e-14);
+        let sum_k2: f64 = (1..=30).map(|k| (k * k) as f64).sum();
+        for (k, d) in raw.iter_mut().enumerate() {
+            *d += (1.0 - g) * (k + 1) as f64 / (2.0 * sum_k2);
+        }
+        for (a, b) in raw.iter().zip(f.coefficients()) {
+            assert!((a - b).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn dc_normalisation_is_exact() {
+        for b in [0.05, 0.08, 0.1] {
+            let f = filter(b);
+            assert!((dc_gain(f.coefficients()) - 1.0).abs() < 1e-14);
+            let h = 1e-6;
+            assert!((f.response(h) / h - 1.0).abs() < 1e-9);
+            println!("B = {b}: raw Σ2k d_k = {:.6}", f.raw_dc_gain());
+        }
+    }
+
+    /// Passband and stopband against the specification.
+    ///
+    /// Window-design theory: a jump of height J in the target gives ripple of
+    /// about `delta J` on both sides; here J = w_c = π (B + D/2). The raw design
+    /// measures 1.1-1.3 delta w_c; the DC correction adds a reshaped ripple near
+    /// DC, measured at most 1.82 delta w_c (B = 0.05), 1.34 (B = 0.08), 0.97
+    /// (B = 0.1). The tolerances are 2 delta w_c in the passband and 1.5 delta
+    /// w_c in the stopband (measured 1.27, 1.12, 0.95), plus the relative
+    /// passband error |H - w| / w measured 4.6 %, 3.6 %, 1.5 %.
+    #[test]
+    fn frequency_response_meets_specification() {
+        let delta = 0.01;
+        for (b, rel_tol) in [(0.05, 0.05), (0.08, 0.04), (0.1, 0.02)] {
+            let f = filter(b);
+            let wc = PI * (b + 0.5 * f.transition());
+            let (abs, rel) = passband_errors(&f);
+            let stop = stopband_level(&f);
+            println!(
+                "B = {b}: D = {:.4}, passband max|H-w| = {abs:.3e} ({:.2} delta w_c, {:.2} % of π B), \
+                 max rel {:.2} %, stopband max|H| = {stop:.3e} ({:.2} delta w_c, {:.2} % of π B)",
+                f.transition(),
+                abs / (delta * wc),
+                100.0 * abs / (PI * b),
+                100.0 * rel,
+                stop / (delta * wc),
+                100.0 * stop / (PI * b),
+            );
+            assert!(abs <= 2.0 * delta * wc, "B = {b}: passband error {abs}");
+            assert!(rel <= rel_tol, "B = {b}: relative passband error {rel}");
+            assert!(stop <= 1.5 * delta * wc, "B = {b}: stopband level {stop}");
+        }
+        // The paper's B = 0.08: the brief's 2 delta π B stopband bound also holds.
+        let f = filter(0.08);
+        assert!(stopband_level(&f) < 2.0 * 0.01 * PI * 0.08);
+    }
+
+    #[test]
+    fn wider_transition_lowers_ripple() {
+        // D = 2 D_w: the achieved ripple drops well below delta (measured about
+        // 0.3 % of π B in the passband and stopband for B = 0.08).
+        let dw = kaiser_transition(30, 0.01);
+        let f = NerdFilter::design(&NerdDesign {
+            transition: Some(2.0 * dw),
+            ..NerdDesign::paper(0.08)
+        })
+        .unwrap();
+        assert_eq!(f.transition(), 2.0 * dw);
+        let (abs, _) = passband_errors(&f);
+        let stop = stopband_level(&f);
+        println!("B = 0.08, D = {:.4}: passband {abs:.3e}, stopband {stop:.3e}", 2.0 * dw);
+        assert!(abs < 0.5 * 0.01 * PI * 0.08);
+        assert!(stop < 0.5 * 0.01 * PI * 0.08);
+    }
+
+    /// 2 Hz at dt = 0.0045 s: w = 0.0565 rad/sample, well inside the passband
+    /// (B = 0.08: π B = 0.251 rad/sample, 8.9 Hz). A sinusoid is an
+    /// eigenfunction of the filter, so in the interior the error is exactly the
+    /// gain error H(w)/w - 1 (checked to 1e-9 relative); that gain error is the
+    /// design ripple: -1.9 % with the default (linear) DC normalisation, which
+    /// the test bounds by the passband specification |H - w| <= 2 delta w_c;
+    /// 0.09 % with the cubic normalisation, asserted below 2e-3.
+    #[test]
+    fn sinusoid_derivative_in_interior() {
+        let omega = 2.0 * PI * 2.0;
+        let w = omega * DT;
+        let x: Vec<f64> = (0..400).map(|i| (omega * i as f64 * DT).sin()).collect();
+        for mode in [DcNormalisation::Linear, DcNormalisation::Cubic] {
+            let f = NerdFilter::design_with(&NerdDesign::paper(0.08), mode).unwrap();
+            let y = f.derivative_interior(&x, DT).unwrap();
+            assert_eq!(y.len(), 400 - 60);
+            let gain_err = f.response(w) / w - 1.0;
+            let max_err = y
+                .iter()
+                .enumerate()
+                .map(|(m, v)| (v - omega * (omega * (m + 30) as f64 * DT).cos()).abs())
+                .fold(0.0, f64::max);
+            println!(
+                "{mode:?}: 2 Hz gain error H(w)/w - 1 = {gain_err:.3e}, max |error| / amplitude = {:.3e}",
+                max_err / omega
+            );
+            // Time-domain result agrees with the frequency response.
+            assert!((max_err / omega - gain_err.abs()).abs() < 1e-9 * (1.0 + gain_err.abs()) + 1e-12);
+            let wc = PI * (0.08 + 0.5 * f.transition());
+            assert!(gain_err.abs() * w <= 2.0 * 0.01 * wc);
+            match mode {
+                DcNormalisation::Cubic => assert!(gain_err.abs() < 2e-3, "{gain_err}"),
+                _ => assert!(gain_err.abs() < 2.5e-2, "{gain_err}"),
+            }
+            // derivative() agrees with derivative_interior() away from the ends.
+            let full = f.derivative(&x, DT).unwrap();
+            for (m, v) in y.iter().enumerate() {
+                assert!((full[m + 30] - v).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn normalisation_variants() {
+        let design = NerdDesign::paper(0.08);
+        let raw = NerdFilter::design_with(&design, DcNormalisation::Raw).unwrap();
+        let lin = NerdFilter::design(&design).unwrap();
+        let cub = NerdFilter::design_with(&design, DcNormalisation::Cubic).unwrap();
+        assert_eq!(lin.normalisation(), DcNormalisation::Linear);
+        assert!((dc_gain(raw.coefficients()) - raw.raw_dc_gain()).abs() < 1e-15);
+        assert!((raw.raw_dc_gain() - 1.0).abs() > 0.05, "raw gain {}", raw.raw_dc_gain());
+        assert!((dc_gain(cub.coefficients()) - 1.0).abs() < 1e-14);
+        let cubic_moment: f64 = cub
+            .coefficients()
+            .iter()
+            .enumerate()
+            .map(|(k, d)| ((k + 1) as f64).powi(3) * d)
+            .sum();
+        assert!(cubic_moment.abs() < 1e-10, "{cubic_moment}");
+        // Cubic data: exact in the interior with the cubic normalisation.
+        let x: Vec<f64> = (0..101).map(|i| (i as f64 * DT - 0.2).powi(3)).collect();
+        let y = cub.derivative_interior(&x, DT).unwrap();
+        for (m, v) in y.iter().enumerate() {
+            let t = (m + 30) as f64 * DT - 0.2;
+            assert!((v - 3.0 * t * t).abs() < 1e-10);
+        }
+        // Both corrections change the response only a little (well within the
+        // ripple) and the cubic one keeps the specification with the
+        // tolerances measured for it (passband 1.93, stopband 1.49 delta w_c).
+        let wc = PI * (0.08 + 0.5 * cub.transition());
+        let (abs, rel) = passband_errors(&cub);
+        let stop = stopband_level(&cub);
+        println!(
+            "Cubic, B = 0.08: passband {:.2} delta w_c, max rel {:.2} %, stopband {:.2} delta w_c",
+            abs / (0.01 * wc),
+            100.0 * rel,
+            stop / (0.01 * wc)
+        );
+        assert!(abs <= 2.0 * 0.01 * wc && rel < 0.04 && stop <= 1.6 * 0.01 * wc);
+        let e = NerdFilter::design_with(&NerdDesign { half_length: 1, ..design }, DcNormalisation::Cubic)
+            .unwrap_err();
+        assert!(matches!(e, NerdError::HalfLength { value: 1, min: 2, .. }));
+        assert!(e.to_string().contains("half_length"));
+    }
+
+    #[test]
+    fn linear_function_exact_everywhere() {
+        let f = filter(0.08);
+        for len in [1usize, 2, 3, 10, 31, 61, 101, 250] {
+            let x: Vec<f64> = (0..len).map(|i| 3.0 - 1.7 * i as f64 * DT).collect();
+            let y = f.derivative(&x, DT).unwrap();
+            assert_eq!(y.len(), len);
+            let expect = if len == 1 { 0.0 } else { -1.7 };
+            for v in &y {
+                assert!((v - expect).abs() < 1e-10, "len {len}: {v}");
+            }
+        }
+        assert!(f.derivative(&[], DT).unwrap().is_empty());
+    }
+
+    #[test]
+    fn quadratic_exact_in_interior() {
+        let f = filter(0.05);
+        let x: Vec<f64> = (0..101)
+            .map(|i| {
+                let t = i as f64 * DT;
+                0.5 + 2.0 * t - 7.0 * t * t
+            })
+            .collect();
+        let y = f.derivative(&x, DT).unwrap();
+        for (i, v) in y.iter().enumerate().take(101 - 30).skip(30) {
+            let t = i as f64 * DT;
+            assert!((v - (2.0 - 14.0 * t)).abs() < 1e-10, "sample {i}: {v}");
+        }
+        let yi = f.derivative_interior(&x, DT).unwrap();
+        assert_eq!(yi.len(), 41);
+        for (m, v) in yi.iter().enumerate() {
+            assert!((v - y[m + 30]).abs() < 1e-12);
+        }
+        // The second derivative of a quadratic is exact where both passes have
+        // full support.
+        let z = f.second_derivative_interior(&x, DT);
+        assert!(matches!(z, Err(NerdError::SignalTooShort { min: 121, .. })));
+        let x2: Vec<f64> = (0..200).map(|i| (i as f64 * DT).powi(2)).collect();
+        let z = f.second_derivative_interior(&x2, DT).unwrap();
+        assert_eq!(z.len(), 80);
+        assert!(z.iter().all(|v| (v - 2.0).abs() < 1e-8));
+    }
+
+    /// Second derivative of a 2 Hz sinusoid: in the interior (4N from the
+    /// ends) the error is exactly the squared gain error (H/w)² - 1.
+    #[test]
+    fn second_derivative_of_sinusoid_in_interior() {
+        let omega = 2.0 * PI * 2.0;
+        let w = omega * DT;
+        let len = 400;
+        let x: Vec<f64> = (0..len).map(|i| (omega * i as f64 * DT).sin()).collect();
+        for (mode, tol) in [(DcNormalisation::Linear, 5e-2), (DcNormalisation::Cubic, 4e-3)] {
+            let f = NerdFilter::design_with(&NerdDesign::paper(0.08), mode).unwrap();
+            let z = f.second_derivative(&x, DT).unwrap();
+            let zi = f.second_derivative_interior(&x, DT).unwrap();
+            assert_eq!(zi.len(), len - 120);
+            let gain_err = (f.response(w) / w).powi(2) - 1.0;
+            let mut max_err: f64 = 0.0;
+            for (m, v) in zi.iter().enumerate() {
+                let i = m + 60;
+                let exact = -omega * omega * (omega * i as f64 * DT).sin();
+                max_err = max_err.max((v - exact).abs());
+                assert!((z[i] - v).abs() < 1e-9);
+            }
+            let rel = max_err / (omega * omega);
+            println!("{mode:?}: 2 Hz second derivative max rel error {rel:.3e}, (H/w)^2 - 1 = {gain_err:.3e}");
+            assert!((rel - gain_err.abs()).abs() < 1e-9);
+            assert!(rel < tol, "{mode:?}: {rel}");
+        }
+    }
+
+    /// White noise of std sigma = 0.01 (1 % of the amplitude) on a 2 Hz
+    /// sinusoid. The noise part of the NERD output has standard deviation
+    /// `sqrt(2 Σ d_k²) sigma / dt` against `sigma / (sqrt 2 dt)` for central
+    /// differences: ratio 11.2 for B = 0.08, 18 for B = 0.05. The total error
+    /// also contains the filter's deterministic gain error at 2 Hz (1.9 % of
+    /// 4π rad/s with the linear normalisation), which at this noise level
+    /// is comparable with its noise part: the measured total-error ratio is
+    /// about 7 (linear), 11 (cubic) for B = 0.08.
+    #[test]
+    fn noise_rejection_against_central_differences() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1977);
+        let omega = 2.0 * PI * 2.0;
+        let sigma = 1e-2;
+        let len = 4000;
+        let clean: Vec<f64> = (0..len).map(|i| (omega * i as f64 * DT).sin()).collect();
+        let exact: Vec<f64> = (0..len).map(|i| omega * (omega * i as f64 * DT).cos()).collect();
+        let noise: Vec<f64> = (0..len).map(|_| sigma * gaussian(&mut rng)).collect();
+        let x: Vec<f64> = clean.iter().zip(&noise).map(|(c, e)| c + e).collect();
+        let central = |v: &[f64]| -> Vec<f64> {
+            let mut out = vec![0.0; v.len()];
+            for i in 1..v.len() - 1 {
+                out[i] = (v[i + 1] - v[i - 1]) / (2.0 * DT);
+            }
+            out
+        };
+        let interior = 31..len - 31;
+        let cd = central(&x);
+        let cd_noise = central(&noise);
+        let cd_rms = rms(interior.clone().map(|i| cd[i] - exact[i]));
+        let cd_noise_rms = rms(interior.clone().map(|i| cd_noise[i]));
+        assert!((cd_noise_rms * (2.0f64).sqrt() * DT / sigma - 1.0).abs() < 0.05);
+        for (b, mode, min_total_ratio) in [
+            (0.08, DcNormalisation::Linear, 6.0),
+            (0.08, DcNormalisation::Cubic, 9.5),
+            (0.05, DcNormalisation::Linear, 4.0),
+            (0.05, DcNormalisation::Cubic, 12.0),
+        ] {
+            let f = NerdFilter::design_with(&NerdDesign::paper(b), mode).unwrap();
+            let y = f.derivative(&x, DT).unwrap();
+            let y_noise = f.derivative(&noise, DT).unwrap();
+            let nerd_rms = rms(interior.clone().map(|i| y[i] - exact[i]));
+            let nerd_noise_rms = rms(interior.clone().map(|i| y_noise[i]));
+            let theory = (0.5f64).sqrt() / f.noise_gain();
+            let noise_ratio = cd_noise_rms / nerd_noise_rms;
+            let ratio = cd_rms / nerd_rms;
+            println!(
+                "B = {b}, {mode:?}: error RMS central differences {cd_rms:.4} rad/s, NERD {nerd_rms:.4} \
+                 (ratio {ratio:.2}); noise-only ratio {noise_ratio:.2} (theory {theory:.2})"
+            );
+            assert!((noise_ratio / theory - 1.0).abs() < 0.1, "B = {b}: noise ratio {noise_ratio}");
+            assert!(noise_ratio > 10.0);
+            assert!(ratio > min_total_ratio, "B = {b}, {mode:?}: total ratio {ratio}");
+        }
+    }
+
+    #[test]
+    fn bad_designs_name_the_field() {
+        let base = NerdDesign::paper(0.08);
+        let err = |d: NerdDesign| NerdFilter::design(&d).unwrap_err();
+
+        let e = err(NerdDesign { half_length: 0, ..base });
+        assert!(matches!(e, NerdError::HalfLength { value: 0, .. }));
+        assert!(e.to_string().contains("half_length"), "{e}");
+        assert!(matches!(
+            err(NerdDesign { half_length: MAX_HALF_LENGTH + 1, ..base }),
+            NerdError::HalfLength { .. }
+        ));
+
+        for b in [0.0, -0.1, 1.0, 1.5, f64::NAN] {
+            let e = err(NerdDesign { passband: b, ..base });
+            assert!(matches!(e, NerdError::Passband { .. }), "{b}: {e:?}");
+            assert!(e.to_string().contains("passband") && e.to_string().contains("(0, 1)"));
+        }
+        for d in [0.0, -0.01, 1.0, 2.0, f64::NAN, 1e-20] {
+            let e = err(NerdDesign { ripple: d, ..base });
+            assert!(matches!(e, NerdError::Ripple { .. }), "{d}: {e:?}");
+            assert!(e.to_string().contains("ripple"), "{e}");
+        }
+        for t in [0.05, 0.93, f64::NAN, -1.0] {
+            let e = err(NerdDesign { transition: Some(t), ..base });
+            assert!(matches!(e, NerdError::Transition { .. }), "{t}: {e:?}");
+            assert!(e.to_string().contains("transition"), "{e}");
+        }
+        let e = err(NerdDesign::paper(0.95));
+        assert!(matches!(e, NerdError::PassbandTooWide { .. }));
+        assert!(e.to_string().contains("passband"), "{e}");
+
+        let f = filter(0.08);
+        for dt in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = f.derivative(&[1.0, 2.0], dt).unwrap_err();
+            assert!(matches!(e, NerdError::SamplingInterval { .. }));
+            assert!(e.to_string().contains("dt"));
+        }
+        let e = f.derivative_interior(&[0.0; 60], DT).unwrap_err();
+        assert_eq!(e, NerdError::SignalTooShort { len: 60, min: 61, what: "derivative_interior (2 * half_length + 1)" });
+        assert!(e.to_string().contains("61"));
+    }
+
+    #[test]
+    fn odd_extension_properties() {
+        let x = [1.0, 4.0, 2.0, 5.0];
+        // Inside.
+        for (i, v) in x.iter().enumerate() {
+            assert_eq!(odd_extension(&x, i as isize), *v);
+        }
+        // Reflection about x[0] and x[3].
+        for k in 1..10isize {
+            assert!((odd_extension(&x, -k) - (2.0 * x[0] - odd_extension(&x, k))).abs() < 1e-12);
+            assert!((odd_extension(&x, 3 + k) - (2.0 * x[3] - odd_extension(&x, 3 - k))).abs() < 1e-12);
+        }
+    }
+}
