@@ -7,3 +7,10 @@
 pub mod model;
 pub mod problem;
 pub mod reference;
+pub mod ocp;
+pub mod simulate;
+pub mod solution;
+pub mod transcription;
+pub mod report;
+pub mod run;
+pub mod static_opt;

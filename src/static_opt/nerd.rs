@@ -413,15 +413,15 @@ impl NerdFilter {
         design: &NerdDesign,
         normalisation: DcNormalisation,
     ) -> Result<Self, NerdError> {
-        let transition = design.validate()?;
         let n = design.half_length;
-        if normalisation == DcNormalisation::Cubic && n < 2 {
+        if normalisation == DcNormalisation::Cubic && n == 1 {
             return Err(NerdError::HalfLength {
                 value: n,
                 min: 2,
                 max: MAX_HALF_LENGTH,
             });
         }
+        let transition = design.validate()?;
         let window_transition = kaiser_transition(n, design.ripple);
         let alpha = kaiser_alpha(design.ripple);
 
@@ -903,18 +903,20 @@ mod tests {
             let f = NerdFilter::design_with(&NerdDesign::paper(0.08), mode).unwrap();
             let y = f.derivative_interior(&x, DT).unwrap();
             assert_eq!(y.len(), 400 - 60);
-            let gain_err = f.response(w) / w - 1.0;
-            let max_err = y
-                .iter()
-                .enumerate()
-                .map(|(m, v)| (v - omega * (omega * (m + 30) as f64 * DT).cos()).abs())
-                .fold(0.0, f64::max);
+            let gain = f.response(w) / w;
+            let gain_err = gain - 1.0;
+            let mut max_err: f64 = 0.0;
+            for (m, v) in y.iter().enumerate() {
+                let exact = omega * (omega * (m + 30) as f64 * DT).cos();
+                max_err = max_err.max((v - exact).abs());
+                // Time-domain result agrees with the frequency response.
+                assert!((v - gain * exact).abs() < 1e-9 * omega);
+            }
             println!(
                 "{mode:?}: 2 Hz gain error H(w)/w - 1 = {gain_err:.3e}, max |error| / amplitude = {:.3e}",
                 max_err / omega
             );
-            // Time-domain result agrees with the frequency response.
-            assert!((max_err / omega - gain_err.abs()).abs() < 1e-9 * (1.0 + gain_err.abs()) + 1e-12);
+            assert!(max_err / omega <= gain_err.abs() * (1.0 + 1e-6) + 1e-12);
             let wc = PI * (0.08 + 0.5 * f.transition());
             assert!(gain_err.abs() * w <= 2.0 * 0.01 * wc);
             match mode {
@@ -1029,17 +1031,19 @@ mod tests {
             let z = f.second_derivative(&x, DT).unwrap();
             let zi = f.second_derivative_interior(&x, DT).unwrap();
             assert_eq!(zi.len(), len - 120);
-            let gain_err = (f.response(w) / w).powi(2) - 1.0;
+            let gain = (f.response(w) / w).powi(2);
+            let gain_err = gain - 1.0;
             let mut max_err: f64 = 0.0;
             for (m, v) in zi.iter().enumerate() {
                 let i = m + 60;
                 let exact = -omega * omega * (omega * i as f64 * DT).sin();
                 max_err = max_err.max((v - exact).abs());
+                assert!((v - gain * exact).abs() < 1e-8 * omega * omega);
                 assert!((z[i] - v).abs() < 1e-9);
             }
             let rel = max_err / (omega * omega);
             println!("{mode:?}: 2 Hz second derivative max rel error {rel:.3e}, (H/w)^2 - 1 = {gain_err:.3e}");
-            assert!((rel - gain_err.abs()).abs() < 1e-9);
+            assert!(rel <= gain_err.abs() * (1.0 + 1e-6) + 1e-12);
             assert!(rel < tol, "{mode:?}: {rel}");
         }
     }
@@ -1057,7 +1061,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1977);
         let omega = 2.0 * PI * 2.0;
         let sigma = 1e-2;
-        let len = 4000;
+        let len = 20000;
         let clean: Vec<f64> = (0..len).map(|i| (omega * i as f64 * DT).sin()).collect();
         let exact: Vec<f64> = (0..len).map(|i| omega * (omega * i as f64 * DT).cos()).collect();
         let noise: Vec<f64> = (0..len).map(|_| sigma * gaussian(&mut rng)).collect();

@@ -1,0 +1,219 @@
+//! Forward simulation of the state equations for given stimulation
+//! histories, on the problem's grid (classical Runge-Kutta, substeps per
+//! grid interval).
+
+use crate::model::muscle::{isometric_force, tendon_force};
+use crate::model::{Model, NodeEval};
+use crate::problem::Problem;
+
+/// Stimulation histories: per muscle, a piecewise-linear function of time.
+#[derive(Debug, Clone)]
+pub enum Stimulation {
+    Constant(f64),
+    /// time (s) and per-muscle values at those times.
+    Table { time: Vec<f64>, values: Vec<Vec<f64>> },
+}
+
+impl Stimulation {
+    /// Stimulation of every muscle at t, into `u`.
+    pub fn at(&self, t: f64, u: &mut [f64]) {
+        match self {
+            Stimulation::Constant(s) => u.fill(*s),
+            Stimulation::Table { time, values } => {
+                let n = time.len();
+                let i = match time.iter().position(|&x| x > t) {
+                    Some(0) => 0,
+                    Some(i) => i - 1,
+                    None => n - 1,
+                };
+                if i + 1 >= n || t <= time[0] {
+                    let idx = if t <= time[0] { 0 } else { n - 1 };
+                    for (k, v) in values.iter().enumerate() {
+                        u[k] = v[idx];
+                    }
+                } else {
+                    let w = (t - time[i]) / (time[i + 1] - time[i]);
+                    for (k, v) in values.iter().enumerate() {
+                        u[k] = v[i] + w * (v[i + 1] - v[i]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Reads a CSV with a `time` column (s) and one column per muscle (by name).
+    pub fn from_csv(text: &str, muscles: &[String]) -> Result<Stimulation, String> {
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
+        let header: Vec<String> = lines
+            .next()
+            .ok_or("the stimulation CSV is empty")?
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect();
+        let tcol = header.iter().position(|h| h == "time" || h == "time_s").ok_or("the stimulation CSV has no `time` column")?;
+        let mut cols = Vec::new();
+        for m in muscles {
+            cols.push(header.iter().position(|h| h == m).ok_or_else(|| format!("the stimulation CSV has no column for muscle `{m}`"))?);
+        }
+        for h in &header {
+            if h != "time" && h != "time_s" && !muscles.contains(h) {
+                return Err(format!("the stimulation CSV has a column `{h}` that names no muscle of the problem"));
+            }
+        }
+        let mut time = Vec::new();
+        let mut values = vec![Vec::new(); muscles.len()];
+        for (ln, line) in lines.enumerate() {
+            let f: Vec<&str> = line.split(',').collect();
+            let row = ln + 2;
+            if f.len() != header.len() {
+                return Err(format!("stimulation CSV row {row}: expected {} fields, got {}", header.len(), f.len()));
+            }
+            let parse = |s: &str, what: &str| -> Result<f64, String> {
+                s.trim().parse::<f64>().map_err(|_| format!("stimulation CSV row {row}, column `{what}`: `{}` is not a number", s.trim()))
+            };
+            let t = parse(f[tcol], "time")?;
+            if let Some(&last) = time.last() {
+                if t <= last {
+                    return Err(format!("stimulation CSV row {row}: times must increase, got {t} after {last}"));
+                }
+            }
+            time.push(t);
+            for (k, &c) in cols.iter().enumerate() {
+                let v = parse(f[c], &muscles[k])?;
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(format!("stimulation CSV row {row}, column `{}`: expected a stimulation in [0, 1], got {v}", muscles[k]));
+                }
+                values[k].push(v);
+            }
+        }
+        if time.is_empty() {
+            return Err("the stimulation CSV has no data rows".into());
+        }
+        Ok(Stimulation::Table { time, values })
+    }
+}
+
+/// CE length at which SE and CE forces balance (eps' = 0) for muscle k at
+/// muscle-tendon length `length` and calcium g: the isometric equilibrium.
+pub fn equilibrium_ce_length(model: &Model, k: usize, length: f64, calcium: f64) -> f64 {
+    let m = &model.muscles[k].params;
+    let s = &model.smoothing;
+    // F_SE - F_I decreases in eps (SE shortens as the CE lengthens).
+    let res = |e: f64| tendon_force(m, s, length, e).0 - isometric_force(m, calcium, e).0;
+    let (mut lo, mut hi) = (0.3f64, 2.0f64);
+    if res(lo) < 0.0 {
+        return lo;
+    }
+    if res(hi) > 0.0 {
+        return hi;
+    }
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if res(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Initial state at t0: angles and velocities from the reference; calcium
+/// and CE length from the initial state, else `calcium` and the isometric
+/// equilibrium.
+pub fn initial_state(problem: &Problem, calcium: f64) -> Vec<f64> {
+    let model = &problem.model;
+    let l = model.layout();
+    let t0 = problem.file.grid.t0_s;
+    let mut x = vec![0.0; l.num_states()];
+    for j in 0..l.joints {
+        let (a, v, _) = problem.reference_at(j, t0);
+        x[l.angle(j)] = a;
+        x[l.velocity(j)] = v;
+    }
+    let kin = model.linkage.kinematics(&x[..l.joints]);
+    let init = &problem.file.initial_state;
+    for k in 0..l.muscles {
+        let g = init.calcium.as_ref().map(|v| v[k]).unwrap_or(calcium);
+        x[l.calcium(k)] = g;
+        x[l.ce_length(k)] = match &init.ce_length_norm {
+            Some(v) => v[k],
+            None => equilibrium_ce_length(model, k, model.muscles[k].path.evaluate(&kin).length, g),
+        };
+    }
+    x
+}
+
+/// Result of a simulation: states and controls at the grid nodes.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    pub time: Vec<f64>,
+    pub states: Vec<Vec<f64>>,
+    pub controls: Vec<Vec<f64>>,
+}
+
+/// Integrates from `x0` over `time` with `substeps` RK4 steps per interval.
+/// Stops early with an error message if the state stops being finite.
+pub fn simulate(
+    model: &Model,
+    time: &[f64],
+    x0: &[f64],
+    stim: &Stimulation,
+    substeps: usize,
+) -> Result<Trajectory, (Trajectory, String)> {
+    let l = model.layout();
+    let nx = l.num_states();
+    let mut ev = NodeEval::<f64>::new(model);
+    let mut x = x0.to_vec();
+    let mut u = vec![0.0; l.muscles];
+    let mut out = Trajectory { time: vec![time[0]], states: vec![x.clone()], controls: Vec::new() };
+    stim.at(time[0], &mut u);
+    out.controls.push(u.clone());
+    let mut k1 = vec![0.0; nx];
+    let mut k2 = vec![0.0; nx];
+    let mut k3 = vec![0.0; nx];
+    let mut k4 = vec![0.0; nx];
+    let mut xt = vec![0.0; nx];
+    let mut f = |t: f64, x: &[f64], k: &mut [f64], u: &mut [f64]| -> Result<(), String> {
+        stim.at(t, u);
+        model.eval(x, u, t, false, &mut ev).map_err(|e| format!("at t = {t:.4} s: {e}"))?;
+        k.copy_from_slice(&ev.f);
+        Ok(())
+    };
+    for w in time.windows(2) {
+        let h = (w[1] - w[0]) / substeps as f64;
+        for s in 0..substeps {
+            let t = w[0] + s as f64 * h;
+            let step = (|| -> Result<(), String> {
+                f(t, &x, &mut k1, &mut u)?;
+                for i in 0..nx {
+                    xt[i] = x[i] + 0.5 * h * k1[i];
+                }
+                f(t + 0.5 * h, &xt, &mut k2, &mut u)?;
+                for i in 0..nx {
+                    xt[i] = x[i] + 0.5 * h * k2[i];
+                }
+                f(t + 0.5 * h, &xt, &mut k3, &mut u)?;
+                for i in 0..nx {
+                    xt[i] = x[i] + h * k3[i];
+                }
+                f(t + h, &xt, &mut k4, &mut u)?;
+                for i in 0..nx {
+                    x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+                Ok(())
+            })();
+            if let Err(e) = step {
+                return Err((out, e));
+            }
+            if x.iter().any(|v| !v.is_finite()) {
+                return Err((out, format!("the state stopped being finite at t = {:.4} s", t + h)));
+            }
+        }
+        out.time.push(w[1]);
+        out.states.push(x.clone());
+        stim.at(w[1], &mut u);
+        out.controls.push(u.clone());
+    }
+    Ok(out)
+}
