@@ -65,7 +65,7 @@ pub struct Smoothing {
     /// in units of the force ratio F_SE/F_I.
     pub branch_blend: f64,
     /// Distance below the yield ratio at which the lengthening branch is
-    /// continued by its second-order Taylor polynomial.
+    /// continued by its C2 continuation (see [`ce_velocity`]).
     pub yield_margin: f64,
 }
 
@@ -129,9 +129,10 @@ pub fn tendon_force<T: Real>(
     let range = m.tendon_stretch_at_max_force;
     let delta = (length - ce_length_norm * m.optimal_ce_length - m.tendon_slack_length) / range;
     let (dp, ddp) = softplus(delta, s.tendon_slack);
-    let e = (dp * SE_EXP).exp() * m.se_scale();
-    let slope = e * ddp * SE_EXP / range; // dF/dL
-    (e - m.se_scale(), slope, slope * (-m.optimal_ce_length))
+    // exp_m1 keeps F_SE accurate deep in the slack region, where it is tiny.
+    let em1 = (dp * SE_EXP).exp_m1();
+    let slope = (em1 + 1.0) * ddp * (m.se_scale() * SE_EXP / range); // dF/dL
+    (em1 * m.se_scale(), slope, slope * (-m.optimal_ce_length))
 }
 
 /// PE force (17): k5 (exp(k6 (L - L0)+) - 1), with (L - L0)+ the softplus of
@@ -139,8 +140,8 @@ pub fn tendon_force<T: Real>(
 #[inline]
 pub fn parallel_force<T: Real>(m: &MuscleParams, s: &Smoothing, length: T) -> (T, T) {
     let (sp, dsp) = softplus(length - m.rest_length, s.parallel_slack);
-    let e = (sp * m.parallel_exponent).exp() * m.parallel_scale;
-    (e - m.parallel_scale, e * dsp * m.parallel_exponent)
+    let em1 = (sp * m.parallel_exponent).exp_m1();
+    (em1 * m.parallel_scale, (em1 + 1.0) * dsp * (m.parallel_scale * m.parallel_exponent))
 }
 
 /// Normalized CE velocity eps' as a function of rho = F_SE / F_I, the
@@ -150,8 +151,9 @@ pub fn parallel_force<T: Real>(m: &MuscleParams, s: &Smoothing, length: T) -> (T
 /// - yielding (rho > 1): eps' = b12 (rho - 1) / (Y - rho), Y = 1.33.
 ///
 /// Safeguards (documented in problems/README.md): the yielding branch is
-/// continued beyond rho_c = Y - margin by its second-order Taylor polynomial
-/// at rho_c (C2, increasing, no singularity); and the two branches, which
+/// continued beyond rho_c = Y - margin by a C2 continuation that matches its
+/// value, slope and curvature at rho_c and then grows linearly (increasing,
+/// no singularity); and the two branches, which
 /// meet with equal slope at rho = 1 only, are blended by a quintic smoothstep
 /// over [1 - w, 1 + w], so eps'(rho) has continuous second derivatives.
 #[inline]
@@ -190,13 +192,19 @@ fn yielding_branch<T: Real>(m: &MuscleParams, s: &Smoothing, rho: T) -> (T, T) {
         let den = -rho + y;
         ((rho - 1.0) / den * b12, (den * den).recip() * (b12 * (y - 1.0)))
     } else {
-        // Taylor polynomial of b12 (r - 1)/(Y - r) at rc, to second order.
+        // C2 continuation at rc: v0 + v1 x + (v2/2) x^2 / (1 + c x), x = rho - rc,
+        // which matches value, slope and curvature of the branch at rc and
+        // grows linearly (slope 2 v1) instead of becoming singular.
         let d = y - rc;
         let v0 = b12 * (rc - 1.0) / d;
         let v1 = b12 * (y - 1.0) / (d * d);
         let v2 = 2.0 * b12 * (y - 1.0) / (d * d * d);
+        let cc = v2 / (2.0 * v1);
         let x = rho - rc;
-        (x * (x * (0.5 * v2) + v1) + v0, x * v2 + v1)
+        let den = x * cc + 1.0;
+        let v = x * v1 + x * x / den * (0.5 * v2) + v0;
+        let dv = (x * 2.0 + x * x * cc) / (den * den) * (0.5 * v2) + v1;
+        (v, dv)
     }
 }
 
@@ -243,17 +251,21 @@ mod tests {
             let fd = (ce_velocity(&m, &s, r + h).0 - ce_velocity(&m, &s, r - h).0) / (2.0 * h);
             assert!((dv - fd).abs() < 1e-5 * (1.0 + dv.abs()), "slope at {r}");
         }
-        // Second derivative continuous: no jump across the joins.
+        // Second derivative continuous: no jump across the joins. Without the
+        // blend the branches' curvatures differ at rho = 1 by `kink`; across
+        // each join the second derivative changes by far less than that.
         let d2 = |r: f64| {
             (ce_velocity(&m, &s, r + h).1 - ce_velocity(&m, &s, r - h).1) / (2.0 * h)
         };
+        let b13 = m.hill_a;
+        let kink = 2.0 * m.shortening_rate / (1.0 + b13).powi(2) + 2.0 * m.lengthening_rate / 0.33f64.powi(2);
         for &join in &[1.0 - s.branch_blend, 1.0 + s.branch_blend, 1.33 - s.yield_margin] {
-            let jump = (d2(join + 1e-4) - d2(join - 1e-4)).abs();
-            assert!(jump < 1e-2 * (1.0 + d2(join).abs()), "second derivative jumps at {join}");
+            let jump = (d2(join + 1e-6) - d2(join - 1e-6)).abs();
+            assert!(jump < 1e-3 * kink.max(d2(join).abs()), "second derivative jumps by {jump} at {join} (kink {kink})");
         }
         // Isometric at rho = 1, maximal shortening speed b11/b13 at rho = 0.
-        assert!(ce_velocity(&m, &s, 1.0).0.abs() < 1e-12);
-        assert!((ce_velocity(&m, &s, 0.0).0 + m.shortening_rate / m.hill_a).abs() < 1e-12);
+        assert!(ce_velocity(&m, &s, 1.0f64).0.abs() < 1e-12);
+        assert!((ce_velocity(&m, &s, 0.0f64).0 + m.shortening_rate / m.hill_a).abs() < 1e-12);
     }
 
     #[test]

@@ -60,16 +60,16 @@ mod tests {
 
     #[test]
     fn softplus_and_smoothstep_slopes_match_finite_differences() {
-        for &x in &[-3.0, -0.1, -1e-3, 0.0, 1e-3, 0.05, 2.0] {
+        for &x in &[-3.0f64, -0.1, -1e-3, 0.0, 1e-3, 0.05, 2.0] {
             let h = 1e-7;
-            let (_, d) = softplus(x, 0.02);
+            let (_, d): (f64, f64) = softplus(x, 0.02);
             let fd = (softplus(x + h, 0.02).0 - softplus(x - h, 0.02).0) / (2.0 * h);
             assert!((d - fd).abs() < 1e-6, "softplus at {x}: {d} vs {fd}");
-            let (_, d) = smoothstep(x, -0.5, 0.5);
+            let (_, d): (f64, f64) = smoothstep(x, -0.5, 0.5);
             let fd = (smoothstep(x + h, -0.5, 0.5).0 - smoothstep(x - h, -0.5, 0.5).0) / (2.0 * h);
             assert!((d - fd).abs() < 1e-6, "smoothstep at {x}: {d} vs {fd}");
         }
-        assert!((softplus(10.0, 0.01).0 - 10.0).abs() < 1e-12);
-        assert!(softplus(-10.0, 0.01).0 < 1e-12);
+        assert!((softplus(10.0f64, 0.01).0 - 10.0).abs() < 1e-12);
+        assert!(softplus(-10.0f64, 0.01).0 < 1e-12);
     }
 }

@@ -31,19 +31,25 @@
 //! # Polish
 //!
 //! With the nonsymmetric power cone, Clarabel's 1e-10 gap leaves the forces
-//! accurate to only about 1e-5 relative (the objective is flat to second order
-//! at the optimum: measured up to 8e-6 on random 9-muscle instances). The
-//! solution is therefore polished by Newton's method on the optimality
-//! conditions of the equivalent smooth problem `min Σ (f_i/A_i)^p, R f = T`
-//! restricted to Clarabel's active set `{f_i > 1e-6 max f}`:
-//! `p f_i^(p-1) / A_i^p = Σ_j r_ij mu_j` for active `i`, with the inactive
-//! forces exactly 0. The polished point is accepted only if the Newton
-//! iteration converges (residuals below 1e-13), every active force stays
-//! positive, every inactive muscle satisfies `Σ_j r_ij mu_j <= 0` (up to
-//! 1e-10 of the largest stress gradient; a violator is added to the active set
-//! and the polish repeated), and its objective agrees with Clarabel's to
-//! 1e-7. Otherwise Clarabel's solution is returned unchanged
-//! ([`SharingSolution::polished`] tells which).
+//! accurate to only about 1e-5 relative for p = 3 (the objective is flat to
+//! second order at the optimum; measured up to 1.1e-5 on random 9-muscle
+//! instances), and worse for large p (3e-3 at p = 8: a muscle that should be
+//! silent keeps a force of about 2 N). The solution is therefore polished by
+//! Newton's method on the dual of the equivalent smooth problem
+//! `min Σ (f_i/A_i)^p, R f = T, f >= 0`: for joint multipliers `mu`, with
+//! `c_i = Σ_j r_ij mu_j`, the minimising forces are
+//! `f_i = (max(c_i, 0) A_i^p / p)^(1/(p-1))` (inactive muscles exactly 0), and
+//! `mu` solves `R f(mu) = T`, a smooth convex problem in three unknowns. It is
+//! started from Clarabel's own equality multipliers (`mu = -p s^(p-1) z`), so
+//! it takes a few iterations. The polish is accepted if the scaled moment
+//! residual `|R f(mu) - T| / max|T|` falls below 1e-8 (it normally reaches
+//! 1e-14; a muscle whose optimal `c_i` is nearly 0 can stall it near 1e-10);
+//! the forces are then projected back onto `R f = T` by the force-weighted
+//! least change, and kept if their objective agrees with Clarabel's to 1e-7.
+//! Otherwise Clarabel's forces are returned unchanged
+//! ([`SharingSolution::polished`] tells which). A Clarabel `AlmostSolved`
+//! result that polishes is reported `Solved`: the polished point meets the
+//! optimality conditions by construction.
 //!
 //! # Scaling
 //!
@@ -85,20 +91,21 @@ const TOLERANCE: f64 = 1e-10;
 /// Clarabel's iteration limit.
 const MAX_ITERATIONS: u32 = 200;
 
-/// Forces above this fraction of the largest are taken as active by the polish.
-const ACTIVE_FRACTION: f64 = 1e-6;
+/// Dual-gradient (scaled moment residual) at which the polish stops.
+const POLISH_TOLERANCE: f64 = 1e-14;
 
-/// Convergence threshold of the polish (relative residuals).
-const POLISH_TOLERANCE: f64 = 1e-13;
-
-/// Dual feasibility slack of the polish for inactive muscles (relative).
-const POLISH_DUAL_SLACK: f64 = 1e-10;
+/// Largest dual gradient (scaled moment residual) at which the polish is
+/// accepted. A muscle whose optimal `c_i` is close to 0 sits on the kink of
+/// `f(c)`, where (for p > 2) the dual curvature is unbounded and Newton may
+/// stall at about 1e-10; the remaining residual is then removed by a
+/// feasibility projection.
+const POLISH_ACCEPT: f64 = 1e-8;
 
 /// Largest relative objective change the polish may make.
 const POLISH_OBJECTIVE_SLACK: f64 = 1e-7;
 
-/// Newton iterations per active set in the polish.
-const POLISH_ITERATIONS: usize = 30;
+/// Newton iterations of the polish.
+const POLISH_ITERATIONS: usize = 60;
 
 /// Errors from invalid input (an infeasible instant is not an error, see
 /// [`SharingStatus::Infeasible`]).
@@ -325,7 +332,14 @@ impl ForceSharing {
         if moment_scale == 0.0 {
             // Zero moments at every crossed joint: all forces zero.
             let forces = vec![0.0; n];
-            return Ok(self.finish(moment_arms, moments, forces, SharingStatus::Solved, None, false));
+            return Ok(self.finish(
+                moment_arms,
+                moments,
+                forces,
+                SharingStatus::Solved,
+                None,
+                false,
+            ));
         }
         let area_scale = self.areas.iter().fold(0.0f64, |m, a| m.max(*a));
         let force_scale = moment_scale / arm_scale; // f = force_scale * f_scaled
@@ -400,17 +414,17 @@ impl ForceSharing {
         let sol = &solver.solution;
         let stats = Some((sol.iterations, sol.solve_time, sol.r_prim, sol.r_dual));
 
-        let status = match sol.status {
+        let mut status = match sol.status {
             SolverStatus::Solved => SharingStatus::Solved,
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
                 return Ok(self.infeasible(sol.iterations, sol.solve_time));
             }
             other => SharingStatus::Failed(other.to_string()),
         };
-        let scaled: Vec<f64> = sol.x[..n].iter().map(|f| f.max(0.0)).collect();
+        let mut forces_scaled: Vec<f64> = sol.x[..n].iter().map(|f| f.max(0.0)).collect();
         let mut polished = false;
-        let mut forces_scaled = scaled;
-        if polish && status == SharingStatus::Solved {
+        let almost = sol.status == SolverStatus::AlmostSolved;
+        if polish && (status == SharingStatus::Solved || almost) {
             // Compact scaled data: kept joints first.
             let arms: Vec<[f64; JOINTS]> = moment_arms
                 .iter()
@@ -434,9 +448,22 @@ impl ForceSharing {
                 moments: t,
                 joints: n_kept,
             };
-            if let Some(f) = problem.polish(&forces_scaled) {
+            // Clarabel's equality duals z give the sensitivity of its optimal
+            // value s to the moments, -z; the smooth problem's objective is
+            // s^p, so its multipliers are mu = -p s^(p-1) z.
+            let s_opt = sol.x[s_col];
+            let factor = -self.exponent * s_opt.powf(self.exponent - 1.0);
+            let mut mu0 = [0.0; JOINTS];
+            for (m, z) in mu0.iter_mut().zip(&sol.z[..n_kept]) {
+                *m = factor * z;
+            }
+            if let Some(f) = problem.polish(mu0, problem.objective(&forces_scaled)) {
                 forces_scaled = f;
                 polished = true;
+                // The polished point satisfies the optimality conditions by
+                // construction (f = f(mu), R f = T): an AlmostSolved iterate
+                // that polishes is solved.
+                status = SharingStatus::Solved;
             }
         }
         let forces = forces_scaled.iter().map(|f| f * force_scale).collect();
@@ -499,6 +526,7 @@ struct SmoothProblem<'a> {
 }
 
 impl SmoothProblem<'_> {
+    /// `(Σ (f_i/A_i)^p)^(1/p)`.
     fn objective(&self, f: &[f64]) -> f64 {
         f.iter()
             .zip(self.areas)
@@ -507,169 +535,146 @@ impl SmoothProblem<'_> {
             .powf(1.0 / self.exponent)
     }
 
+    /// `c_i = Σ_j r_ij mu_j`.
     fn arm_dot(&self, i: usize, mu: &[f64; JOINTS]) -> f64 {
         (0..self.joints).map(|j| self.arms[i][j] * mu[j]).sum()
     }
 
-    /// Active-set Newton polish of a (nearly optimal) starting point `f0`;
-    /// `None` if any acceptance test fails (see the module documentation).
-    fn polish(&self, f0: &[f64]) -> Option<Vec<f64>> {
-        let n = f0.len();
+    /// The force minimising `(f/A_i)^p - c f` over `f >= 0`.
+    fn force(&self, i: usize, c: f64) -> f64 {
         let p = self.exponent;
-        let fmax = f0.iter().fold(0.0f64, |m, v| m.max(*v));
-        if fmax <= 0.0 {
+        if c > 0.0 {
+            (c * self.areas[i].powf(p) / p).powf(1.0 / (p - 1.0))
+        } else {
+            0.0
+        }
+    }
+
+    /// The (convex) negative dual `ψ(mu) = Σ (p-1) (f_i/A_i)^p - mu·T` with
+    /// `f_i = force(i, c_i)`, its gradient `R f - T` and its Hessian
+    /// `Σ_{c_i > 0} r_i r_iᵀ f_i / ((p-1) c_i)`; rows and columns of joints not in
+    /// use are the identity.
+    #[allow(clippy::needless_range_loop)] // small dense algebra reads best indexed
+    fn dual(&self, mu: &[f64; JOINTS]) -> (f64, [f64; JOINTS], [[f64; JOINTS]; JOINTS]) {
+        let p = self.exponent;
+        let mut psi = -(0..self.joints)
+            .map(|j| mu[j] * self.moments[j])
+            .sum::<f64>();
+        let mut grad = [0.0; JOINTS];
+        for j in 0..self.joints {
+            grad[j] = -self.moments[j];
+        }
+        let mut hess = [[0.0; JOINTS]; JOINTS];
+        for j in self.joints..JOINTS {
+            hess[j][j] = 1.0;
+        }
+        for (i, r) in self.arms.iter().enumerate() {
+            let c = self.arm_dot(i, mu);
+            let f = self.force(i, c);
+            if f > 0.0 {
+                psi += (p - 1.0) * (f / self.areas[i]).powf(p);
+                let df = f / ((p - 1.0) * c);
+                for j in 0..self.joints {
+                    grad[j] += r[j] * f;
+                    for k in 0..self.joints {
+                        hess[j][k] += r[j] * r[k] * df;
+                    }
+                }
+            }
+        }
+        (psi, grad, hess)
+    }
+
+    /// Newton's method on the dual from `mu0`, with a Levenberg–Marquardt
+    /// safeguard and a backtracking line search (Armijo on `ψ`, or, once `ψ`
+    /// is flat to rounding, a halving of the gradient). If the dual gradient
+    /// falls below `POLISH_ACCEPT`, the forces `f(mu)` are projected onto
+    /// `R f = T` and returned, provided their objective agrees with
+    /// `reference` to `POLISH_OBJECTIVE_SLACK`.
+    fn polish(&self, mu0: [f64; JOINTS], reference: f64) -> Option<Vec<f64>> {
+        let max_abs = |v: &[f64; JOINTS]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let mut mu = mu0;
+        if !mu.iter().all(|m| m.is_finite()) {
             return None;
         }
-        // Muscles crossing no joint in use never carry force.
-        let mut active: Vec<bool> = f0
-            .iter()
-            .zip(self.arms)
-            .map(|(&v, r)| v > ACTIVE_FRACTION * fmax && r[..self.joints].iter().any(|&x| x != 0.0))
+        let (mut psi, mut grad, mut hess) = self.dual(&mu);
+        let mut gnorm = max_abs(&grad);
+        for _ in 0..POLISH_ITERATIONS {
+            if gnorm <= POLISH_TOLERANCE {
+                break;
+            }
+            let trace: f64 = (0..self.joints).map(|j| hess[j][j]).sum();
+            let mut lm = 1e-14 * trace;
+            let mut accepted = None;
+            'damping: for _ in 0..8 {
+                let mut h = hess;
+                for (j, row) in h.iter_mut().enumerate().take(self.joints) {
+                    row[j] += lm;
+                }
+                lm = (lm * 1e3).max(1e-12 * trace.max(f64::MIN_POSITIVE));
+                let Some(d) = solve3(h, grad.map(|g| -g)) else {
+                    continue;
+                };
+                let slope: f64 = (0..JOINTS).map(|j| d[j] * grad[j]).sum();
+                // Not a descent direction (or NaN): more damping.
+                if slope.is_nan() || slope >= 0.0 {
+                    continue;
+                }
+                let mut step = 1.0;
+                for _ in 0..40 {
+                    let trial: [f64; JOINTS] = std::array::from_fn(|j| mu[j] + step * d[j]);
+                    let (psi_t, grad_t, hess_t) = self.dual(&trial);
+                    let gnorm_t = max_abs(&grad_t);
+                    let armijo = psi_t <= psi + 1e-4 * step * slope;
+                    let flat = psi_t <= psi + 1e-14 * psi.abs() && gnorm_t <= 0.5 * gnorm;
+                    if armijo || flat {
+                        accepted = Some((trial, psi_t, grad_t, hess_t, gnorm_t));
+                        break 'damping;
+                    }
+                    step *= 0.5;
+                }
+            }
+            let (m, p_, g, h, gn) = accepted?;
+            (mu, psi, grad, hess, gnorm) = (m, p_, g, h, gn);
+        }
+        if gnorm.is_nan() || gnorm > POLISH_ACCEPT {
+            return None;
+        }
+        let mut f: Vec<f64> = (0..self.arms.len())
+            .map(|i| self.force(i, self.arm_dot(i, &mu)))
             .collect();
-        let mut f: Vec<f64> = f0
-            .iter()
-            .zip(&active)
-            .map(|(&v, &a)| if a { v } else { 0.0 })
-            .collect();
-        let mut d = vec![0.0; n];
-        let mut r1 = vec![0.0; n];
-        'rounds: for _round in 0..=2 * n {
-            // Joints crossed by an active muscle; the others must carry no moment.
-            let mut used = [false; JOINTS];
-            for (j, u) in used.iter_mut().enumerate().take(self.joints) {
-                *u = (0..n).any(|i| active[i] && self.arms[i][j] != 0.0);
-                if !*u && self.moments[j].abs() > POLISH_TOLERANCE {
-                    eprintln!("POLISH reject unused joint");
-                    return None;
-                }
-            }
-            let mut mu = [0.0; JOINTS];
-            let mut converged = false;
-            let mut gscale = 0.0;
-            for iteration in 0..=POLISH_ITERATIONS {
-                // Gradients g_i, curvatures D_i, stationarity residual r1.
-                gscale = 0.0f64;
-                for i in 0..n {
-                    if active[i] {
-                        let a = self.areas[i];
-                        let g = p * (f[i] / a).powf(p - 1.0) / a;
-                        d[i] = p * (p - 1.0) * (f[i] / a).powf(p - 2.0) / (a * a);
-                        r1[i] = g;
-                        gscale = gscale.max(g);
-                    }
-                }
-                if iteration == 0 {
-                    // Least-squares multipliers for the starting point.
-                    let mut nm = [[0.0; JOINTS]; JOINTS];
-                    let mut rhs = [0.0; JOINTS];
-                    for i in (0..n).filter(|&i| active[i]) {
-                        for j in 0..JOINTS {
-                            rhs[j] += self.arms[i][j] * r1[i];
-                            for k in 0..JOINTS {
-                                nm[j][k] += self.arms[i][j] * self.arms[i][k];
-                            }
-                        }
-                    }
-                    pin_unused(&mut nm, &mut rhs, &used);
-                    mu = solve3(nm, rhs)?;
-                }
-                let mut r1max = 0.0f64;
-                for i in (0..n).filter(|&i| active[i]) {
-                    r1[i] -= self.arm_dot(i, &mu);
-                    r1max = r1max.max(r1[i].abs());
-                }
-                let mut r2 = [0.0; JOINTS];
-                for (j, r) in r2.iter_mut().enumerate().take(self.joints) {
-                    let produced: f64 = (0..n).map(|i| self.arms[i][j] * f[i]).sum();
-                    *r = produced - self.moments[j];
-                }
-                let r2max = r2.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                if r1max <= POLISH_TOLERANCE * gscale && r2max <= POLISH_TOLERANCE {
-                    converged = true;
-                    break;
-                }
-                if iteration == POLISH_ITERATIONS {
-                    break;
-                }
-                // Newton step via the Schur complement R D⁻¹ Rᵀ Δmu = -r2 + R D⁻¹ r1,
-                // Δf = D⁻¹ (Rᵀ Δmu - r1).
-                let mut nm = [[0.0; JOINTS]; JOINTS];
-                let mut rhs = r2.map(|v| -v);
-                for i in (0..n).filter(|&i| active[i]) {
-                    for j in 0..JOINTS {
-                        rhs[j] += self.arms[i][j] * r1[i] / d[i];
-                        for k in 0..JOINTS {
-                            nm[j][k] += self.arms[i][j] * self.arms[i][k] / d[i];
-                        }
-                    }
-                }
-                pin_unused(&mut nm, &mut rhs, &used);
-                let dmu = solve3(nm, rhs)?;
-                // A full step that would make an active force negative means
-                // the muscle belongs to the inactive set: drop it and restart.
-                let mut blocking = None;
-                for i in (0..n).filter(|&i| active[i]) {
-                    let df = (self.arm_dot(i, &dmu) - r1[i]) / d[i];
-                    r1[i] = df; // reuse as Δf
-                    if f[i] + df <= 0.0 {
-                        blocking = Some(i);
-                    }
-                }
-                if let Some(i) = blocking {
-                    active[i] = false;
-                    f[i] = 0.0;
-                    continue 'rounds;
-                }
-                for i in (0..n).filter(|&i| active[i]) {
-                    f[i] += r1[i];
-                }
-                for (m, dm) in mu.iter_mut().zip(dmu) {
-                    *m += dm;
-                }
-            }
-            if !converged || f.iter().zip(&active).any(|(&v, &a)| a && !(v > 0.0)) {
-                eprintln!("POLISH reject: converged {converged} f {f:?} active {active:?}");
-                return None;
-            }
-            // Dual feasibility of the inactive muscles: Σ r mu <= 0.
-            let worst = (0..n)
-                .filter(|&i| !active[i])
-                .map(|i| (i, self.arm_dot(i, &mu)))
-                .max_by(|a, b| a.1.total_cmp(&b.1));
-            match worst {
-                Some((i, c)) if c > POLISH_DUAL_SLACK * gscale => {
-                    active[i] = true;
-                    f[i] = ACTIVE_FRACTION * fmax;
-                }
-                _ => {
-                    let before = self.objective(f0);
-                    let after = self.objective(&f);
-                    eprintln!("POLISH obj before {before} after {after} rel {}", (after-before).abs()/before);
-                    return ((after - before).abs() <= POLISH_OBJECTIVE_SLACK * before).then_some(f);
+        // Restore R f = T to rounding with the force-weighted least change
+        // Δf = W Rᵀ (R W Rᵀ)⁻¹ (T - R f), W = diag(f): silent muscles stay 0,
+        // active forces change by a relative O(gnorm).
+        let mut nm = [[0.0; JOINTS]; JOINTS];
+        let mut rhs = [0.0; JOINTS];
+        rhs[..self.joints].copy_from_slice(&self.moments[..self.joints]);
+        for (r, fi) in self.arms.iter().zip(&f) {
+            for j in 0..self.joints {
+                rhs[j] -= r[j] * fi;
+                for k in 0..self.joints {
+                    nm[j][k] += r[j] * fi * r[k];
                 }
             }
         }
-        None
-    }
-}
-
-/// Replaces the rows and columns of unused joints by the identity (their
-/// multipliers are 0).
-fn pin_unused(nm: &mut [[f64; JOINTS]; JOINTS], rhs: &mut [f64; JOINTS], used: &[bool; JOINTS]) {
-    for j in 0..JOINTS {
-        if !used[j] {
-            for k in 0..JOINTS {
-                nm[j][k] = 0.0;
-                nm[k][j] = 0.0;
+        for j in 0..JOINTS {
+            if nm[j][j] == 0.0 {
+                nm[j][j] = 1.0;
+                rhs[j] = 0.0;
             }
-            nm[j][j] = 1.0;
-            rhs[j] = 0.0;
         }
+        let lambda = solve3(nm, rhs)?;
+        for (i, fi) in f.iter_mut().enumerate() {
+            *fi *= 1.0 + self.arm_dot(i, &lambda);
+        }
+        let objective = self.objective(&f);
+        ((objective - reference).abs() <= POLISH_OBJECTIVE_SLACK * reference).then_some(f)
     }
 }
 
 /// Solves the 3x3 system `m x = v` by Gaussian elimination with partial
 /// pivoting; `None` if it is singular or the result not finite.
+#[allow(clippy::needless_range_loop)]
 fn solve3(mut m: [[f64; JOINTS]; JOINTS], mut v: [f64; JOINTS]) -> Option<[f64; JOINTS]> {
     let scale = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
     if !(scale > 0.0 && scale.is_finite()) {
@@ -699,6 +704,7 @@ fn solve3(mut m: [[f64; JOINTS]; JOINTS], mut v: [f64; JOINTS]) -> Option<[f64; 
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
@@ -721,6 +727,8 @@ mod tests {
     struct Instance {
         arms: Vec<[f64; 3]>,
         areas: Vec<f64>,
+        /// The strictly positive forces that generated `moments`.
+        generating: Vec<f64>,
         moments: [f64; 3],
     }
 
@@ -732,9 +740,14 @@ mod tests {
             .map(|signs| signs.map(|s| s as f64 * rng.random_range(0.01..0.06)))
             .collect();
         let areas: Vec<f64> = (0..9).map(|_| rng.random_range(5e-4..6e-3)).collect();
-        let f0: Vec<f64> = (0..9).map(|_| rng.random_range(0.0..1500.0)).collect();
-        let moments = moments_of(&arms, &f0);
-        Instance { arms, areas, moments }
+        let generating: Vec<f64> = (0..9).map(|_| rng.random_range(1.0..1500.0)).collect();
+        let moments = moments_of(&arms, &generating);
+        Instance {
+            arms,
+            areas,
+            generating,
+            moments,
+        }
     }
 
     fn moments_of(arms: &[[f64; 3]], f: &[f64]) -> [f64; 3] {
@@ -773,99 +786,83 @@ mod tests {
         Some(x)
     }
 
-    /// Independent solver: Newton's method on the (smooth, concave) dual of
-    /// `min Σ (f_i/A_i)^p s.t. R f = T, f >= 0`. For joint multipliers `mu`,
-    /// `c_i = Σ_j r_ij mu_j` and the minimising force is
-    /// `f_i = (max(c_i, 0) A_i^p / p)^(1/(p-1))`; the dual's gradient is
-    /// `T - R f(mu)`. Works in scaled units (`r/ρ`, `T/M`, `A/A_max`).
-    fn dual_newton(arms: &[[f64; 3]], areas: &[f64], p: f64, moments: [f64; 3]) -> Vec<f64> {
+    /// Independent reference: a primal log-barrier method for
+    /// `min Σ (f_i/A_i)^p s.t. R f = T, f >= 0`, started from the strictly
+    /// positive force vector `start` that generated the moments:
+    /// for t = 1, 0.1, ..., 1e-15, equality-constrained Newton on
+    /// `Σ (f_i/A_i)^p - t Σ log f_i` with a fraction-to-boundary, backtracking
+    /// line search. Works in scaled units (`r/ρ`, `T/M`, `A/A_max`).
+    fn barrier_reference(arms: &[[f64; 3]], areas: &[f64], p: f64, start: &[f64]) -> Vec<f64> {
+        let n = areas.len();
         let rho = arms.iter().flatten().fold(0.0f64, |m, r| m.max(r.abs()));
+        let moments = moments_of(arms, start);
         let big_m = moments.iter().fold(0.0f64, |m, t| m.max(t.abs()));
         let amax = areas.iter().fold(0.0f64, |m, a| m.max(*a));
         let r: Vec<[f64; 3]> = arms.iter().map(|row| row.map(|v| v / rho)).collect();
         let a: Vec<f64> = areas.iter().map(|v| v / amax).collect();
-        let t = moments.map(|v| v / big_m);
-        let force = |c: f64, ai: f64| {
-            if c > 0.0 {
-                (c * ai.powf(p) / p).powf(1.0 / (p - 1.0))
-            } else {
-                0.0
-            }
+        let mut f: Vec<f64> = start.iter().map(|v| v * rho / big_m).collect();
+        let crossed: Vec<bool> = (0..3).map(|j| r.iter().any(|ri| ri[j] != 0.0)).collect();
+        let phi = |f: &[f64], t: f64| -> f64 {
+            f.iter()
+                .zip(&a)
+                .map(|(fi, ai)| (fi / ai).powf(p) - t * fi.ln())
+                .sum()
         };
-        let eval = |mu: &[f64; 3]| {
-            // ψ(mu) = Σ (p-1) (f_i/A_i)^p - mu·T, its gradient R f - T, Hessian.
-            let mut psi = -(0..3).map(|j| mu[j] * t[j]).sum::<f64>();
-            let mut grad = t.map(|v| -v);
-            let mut hess = [[0.0; 3]; 3];
-            for (ri, &ai) in r.iter().zip(&a) {
-                let c: f64 = (0..3).map(|j| ri[j] * mu[j]).sum();
-                let f = force(c, ai);
-                if f > 0.0 {
-                    psi += (p - 1.0) * (f / ai).powf(p);
-                    let df = f / ((p - 1.0) * c);
+        let mut t = 1.0;
+        while t > 1e-15 {
+            for _ in 0..100 {
+                let grad: Vec<f64> = (0..n)
+                    .map(|i| p * (f[i] / a[i]).powf(p - 1.0) / a[i] - t / f[i])
+                    .collect();
+                let hdiag: Vec<f64> = (0..n)
+                    .map(|i| {
+                        p * (p - 1.0) * (f[i] / a[i]).powf(p - 2.0) / (a[i] * a[i])
+                            + t / (f[i] * f[i])
+                    })
+                    .collect();
+                // Δf = -H⁻¹ (grad + Rᵀ nu), R Δf = 0  =>  (R H⁻¹ Rᵀ) nu = -R H⁻¹ grad.
+                let mut nm = [[0.0; 3]; 3];
+                let mut rhs = [0.0; 3];
+                for i in 0..n {
                     for j in 0..3 {
-                        grad[j] += ri[j] * f;
+                        rhs[j] -= r[i][j] * grad[i] / hdiag[i];
                         for k in 0..3 {
-                            hess[j][k] += ri[j] * ri[k] * df;
+                            nm[j][k] += r[i][j] * r[i][k] / hdiag[i];
                         }
                     }
                 }
-            }
-            (psi, grad, hess)
-        };
-        // Start: every muscle at stress 1 in the direction of its moment arm.
-        // A muscle whose optimal c_i is (nearly) 0 sits on the kink of f(c);
-        // for p > 2 the curvature is unbounded there and Newton stalls near
-        // |grad| ~ 1e-10 (scaled moments), which is accepted.
-        let mut mu = t.map(|v| v * p);
-        let mut gnorm = f64::INFINITY;
-        for _ in 0..500 {
-            let (psi, grad, hess) = eval(&mu);
-            gnorm = grad.iter().fold(0.0f64, |m, g| m.max(g.abs()));
-            if gnorm < 1e-14 {
-                break;
-            }
-            let trace = hess[0][0] + hess[1][1] + hess[2][2];
-            let mut lm = 1e-12 * trace.max(1e-12);
-            let mut stepped = false;
-            for _ in 0..60 {
-                let mut h = hess;
-                for (j, row) in h.iter_mut().enumerate() {
-                    row[j] += lm;
-                }
-                if let Some(d) = gauss3(h, grad.map(|g| -g)) {
-                    let slope: f64 = (0..3).map(|j| d[j] * grad[j]).sum();
-                    let mut step = 1.0;
-                    while step > 1e-12 {
-                        let trial = [0, 1, 2].map(|j| mu[j] + step * d[j]);
-                        let (psi_t, grad_t, _) = eval(&trial);
-                        let gnorm_t = grad_t.iter().fold(0.0f64, |m, g| m.max(g.abs()));
-                        // Armijo on ψ, or (once ψ is flat to rounding) a
-                        // halving of the gradient.
-                        let armijo = psi_t <= psi + 1e-4 * step * slope;
-                        let flat = psi_t <= psi + 1e-14 * psi.abs() && gnorm_t <= 0.5 * gnorm;
-                        if armijo || flat {
-                            mu = trial;
-                            stepped = true;
-                            break;
-                        }
-                        step *= 0.5;
+                for j in 0..3 {
+                    if !crossed[j] {
+                        nm[j][j] = 1.0;
                     }
                 }
-                if stepped {
+                let nu = gauss3(nm, rhs).expect("barrier Newton system");
+                let df: Vec<f64> = (0..n)
+                    .map(|i| -(grad[i] + (0..3).map(|j| r[i][j] * nu[j]).sum::<f64>()) / hdiag[i])
+                    .collect();
+                let decrement: f64 = -(0..n).map(|i| grad[i] * df[i]).sum::<f64>();
+                if decrement < 1e-22 {
                     break;
                 }
-                lm = (lm * 10.0).max(1e-8);
+                let mut step = 1.0f64;
+                for i in 0..n {
+                    if df[i] < 0.0 {
+                        step = step.min(0.99 * f[i] / -df[i]);
+                    }
+                }
+                let base = phi(&f, t);
+                loop {
+                    let trial: Vec<f64> = (0..n).map(|i| f[i] + step * df[i]).collect();
+                    if phi(&trial, t) <= base - 1e-4 * step * decrement || step < 1e-12 {
+                        f = trial;
+                        break;
+                    }
+                    step *= 0.5;
+                }
             }
-            if !stepped {
-                break;
-            }
+            t *= 0.1;
         }
-        assert!(gnorm < 1e-9, "dual Newton did not converge: |grad| = {gnorm}");
-        r.iter()
-            .zip(&a)
-            .map(|(ri, &ai)| force((0..3).map(|j| ri[j] * mu[j]).sum(), ai) * big_m / rho)
-            .collect()
+        f.iter().map(|v| v * big_m / rho).collect()
     }
 
     /// KKT conditions of `min Σ (f_i/A_i)^p s.t. R f = T, f >= 0` at `f`:
@@ -917,14 +914,18 @@ mod tests {
 
     fn max_rel_diff(a: &[f64], b: &[f64]) -> f64 {
         let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / scale
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+            / scale
     }
 
     /// (a) Random realistic instances: KKT conditions at the Clarabel optimum
-    /// and agreement with the independent dual-Newton solve to 1e-6 (forces,
+    /// and agreement with the independent log-barrier solve to 1e-6 (forces,
     /// relative to the largest force) for p = 3 (the paper's), 2 and 4.
     #[test]
-    fn optimum_satisfies_kkt_and_matches_dual_newton() {
+    fn optimum_satisfies_kkt_and_matches_log_barrier() {
         let mut rng = ChaCha8Rng::seed_from_u64(1987);
         let mut worst = (0.0f64, f64::NEG_INFINITY, 0.0f64, 0.0f64);
         let mut inactive_count = 0;
@@ -939,24 +940,45 @@ mod tests {
             let raw = sharing.solve_with(&inst.arms, inst.moments, false).unwrap();
             assert!(!raw.polished);
             let m = inst.moments.iter().fold(0.0f64, |m, t| m.max(t.abs()));
-            assert!(sol.moment_residual <= 1e-8 * m, "case {case}: {}", sol.moment_residual);
+            assert!(
+                sol.moment_residual <= 1e-8 * m,
+                "case {case}: {}",
+                sol.moment_residual
+            );
             let (stat, inactive) = kkt_residuals(&inst.arms, &inst.areas, p, &sol.forces);
             assert!(stat < 1e-6, "case {case}: stationarity residual {stat}");
-            assert!(inactive < 1e-6, "case {case}: inactive muscle with Σ r mu = {inactive}");
-            inactive_count += sol.forces.iter().filter(|&&f| f < 1e-6 * sol.objective).count();
+            assert!(
+                inactive < 1e-6,
+                "case {case}: inactive muscle with Σ r mu = {inactive}"
+            );
+            inactive_count += sol
+                .forces
+                .iter()
+                .filter(|&&f| f < 1e-6 * sol.objective)
+                .count();
 
-            let reference = dual_newton(&inst.arms, &inst.areas, p, inst.moments);
+            let reference = barrier_reference(&inst.arms, &inst.areas, p, &inst.generating);
             let diff = max_rel_diff(&sol.forces, &reference);
-            assert!(diff < 1e-6, "case {case} (p = {p}): forces differ by {diff}");
+            assert!(
+                diff < 1e-6,
+                "case {case} (p = {p}): forces differ by {diff}"
+            );
             let raw_diff = max_rel_diff(&raw.forces, &reference);
-            assert!(raw_diff < 1e-4, "case {case} (p = {p}): Clarabel forces differ by {raw_diff}");
+            assert!(
+                raw_diff < 1e-4,
+                "case {case} (p = {p}): Clarabel forces differ by {raw_diff}"
+            );
             worst_raw = worst_raw.max(raw_diff);
-            worst_raw_obj = worst_raw_obj.max((raw.objective / sharing.objective(&reference) - 1.0).abs());
+            worst_raw_obj =
+                worst_raw_obj.max((raw.objective / sharing.objective(&reference) - 1.0).abs());
             let obj_ref = sharing.objective(&reference);
             let obj_diff = (sol.objective - obj_ref).abs() / obj_ref;
-            assert!(obj_diff < 1e-8, "case {case}: objective differs by {obj_diff}");
+            assert!(
+                obj_diff < 1e-8,
+                "case {case}: objective differs by {obj_diff}"
+            );
             // Never worse than the force vector that generated the moments.
-            assert!(sol.objective <= obj_ref * (1.0 + 1e-9));
+            assert!(sol.objective <= sharing.objective(&inst.generating));
             worst = (
                 worst.0.max(stat),
                 worst.1.max(inactive),
@@ -966,7 +988,7 @@ mod tests {
         }
         println!(
             "60 instances: max stationarity residual {:.1e}, max inactive Σ r mu {:.1e}, \
-             max force difference vs dual Newton {:.1e}, max objective difference {:.1e}; \
+             max force difference vs log barrier {:.1e}, max objective difference {:.1e}; \
              {inactive_count} inactive muscles in all; unpolished Clarabel: max force difference \
              {worst_raw:.1e}, objective {worst_raw_obj:.1e}",
             worst.0, worst.1, worst.2, worst.3
@@ -976,39 +998,53 @@ mod tests {
         assert!(inactive_count > 60);
     }
 
-    /// Robustness over exponents: 400 realistic instances with p from 1.2 to
-    /// 8. Every instance must agree with the dual-Newton reference to 1e-6,
-    /// polished or not; the share of polished solutions is printed.
+    /// Robustness over exponents: 480 realistic instances with p from 1.2 to
+    /// 8, against the log-barrier reference. The objective (well conditioned)
+    /// must agree to 1e-9 for every p. The forces are ill-conditioned for large
+    /// p: the cost of a muscle with a small force grows like `f^p`, so its force
+    /// barely changes the objective (for p = 8 two solutions whose objectives
+    /// agree to 1e-11 were seen to differ by 2e-3 of the largest force), and no
+    /// double-precision method pins them down; the forces must agree to 1e-6
+    /// (relative to the largest) for p <= 4, and are only reported for p > 4.
     #[test]
     fn robust_over_exponents() {
         let mut rng = ChaCha8Rng::seed_from_u64(31);
-        let exponents = [1.2, 1.5, 2.5, 3.0, 5.0, 8.0];
-        let mut polished = [0usize; 6];
-        let mut worst = [0.0f64; 6];
-        let mut iters = [0u32; 6];
-        for case in 0..400 {
+        let exponents = [1.2, 1.5, 2.5, 3.0, 4.0, 5.0, 8.0];
+        let per = 70;
+        let mut polished = [0usize; 7];
+        let mut worst = [0.0f64; 7];
+        let mut worst_obj = [0.0f64; 7];
+        let mut iters = [0u32; 7];
+        for case in 0..per * exponents.len() {
             let k = case % exponents.len();
             let p = exponents[k];
             let inst = realistic(&mut rng);
             let sharing = ForceSharing::new(p, inst.areas.clone()).unwrap();
             let sol = sharing.solve(&inst.arms, inst.moments).unwrap();
             assert_eq!(sol.status, SharingStatus::Solved, "case {case}, p = {p}");
-            let reference = dual_newton(&inst.arms, &inst.areas, p, inst.moments);
+            let big_m = inst.moments.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+            assert!(sol.moment_residual <= 1e-8 * big_m, "case {case}, p = {p}");
+            let reference = barrier_reference(&inst.arms, &inst.areas, p, &inst.generating);
             let diff = max_rel_diff(&sol.forces, &reference);
-            if diff > 1e-6 { eprintln!("case {case} p {p} polished {} sol {:?} ref {:?} objs {} {}", sol.polished, sol.forces, reference, sol.objective, sharing.objective(&reference)); }
-            assert!(diff < 1e-6 || (!sol.polished && diff < 1e-4), "case {case}, p = {p}: {diff}");
+            let obj_ref = sharing.objective(&reference);
+            let obj_diff = (sol.objective - obj_ref).abs() / obj_ref;
+            assert!(
+                obj_diff < 1e-9,
+                "case {case}, p = {p}: objective differs by {obj_diff}"
+            );
+            if p <= 4.0 {
+                assert!(diff < 1e-6, "case {case}, p = {p}: forces differ by {diff}");
+            }
             polished[k] += sol.polished as usize;
             worst[k] = worst[k].max(diff);
+            worst_obj[k] = worst_obj[k].max(obj_diff);
             iters[k] = iters[k].max(sol.iterations);
         }
         for k in 0..exponents.len() {
             println!(
-                "p = {}: polished {}/{}, max force difference vs dual Newton {:.1e}, max iterations {}",
-                exponents[k],
-                polished[k],
-                400 / exponents.len() + (k < 400 % exponents.len()) as usize,
-                worst[k],
-                iters[k]
+                "p = {}: polished {}/{per}, max force difference vs log barrier {:.1e}, \
+                 objective {:.1e}, max Clarabel iterations {}",
+                exponents[k], polished[k], worst[k], worst_obj[k], iters[k]
             );
         }
     }
@@ -1088,7 +1124,9 @@ mod tests {
         for row in arms.iter_mut() {
             row[2] = 0.0;
         }
-        let sol = sharing.solve(&arms, [inst.moments[0], inst.moments[1], 3.0]).unwrap();
+        let sol = sharing
+            .solve(&arms, [inst.moments[0], inst.moments[1], 3.0])
+            .unwrap();
         assert_eq!(sol.status, SharingStatus::Infeasible);
         assert_eq!(sol.iterations, 0);
         // ... zero or tiny is dropped and solved.
@@ -1108,10 +1146,19 @@ mod tests {
         for p in [1.0, 0.5, -2.0, f64::NAN, f64::INFINITY] {
             let e = ForceSharing::new(p, vec![1.0, 1.0]).unwrap_err();
             assert!(matches!(e, SharingError::Exponent { .. }));
-            assert!(e.to_string().contains("exponent") && e.to_string().contains("> 1"), "{e}");
+            assert!(
+                e.to_string().contains("exponent") && e.to_string().contains("> 1"),
+                "{e}"
+            );
             // Also caught by solve() on a struct built without new().
-            let direct = ForceSharing { exponent: p, areas: vec![1.0, 1.0] };
-            assert!(matches!(direct.solve(&arms, [1.0, 0.0, 0.0]), Err(SharingError::Exponent { .. })));
+            let direct = ForceSharing {
+                exponent: p,
+                areas: vec![1.0, 1.0],
+            };
+            assert!(matches!(
+                direct.solve(&arms, [1.0, 0.0, 0.0]),
+                Err(SharingError::Exponent { .. })
+            ));
         }
         for a in [0.0, -1.0, f64::NAN] {
             let e = ForceSharing::new(3.0, vec![1.0, a]).unwrap_err();
@@ -1124,14 +1171,29 @@ mod tests {
 
         let sharing = ForceSharing::new(3.0, vec![1.0, 1.0, 1.0]).unwrap();
         let e = sharing.solve(&arms, [1.0, 0.0, 0.0]).unwrap_err();
-        assert_eq!(e, SharingError::LengthMismatch { moment_arms: 2, areas: 3 });
+        assert_eq!(
+            e,
+            SharingError::LengthMismatch {
+                moment_arms: 2,
+                areas: 3
+            }
+        );
         assert!(e.to_string().contains("moment_arms") && e.to_string().contains("areas"));
         let bad_arms = [[0.03, 0.0, 0.0], [0.02, f64::NAN, 0.0], [0.0, 0.0, 0.01]];
         let e = sharing.solve(&bad_arms, [1.0, 0.0, 0.0]).unwrap_err();
-        assert!(matches!(e, SharingError::MomentArm { muscle: 1, joint: 1, .. }));
+        assert!(matches!(
+            e,
+            SharingError::MomentArm {
+                muscle: 1,
+                joint: 1,
+                ..
+            }
+        ));
         assert!(e.to_string().contains("moment_arms[1][1]"));
         let good_arms = [[0.03, 0.0, 0.0], [0.02, 0.01, 0.0], [0.0, 0.0, 0.01]];
-        let e = sharing.solve(&good_arms, [1.0, f64::INFINITY, 0.0]).unwrap_err();
+        let e = sharing
+            .solve(&good_arms, [1.0, f64::INFINITY, 0.0])
+            .unwrap_err();
         assert!(matches!(e, SharingError::Moment { joint: 1, .. }));
         assert!(e.to_string().contains("moments[1]"));
     }
@@ -1140,10 +1202,16 @@ mod tests {
     fn zero_moments_give_zero_forces() {
         let mut rng = ChaCha8Rng::seed_from_u64(4);
         let inst = realistic(&mut rng);
-        let sol = ForceSharing::new(3.0, inst.areas).unwrap().solve(&inst.arms, [0.0; 3]).unwrap();
+        let sol = ForceSharing::new(3.0, inst.areas)
+            .unwrap()
+            .solve(&inst.arms, [0.0; 3])
+            .unwrap();
         assert_eq!(sol.status, SharingStatus::Solved);
         assert!(sol.forces.iter().all(|&f| f == 0.0));
-        assert_eq!((sol.objective, sol.moment_residual, sol.iterations), (0.0, 0.0, 0));
+        assert_eq!(
+            (sol.objective, sol.moment_residual, sol.iterations),
+            (0.0, 0.0, 0)
+        );
     }
 
     /// The internal scaling makes the result independent of units: scaling the
@@ -1188,7 +1256,10 @@ mod tests {
             worst_residual = worst_residual.max(sol.primal_residual.max(sol.dual_residual));
         }
         let wall = start.elapsed().as_secs_f64();
-        let (min_it, max_it) = (iterations.iter().min().unwrap(), iterations.iter().max().unwrap());
+        let (min_it, max_it) = (
+            iterations.iter().min().unwrap(),
+            iterations.iter().max().unwrap(),
+        );
         let mean_it = iterations.iter().sum::<u32>() as f64 / 101.0;
         println!(
             "101 instants, p = 3, 9 muscles: wall {:.3} ms per instant (Clarabel solve_time {:.3} ms), \

@@ -231,7 +231,7 @@ impl NerdDesign {
             return Err(NerdError::Passband { value: b });
         }
         let delta = self.ripple;
-        if !(delta >= MIN_RIPPLE && delta < 1.0) {
+        if !(MIN_RIPPLE..1.0).contains(&delta) {
             return Err(NerdError::Ripple {
                 value: delta,
                 min: MIN_RIPPLE,
@@ -435,8 +435,8 @@ impl NerdFilter {
         let mut coefficients: Vec<f64> = (1..=n)
             .map(|k| {
                 let kf = k as f64;
-                let ideal = (flat_integral(kf, w_a) + ramp_integral(kf, w_a, w_b, &nodes, &weights))
-                    / PI;
+                let ideal =
+                    (flat_integral(kf, w_a) + ramp_integral(kf, w_a, w_b, &nodes, &weights)) / PI;
                 let r = kf / nf;
                 let window = bessel_i0(alpha * (1.0 - r * r).max(0.0).sqrt()) / i0_alpha;
                 ideal * window
@@ -699,9 +699,9 @@ fn odd_extension(x: &[f64], i: isize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::Rng;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
-    use rand::Rng;
 
     const DT: f64 = 0.0045;
 
@@ -762,8 +762,26 @@ mod tests {
         let expect = 0.5842 * (l - 21.0).powf(0.4) + 0.07886 * (l - 21.0);
         assert!((kaiser_alpha(0.005) - expect).abs() < 1e-12);
         assert!((kaiser_alpha(1e-6) - 0.1102 * (120.0 - 8.7)).abs() < 1e-9);
-        // Small ripple boundary K.
+        // Large ripple (L <= 21): K = 1.8445 and a rectangular window.
         assert!((kaiser_transition(10, 0.2) - 1.8445 / 18.5).abs() < 1e-15);
+        let f = NerdFilter::design(&NerdDesign {
+            ripple: 0.2,
+            ..NerdDesign::paper(0.08)
+        })
+        .unwrap();
+        assert_eq!(f.kaiser_alpha(), 0.0);
+        assert!((f.transition() - 1.8445 / 58.5).abs() < 1e-15);
+        assert!((dc_gain(f.coefficients()) - 1.0).abs() < 1e-14);
+        // Small ripple (L > 50) designs too; its Kaiser width is wider.
+        let f = NerdFilter::design(&NerdDesign {
+            ripple: 1e-4,
+            ..NerdDesign::paper(0.08)
+        })
+        .unwrap();
+        assert!((f.kaiser_alpha() - 0.1102 * (80.0 - 8.7)).abs() < 1e-9);
+        assert!(f.transition() > 0.1);
+        assert!((dc_gain(f.coefficients()) - 1.0).abs() < 1e-14);
+        assert!(passband_errors(&f).0 < 2.0 * 1e-4 * PI * (0.08 + 0.5 * f.transition()));
     }
 
     #[test]
@@ -779,7 +797,8 @@ mod tests {
         // ∫ w (b - w)/(b - a) sin(kw) dw via ∫ w sin = F1, ∫ w² sin = F2.
         let f1 = |k: f64, w: f64| (k * w).sin() / (k * k) - w * (k * w).cos() / k;
         let f2 = |k: f64, w: f64| {
-            -w * w * (k * w).cos() / k + 2.0 * w * (k * w).sin() / (k * k)
+            -w * w * (k * w).cos() / k
+                + 2.0 * w * (k * w).sin() / (k * k)
                 + 2.0 * (k * w).cos() / (k * k * k)
         };
         let (nodes, weights) = gauss_legendre(GL_ORDER);
@@ -789,7 +808,10 @@ mod tests {
             for k in [1.0, 7.0, 30.0, 200.0] {
                 let exact = (b * (f1(k, b) - f1(k, a)) - (f2(k, b) - f2(k, a))) / (b - a);
                 let quad = ramp_integral(k, a, b, &nodes, &weights);
-                assert!((quad - exact).abs() < 1e-13, "k={k} a={a} b={b}: {quad} vs {exact}");
+                assert!(
+                    (quad - exact).abs() < 1e-13,
+                    "k={k} a={a} b={b}: {quad} vs {exact}"
+                );
             }
         }
     }
@@ -882,7 +904,10 @@ mod tests {
         assert_eq!(f.transition(), 2.0 * dw);
         let (abs, _) = passband_errors(&f);
         let stop = stopband_level(&f);
-        println!("B = 0.08, D = {:.4}: passband {abs:.3e}, stopband {stop:.3e}", 2.0 * dw);
+        println!(
+            "B = 0.08, D = {:.4}: passband {abs:.3e}, stopband {stop:.3e}",
+            2.0 * dw
+        );
         assert!(abs < 0.5 * 0.01 * PI * 0.08);
         assert!(stop < 0.5 * 0.01 * PI * 0.08);
     }
@@ -939,7 +964,11 @@ mod tests {
         let cub = NerdFilter::design_with(&design, DcNormalisation::Cubic).unwrap();
         assert_eq!(lin.normalisation(), DcNormalisation::Linear);
         assert!((dc_gain(raw.coefficients()) - raw.raw_dc_gain()).abs() < 1e-15);
-        assert!((raw.raw_dc_gain() - 1.0).abs() > 0.05, "raw gain {}", raw.raw_dc_gain());
+        assert!(
+            (raw.raw_dc_gain() - 1.0).abs() > 0.05,
+            "raw gain {}",
+            raw.raw_dc_gain()
+        );
         assert!((dc_gain(cub.coefficients()) - 1.0).abs() < 1e-14);
         let cubic_moment: f64 = cub
             .coefficients()
@@ -968,9 +997,22 @@ mod tests {
             stop / (0.01 * wc)
         );
         assert!(abs <= 2.0 * 0.01 * wc && rel < 0.04 && stop <= 1.6 * 0.01 * wc);
-        let e = NerdFilter::design_with(&NerdDesign { half_length: 1, ..design }, DcNormalisation::Cubic)
-            .unwrap_err();
-        assert!(matches!(e, NerdError::HalfLength { value: 1, min: 2, .. }));
+        let e = NerdFilter::design_with(
+            &NerdDesign {
+                half_length: 1,
+                ..design
+            },
+            DcNormalisation::Cubic,
+        )
+        .unwrap_err();
+        assert!(matches!(
+            e,
+            NerdError::HalfLength {
+                value: 1,
+                min: 2,
+                ..
+            }
+        ));
         assert!(e.to_string().contains("half_length"));
     }
 
@@ -1026,7 +1068,10 @@ mod tests {
         let w = omega * DT;
         let len = 400;
         let x: Vec<f64> = (0..len).map(|i| (omega * i as f64 * DT).sin()).collect();
-        for (mode, tol) in [(DcNormalisation::Linear, 5e-2), (DcNormalisation::Cubic, 4e-3)] {
+        for (mode, tol) in [
+            (DcNormalisation::Linear, 5e-2),
+            (DcNormalisation::Cubic, 4e-3),
+        ] {
             let f = NerdFilter::design_with(&NerdDesign::paper(0.08), mode).unwrap();
             let z = f.second_derivative(&x, DT).unwrap();
             let zi = f.second_derivative_interior(&x, DT).unwrap();
@@ -1063,7 +1108,9 @@ mod tests {
         let sigma = 1e-2;
         let len = 20000;
         let clean: Vec<f64> = (0..len).map(|i| (omega * i as f64 * DT).sin()).collect();
-        let exact: Vec<f64> = (0..len).map(|i| omega * (omega * i as f64 * DT).cos()).collect();
+        let exact: Vec<f64> = (0..len)
+            .map(|i| omega * (omega * i as f64 * DT).cos())
+            .collect();
         let noise: Vec<f64> = (0..len).map(|_| sigma * gaussian(&mut rng)).collect();
         let x: Vec<f64> = clean.iter().zip(&noise).map(|(c, e)| c + e).collect();
         let central = |v: &[f64]| -> Vec<f64> {
@@ -1097,9 +1144,15 @@ mod tests {
                 "B = {b}, {mode:?}: error RMS central differences {cd_rms:.4} rad/s, NERD {nerd_rms:.4} \
                  (ratio {ratio:.2}); noise-only ratio {noise_ratio:.2} (theory {theory:.2})"
             );
-            assert!((noise_ratio / theory - 1.0).abs() < 0.1, "B = {b}: noise ratio {noise_ratio}");
+            assert!(
+                (noise_ratio / theory - 1.0).abs() < 0.1,
+                "B = {b}: noise ratio {noise_ratio}"
+            );
             assert!(noise_ratio > 10.0);
-            assert!(ratio > min_total_ratio, "B = {b}, {mode:?}: total ratio {ratio}");
+            assert!(
+                ratio > min_total_ratio,
+                "B = {b}, {mode:?}: total ratio {ratio}"
+            );
         }
     }
 
@@ -1108,16 +1161,25 @@ mod tests {
         let base = NerdDesign::paper(0.08);
         let err = |d: NerdDesign| NerdFilter::design(&d).unwrap_err();
 
-        let e = err(NerdDesign { half_length: 0, ..base });
+        let e = err(NerdDesign {
+            half_length: 0,
+            ..base
+        });
         assert!(matches!(e, NerdError::HalfLength { value: 0, .. }));
         assert!(e.to_string().contains("half_length"), "{e}");
         assert!(matches!(
-            err(NerdDesign { half_length: MAX_HALF_LENGTH + 1, ..base }),
+            err(NerdDesign {
+                half_length: MAX_HALF_LENGTH + 1,
+                ..base
+            }),
             NerdError::HalfLength { .. }
         ));
 
         for b in [0.0, -0.1, 1.0, 1.5, f64::NAN] {
-            let e = err(NerdDesign { passband: b, ..base });
+            let e = err(NerdDesign {
+                passband: b,
+                ..base
+            });
             assert!(matches!(e, NerdError::Passband { .. }), "{b}: {e:?}");
             assert!(e.to_string().contains("passband") && e.to_string().contains("(0, 1)"));
         }
@@ -1127,7 +1189,10 @@ mod tests {
             assert!(e.to_string().contains("ripple"), "{e}");
         }
         for t in [0.05, 0.93, f64::NAN, -1.0] {
-            let e = err(NerdDesign { transition: Some(t), ..base });
+            let e = err(NerdDesign {
+                transition: Some(t),
+                ..base
+            });
             assert!(matches!(e, NerdError::Transition { .. }), "{t}: {e:?}");
             assert!(e.to_string().contains("transition"), "{e}");
         }
@@ -1142,7 +1207,14 @@ mod tests {
             assert!(e.to_string().contains("dt"));
         }
         let e = f.derivative_interior(&[0.0; 60], DT).unwrap_err();
-        assert_eq!(e, NerdError::SignalTooShort { len: 60, min: 61, what: "derivative_interior (2 * half_length + 1)" });
+        assert_eq!(
+            e,
+            NerdError::SignalTooShort {
+                len: 60,
+                min: 61,
+                what: "derivative_interior (2 * half_length + 1)"
+            }
+        );
         assert!(e.to_string().contains("61"));
     }
 
@@ -1156,7 +1228,9 @@ mod tests {
         // Reflection about x[0] and x[3].
         for k in 1..10isize {
             assert!((odd_extension(&x, -k) - (2.0 * x[0] - odd_extension(&x, k))).abs() < 1e-12);
-            assert!((odd_extension(&x, 3 + k) - (2.0 * x[3] - odd_extension(&x, 3 - k))).abs() < 1e-12);
+            assert!(
+                (odd_extension(&x, 3 + k) - (2.0 * x[3] - odd_extension(&x, 3 - k))).abs() < 1e-12
+            );
         }
     }
 }

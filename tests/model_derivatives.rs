@@ -1,0 +1,187 @@
+//! Every hand-derived derivative of the model against central finite
+//! differences, at 1000 random states and controls of the flagship model.
+
+mod common;
+
+use colloc::model::{HessianEvaluator, NodeEval};
+use colloc::ocp::Ocp;
+
+const POINTS: usize = 1000;
+const TOL: f64 = 1e-6;
+
+#[test]
+fn state_equation_jacobian_matches_finite_differences() {
+    let p = common::flagship();
+    let model = &p.model;
+    let l = model.layout();
+    let nx = l.num_states();
+    let structure = model.jacobian_structure();
+    let mut ev = NodeEval::<f64>::new(model);
+    let mut fd_ev = NodeEval::<f64>::new(model);
+    let mut rng = common::rng(1);
+    let mut worst: f64 = 0.0;
+    for _ in 0..POINTS {
+        let (x, u, t) = common::random_point(model, &mut rng);
+        model.eval(&x, &u, t, true, &mut ev).unwrap();
+        let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
+        let (err, holes) = common::compare_jacobian(&structure, &ev.jac, nx, &z, |z, out| {
+            model.eval(&z[..nx], &z[nx..], t, false, &mut fd_ev).unwrap();
+            out.copy_from_slice(&fd_ev.f);
+        }, 1e-7);
+        assert!(holes.is_empty(), "entries missing from the structure: {holes:?}");
+        worst = worst.max(err);
+    }
+    println!("df/dz: worst relative error {worst:.2e} over {POINTS} points");
+    assert!(worst < TOL, "worst relative error {worst:e}");
+}
+
+#[test]
+fn energy_rate_gradient_matches_finite_differences() {
+    let p = common::flagship();
+    let model = &p.model;
+    let l = model.layout();
+    let nx = l.num_states();
+    let nz = l.num_z();
+    let structure: Vec<(usize, usize)> = (0..nz).map(|c| (0, c)).collect();
+    let mut ev = NodeEval::<f64>::new(model);
+    let mut fd_ev = NodeEval::<f64>::new(model);
+    let mut rng = common::rng(2);
+    let mut worst: f64 = 0.0;
+    for _ in 0..POINTS {
+        let (x, u, t) = common::random_point(model, &mut rng);
+        model.eval(&x, &u, t, true, &mut ev).unwrap();
+        let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
+        let (err, _) = common::compare_jacobian(&structure, &ev.energy_grad, 1, &z, |z, out| {
+            model.eval(&z[..nx], &z[nx..], t, false, &mut fd_ev).unwrap();
+            out[0] = fd_ev.energy;
+        }, 1e-7);
+        worst = worst.max(err);
+    }
+    println!("dE/dz: worst relative error {worst:.2e} over {POINTS} points");
+    assert!(worst < TOL, "worst relative error {worst:e}");
+}
+
+#[test]
+fn objective_integrand_gradient_matches_finite_differences() {
+    // The integrand of eq. (1): z' H z + G E, as the transcription assembles it.
+    let p = common::flagship();
+    let ocp = Ocp::new(&p);
+    let model = &p.model;
+    let l = model.layout();
+    let nx = l.num_states();
+    let nz = l.num_z();
+    let structure: Vec<(usize, usize)> = (0..nz).map(|c| (0, c)).collect();
+    let mut ev = NodeEval::<f64>::new(model);
+    let mut rng = common::rng(3);
+    let mut worst: f64 = 0.0;
+    let mut xr = vec![0.0; nx];
+    let integrand = |z: &[f64], t: f64, ev: &mut NodeEval<f64>, xr: &mut [f64]| -> f64 {
+        ocp.reference(t, xr);
+        model.eval(&z[..nx], &z[nx..], t, false, ev).unwrap();
+        ocp.tracking(&z[..nx], xr, 0.0, None) + ocp.weights.energy * ev.energy
+    };
+    for _ in 0..POINTS {
+        let (x, u, t) = common::random_point(model, &mut rng);
+        let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
+        model.eval(&x, &u, t, true, &mut ev).unwrap();
+        let mut grad: Vec<f64> = ev.energy_grad.iter().map(|g| g * ocp.weights.energy).collect();
+        ocp.reference(t, &mut xr);
+        ocp.tracking(&x, &xr, 1.0, Some(&mut grad[..nx]));
+        let mut fd_ev = NodeEval::<f64>::new(model);
+        let mut xr2 = vec![0.0; nx];
+        let (err, _) = common::compare_jacobian(&structure, &grad, 1, &z, |z, out| {
+            out[0] = integrand(z, t, &mut fd_ev, &mut xr2);
+        }, 1e-7);
+        worst = worst.max(err);
+    }
+    println!("integrand gradient: worst relative error {worst:.2e} over {POINTS} points");
+    assert!(worst < TOL, "worst relative error {worst:e}");
+}
+
+#[test]
+fn a_deliberately_wrong_derivative_fails_the_check() {
+    let p = common::flagship();
+    let model = &p.model;
+    let l = model.layout();
+    let nx = l.num_states();
+    let structure = model.jacobian_structure();
+    let mut ev = NodeEval::<f64>::new(model);
+    let mut fd_ev = NodeEval::<f64>::new(model);
+    let mut rng = common::rng(4);
+    let (x, u, t) = common::random_point(model, &mut rng);
+    model.eval(&x, &u, t, true, &mut ev).unwrap();
+    let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
+    // Every entry that is not near zero (common::FLOOR), wrong by one part
+    // in 1e4, must be caught.
+    let mut caught = 0;
+    for k in 0..structure.len() {
+        let row = structure[k].0;
+        let row_max = structure.iter().zip(&ev.jac).filter(|((r, _), _)| *r == row).fold(0.0f64, |a, (_, v)| a.max(v.abs()));
+        if ev.jac[k].abs() < common::FLOOR * row_max.max(ev.f[row].abs()) {
+            continue;
+        }
+        let mut wrong = ev.jac.clone();
+        wrong[k] *= 1.0 + 1e-4;
+        let (err, _) = common::compare_jacobian(&structure, &wrong, nx, &z, |z, out| {
+            model.eval(&z[..nx], &z[nx..], t, false, &mut fd_ev).unwrap();
+            out.copy_from_slice(&fd_ev.f);
+        }, 1e-7);
+        assert!(err > TOL, "a wrong entry {k} {:?} went unnoticed (error {err:e})", structure[k]);
+        caught += 1;
+    }
+    assert!(caught > structure.len() / 2, "only {caught} entries were tried");
+    // And a missing entry is reported as a hole.
+    let (_, holes) = common::compare_jacobian(&structure[1..], &ev.jac[1..], nx, &z, |z, out| {
+        model.eval(&z[..nx], &z[nx..], t, false, &mut fd_ev).unwrap();
+        out.copy_from_slice(&fd_ev.f);
+    }, 1e-7);
+    assert!(!holes.is_empty());
+}
+
+#[test]
+fn exact_hessian_matches_finite_differences_of_the_exact_jacobian() {
+    let p = common::flagship();
+    let model = &p.model;
+    let l = model.layout();
+    let nx = l.num_states();
+    let nz = l.num_z();
+    let jac_structure = model.jacobian_structure();
+    let mut hess = HessianEvaluator::new(model);
+    let structure = hess.structure.clone();
+    let mut ev = NodeEval::<f64>::new(model);
+    let mut rng = common::rng(5);
+    let mut worst: f64 = 0.0;
+    use rand::Rng;
+    for _ in 0..300 {
+        let (x, u, t) = common::random_point(model, &mut rng);
+        let mu: Vec<f64> = (0..nx).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let sigma = rng.random_range(0.0..2.0);
+        let mut vals = vec![0.0; structure.len()];
+        hess.hessian(model, &x, &u, t, &mu, sigma, &mut vals).unwrap();
+        // Gradient of the Lagrangian mu' f + sigma E from the exact Jacobian.
+        let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
+        let mut lower_structure = Vec::new();
+        let mut lower_vals = Vec::new();
+        for (k, &(r, c)) in structure.iter().enumerate() {
+            lower_structure.push((r, c));
+            lower_vals.push(vals[k]);
+            if r != c {
+                lower_structure.push((c, r));
+                lower_vals.push(vals[k]);
+            }
+        }
+        let (err, holes) = common::compare_jacobian(&lower_structure, &lower_vals, nz, &z, |z, out| {
+            model.eval(&z[..nx], &z[nx..], t, true, &mut ev).unwrap();
+            for (o, g) in out.iter_mut().zip(&ev.energy_grad) {
+                *o = sigma * g;
+            }
+            for (k, &(r, c)) in jac_structure.iter().enumerate() {
+                out[c] += mu[r] * ev.jac[k];
+            }
+        }, 1e-6);
+        assert!(holes.is_empty(), "Hessian entries missing from the structure: {holes:?}");
+        worst = worst.max(err);
+    }
+    println!("Hessian: worst relative error {worst:.2e}");
+    assert!(worst < 1e-5, "worst relative error {worst:e}");
+}
