@@ -59,6 +59,14 @@ enum Command {
     },
     /// Check a problem file and print a summary.
     Check { problem: PathBuf },
+    /// Compare two solution.json files side by side (any back-ends).
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        /// Also write the table's rows as CSV to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -87,6 +95,7 @@ fn main() -> ExitCode {
         Command::Simulate { problem, stimulation, stimulation_csv, out } => {
             cmd_simulate(&problem, stimulation, stimulation_csv.as_deref(), out)
         }
+        Command::Compare { a, b, out } => colloc::report::compare::main(&a, &b, out.as_deref()),
         Command::Run { problem, solver, scheme, nodes, out, ipopt, quiet } => {
             cmd_run(&problem, solver, scheme, nodes, out, &ipopt, quiet)
         }

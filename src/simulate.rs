@@ -41,55 +41,95 @@ impl Stimulation {
         }
     }
 
-    /// Reads a CSV with a `time` column (s) and one column per muscle (by name).
+    /// Reads a CSV with a `time` column (s; also `time_s`) and one column
+    /// per muscle (by name), in any order. Blank lines and lines starting
+    /// with `#` are skipped. Times must be finite and strictly increasing,
+    /// stimulations within [0, 1]. Errors name the line and the column.
     pub fn from_csv(text: &str, muscles: &[String]) -> Result<Stimulation, String> {
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
-        let header: Vec<String> = lines
-            .next()
-            .ok_or("the stimulation CSV is empty")?
-            .split(',')
-            .map(|s| s.trim().to_string())
-            .collect();
-        let tcol = header.iter().position(|h| h == "time" || h == "time_s").ok_or("the stimulation CSV has no `time` column")?;
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let field = |s: &str| -> String {
+            let t = s.trim();
+            t.strip_prefix('"').and_then(|t| t.strip_suffix('"')).unwrap_or(t).trim().to_string()
+        };
+        // (line number in the file, line)
+        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l)).filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+        let expected = format!("expected a header `time,{}`", muscles.join(","));
+        let (_, header) = lines.next().ok_or_else(|| format!("the stimulation CSV is empty; {expected}"))?;
+        let header: Vec<String> = header.split(',').map(field).collect();
+        for (c, h) in header.iter().enumerate() {
+            if h.is_empty() {
+                return Err(format!("stimulation CSV header: column {} has no name; {expected}", c + 1));
+            }
+            if header[..c].contains(h) {
+                return Err(format!("stimulation CSV header: column `{h}` appears twice"));
+            }
+        }
+        let is_time = |h: &str| h == "time" || h == "time_s";
+        let tcols: Vec<usize> = (0..header.len()).filter(|&c| is_time(&header[c])).collect();
+        let tcol = match tcols.as_slice() {
+            [c] => *c,
+            [] => return Err(format!("the stimulation CSV has no `time` column; {expected}")),
+            _ => return Err("the stimulation CSV has both a `time` and a `time_s` column; expected one".into()),
+        };
         let mut cols = Vec::new();
         for m in muscles {
-            cols.push(header.iter().position(|h| h == m).ok_or_else(|| format!("the stimulation CSV has no column for muscle `{m}`"))?);
+            cols.push(header.iter().position(|h| h == m).ok_or_else(|| format!("the stimulation CSV has no column for muscle `{m}`; {expected}"))?);
         }
         for h in &header {
-            if h != "time" && h != "time_s" && !muscles.contains(h) {
-                return Err(format!("the stimulation CSV has a column `{h}` that names no muscle of the problem"));
+            if !is_time(h) && !muscles.contains(h) {
+                return Err(format!("the stimulation CSV has a column `{h}` that names no muscle of the problem; {expected}"));
             }
         }
         let mut time = Vec::new();
         let mut values = vec![Vec::new(); muscles.len()];
-        for (ln, line) in lines.enumerate() {
-            let f: Vec<&str> = line.split(',').collect();
-            let row = ln + 2;
+        for (row, line) in lines {
+            let f: Vec<String> = line.split(',').map(field).collect();
             if f.len() != header.len() {
-                return Err(format!("stimulation CSV row {row}: expected {} fields, got {}", header.len(), f.len()));
+                return Err(format!("stimulation CSV line {row}: expected {} fields (as in the header), got {}", header.len(), f.len()));
             }
             let parse = |s: &str, what: &str| -> Result<f64, String> {
-                s.trim().parse::<f64>().map_err(|_| format!("stimulation CSV row {row}, column `{what}`: `{}` is not a number", s.trim()))
+                s.parse::<f64>().map_err(|_| format!("stimulation CSV line {row}, column `{what}`: expected a number, got `{s}`"))
             };
-            let t = parse(f[tcol], "time")?;
+            let t = parse(&f[tcol], &header[tcol])?;
+            if !t.is_finite() {
+                return Err(format!("stimulation CSV line {row}, column `{}`: expected a finite time in s, got {t}", header[tcol]));
+            }
             if let Some(&last) = time.last() {
                 if t <= last {
-                    return Err(format!("stimulation CSV row {row}: times must increase, got {t} after {last}"));
+                    return Err(format!("stimulation CSV line {row}, column `{}`: expected strictly increasing times, got {t} after {last}", header[tcol]));
                 }
             }
             time.push(t);
             for (k, &c) in cols.iter().enumerate() {
-                let v = parse(f[c], &muscles[k])?;
+                let v = parse(&f[c], &muscles[k])?;
                 if !(0.0..=1.0).contains(&v) {
-                    return Err(format!("stimulation CSV row {row}, column `{}`: expected a stimulation in [0, 1], got {v}", muscles[k]));
+                    return Err(format!("stimulation CSV line {row}, column `{}`: expected a stimulation in [0, 1], got {v}", muscles[k]));
                 }
                 values[k].push(v);
             }
         }
         if time.is_empty() {
-            return Err("the stimulation CSV has no data rows".into());
+            return Err(format!("the stimulation CSV has a header but no data rows; {expected}"));
         }
         Ok(Stimulation::Table { time, values })
+    }
+
+    /// Checks that a table covers [t0, tf] (a constant always does). Outside
+    /// its times, [`Stimulation::at`] holds the first or last row.
+    pub fn covers(&self, t0: f64, tf: f64) -> Result<(), String> {
+        match self {
+            Stimulation::Constant(_) => Ok(()),
+            Stimulation::Table { time, .. } => {
+                let (a, b) = (time[0], time[time.len() - 1]);
+                // Allow rounding in the last digits of a written grid.
+                let tol = 1e-9 * (1.0 + tf.abs().max(t0.abs()));
+                if a > t0 + tol || b < tf - tol {
+                    Err(format!("the stimulation CSV covers [{a}, {b}] s; expected it to cover the grid [{t0}, {tf}] s"))
+                } else {
+                    Ok(())
+                }
+            }
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! Metabolic energy rate (19)-(30), (A20)-(A24), term by term, for one muscle.
 
 use super::muscle::MuscleParams;
-use super::real::Real;
+use super::real::{softplus, Real};
 
 /// The five terms of one muscle's energy rate, W.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,16 +16,34 @@ pub struct EnergyTerms<T> {
     pub work: T,
     /// Dissipation D = c L'^2 (A24).
     pub dissipation: T,
+    /// The shortening-heat-plus-work term as the energy rate counts it:
+    /// S + W itself (the paper), or its smooth positive part (no credit for
+    /// negative work while the muscle lengthens), see [`Lengthening`].
+    pub net_shortening_work: T,
+    /// d(net_shortening_work) / d(S + W).
+    pub net_slope: T,
+}
+
+/// How the energy rate counts S + W, which is negative while a muscle
+/// lengthens (MODEL.md section 6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Lengthening {
+    /// As the paper: negative work and shortening heat reduce E.
+    Signed,
+    /// Smooth positive part softplus(S + W) of this width (W): a
+    /// lengthening muscle costs nothing beyond its heat, and the optimum
+    /// cannot earn energy by stretching muscles.
+    PositivePart(f64),
 }
 
 impl<T: Real> EnergyTerms<T> {
     pub fn zero() -> Self {
         let z = T::from(0.0);
-        EnergyTerms { activation: z, maintenance: z, shortening: z, work: z, dissipation: z }
+        EnergyTerms { activation: z, maintenance: z, shortening: z, work: z, dissipation: z, net_shortening_work: z, net_slope: z }
     }
 
     pub fn total(&self) -> T {
-        self.activation + self.maintenance + self.shortening + self.work + self.dissipation
+        self.activation + self.maintenance + self.net_shortening_work + self.dissipation
     }
 }
 
@@ -41,13 +59,22 @@ pub fn energy_terms<T: Real>(
     tendon_force: T,
     ce_velocity: T,
     length_velocity: T,
+    lengthening: Lengthening,
 ) -> EnergyTerms<T> {
     let b5 = m.optimal_ce_length;
+    let shortening = ce_velocity * isometric_force * (-m.hill_a * b5);
+    let work = ce_velocity * tendon_force * (-b5);
+    let (net, slope) = match lengthening {
+        Lengthening::Signed => (shortening + work, T::from(1.0)),
+        Lengthening::PositivePart(w) => softplus(shortening + work, w),
+    };
     EnergyTerms {
+        net_shortening_work: net,
+        net_slope: slope,
         activation: stimulation * (m.mass * m.activation_heat_rate),
         maintenance: length_tension * active_state * (m.mass * m.maintenance_heat_rate),
-        shortening: ce_velocity * isometric_force * (-m.hill_a * b5),
-        work: ce_velocity * tendon_force * (-b5),
+        shortening,
+        work,
         dissipation: length_velocity * length_velocity * m.damping,
     }
 }

@@ -17,7 +17,7 @@
 
 use num_dual::Dual64;
 
-use super::energy::{energy_terms, EnergyTerms};
+use super::energy::{energy_terms, EnergyTerms, Lengthening};
 use super::geometry::{MusclePath, PathState};
 use super::linkage::{cholesky, cholesky_solve, Linkage, MAX_JOINTS};
 use super::muscle::{ce_velocity, isometric_force, length_tension, active_state, parallel_force, tendon_force, MuscleParams, Smoothing};
@@ -39,6 +39,8 @@ pub struct Model {
     pub joint_names: Vec<String>,
     pub muscles: Vec<Muscle>,
     pub smoothing: Smoothing,
+    /// How the energy rate counts negative work.
+    pub lengthening: Lengthening,
 }
 
 /// Where each quantity sits in the state x and in z = (x, u).
@@ -386,6 +388,7 @@ impl Model {
                 ms.tendon_force,
                 ms.ce_velocity,
                 ms.length_velocity,
+                self.lengthening,
             );
             out.energy += e.total();
             out.energy_terms[k] = e;
@@ -473,7 +476,8 @@ impl Model {
             let g_l = ms.dtendon_dl;
             let g_g = ms.disometric_dg * m.hill_a;
             let g_e = ms.disometric_de * m.hill_a + ms.dtendon_de;
-            let d_l = -(ms.dcev_dl * g + ms.ce_velocity * g_l) * b5; // d(S+W)/dL
+            let ns = out.energy_terms[k].net_slope; // d(net)/d(S+W)
+            let d_l = -(ms.dcev_dl * g + ms.ce_velocity * g_l) * b5 * ns; // d(S+W)/dL
             for j in 0..n {
                 out.energy_grad[lay.angle(j)] += d_l * ms.path.dlength[j]
                     + ms.length_velocity * ms.dlength_velocity_dq[j] * (2.0 * m.damping);
@@ -481,9 +485,9 @@ impl Model {
                     ms.length_velocity * ms.path.dlength[j] * (2.0 * m.damping);
             }
             out.energy_grad[lay.calcium(k)] +=
-                ms.length_tension * dq * wm_fm - (ms.dcev_dg * g + ms.ce_velocity * g_g) * b5;
+                ms.length_tension * dq * wm_fm - (ms.dcev_dg * g + ms.ce_velocity * g_g) * b5 * ns;
             out.energy_grad[lay.ce_length(k)] +=
-                dk * ms.active_state * wm_fm - (ms.dcev_de * g + ms.ce_velocity * g_e) * b5;
+                dk * ms.active_state * wm_fm - (ms.dcev_de * g + ms.ce_velocity * g_e) * b5 * ns;
             out.energy_grad[lay.stimulation(k)] += c::<T>(m.mass * m.activation_heat_rate);
         }
         Ok(())

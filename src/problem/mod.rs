@@ -5,6 +5,7 @@ pub mod schema;
 use std::fmt;
 use std::path::Path;
 
+use crate::model::energy::Lengthening;
 use crate::model::geometry::{MusclePath, PathPoint};
 use crate::model::linkage::{HipPath, Linkage, Segment, MAX_JOINTS};
 use crate::model::muscle::{MuscleParams, Smoothing};
@@ -57,20 +58,27 @@ fn segment_index(file: &ProblemFile, name: &str) -> Option<usize> {
 impl Problem {
     /// Reads and validates a problem file.
     pub fn load(path: &Path) -> Result<Problem, ProblemError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| err("", format!("cannot read {}: {e}", path.display())))?;
+        // The caller names the file; the message says what went wrong.
+        let text = std::fs::read_to_string(path).map_err(|e| err("", format!("cannot read the problem file: {e}")))?;
         Self::from_json(&text)
     }
 
-    /// Parses and validates a problem from JSON text.
+    /// Parses and validates a problem from JSON text. Errors name the JSON
+    /// path of the offending value and, for syntax and type errors, the line
+    /// and column.
     pub fn from_json(text: &str) -> Result<Problem, ProblemError> {
+        if text.trim().is_empty() {
+            return Err(err("", "the file is empty; expected a JSON object (the problem)"));
+        }
+        // 1. Syntax: any valid JSON parses as a Value.
         let de = &mut serde_json::Deserializer::from_str(text);
-        let file: ProblemFile = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            let path = if path == "." { String::new() } else { path };
-            err(path, format!("{inner}"))
-        })?;
+        let value: serde_json::Value = serde_path_to_error::deserialize(de).map_err(json_error)?;
+        // 2. Shape: serde's derived structs also accept arrays (fields by
+        //    position); a problem file must spell out its objects.
+        check_objects(&value, &mut String::new(), Shape::Problem)?;
+        // 3. Types, required and unknown fields, from the text (for line and column).
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let file: ProblemFile = serde_path_to_error::deserialize(de).map_err(json_error)?;
         Self::from_file(file)
     }
 
@@ -107,6 +115,165 @@ impl Problem {
 pub fn grid(t0: f64, tf: f64, nodes: usize) -> Vec<f64> {
     let n = nodes.max(2);
     (0..n).map(|i| t0 + (tf - t0) * i as f64 / (n - 1) as f64).collect()
+}
+
+/// Largest accepted `grid.nodes` (a guard against typos such as 1e9 nodes).
+pub const MAX_NODES: usize = 100_000;
+
+/// Largest accepted `simulation.substeps`.
+pub const MAX_SUBSTEPS: usize = 100_000;
+
+/// The JSON path of a serde_path_to_error path, in the loader's notation
+/// (`muscles[2].path[0].segment`); segments serde could not name are dropped.
+fn json_path(p: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in p.iter() {
+        match seg {
+            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push_str(key);
+            }
+            Segment::Unknown => break,
+        }
+    }
+    out
+}
+
+/// One clear message from a serde_json error at a path.
+fn json_error(e: serde_path_to_error::Error<serde_json::Error>) -> ProblemError {
+    use serde_json::error::Category;
+    let mut path = json_path(e.path());
+    let inner = e.into_inner();
+    let (line, column) = (inner.line(), inner.column());
+    let full = inner.to_string();
+    let what = full.strip_suffix(&format!(" at line {line} column {column}")).unwrap_or(&full).to_string();
+    let at = if line > 0 { format!(" (line {line}, column {column})") } else { String::new() };
+    let message = match inner.classify() {
+        Category::Syntax => format!("invalid JSON: {what}{at}"),
+        Category::Eof => format!("invalid JSON: the file ends early (is it truncated?): {what}{at}"),
+        Category::Io => format!("cannot read the JSON: {what}"),
+        Category::Data => {
+            if let Some(field) = what.strip_prefix("missing field `").and_then(|r| r.strip_suffix('`')) {
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(field);
+                let ends = if line > 0 { format!(" (the object ends at line {line})") } else { String::new() };
+                format!("missing; this field is required{ends}")
+            } else {
+                format!("{}{at}", plain_types(&what))
+            }
+        }
+    };
+    err(path, message)
+}
+
+/// serde's type names in words.
+fn plain_types(msg: &str) -> String {
+    let mut m = msg
+        .replace("expected f64", "expected a number")
+        .replace("expected usize", "expected a non-negative integer")
+        .replace("expected a sequence", "expected an array")
+        .replace("expected a map", "expected an object")
+        .replace("invalid type: map", "invalid type: object")
+        .replace("invalid type: sequence", "invalid type: array");
+    // `expected struct GridSpec` -> `expected an object`
+    while let Some(i) = m.find("expected struct ") {
+        let rest = &m[i + "expected struct ".len()..];
+        let end = rest.find(|c: char| !c.is_alphanumeric() && c != '_').unwrap_or(rest.len());
+        m = format!("{}expected an object{}", &m[..i], &rest[end..]);
+    }
+    m
+}
+
+/// The structs of the schema that hold other structs; `Leaf` is any other
+/// struct.
+#[derive(Clone, Copy)]
+enum Shape {
+    Problem,
+    Linkage,
+    Muscle,
+    Solver,
+    Leaf,
+}
+
+/// What the schema has under `key` of a struct of shape `shape`.
+enum Child {
+    Object(Shape),
+    ListOf(Shape),
+    Other,
+}
+
+fn child(shape: Shape, key: &str) -> Child {
+    match (shape, key) {
+        (Shape::Problem, "linkage") => Child::Object(Shape::Linkage),
+        (Shape::Problem, "solver") => Child::Object(Shape::Solver),
+        (Shape::Problem, "smoothing" | "reference" | "grid" | "initial_state" | "objective" | "bounds" | "simulation") => {
+            Child::Object(Shape::Leaf)
+        }
+        (Shape::Problem, "joints") => Child::ListOf(Shape::Leaf),
+        (Shape::Problem, "muscles") => Child::ListOf(Shape::Muscle),
+        (Shape::Linkage, "hip_path") => Child::Object(Shape::Leaf),
+        (Shape::Linkage, "segments") => Child::ListOf(Shape::Leaf),
+        (Shape::Muscle, "path") => Child::ListOf(Shape::Leaf),
+        (Shape::Solver, "static" | "cg") => Child::Object(Shape::Leaf),
+        _ => Child::Other,
+    }
+}
+
+/// Rejects an array where the schema has an object: serde's derived structs
+/// would read it field by field, by position.
+fn check_objects(v: &serde_json::Value, path: &mut String, shape: Shape) -> Result<(), ProblemError> {
+    use serde_json::Value;
+    let obj = match v {
+        Value::Object(o) => o,
+        Value::Array(_) => {
+            let what = if path.is_empty() { "expected the problem as a JSON object at the top level" } else { "expected an object with named fields" };
+            return Err(err(path.clone(), format!("{what}, got an array")));
+        }
+        // Other types: serde reports them, with line and column.
+        _ => return Ok(()),
+    };
+    for (key, val) in obj {
+        let len = path.len();
+        if !path.is_empty() {
+            path.push('.');
+        }
+        path.push_str(key);
+        match (child(shape, key), val) {
+            (Child::Object(sh), _) => check_objects(val, path, sh)?,
+            (Child::ListOf(sh), Value::Array(items)) => {
+                for (i, item) in items.iter().enumerate() {
+                    let l2 = path.len();
+                    path.push_str(&format!("[{i}]"));
+                    check_objects(item, path, sh)?;
+                    path.truncate(l2);
+                }
+            }
+            _ => {}
+        }
+        path.truncate(len);
+    }
+    Ok(())
+}
+
+/// Names end up in CSV headers, OpenSim labels and stimulation-CSV columns:
+/// letters, digits, `_`, `-` and `.` only.
+fn check_name(path: &str, name: &str, what: &str) -> Result<(), ProblemError> {
+    if name.is_empty() {
+        return Err(err(path, format!("expected a non-empty {what} name")));
+    }
+    if let Some(c) = name.chars().find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))) {
+        return Err(err(
+            path,
+            format!("expected a {what} name of letters, digits, `_`, `-` and `.` (it is used in CSV headers), got `{name}` (contains {c:?})"),
+        ));
+    }
+    Ok(())
 }
 
 fn finite(path: &str, v: f64) -> Result<f64, ProblemError> {
@@ -146,8 +313,9 @@ fn build_model(file: &ProblemFile) -> Result<Model, ProblemError> {
     let mut segments = Vec::new();
     for (i, s) in segs.iter().enumerate() {
         let p = format!("linkage.segments[{i}]");
-        if s.name.is_empty() || s.name == "pelvis" {
-            return Err(err(format!("{p}.name"), "expected a segment name other than `pelvis`"));
+        check_name(&format!("{p}.name"), &s.name, "segment")?;
+        if s.name == "pelvis" {
+            return Err(err(format!("{p}.name"), "expected a segment name other than `pelvis` (segment 0, the pelvis, is implicit)"));
         }
         if segs[..i].iter().any(|o| o.name == s.name) {
             return Err(err(format!("{p}.name"), format!("segment name `{}` is used twice", s.name)));
@@ -190,8 +358,15 @@ fn build_model(file: &ProblemFile) -> Result<Model, ProblemError> {
     let mut joints = Vec::new();
     for (i, j) in file.joints.iter().enumerate() {
         let p = format!("joints[{i}]");
+        check_name(&format!("{p}.name"), &j.name, "joint")?;
         if file.joints[..i].iter().any(|o| o.name == j.name) {
             return Err(err(format!("{p}.name"), format!("joint name `{}` is used twice", j.name)));
+        }
+        if !(j.theta1_rad < j.theta2_rad) {
+            return Err(err(
+                format!("{p}.theta2_rad"),
+                format!("expected the upper stiffening angle above theta1_rad = {}, got {}", j.theta1_rad, j.theta2_rad),
+            ));
         }
         joints.push(PassiveJoint {
             k1: nonnegative(&format!("{p}.k1_N_m"), j.k1_N_m, "stiffness scale in N m")?,
@@ -219,6 +394,10 @@ fn build_model(file: &ProblemFile) -> Result<Model, ProblemError> {
     let mut muscles = Vec::new();
     for (k, m) in file.muscles.iter().enumerate() {
         let p = format!("muscles[{k}]");
+        check_name(&format!("{p}.name"), &m.name, "muscle")?;
+        if m.name == "time" || m.name == "time_s" {
+            return Err(err(format!("{p}.name"), format!("`{}` is reserved for the time column of CSV files; expected another muscle name", m.name)));
+        }
         if file.muscles[..k].iter().any(|o| o.name == m.name) {
             return Err(err(format!("{p}.name"), format!("muscle name `{}` is used twice", m.name)));
         }
@@ -271,6 +450,9 @@ fn build_model(file: &ProblemFile) -> Result<Model, ProblemError> {
             for (a, v) in pt.point_m.iter().enumerate() {
                 finite(&format!("{pp}.point_m[{a}]"), *v)?;
             }
+            if points.last().is_some_and(|q: &PathPoint| q.segment == seg && q.local == pt.point_m) {
+                return Err(err(pp, "expected a point different from the previous one on the same segment (a zero-length path piece has no direction)"));
+            }
             points.push(PathPoint { segment: seg, local: pt.point_m });
         }
         let path = MusclePath { points };
@@ -285,6 +467,20 @@ fn build_model(file: &ProblemFile) -> Result<Model, ProblemError> {
         joint_names: file.joints.iter().map(|j| j.name.clone()).collect(),
         muscles,
         smoothing,
+        lengthening: match file.objective.lengthening_energy.as_str() {
+            "signed" => Lengthening::Signed,
+            "positive-part" => Lengthening::PositivePart(positive(
+                "objective.positive_part_width_W",
+                file.objective.positive_part_width_W,
+                "width in W",
+            )?),
+            other => {
+                return Err(err(
+                    "objective.lengthening_energy",
+                    format!("unknown value `{other}`; expected `positive-part` or `signed`"),
+                ))
+            }
+        },
     })
 }
 
@@ -330,8 +526,8 @@ fn build_reference(file: &ProblemFile, model: &Model) -> Result<Vec<CubicSpline>
     if g.tf_s <= g.t0_s {
         return Err(err("grid.tf_s", format!("expected a final time after t0_s = {}, got {}", g.t0_s, g.tf_s)));
     }
-    if g.nodes < 3 {
-        return Err(err("grid.nodes", format!("expected at least 3 nodes, got {}", g.nodes)));
+    if g.nodes < 3 || g.nodes > MAX_NODES {
+        return Err(err("grid.nodes", format!("expected 3 to {MAX_NODES} nodes, got {}", g.nodes)));
     }
     if g.t0_s < t[0] || g.tf_s > t[t.len() - 1] {
         return Err(err(
@@ -375,7 +571,10 @@ fn validate_rest(file: &ProblemFile, model: &Model) -> Result<(), ProblemError> 
         }
     }
     if b.stimulation[0] < 0.0 || b.stimulation[1] > 1.0 {
-        return Err(err("bounds.stimulation", "expected bounds within [0, 1]"));
+        return Err(err("bounds.stimulation", format!("expected bounds within [0, 1], got [{}, {}]", b.stimulation[0], b.stimulation[1])));
+    }
+    if b.ce_length_norm[0] <= 0.0 {
+        return Err(err("bounds.ce_length_norm", format!("expected a positive lower bound on the normalized CE length, got {}", b.ce_length_norm[0])));
     }
     let init = &file.initial_state;
     for (name, v, lim) in [("calcium", &init.calcium, b.calcium), ("ce_length_norm", &init.ce_length_norm, b.ce_length_norm)] {
@@ -409,14 +608,26 @@ fn validate_rest(file: &ProblemFile, model: &Model) -> Result<(), ProblemError> 
         return Err(err("solver.start_stimulation", format!("expected a value within bounds.stimulation, got {}", s.start_stimulation)));
     }
     let st = &s.static_opt;
-    if st.nerd_half_length == 0 {
-        return Err(err("solver.static.nerd_half_length", "expected a positive half-length"));
+    use crate::static_opt::nerd::{MAX_HALF_LENGTH, MIN_RIPPLE};
+    if st.nerd_half_length == 0 || st.nerd_half_length > MAX_HALF_LENGTH {
+        return Err(err("solver.static.nerd_half_length", format!("expected a half-length of 1 to {MAX_HALF_LENGTH} samples, got {}", st.nerd_half_length)));
+    }
+    if !(st.nerd_passband > 0.0 && st.nerd_passband < 1.0) {
+        return Err(err("solver.static.nerd_passband", format!("expected a fraction of Nyquist in (0, 1), got {}", st.nerd_passband)));
+    }
+    if !(st.nerd_ripple >= MIN_RIPPLE && st.nerd_ripple < 1.0) {
+        return Err(err("solver.static.nerd_ripple", format!("expected a ripple in [{MIN_RIPPLE:e}, 1), got {}", st.nerd_ripple)));
     }
     if !(st.exponent > 1.0) {
         return Err(err("solver.static.exponent", format!("expected an exponent above 1, got {}", st.exponent)));
     }
-    if file.simulation.substeps == 0 {
-        return Err(err("simulation.substeps", "expected at least 1 substep"));
+    let cg = &s.cg;
+    if cg.max_iter == 0 {
+        return Err(err("solver.cg.max_iter", "expected at least 1 iteration"));
+    }
+    positive("solver.cg.tol", cg.tol, "tolerance")?;
+    if file.simulation.substeps == 0 || file.simulation.substeps > MAX_SUBSTEPS {
+        return Err(err("simulation.substeps", format!("expected 1 to {MAX_SUBSTEPS} substeps, got {}", file.simulation.substeps)));
     }
     if !(file.simulation.calcium >= b.calcium[0] && file.simulation.calcium <= b.calcium[1]) {
         return Err(err("simulation.calcium", format!("expected a value within bounds.calcium, got {}", file.simulation.calcium)));

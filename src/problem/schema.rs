@@ -200,6 +200,13 @@ pub struct GridSpec {
     pub nodes: usize,
 }
 
+fn default_lengthening() -> String {
+    "positive-part".into()
+}
+fn default_positive_width() -> f64 {
+    1.0
+}
+
 fn default_nodes() -> usize {
     101
 }
@@ -217,6 +224,7 @@ pub struct InitialStateSpec {
 
 /// Weights of eq. (1): I = z(tf)' B z(tf) + int z' H z + G E dt, z = x_d - x,
 /// diagonal B and H; plus a penalty on the stimulation rate.
+#[allow(non_snake_case)]
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectiveSpec {
@@ -233,6 +241,14 @@ pub struct ObjectiveSpec {
     pub terminal_velocity_weight: Option<Vec<f64>>,
     /// G, per joule of metabolic energy.
     pub energy_weight: f64,
+    /// How E counts shortening heat plus work, negative while a muscle
+    /// lengthens: `positive-part` (default: a smooth max(S + W, 0), no credit
+    /// for negative work) or `signed` (the paper's formula as printed).
+    #[serde(default = "default_lengthening")]
+    pub lengthening_energy: String,
+    /// Width of that smooth positive part, W.
+    #[serde(default = "default_positive_width")]
+    pub positive_part_width_W: f64,
     /// Weight of the integral of (ds/dt)^2 over all muscles, s.
     #[serde(default)]
     pub stimulation_rate_weight: f64,
@@ -298,6 +314,10 @@ pub struct StaticSpec {
     pub exponent: f64,
     /// Subtract the passive joint moments before sharing (the paper does not).
     pub subtract_passive: bool,
+    /// DC normalisation of the NERD coefficients: `cubic` (default, the more
+    /// accurate on the flagship's re-integration check), `linear` or `raw`.
+    #[serde(default = "crate::static_opt::default_normalisation")]
+    pub nerd_normalisation: crate::static_opt::nerd::DcNormalisation,
 }
 
 impl Default for StaticSpec {
@@ -308,6 +328,7 @@ impl Default for StaticSpec {
             nerd_ripple: 0.01,
             exponent: 3.0,
             subtract_passive: false,
+            nerd_normalisation: crate::static_opt::default_normalisation(),
         }
     }
 }

@@ -10,10 +10,11 @@ use std::time::Instant;
 
 use serde_json::json;
 
+use crate::problem::schema::StaticSpec;
 use crate::problem::Problem;
 use crate::solution::{Solution, StaticResult, Status};
 use force_sharing::{ForceSharing, SharingStatus, JOINTS};
-use nerd::{NerdDesign, NerdFilter};
+use nerd::{DcNormalisation, NerdDesign, NerdFilter};
 
 /// Smoothed angles, velocities and accelerations of every joint on the
 /// grid, from the reference sampled at the grid's interval. Samples beyond
@@ -84,20 +85,53 @@ pub fn reintegration_deviation(time: &[f64], kin: &Kinematics) -> Vec<(f64, f64)
         .collect()
 }
 
+/// The DC normalisation the static back-end uses unless the problem file
+/// says otherwise (`solver.static.nerd_normalisation`).
+///
+/// Measured on the flagship (`problems/davy_audu_1987.json`, N = 30,
+/// delta = 0.01), re-integration deviation RMS (deg) hip / knee / ankle:
+/// B = 0.08: linear 0.32 / 1.48 / 1.67, cubic 0.43 / 0.41 / 0.14;
+/// B = 0.1: linear 0.62 / 1.11 / 0.10, cubic 0.34 / 0.13 / 0.81;
+/// B = 0.05: linear 0.34 / 2.06 / 1.13, cubic 0.65 / 0.31 / 3.02.
+/// Cubic is the better at the paper's B = 0.08 (worst joint 0.43 vs 1.67 deg
+/// RMS, 0.82 vs 3.03 deg max) and at B = 0.1; at B = 0.05 neither dominates.
+pub fn default_normalisation() -> DcNormalisation {
+    DcNormalisation::Cubic
+}
+
+/// The NERD filter of a problem's `solver.static` section.
+pub fn design_filter(spec: &StaticSpec) -> Result<NerdFilter, String> {
+    NerdFilter::design_with(
+        &NerdDesign {
+            half_length: spec.nerd_half_length,
+            passband: spec.nerd_passband,
+            ripple: spec.nerd_ripple,
+            transition: None,
+        },
+        spec.nerd_normalisation,
+    )
+    .map_err(|e| format!("solver.static: {e}"))
+}
+
+/// Grid nodes at the start and at the end whose smoothed acceleration (the
+/// filter applied twice) depends on the odd-reflection end handling, because
+/// the reference table does not reach `2N` samples beyond the grid.
+pub fn end_affected_nodes(half_length: usize, padding: (usize, usize), nodes: usize) -> (usize, usize) {
+    let need = 2 * half_length;
+    (need.saturating_sub(padding.0).min(nodes), need.saturating_sub(padding.1).min(nodes))
+}
+
 /// The static back-end.
 pub fn run_static(problem: &Problem) -> Result<Solution, String> {
     let spec = &problem.file.solver.static_opt;
     let started = Instant::now();
-    let filter = NerdFilter::design(&NerdDesign {
-        half_length: spec.nerd_half_length,
-        passband: spec.nerd_passband,
-        ripple: spec.nerd_ripple,
-        transition: None,
-    })
-    .map_err(|e| format!("solver.static: {e}"))?;
+    let filter = design_filter(spec)?;
     let model = &problem.model;
     let nj = model.linkage.num_joints();
     let time = problem.grid();
+    if time.len() < 2 {
+        return Err("grid: static optimization needs at least 2 nodes".into());
+    }
     let dt = time[1] - time[0];
     let kin = smoothed_kinematics(problem, &filter)?;
     let areas: Vec<f64> = model.muscles.iter().map(|m| m.params.cross_section_area).collect();
@@ -106,8 +140,11 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
     let mut infeasible = Vec::new();
     let mut failed = Vec::new();
     let mut instant_times = Vec::new();
+    let mut criterion = Vec::with_capacity(time.len());
     let mut iterations = 0usize;
+    let mut polished = 0usize;
     let mut worst_residual: f64 = 0.0;
+    let mut worst_relative: f64 = 0.0;
     for (i, &t) in time.iter().enumerate() {
         let (q, qd, qdd) = (&kin.angles[i], &kin.velocities[i], &kin.accelerations[i]);
         let tau = model.inverse_dynamics(q, qd, qdd, t);
@@ -131,12 +168,20 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
         let s = sharing.solve(&arms, target).map_err(|e| format!("force sharing at t = {t:.4} s: {e}"))?;
         instant_times.push(s.solve_time_s);
         iterations += s.iterations as usize;
+        polished += s.polished as usize;
         let ok = s.status == SharingStatus::Solved;
         match &s.status {
-            SharingStatus::Solved => worst_residual = worst_residual.max(s.moment_residual),
+            SharingStatus::Solved => {
+                worst_residual = worst_residual.max(s.moment_residual);
+                let scale = target.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                if scale > 0.0 {
+                    worst_relative = worst_relative.max(s.moment_residual / scale);
+                }
+            }
             SharingStatus::Infeasible => infeasible.push(i),
             SharingStatus::Failed(name) => failed.push((i, name.clone())),
         }
+        criterion.push(if ok && s.objective.is_finite() { Some(s.objective) } else { None });
         result.angles.push(q.clone());
         result.velocities.push(qd.clone());
         result.accelerations.push(qdd.clone());
@@ -145,6 +190,7 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
         result.solved.push(ok);
     }
     let deviation = reintegration_deviation(&time, &kin);
+    let joints = problem.joint_names();
     let all_ok = infeasible.is_empty() && failed.is_empty();
     let mut message = format!(
         "static optimization: {} of {} instants solved by Clarabel; largest moment residual {:.2e} N m",
@@ -152,6 +198,19 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
         time.len(),
         worst_residual
     );
+    message.push_str(&format!(
+        "; NERD N = {}, B = {}, delta = {} ({} normalisation), re-integration deviation RMS/max (deg): {}",
+        filter.half_length(),
+        filter.passband(),
+        spec.nerd_ripple,
+        filter.normalisation().name(),
+        joints
+            .iter()
+            .zip(&deviation)
+            .map(|(n, (r, m))| format!("{n} {r:.2}/{m:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
     if !infeasible.is_empty() {
         message.push_str(&format!(
             "; the moments cannot be produced by the muscles (f >= 0) at {} instants, first at t = {:.4} s (forces set to 0 there)",
@@ -169,12 +228,12 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
     let mut sorted = instant_times.clone();
     sorted.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
     let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
-    let joints = problem.joint_names();
     let dev: serde_json::Map<String, serde_json::Value> = joints
         .iter()
         .zip(&deviation)
         .map(|(n, (rms, max))| (n.clone(), json!({"rms_deg": rms, "max_deg": max})))
         .collect();
+    let affected = end_affected_nodes(filter.half_length(), kin.padding, time.len());
     sol.extra.insert(
         "static".into(),
         json!({
@@ -184,14 +243,25 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
                 "passband": filter.passband(),
                 "ripple": spec.nerd_ripple,
                 "transition": filter.transition(),
+                "normalisation": filter.normalisation().name(),
+                "raw_dc_gain": filter.raw_dc_gain(),
                 "passband_hz": filter.passband_hz(dt),
                 "stopband_hz": filter.stopband_hz(dt),
+                "sampling_interval_s": dt,
                 "padding_samples": [kin.padding.0, kin.padding.1],
+                "end_affected_nodes": [affected.0, affected.1],
+                "end_handling": "odd reflection about the end samples of the padded window, at each of the two passes; \
+                                 accelerations at end_affected_nodes depend on it (the reference does not reach 2N samples beyond the grid)",
             },
             "exponent": spec.exponent,
             "subtract_passive": spec.subtract_passive,
             "reintegration_deviation": dev,
             "infeasible_nodes": infeasible,
+            "failed_nodes": failed.iter().map(|(i, n)| json!({"node": i, "status": n})).collect::<Vec<_>>(),
+            "largest_moment_residual_N_m": worst_residual,
+            "largest_relative_moment_residual": worst_relative,
+            "polished_instants": polished,
+            "criterion": criterion,
             "time_per_instant_s": {"median": median, "max": sorted.last().copied().unwrap_or(0.0)},
             "accelerations": joints.iter().enumerate().map(|(j, n)| (n.clone(), json!(result.accelerations.iter().map(|a| a[j]).collect::<Vec<_>>()))).collect::<serde_json::Map<_, _>>(),
         }),

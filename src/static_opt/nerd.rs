@@ -275,7 +275,8 @@ impl Default for NerdDesign {
 /// documentation). Every correction is the least-norm change of the
 /// coefficients (equivalently, by Parseval, of least `∫_0^π ΔH(w)² dw`) that
 /// meets its conditions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum DcNormalisation {
     /// The Kaiser-windowed coefficients as designed (`Σ 2 k d_k ≠ 1` in general).
     Raw,
@@ -286,6 +287,17 @@ pub enum DcNormalisation {
     /// `Σ 2 k d_k = 1` and `Σ k³ d_k = 0`: exact for cubic polynomials in the
     /// interior. Needs `half_length >= 2`.
     Cubic,
+}
+
+impl DcNormalisation {
+    /// The name used in problem files and `solution.json` (`raw`, `linear`, `cubic`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            DcNormalisation::Raw => "raw",
+            DcNormalisation::Linear => "linear",
+            DcNormalisation::Cubic => "cubic",
+        }
+    }
 }
 
 /// Stopband attenuation `L = -20 log10(delta)` in dB.

@@ -1,0 +1,319 @@
+//! `colloc simulate` end to end: the flagship at a constant stimulation
+//! writes every key of /work/shared/SOLUTION-FORMAT.md and well-formed CSV
+//! and OpenSim Storage files, quickly and deterministically; a stimulation
+//! CSV equal to a constant gives the constant's result.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_colloc");
+const NODES: usize = 101;
+const JOINTS: [&str; 3] = ["hip", "knee", "ankle"];
+/// The paper's order.
+const MUSCLES: [&str; 9] = [
+    "iliopsoas",
+    "hamstrings",
+    "rectus_femoris",
+    "gastrocnemius",
+    "biceps_femoris_sh",
+    "vasti",
+    "tibialis_anterior",
+    "soleus",
+    "gluteus_maximus",
+];
+/// The joints each muscle crosses (its `moment_arm` keys).
+const CROSSES: [(&str, &[&str]); 9] = [
+    ("iliopsoas", &["hip"]),
+    ("hamstrings", &["hip", "knee"]),
+    ("rectus_femoris", &["hip", "knee"]),
+    ("gastrocnemius", &["knee", "ankle"]),
+    ("biceps_femoris_sh", &["knee"]),
+    ("vasti", &["knee"]),
+    ("tibialis_anterior", &["ankle"]),
+    ("soleus", &["ankle"]),
+    ("gluteus_maximus", &["hip"]),
+];
+const MUSCLE_SERIES: [&str; 9] =
+    ["calcium", "ce_length_norm", "active_state", "force", "tendon_force", "parallel_force", "damper_force", "length", "velocity"];
+const ENERGY_PARTS: [&str; 6] = ["total", "activation", "maintenance", "shortening", "work", "dissipation"];
+
+fn flagship() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/davy_audu_1987.json")
+}
+
+/// Runs `colloc simulate` with `extra` arguments into `out`; returns the
+/// wall-clock time of the process.
+fn simulate(extra: &[&str], out: &Path) -> f64 {
+    let t = Instant::now();
+    let r = Command::new(BIN)
+        .arg("simulate")
+        .arg(flagship())
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("run colloc");
+    let secs = t.elapsed().as_secs_f64();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "colloc simulate {extra:?} failed ({:?}):\n{}\n{err}", r.status, String::from_utf8_lossy(&r.stdout));
+    assert!(!err.contains("panicked"), "{err}");
+    secs
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[track_caller]
+fn get<'a>(v: &'a Value, path: &str) -> &'a Value {
+    let mut cur = v;
+    for key in path.split('.') {
+        cur = cur.get(key).unwrap_or_else(|| panic!("solution.json lacks `{path}` (no `{key}`)"));
+    }
+    cur
+}
+
+/// A series of NODES finite numbers.
+#[track_caller]
+fn series<'a>(v: &'a Value, path: &str) -> Vec<f64> {
+    let a = get(v, path).as_array().unwrap_or_else(|| panic!("`{path}` is not an array"));
+    assert_eq!(a.len(), NODES, "`{path}` has {} values", a.len());
+    a.iter()
+        .enumerate()
+        .map(|(i, x)| {
+            let x = x.as_f64().unwrap_or_else(|| panic!("`{path}[{i}]` = {x} is not a number"));
+            assert!(x.is_finite(), "`{path}[{i}]` = {x}");
+            x
+        })
+        .collect()
+}
+
+#[track_caller]
+fn number(v: &Value, path: &str) -> f64 {
+    let x = get(v, path).as_f64().unwrap_or_else(|| panic!("`{path}` is not a number"));
+    assert!(x.is_finite(), "`{path}` = {x}");
+    x
+}
+
+#[track_caller]
+fn keys(v: &Value, path: &str) -> BTreeSet<String> {
+    get(v, path).as_object().unwrap_or_else(|| panic!("`{path}` is not an object")).keys().cloned().collect()
+}
+
+fn set(names: &[&str]) -> BTreeSet<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+/// Checks a CSV file: a header and NODES rows of finite numbers, as many as
+/// the header has names; returns the header.
+#[track_caller]
+fn check_csv(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().expect("a header").split(',').map(String::from).collect();
+    assert_eq!(header[0], "time_s", "{}", path.display());
+    assert_eq!(header.iter().collect::<BTreeSet<_>>().len(), header.len(), "{}: repeated column names", path.display());
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), NODES, "{}: data rows", path.display());
+    for (i, row) in rows.iter().enumerate() {
+        let f: Vec<&str> = row.split(',').collect();
+        assert_eq!(f.len(), header.len(), "{} row {}", path.display(), i + 1);
+        for (c, x) in f.iter().enumerate() {
+            let v: f64 = x.parse().unwrap_or_else(|_| panic!("{} row {} column {}: `{x}`", path.display(), i + 1, header[c]));
+            assert!(v.is_finite(), "{} row {} column {}: {v}", path.display(), i + 1, header[c]);
+        }
+    }
+    header
+}
+
+#[test]
+fn simulate_writes_the_whole_solution_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim");
+    let secs = simulate(&["--stimulation", "0.05"], &out);
+    println!("colloc simulate davy_audu_1987.json --stimulation 0.05: {secs:.3} s (process wall clock)");
+    assert!(secs < 5.0, "simulate took {secs} s");
+
+    let doc = read_json(&out.join("solution.json"));
+    // Scalars.
+    assert_eq!(get(&doc, "status"), "simulated");
+    assert_eq!(get(&doc, "solver"), "simulate");
+    assert!(get(&doc, "message").is_string());
+    let scheme = get(&doc, "scheme");
+    assert!(scheme.is_null() || scheme == "trapezoidal" || scheme == "hermite-simpson", "scheme {scheme}");
+    assert_eq!(get(&doc, "nodes").as_u64(), Some(NODES as u64));
+    assert!(get(&doc, "iterations").is_u64());
+    let solve = number(&doc, "solve_time_s");
+    assert!((0.0..secs + 1e-3).contains(&solve), "solve_time_s {solve}, process {secs}");
+    println!("solve_time_s {solve:.4} s");
+    let mut parts = 0.0;
+    for part in ["tracking", "terminal", "energy"] {
+        let x = number(&doc, &format!("objective.{part}"));
+        assert!(x >= 0.0, "objective.{part} = {x}");
+        parts += x;
+    }
+    let total = number(&doc, "objective.total");
+    assert!(total >= parts * (1.0 - 1e-12), "objective.total {total} < sum of parts {parts}");
+    if let Some(h) = doc.get("history") {
+        assert!(h.is_null() || h.is_array(), "history {h}");
+    }
+
+    // Time.
+    let time = series(&doc, "time");
+    assert_eq!(time[0], 0.0);
+    assert!((time[NODES - 1] - 0.45).abs() < 1e-12, "tf {}", time[NODES - 1]);
+    assert!(time.windows(2).all(|w| w[1] > w[0]));
+
+    // Joints.
+    for key in ["angles", "velocities", "reference", "tracking_rms_deg", "joint_moments"] {
+        assert_eq!(keys(&doc, key), set(&JOINTS), "`{key}` joints");
+    }
+    for j in JOINTS {
+        for a in [series(&doc, &format!("angles.{j}")), series(&doc, &format!("reference.{j}"))] {
+            assert!(a.iter().all(|x| x.abs() <= std::f64::consts::PI), "{j} angles in rad");
+        }
+        series(&doc, &format!("velocities.{j}"));
+        let rms = number(&doc, &format!("tracking_rms_deg.{j}"));
+        assert!(rms >= 0.0, "tracking_rms_deg.{j} = {rms}");
+        for part in ["muscle", "passive", "total"] {
+            series(&doc, &format!("joint_moments.{j}.{part}"));
+        }
+        // The motion starts on the reference.
+        let (a, r) = (series(&doc, &format!("angles.{j}")), series(&doc, &format!("reference.{j}")));
+        assert!((a[0] - r[0]).abs() < 1e-9, "{j}: starts at {} rad, reference {}", a[0], r[0]);
+    }
+
+    // Muscles, in the paper's order.
+    let order: Vec<String> = get(&doc, "controls").as_object().unwrap().keys().cloned().collect();
+    assert_eq!(keys(&doc, "controls"), set(&MUSCLES), "control names: {order:?}");
+    assert_eq!(keys(&doc, "muscles"), set(&MUSCLES));
+    for (m, crosses) in CROSSES {
+        let u = series(&doc, &format!("controls.{m}"));
+        assert!(u.iter().all(|&x| x == 0.05), "controls.{m} is not the constant 0.05");
+        for key in MUSCLE_SERIES {
+            series(&doc, &format!("muscles.{m}.{key}"));
+        }
+        assert_eq!(keys(&doc, &format!("muscles.{m}.moment_arm")), set(crosses), "{m} crosses");
+        for j in crosses {
+            let r = series(&doc, &format!("muscles.{m}.moment_arm.{j}"));
+            assert!(r.iter().all(|x| x.abs() < 0.2), "{m} moment arm about the {j} in m");
+        }
+        let g = series(&doc, &format!("muscles.{m}.calcium"));
+        assert!(g.iter().all(|&x| (0.0..=1.0).contains(&x)), "{m} calcium in [0, 1]");
+    }
+
+    for part in ENERGY_PARTS {
+        series(&doc, &format!("energy_rate.{part}"));
+    }
+
+    // CSVs: a header and one row per node.
+    let angles = check_csv(&out.join("angles.csv"));
+    assert_eq!(angles.len(), 1 + 3 * JOINTS.len());
+    let controls = check_csv(&out.join("controls.csv"));
+    let mut expect = vec!["time_s".to_string()];
+    expect.extend(MUSCLES.iter().map(|m| m.to_string()));
+    assert_eq!(controls, expect, "controls.csv columns in the paper's order");
+    let forces = check_csv(&out.join("muscle_forces.csv"));
+    for m in MUSCLES {
+        assert!(forces.contains(&format!("{m}_force")), "muscle_forces.csv lacks {m}_force");
+    }
+    let moments = check_csv(&out.join("joint_moments.csv"));
+    assert_eq!(moments.len(), 1 + 3 * JOINTS.len());
+    let energy = check_csv(&out.join("energy_rate.csv"));
+    assert_eq!(energy[1..], ENERGY_PARTS.map(String::from));
+
+    // states.sto: an OpenSim Storage file.
+    let sto = std::fs::read_to_string(out.join("states.sto")).unwrap();
+    let mut lines = sto.lines();
+    let name = lines.next().unwrap();
+    assert!(!name.is_empty() && !name.contains('='), "first line is the name: `{name}`");
+    let mut header = BTreeMap::new();
+    loop {
+        let l = lines.next().expect("states.sto has no `endheader`");
+        if l == "endheader" {
+            break;
+        }
+        let (k, v) = l.split_once('=').unwrap_or_else(|| panic!("header line `{l}` is not key=value"));
+        header.insert(k.to_string(), v.to_string());
+    }
+    assert_eq!(header.get("version").map(String::as_str), Some("1"));
+    assert_eq!(header.get("nRows").map(String::as_str), Some("101"));
+    assert_eq!(header.get("inDegrees").map(String::as_str), Some("no"));
+    let ncols: usize = header["nColumns"].parse().unwrap();
+    let labels: Vec<&str> = lines.next().unwrap().split('\t').collect();
+    assert_eq!(labels.len(), ncols, "nColumns vs labels");
+    assert_eq!(labels[0], "time");
+    assert_eq!(labels.iter().collect::<BTreeSet<_>>().len(), ncols, "repeated labels");
+    // Angle and speed per joint, calcium and CE length per muscle, and the controls.
+    assert_eq!(ncols, 1 + 2 * JOINTS.len() + 3 * MUSCLES.len());
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), NODES);
+    for (i, row) in rows.iter().enumerate() {
+        let f: Vec<&str> = row.split('\t').collect();
+        assert_eq!(f.len(), ncols, "states.sto row {}", i + 1);
+        for x in f {
+            assert!(x.parse::<f64>().is_ok_and(f64::is_finite), "states.sto row {}: `{x}`", i + 1);
+        }
+    }
+    let t0: f64 = rows[0].split('\t').next().unwrap().parse().unwrap();
+    assert_eq!(t0, time[0]);
+}
+
+/// solution.json without `solve_time_s`.
+fn without_timing(path: &Path) -> Value {
+    let mut v = read_json(path);
+    v.as_object_mut().unwrap().remove("solve_time_s").expect("solve_time_s");
+    v
+}
+
+#[test]
+fn a_constant_stimulation_csv_equals_the_constant() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("constant");
+    simulate(&["--stimulation", "0.05"], &a);
+    // Sparse rows, columns in another order, and a comment.
+    let mut header = vec!["time".to_string()];
+    header.extend(MUSCLES.iter().rev().map(|m| m.to_string()));
+    let mut csv = format!("# constant 0.05\n{}\n", header.join(","));
+    for t in ["0", "0.1", "0.2", "0.45"] {
+        csv += &format!("{t}{}\n", ",0.05".repeat(MUSCLES.len()));
+    }
+    let f = dir.path().join("stim.csv");
+    std::fs::write(&f, csv).unwrap();
+    let b = dir.path().join("table");
+    simulate(&["--stimulation-csv", f.to_str().unwrap()], &b);
+    let (da, db) = (without_timing(&a.join("solution.json")), without_timing(&b.join("solution.json")));
+    for key in ["status", "nodes", "objective", "time", "angles", "velocities", "reference", "tracking_rms_deg", "controls", "muscles", "joint_moments", "energy_rate"] {
+        assert_eq!(da.get(key), db.get(key), "`{key}` differs between the constant and the CSV");
+    }
+    for file in ["angles.csv", "controls.csv", "muscle_forces.csv", "joint_moments.csv", "energy_rate.csv", "states.sto"] {
+        assert_eq!(std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap(), "{file} differs");
+    }
+}
+
+#[test]
+fn simulate_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    simulate(&["--stimulation", "0.05"], &a);
+    simulate(&["--stimulation", "0.05"], &b);
+    // Byte for byte, except the line with the timing.
+    let strip = |p: &Path| -> String {
+        std::fs::read_to_string(p.join("solution.json"))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("\"solve_time_s\""))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let (ta, tb) = (strip(&a), strip(&b));
+    assert!(ta == tb, "solution.json differs between two runs");
+    assert_eq!(without_timing(&a.join("solution.json")), without_timing(&b.join("solution.json")));
+    for file in ["angles.csv", "controls.csv", "muscle_forces.csv", "joint_moments.csv", "energy_rate.csv", "states.sto"] {
+        assert_eq!(std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap(), "{file} differs between two runs");
+    }
+}
