@@ -67,6 +67,8 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Time repeated solves (or --mesh N1,N2,...: mesh convergence).
+    Bench(colloc::report::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -96,6 +98,7 @@ fn main() -> ExitCode {
             cmd_simulate(&problem, stimulation, stimulation_csv.as_deref(), out)
         }
         Command::Compare { a, b, out } => colloc::report::compare::main(&a, &b, out.as_deref()),
+        Command::Bench(args) => colloc::report::bench::main(&args),
         Command::Run { problem, solver, scheme, nodes, out, ipopt, quiet } => {
             cmd_run(&problem, solver, scheme, nodes, out, &ipopt, quiet)
         }

@@ -7,6 +7,7 @@ use serde_json::{json, Value};
 
 use colloc_ipopt::{OptionValue, Options};
 
+use crate::model::system::CeDynamics;
 use crate::ocp::Ocp;
 use crate::problem::Problem;
 use crate::solution::{Solution, Status};
@@ -88,7 +89,8 @@ pub fn run_ipopt(problem: &Problem, settings: &RunSettings) -> Result<Solution, 
     }
     let ocp = Ocp::new(problem);
     let started = Instant::now();
-    let mut nlp = Transcription::new(&ocp, settings.scheme, settings.nodes, problem.file.solver.start_stimulation);
+    let ce = if problem.file.solver.muscle_dynamics == "explicit" { CeDynamics::Explicit } else { CeDynamics::Implicit };
+    let mut nlp = Transcription::new(&ocp, settings.scheme, settings.nodes, problem.file.solver.start_stimulation, ce);
     let options = ipopt_options(problem, &settings.ipopt_overrides);
     let res = colloc_ipopt::solve(&mut nlp, &options).map_err(|e| RunError(format!("Ipopt did not start: {e}")))?;
     let wall = started.elapsed().as_secs_f64();

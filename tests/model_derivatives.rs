@@ -157,7 +157,7 @@ fn exact_hessian_matches_finite_differences_of_the_exact_jacobian() {
         let mu: Vec<f64> = (0..nx).map(|_| rng.random_range(-1.0..1.0)).collect();
         let sigma = rng.random_range(0.0..2.0);
         let mut vals = vec![0.0; structure.len()];
-        hess.hessian(model, &x, &u, t, &mu, sigma, &mut vals).unwrap();
+        hess.hessian(model, &x, &u, t, &mu, &[], sigma, &mut vals).unwrap();
         // Gradient of the Lagrangian mu' f + sigma E from the exact Jacobian.
         let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
         let mut lower_structure = Vec::new();

@@ -152,8 +152,8 @@ pub fn parallel_force<T: Real>(m: &MuscleParams, s: &Smoothing, length: T) -> (T
 ///
 /// Safeguards (documented in problems/README.md): the yielding branch is
 /// continued beyond rho_c = Y - margin by a C2 continuation that matches its
-/// value, slope and curvature at rho_c and then grows linearly (increasing,
-/// no singularity); and the two branches, which
+/// value, slope and curvature at rho_c and rises to the maximum lengthening
+/// speed b11/b13 (increasing, bounded, no singularity); and the two branches, which
 /// meet with equal slope at rho = 1 only, are blended by a quintic smoothstep
 /// over [1 - w, 1 + w], so eps'(rho) has continuous second derivatives.
 #[inline]
@@ -175,6 +175,42 @@ pub fn ce_velocity<T: Real>(m: &MuscleParams, s: &Smoothing, rho: T) -> (T, T) {
     }
 }
 
+/// The force-velocity relation the other way round, for the implicit CE
+/// formulation: the force ratio rho = F_SE / F_I at which the CE moves at
+/// eps' = v, and d rho / d v. The exact inverse of [`ce_velocity`]'s two
+/// branches,
+///
+/// - shortening (v < 0): rho = (b11 + b13 v) / (b11 - v), 0 at v = -b11/b13;
+/// - yielding (v > 0): rho = (b12 + Y v) / (b12 + v), rising to Y;
+///
+/// blended by a quintic smoothstep over |v| < w b11 / (1 + b13) (w =
+/// `smoothing.branch_blend`, the same band of rho as in [`ce_velocity`]),
+/// so rho(v) is C2. Defined for v > -b11/b13 (the transcription bounds v).
+#[inline]
+pub fn force_velocity_ratio<T: Real>(m: &MuscleParams, s: &Smoothing, v: T) -> (T, T) {
+    let w = s.branch_blend * m.shortening_rate / (1.0 + m.hill_a);
+    let short = |v: T| {
+        let den = -v + m.shortening_rate;
+        ((v * m.hill_a + m.shortening_rate) / den, (den * den).recip() * (m.shortening_rate * (1.0 + m.hill_a)))
+    };
+    let long = |v: T| {
+        let den = v + m.lengthening_rate;
+        let y = m.yield_ratio;
+        ((v * y + m.lengthening_rate) / den, (den * den).recip() * (m.lengthening_rate * (y - 1.0)))
+    };
+    if v.re() <= -w {
+        short(v)
+    } else if v.re() >= w {
+        long(v)
+    } else {
+        let (fs, dfs) = short(v);
+        let (fl, dfl) = long(v);
+        let (b, db) = smoothstep(v, -w, w);
+        let one = c::<T>(1.0);
+        (fs * (one - b) + fl * b, dfs * (one - b) + dfl * b + db * (fl - fs))
+    }
+}
+
 #[inline]
 fn shortening_branch<T: Real>(m: &MuscleParams, rho: T) -> (T, T) {
     let den = rho + m.hill_a;
@@ -192,18 +228,21 @@ fn yielding_branch<T: Real>(m: &MuscleParams, s: &Smoothing, rho: T) -> (T, T) {
         let den = -rho + y;
         ((rho - 1.0) / den * b12, (den * den).recip() * (b12 * (y - 1.0)))
     } else {
-        // C2 continuation at rc: v0 + v1 x + (v2/2) x^2 / (1 + c x), x = rho - rc,
-        // which matches value, slope and curvature of the branch at rc and
-        // grows linearly (slope 2 v1) instead of becoming singular.
+        // C2 continuation at rc that saturates at the maximum lengthening
+        // speed V = b11 / b13 (the shortening limit, mirrored):
+        //   v = v0 + (V - v0) (1 - 1 / (1 + a x + b x^2)),  x = rho - rc,
+        // with a, b chosen to match the branch's slope v1 and curvature v2.
         let d = y - rc;
         let v0 = b12 * (rc - 1.0) / d;
         let v1 = b12 * (y - 1.0) / (d * d);
         let v2 = 2.0 * b12 * (y - 1.0) / (d * d * d);
-        let cc = v2 / (2.0 * v1);
+        let span = m.shortening_rate / m.hill_a - v0;
+        let a = v1 / span;
+        let b = 0.5 * v2 / span + a * a;
         let x = rho - rc;
-        let den = x * cc + 1.0;
-        let v = x * v1 + x * x / den * (0.5 * v2) + v0;
-        let dv = (x * 2.0 + x * x * cc) / (den * den) * (0.5 * v2) + v1;
+        let den = x * (x * b + a) + 1.0;
+        let v = (c::<T>(1.0) - den.recip()) * span + v0;
+        let dv = (x * (2.0 * b) + a) / (den * den) * span;
         (v, dv)
     }
 }
@@ -266,6 +305,32 @@ mod tests {
         // Isometric at rho = 1, maximal shortening speed b11/b13 at rho = 0.
         assert!(ce_velocity(&m, &s, 1.0f64).0.abs() < 1e-12);
         assert!((ce_velocity(&m, &s, 0.0f64).0 + m.shortening_rate / m.hill_a).abs() < 1e-12);
+    }
+
+    #[test]
+    fn force_velocity_ratio_inverts_ce_velocity_and_is_smooth() {
+        let m = sample();
+        let s = Smoothing::default();
+        let wv = s.branch_blend * m.shortening_rate / (1.0 + m.hill_a);
+        let vmax = m.shortening_rate / m.hill_a;
+        let h = 1e-7;
+        let mut prev = -1.0;
+        for i in 1..2000 {
+            let v = -vmax + i as f64 * (2.0 * vmax / 2000.0);
+            let (rho, d) = force_velocity_ratio(&m, &s, v);
+            assert!(rho > prev, "rho must increase with v");
+            prev = rho;
+            let fd = (force_velocity_ratio(&m, &s, v + h).0 - force_velocity_ratio(&m, &s, v - h).0) / (2.0 * h);
+            assert!((d - fd).abs() < 1e-5 * (1.0 + d.abs()), "slope at {v}");
+            // Outside both blends and below the yield continuation, it is the
+            // exact inverse of ce_velocity.
+            if v.abs() > 1.5 * wv && rho < 1.33 - s.yield_margin && (rho - 1.0).abs() > s.branch_blend {
+                let back = ce_velocity(&m, &s, rho).0;
+                assert!((back - v).abs() < 1e-9 * (1.0 + v.abs()), "v {v} -> rho {rho} -> {back}");
+            }
+        }
+        assert!(force_velocity_ratio(&m, &s, -vmax).0.abs() < 1e-12);
+        assert!((force_velocity_ratio(&m, &s, 0.0f64).0 - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -24,6 +24,19 @@ use super::muscle::{ce_velocity, isometric_force, length_tension, active_state, 
 use super::passive::PassiveJoint;
 use super::real::{c, Real};
 
+/// How the CE length enters the equations.
+///
+/// - `Explicit`: eps' = v(F_SE / F_I), the paper's form (10)/(A8).
+/// - `Implicit`: the CE velocity v is an extra control and the force-velocity
+///   relation an algebraic (path) constraint F_SE - F_I rho(v) = 0, scaled
+///   by 1/P; eps' = v. The same relation, without the division by F_I that
+///   makes the explicit form violently nonlinear when a muscle is inactive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CeDynamics {
+    Explicit,
+    Implicit,
+}
+
 /// A muscle: constants and path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Muscle {
@@ -41,6 +54,8 @@ pub struct Model {
     pub smoothing: Smoothing,
     /// How the energy rate counts negative work.
     pub lengthening: Lengthening,
+    /// Explicit or implicit CE dynamics.
+    pub ce_dynamics: CeDynamics,
 }
 
 /// Where each quantity sits in the state x and in z = (x, u).
@@ -48,6 +63,8 @@ pub struct Model {
 pub struct Layout {
     pub joints: usize,
     pub muscles: usize,
+    /// Implicit CE dynamics: the CE velocities follow the stimulations in u.
+    pub implicit: bool,
 }
 
 impl Layout {
@@ -70,8 +87,16 @@ impl Layout {
     pub fn num_states(&self) -> usize {
         2 * (self.joints + self.muscles)
     }
+    /// CE velocity of muscle k (implicit form), as an index into z.
+    pub fn ce_velocity(&self, k: usize) -> usize {
+        self.num_states() + self.muscles + k
+    }
     pub fn num_controls(&self) -> usize {
-        self.muscles
+        if self.implicit {
+            2 * self.muscles
+        } else {
+            self.muscles
+        }
     }
     /// Length of z = (x, u).
     pub fn num_z(&self) -> usize {
@@ -125,6 +150,10 @@ pub struct NodeEval<T> {
     pub damping_moment: [T; MAX_JOINTS],
     /// Per-muscle energy terms.
     pub energy_terms: Vec<EnergyTerms<T>>,
+    /// Implicit form: force-velocity residuals (F_SE - F_I rho(v)) / P.
+    pub path: Vec<T>,
+    /// Their Jacobian in z, in the order of [`Model::path_jacobian_structure`].
+    pub path_jac: Vec<T>,
     // scratch for the link Jacobian
     dtau_dq: [[T; MAX_JOINTS]; MAX_JOINTS],
     dtau_dw: [[T; MAX_JOINTS]; MAX_JOINTS],
@@ -165,6 +194,8 @@ impl<T: Real> NodeEval<T> {
             passive_moment: [zero; MAX_JOINTS],
             damping_moment: [zero; MAX_JOINTS],
             energy_terms: vec![EnergyTerms::zero(); lay.muscles],
+            path: vec![zero; if lay.implicit { lay.muscles } else { 0 }],
+            path_jac: vec![zero; model.path_jacobian_structure().len()],
             dtau_dq: [[zero; MAX_JOINTS]; MAX_JOINTS],
             dtau_dw: [[zero; MAX_JOINTS]; MAX_JOINTS],
         }
@@ -181,7 +212,11 @@ pub enum EvalError {
 
 impl Model {
     pub fn layout(&self) -> Layout {
-        Layout { joints: self.linkage.num_joints(), muscles: self.muscles.len() }
+        Layout {
+            joints: self.linkage.num_joints(),
+            muscles: self.muscles.len(),
+            implicit: self.ce_dynamics == CeDynamics::Implicit,
+        }
     }
 
     /// Joints crossed by muscle k.
@@ -212,11 +247,34 @@ impl Model {
             s.push((l.calcium(k), l.stimulation(k)));
         }
         for k in 0..l.muscles {
+            if l.implicit {
+                s.push((l.ce_length(k), l.ce_velocity(k)));
+                continue;
+            }
             for j in self.crossed_joints(k) {
                 s.push((l.ce_length(k), l.angle(j)));
             }
             s.push((l.ce_length(k), l.calcium(k)));
             s.push((l.ce_length(k), l.ce_length(k)));
+        }
+        s
+    }
+
+    /// Structure of the Jacobian of the implicit form's force-velocity
+    /// residuals: (muscle, z column). Empty for the explicit form.
+    pub fn path_jacobian_structure(&self) -> Vec<(usize, usize)> {
+        let l = self.layout();
+        let mut s = Vec::new();
+        if !l.implicit {
+            return s;
+        }
+        for k in 0..l.muscles {
+            for j in self.crossed_joints(k) {
+                s.push((k, l.angle(j)));
+            }
+            s.push((k, l.calcium(k)));
+            s.push((k, l.ce_length(k)));
+            s.push((k, l.ce_velocity(k)));
         }
         s
     }
@@ -246,6 +304,16 @@ impl Model {
             s.push((l.ce_length(k), l.calcium(k)));
             s.push((l.ce_length(k), l.ce_length(k)));
         }
+        if l.implicit {
+            for k in 0..l.muscles {
+                for j in self.crossed_joints(k) {
+                    s.push((l.ce_velocity(k), l.angle(j)));
+                }
+                s.push((l.ce_velocity(k), l.calcium(k)));
+                s.push((l.ce_velocity(k), l.ce_length(k)));
+                s.push((l.ce_velocity(k), l.ce_velocity(k)));
+            }
+        }
         s
     }
 
@@ -253,7 +321,11 @@ impl Model {
     /// second-derivative passes).
     pub fn nonlinear_variables(&self) -> Vec<usize> {
         let l = self.layout();
-        (0..l.num_states()).collect()
+        let mut v: Vec<usize> = (0..l.num_states()).collect();
+        if l.implicit {
+            v.extend((0..l.muscles).map(|k| l.ce_velocity(k)));
+        }
+        v
     }
 
     /// One muscle's quantities at a configuration.
@@ -327,6 +399,35 @@ impl Model {
         // Muscles.
         for k in 0..lay.muscles {
             out.muscles[k] = self.muscle_state(k, &kin, qd, x[lay.calcium(k)], x[lay.ce_length(k)]);
+        }
+        if lay.implicit {
+            // The CE velocity is given; the force-velocity relation becomes
+            // the residual (F_SE - F_I rho(v)) / P.
+            let mut p = 0;
+            for k in 0..lay.muscles {
+                let m = &self.muscles[k].params;
+                let v = u[lay.muscles + k];
+                let (rho, drho) = super::muscle::force_velocity_ratio(m, &self.smoothing, v);
+                let ms = &mut out.muscles[k];
+                ms.ce_velocity = v;
+                ms.dcev_dl = zero;
+                ms.dcev_dg = zero;
+                ms.dcev_de = zero;
+                let ip = 1.0 / m.max_isometric_force;
+                out.path[k] = (ms.tendon_force - ms.isometric_force * rho) * ip;
+                if jacobian {
+                    for j in 0..n {
+                        if self.muscles[k].path.crosses(j) {
+                            out.path_jac[p] = ms.dtendon_dl * ms.path.dlength[j] * ip;
+                            p += 1;
+                        }
+                    }
+                    out.path_jac[p] = -(ms.disometric_dg * rho) * ip;
+                    out.path_jac[p + 1] = (ms.dtendon_de - ms.disometric_de * rho) * ip;
+                    out.path_jac[p + 2] = -(ms.isometric_force * drho) * ip;
+                    p += 3;
+                }
+            }
         }
         // Joint moments tau and their derivatives.
         let mut tau = [zero; MAX_JOINTS];
@@ -448,6 +549,11 @@ impl Model {
             p += 2;
         }
         for k in 0..lay.muscles {
+            if lay.implicit {
+                out.jac[p] = c(1.0);
+                p += 1;
+                continue;
+            }
             let ms = &out.muscles[k];
             for j in 0..n {
                 if self.muscles[k].path.crosses(j) {
@@ -489,6 +595,9 @@ impl Model {
             out.energy_grad[lay.ce_length(k)] +=
                 dk * ms.active_state * wm_fm - (ms.dcev_de * g + ms.ce_velocity * g_e) * b5 * ns;
             out.energy_grad[lay.stimulation(k)] += c::<T>(m.mass * m.activation_heat_rate);
+            if lay.implicit {
+                out.energy_grad[lay.ce_velocity(k)] += -(g * b5 * ns);
+            }
         }
         Ok(())
     }
@@ -534,6 +643,7 @@ pub struct HessianEvaluator {
     xd: Vec<Dual64>,
     ud: Vec<Dual64>,
     jac_structure: Vec<(usize, usize)>,
+    path_structure: Vec<(usize, usize)>,
     directions: Vec<usize>,
     /// For each direction index: (z row, Hessian value index) of its column.
     column_entries: Vec<Vec<(usize, usize)>>,
@@ -562,6 +672,7 @@ impl HessianEvaluator {
             xd: vec![Dual64::from(0.0); lay.num_states()],
             ud: vec![Dual64::from(0.0); lay.num_controls()],
             jac_structure: model.jacobian_structure(),
+            path_structure: model.path_jacobian_structure(),
             directions,
             column_entries,
             column: vec![0.0; lay.num_z()],
@@ -569,9 +680,10 @@ impl HessianEvaluator {
         }
     }
 
-    /// Writes the lower-triangle Hessian of `sum_r mu[r] f_r + sigma E`
-    /// at (x, u, t) into `values` (in the order of `structure`), adding to
-    /// what is there when `accumulate`.
+    /// Adds the lower-triangle Hessian of `sum_r mu[r] f_r + sum_k nu[k] c_k
+    /// + sigma E` at (x, u, t) into `values` (in the order of `structure`);
+    /// c are the implicit form's force-velocity residuals (`nu` empty for
+    /// the explicit form).
     #[allow(clippy::too_many_arguments)]
     pub fn hessian(
         &mut self,
@@ -580,6 +692,7 @@ impl HessianEvaluator {
         u: &[f64],
         t: f64,
         mu: &[f64],
+        nu: &[f64],
         sigma: f64,
         values: &mut [f64],
     ) -> Result<(), EvalError> {
@@ -605,6 +718,9 @@ impl HessianEvaluator {
             self.column.fill(0.0);
             for (p, &(r, cc)) in self.jac_structure.iter().enumerate() {
                 self.column[cc] += mu[r] * self.dual.jac[p].eps;
+            }
+            for (p, &(k, cc)) in self.path_structure.iter().enumerate() {
+                self.column[cc] += nu[k] * self.dual.path_jac[p].eps;
             }
             if sigma != 0.0 {
                 for (cc, g) in self.dual.energy_grad.iter().enumerate() {

@@ -467,6 +467,7 @@ fn build_model(file: &ProblemFile) -> Result<Model, ProblemError> {
         joint_names: file.joints.iter().map(|j| j.name.clone()).collect(),
         muscles,
         smoothing,
+        ce_dynamics: crate::model::system::CeDynamics::Explicit,
         lengthening: match file.objective.lengthening_energy.as_str() {
             "signed" => Lengthening::Signed,
             "positive-part" => Lengthening::PositivePart(positive(
@@ -595,6 +596,12 @@ fn validate_rest(file: &ProblemFile, model: &Model) -> Result<(), ProblemError> 
     let s = &file.solver;
     if !["ipopt", "static", "cg"].contains(&s.name.as_str()) {
         return Err(err("solver.name", format!("unknown solver `{}`; expected one of: ipopt, static, cg", s.name)));
+    }
+    if !["implicit", "explicit"].contains(&s.muscle_dynamics.as_str()) {
+        return Err(err(
+            "solver.muscle_dynamics",
+            format!("unknown value `{}`; expected `implicit` or `explicit`", s.muscle_dynamics),
+        ));
     }
     if !["trapezoidal", "hermite-simpson"].contains(&s.scheme.as_str()) {
         return Err(err("solver.scheme", format!("unknown scheme `{}`; expected trapezoidal or hermite-simpson", s.scheme)));

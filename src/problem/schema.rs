@@ -290,6 +290,11 @@ pub struct SolverSpec {
     /// Start stimulation for the NLP (constant).
     #[serde(default = "default_start_stimulation")]
     pub start_stimulation: f64,
+    /// CE dynamics in the NLP: `implicit` (default: the CE velocity is a
+    /// variable and the force-velocity relation a path constraint) or
+    /// `explicit` (eps' = v(F_SE/F_I) as printed).
+    #[serde(default = "default_muscle_dynamics")]
+    pub muscle_dynamics: String,
     #[serde(default, rename = "static")]
     pub static_opt: StaticSpec,
     #[serde(default)]
@@ -298,6 +303,9 @@ pub struct SolverSpec {
 
 fn default_scheme() -> String {
     "trapezoidal".into()
+}
+fn default_muscle_dynamics() -> String {
+    "implicit".into()
 }
 fn default_start_stimulation() -> f64 {
     0.02

@@ -1,5 +1,6 @@
 //! Findings: the paper's qualitative claims (MODEL.md section 10), each
 //! computed from a dynamic solution so a run says how far it agrees.
+pub mod bench;
 pub mod compare;
 
 use serde_json::{json, Map, Value};

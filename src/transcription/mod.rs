@@ -19,6 +19,7 @@
 
 use colloc_nlp::{Nlp, Scaling};
 
+use crate::model::system::CeDynamics;
 use crate::model::{HessianEvaluator, Layout, Model, NodeEval};
 use crate::ocp::Ocp;
 use crate::simulate::equilibrium_ce_length;
@@ -70,7 +71,8 @@ struct Defect {
 /// The NLP of a transcribed problem.
 pub struct Transcription<'a> {
     pub ocp: &'a Ocp<'a>,
-    model: &'a Model,
+    /// The model in the form the NLP uses (explicit or implicit CE dynamics).
+    pub model: Model,
     pub layout: Layout,
     pub scheme: Scheme,
     pub points: Vec<Point>,
@@ -79,6 +81,7 @@ pub struct Transcription<'a> {
     jac_structure: Vec<(usize, usize)>,
     hess_structure: Vec<(usize, usize)>,
     node_jac: Vec<(usize, usize)>,
+    node_path: Vec<(usize, usize)>,
     node_hess_len: usize,
     /// Per-point evaluations and the x they belong to.
     evals: Vec<NodeEval<f64>>,
@@ -87,6 +90,7 @@ pub struct Transcription<'a> {
     have_jacobians: bool,
     hessian: HessianEvaluator,
     mu: Vec<f64>,
+    nu: Vec<f64>,
     /// For each point, the defects whose f-terms name it: (defect, coefficient).
     point_f_terms: Vec<Vec<(usize, f64)>>,
     x_lo: Vec<f64>,
@@ -96,10 +100,14 @@ pub struct Transcription<'a> {
 }
 
 impl<'a> Transcription<'a> {
-    /// Transcribes the problem on `nodes` nodes with the given scheme.
-    pub fn new(ocp: &'a Ocp<'a>, scheme: Scheme, nodes: usize, start_stimulation: f64) -> Self {
-        let model = ocp.model;
+    /// Transcribes the problem on `nodes` nodes with the given scheme and
+    /// CE dynamics.
+    pub fn new(ocp: &'a Ocp<'a>, scheme: Scheme, nodes: usize, start_stimulation: f64, ce: CeDynamics) -> Self {
+        let mut owned = ocp.model.clone();
+        owned.ce_dynamics = ce;
+        let model = &owned;
         let layout = model.layout();
+        let nm = layout.muscles;
         let nx = layout.num_states();
         let nu = layout.num_controls();
         let nz = nx + nu;
@@ -179,6 +187,13 @@ impl<'a> Transcription<'a> {
                 }
             }
         }
+        let node_path = model.path_jacobian_structure();
+        let path_row0 = defects.len() * nx;
+        for (pi, p) in points.iter().enumerate() {
+            for &(k, c) in &node_path {
+                jac_structure.push((path_row0 + pi * nm * (layout.implicit as usize) + k, p.offset + c));
+            }
+        }
         // Hessian structure: per point its model block and control
         // diagonal, then control couplings of consecutive points.
         let hessian = HessianEvaluator::new(model);
@@ -206,8 +221,17 @@ impl<'a> Transcription<'a> {
             let o = p.offset;
             x_lo[o..o + nx].copy_from_slice(&b.x_lo);
             x_hi[o..o + nx].copy_from_slice(&b.x_hi);
-            x_lo[o + nx..o + nz].copy_from_slice(&b.u_lo);
-            x_hi[o + nx..o + nz].copy_from_slice(&b.u_hi);
+            x_lo[o + nx..o + nx + nm].copy_from_slice(&b.u_lo);
+            x_hi[o + nx..o + nx + nm].copy_from_slice(&b.u_hi);
+            if layout.implicit {
+                // CE velocity within the force-velocity relation's range.
+                for k in 0..nm {
+                    let m = &model.muscles[k].params;
+                    let vmax = m.shortening_rate / m.hill_a;
+                    x_lo[o + layout.ce_velocity(k)] = -vmax;
+                    x_hi[o + layout.ce_velocity(k)] = vmax;
+                }
+            }
             // Start: reference kinematics, low constant stimulation, muscles
             // in isometric equilibrium on the reference.
             start[o..o + 2 * layout.joints].copy_from_slice(&p.x_ref[..2 * layout.joints]);
@@ -248,10 +272,11 @@ impl<'a> Transcription<'a> {
         }
         Transcription {
             ocp,
-            model,
+            model: owned,
             layout,
             scheme,
             mu: vec![0.0; nx],
+            nu: vec![0.0; nm],
             point_f_terms,
             points,
             defects,
@@ -259,6 +284,7 @@ impl<'a> Transcription<'a> {
             jac_structure,
             hess_structure,
             node_jac,
+            node_path,
             node_hess_len,
             evals,
             last_x: vec![f64::NAN; num_vars],
@@ -274,6 +300,16 @@ impl<'a> Transcription<'a> {
 
     fn nz(&self) -> usize {
         self.layout.num_z()
+    }
+
+    /// Rows of the implicit form's force-velocity constraints (one per
+    /// muscle and point), after the defects.
+    fn path_rows(&self) -> usize {
+        if self.layout.implicit {
+            self.points.len() * self.layout.muscles
+        } else {
+            0
+        }
     }
 
     /// Evaluates every point at x (values, and Jacobians if asked), reusing
@@ -294,7 +330,7 @@ impl<'a> Transcription<'a> {
                 self.failed_evaluations += 1;
                 return false;
             }
-            if !ev.energy.is_finite() || ev.f.iter().any(|v| !v.is_finite()) {
+            if !ev.energy.is_finite() || ev.f.iter().chain(&ev.path).any(|v| !v.is_finite()) {
                 self.failed_evaluations += 1;
                 return false;
             }
@@ -322,7 +358,7 @@ impl<'a> Transcription<'a> {
         if w.stimulation_rate > 0.0 {
             for pair in self.points.windows(2) {
                 let h = pair[1].time - pair[0].time;
-                for k in 0..self.layout.num_controls() {
+                for k in 0..self.layout.muscles {
                     let d = x[pair[1].offset + nx + k] - x[pair[0].offset + nx + k];
                     parts.stimulation_rate += w.stimulation_rate * d * d / h;
                 }
@@ -342,7 +378,8 @@ impl<'a> Transcription<'a> {
         for p in self.points.iter().filter(|p| p.is_node) {
             t.push(p.time);
             xs.push(x[p.offset..p.offset + nx].to_vec());
-            us.push(x[p.offset + nx..p.offset + nz].to_vec());
+            us.push(x[p.offset + nx..p.offset + nx + self.layout.muscles].to_vec());
+            let _ = nz;
         }
         (t, xs, us)
     }
@@ -363,7 +400,7 @@ impl Nlp for Transcription<'_> {
     }
 
     fn num_constraints(&self) -> usize {
-        self.defects.len() * self.layout.num_states()
+        self.defects.len() * self.layout.num_states() + self.path_rows()
     }
 
     fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
@@ -406,7 +443,7 @@ impl Nlp for Transcription<'_> {
         if ws > 0.0 {
             for pair in self.points.windows(2) {
                 let h = pair[1].time - pair[0].time;
-                for k in 0..self.layout.num_controls() {
+                for k in 0..self.layout.muscles {
                     let (a, b) = (pair[0].offset + nx + k, pair[1].offset + nx + k);
                     let d = 2.0 * ws * (x[b] - x[a]) / h;
                     grad[b] += d;
@@ -438,6 +475,13 @@ impl Nlp for Transcription<'_> {
                 }
             }
         }
+        if self.layout.implicit {
+            let nm = self.layout.muscles;
+            let base = self.defects.len() * nx;
+            for (pi, ev) in self.evals.iter().enumerate() {
+                g[base + pi * nm..base + (pi + 1) * nm].copy_from_slice(&ev.path);
+            }
+        }
         true
     }
 
@@ -464,8 +508,13 @@ impl Nlp for Transcription<'_> {
                 i += jac.len();
             }
         }
+        for ev in &self.evals {
+            values[i..i + ev.path_jac.len()].copy_from_slice(&ev.path_jac);
+            i += ev.path_jac.len();
+        }
         debug_assert_eq!(i, values.len());
         debug_assert_eq!(self.node_jac.len(), self.evals[0].jac.len());
+        debug_assert_eq!(self.node_path.len(), self.evals[0].path_jac.len());
         true
     }
 
@@ -488,11 +537,16 @@ impl Nlp for Transcription<'_> {
                     self.mu[r] += b * lambda[d * nx + r];
                 }
             }
+            if self.layout.implicit {
+                let nm = self.layout.muscles;
+                let base = self.defects.len() * nx + pi * nm;
+                self.nu.copy_from_slice(&lambda[base..base + nm]);
+            }
             let o = p.offset;
             let vals = &mut values[pi * block..pi * block + self.node_hess_len];
             if self
                 .hessian
-                .hessian(self.model, &x[o..o + nx], &x[o + nx..o + nx + nu], p.time, &self.mu, sigma * p.weight * w.energy, vals)
+                .hessian(&self.model, &x[o..o + nx], &x[o + nx..o + nx + nu], p.time, &self.mu, &self.nu, sigma * p.weight * w.energy, vals)
                 .is_err()
             {
                 return false;
@@ -515,7 +569,7 @@ impl Nlp for Transcription<'_> {
             let pairs_base = self.points.len() * block;
             for (pi, pair) in self.points.windows(2).enumerate() {
                 let c = 2.0 * sigma * ws / (pair[1].time - pair[0].time);
-                for k in 0..nu {
+                for k in 0..self.layout.muscles {
                     values[pi * block + self.node_hess_len + k] += c;
                     values[(pi + 1) * block + self.node_hess_len + k] += c;
                     values[pairs_base + pi * nu + k] -= c;

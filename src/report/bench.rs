@@ -1,0 +1,351 @@
+//! `colloc bench PROBLEM [--repeats 5] [--scheme S] [--nodes N] [--solver ipopt|static]`
+//! and `colloc bench PROBLEM --mesh 51,101,201`.
+//!
+//! Timing mode solves the problem `repeats` times (Ipopt with `print_level
+//! 0`) and prints the median, min and max wall time of a whole run
+//! (transcription set-up included), Ipopt's own solve time, its iterations,
+//! the time in each of our evaluation callbacks and its share of Ipopt's solve
+//! time (`solution.extra["ipopt"]["evaluation_time_s"]`,
+//! `["evaluation_share"]`), the status, the machine and the build profile.
+//! With `--solver static` it prints the median time per instant instead
+//! (`solution.extra["static"]["time_per_instant_s"]`).
+//!
+//! Mesh mode solves once at each node count and prints the objective parts,
+//! iterations, time and each muscle's peak force, with the differences
+//! between consecutive meshes (mesh convergence).
+//!
+//! Exit codes: 0 all solves succeeded; 1 a solve ran and failed; 2 bad input.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use serde_json::Value;
+
+use crate::model::NodeEval;
+use crate::problem::Problem;
+use crate::run::{run, RunSettings};
+use crate::solution::{ObjectiveParts, Solution, Status};
+use crate::transcription::Scheme;
+
+/// Arguments of `colloc bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    pub problem: PathBuf,
+    /// Number of solves to time.
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+    /// Collocation scheme: trapezoidal, hermite-simpson (default: the file's).
+    #[arg(long)]
+    pub scheme: Option<String>,
+    /// Number of grid nodes (default: the file's).
+    #[arg(long, conflicts_with = "mesh")]
+    pub nodes: Option<usize>,
+    /// Mesh convergence: solve once at each of these node counts, e.g. 51,101,201.
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    pub mesh: Option<Vec<usize>>,
+    /// Back-end: ipopt or static (default: ipopt).
+    #[arg(long)]
+    pub solver: Option<String>,
+}
+
+/// Entry point of `colloc bench`.
+pub fn main(args: &BenchArgs) -> ExitCode {
+    match bench(args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Runs the benchmark; Ok(false) if a solve failed, Err for bad input.
+fn bench(args: &BenchArgs) -> Result<bool, String> {
+    let problem = Problem::load(&args.problem).map_err(|e| format!("{}: {e}", args.problem.display()))?;
+    let mut settings = RunSettings::from_problem(&problem);
+    settings.solver = args.solver.clone().unwrap_or_else(|| "ipopt".into());
+    if !["ipopt", "static"].contains(&settings.solver.as_str()) {
+        return Err(format!("--solver: cannot benchmark solver `{}`; expected ipopt or static", settings.solver));
+    }
+    if let Some(s) = &args.scheme {
+        settings.scheme =
+            Scheme::parse(s).ok_or_else(|| format!("--scheme: unknown scheme `{s}`; expected trapezoidal or hermite-simpson"))?;
+    }
+    if let Some(n) = args.nodes {
+        if n < 3 {
+            return Err(format!("--nodes: expected at least 3 nodes, got {n}"));
+        }
+        settings.nodes = n;
+    }
+    if settings.solver == "static" {
+        if args.mesh.is_some() || args.nodes.is_some() || args.scheme.is_some() {
+            return Err("--mesh, --nodes and --scheme apply to the ipopt solver only (static works on the problem's grid)".into());
+        }
+    }
+    if args.repeats == 0 {
+        return Err("--repeats: expected at least 1".into());
+    }
+    settings.ipopt_overrides.push(("print_level".into(), colloc_ipopt::OptionValue::Int(0)));
+    print_machine();
+    match &args.mesh {
+        Some(mesh) => {
+            if mesh.is_empty() {
+                return Err("--mesh: expected node counts, e.g. 51,101,201".into());
+            }
+            if let Some(&n) = mesh.iter().find(|&&n| n < 3) {
+                return Err(format!("--mesh: expected at least 3 nodes, got {n}"));
+            }
+            mesh_convergence(&problem, &settings, mesh)
+        }
+        None => timing(&problem, &settings, args.repeats),
+    }
+}
+
+/// The machine and build profile.
+fn print_machine() {
+    let nproc = std::thread::available_parallelism().map(|n| n.get().to_string()).unwrap_or_else(|_| "?".into());
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into());
+    let profile = if cfg!(debug_assertions) { "debug" } else { "release" };
+    println!("machine: nproc {nproc}, CPU {cpu}; build profile {profile}");
+}
+
+/// One solve, timed from outside (transcription set-up included).
+fn solve(problem: &Problem, settings: &RunSettings) -> Result<(Solution, f64), String> {
+    let started = Instant::now();
+    let sol = run(problem, settings).map_err(|e| e.to_string())?;
+    Ok((sol, started.elapsed().as_secs_f64()))
+}
+
+fn sorted(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v
+}
+
+/// Median of a non-empty list (mean of the middle two for an even length).
+pub fn median(v: &[f64]) -> f64 {
+    let s = sorted(v.to_vec());
+    let n = s.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+fn min_max(v: &[f64]) -> (f64, f64) {
+    (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max))
+}
+
+fn num(v: &Value, path: &[&str]) -> f64 {
+    let mut v = v;
+    for p in path {
+        v = &v[*p];
+    }
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+fn ms(s: f64) -> String {
+    format!("{:.1} ms", 1e3 * s)
+}
+
+const EVALUATIONS: [&str; 5] = ["objective", "gradient", "constraints", "jacobian", "hessian"];
+
+/// Timing mode.
+fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<bool, String> {
+    let what = if settings.solver == "ipopt" {
+        format!("ipopt, {}, {} nodes", settings.scheme.name(), settings.nodes)
+    } else {
+        format!("static, {} nodes", problem.file.grid.nodes)
+    };
+    println!("problem {} ({what}), {repeats} solves", problem.file.name);
+    let mut walls = Vec::new();
+    let mut sols = Vec::new();
+    for r in 0..repeats {
+        let (sol, wall) = solve(problem, settings)?;
+        if sol.status != Status::Solved {
+            eprintln!("solve {} of {repeats}: {}: {}", r + 1, sol.status.as_str(), sol.message);
+        }
+        walls.push(wall);
+        sols.push(sol);
+    }
+    let (lo, hi) = min_max(&walls);
+    println!("wall time: median {}, min {}, max {}", ms(median(&walls)), ms(lo), ms(hi));
+    let mut statuses: Vec<String> = sols.iter().map(|s| s.status.as_str().to_string()).collect();
+    statuses.dedup();
+    let iterations: Vec<usize> = sols.iter().map(|s| s.iterations).collect();
+    let mut distinct = iterations.clone();
+    distinct.sort();
+    distinct.dedup();
+    let iters = if distinct.len() == 1 { distinct[0].to_string() } else { format!("{iterations:?} (differ between solves)") };
+    if settings.solver == "ipopt" {
+        let ip: Vec<&Value> = sols.iter().map(|s| &s.extra["ipopt"]).collect();
+        let solve_t: Vec<f64> = sols.iter().map(|s| s.solve_time_s).collect();
+        println!("Ipopt solve time: median {}; iterations {iters}; status {} ({})", ms(median(&solve_t)), statuses.join(", "), ip[0]["status"].as_str().unwrap_or("?"));
+        println!(
+            "NLP: {} variables, {} constraints, {} Jacobian and {} Hessian nonzeros",
+            ip[0]["num_variables"], ip[0]["num_constraints"], ip[0]["jacobian_nonzeros"], ip[0]["hessian_nonzeros"]
+        );
+        println!("our evaluations (median over solves; share of Ipopt's solve time):");
+        for kind in EVALUATIONS {
+            let t: Vec<f64> = ip.iter().map(|v| num(v, &["evaluation_time_s", kind])).collect();
+            let share: Vec<f64> = ip.iter().zip(&solve_t).map(|(v, s)| num(v, &["evaluation_time_s", kind]) / s).collect();
+            let calls = ip[0]["evaluation_calls"][kind].as_u64().unwrap_or(0);
+            println!("  {kind:<12} {:>10}  {:>5.1} %  ({calls} calls)", ms(median(&t)), 100.0 * median(&share));
+        }
+        let total: Vec<f64> = ip.iter().map(|v| num(v, &["evaluation_time_s", "total"])).collect();
+        let share: Vec<f64> = ip.iter().map(|v| num(v, &["evaluation_share"])).collect();
+        println!("  {:<12} {:>10}  {:>5.1} %  (the rest is Ipopt and MUMPS)", "total", ms(median(&total)), 100.0 * median(&share));
+        let s = &sols[0];
+        println!(
+            "objective {:.9} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); final inf_pr {:.2e}, inf_du {:.2e}, max defect {:.2e}",
+            s.objective.total,
+            s.objective.tracking,
+            s.objective.terminal,
+            s.objective.energy,
+            s.objective.stimulation_rate,
+            num(ip[0], &["final_inf_pr"]),
+            num(ip[0], &["final_inf_du"]),
+            num(ip[0], &["max_defect"])
+        );
+    } else {
+        let per: Vec<f64> = sols.iter().map(|s| num(&s.extra["static"], &["time_per_instant_s", "median"])).collect();
+        let worst: Vec<f64> = sols.iter().map(|s| num(&s.extra["static"], &["time_per_instant_s", "max"])).collect();
+        println!(
+            "time per instant: median {:.3} ms (median over solves of each solve's median), slowest instant {:.3} ms; {} instants; iterations {iters}; status {}",
+            1e3 * median(&per),
+            1e3 * min_max(&worst).1,
+            sols[0].time.len(),
+            statuses.join(", ")
+        );
+    }
+    Ok(sols.iter().all(|s| s.status == Status::Solved))
+}
+
+/// Peak muscle force (F_SE + F_PE + F_DE) of each muscle over the nodes, N.
+fn peak_forces(problem: &Problem, sol: &Solution) -> Vec<f64> {
+    let model = &problem.model;
+    let mut ev = NodeEval::<f64>::new(model);
+    let mut peak = vec![f64::NAN; model.muscles.len()];
+    for i in 0..sol.time.len() {
+        if model.eval(&sol.states[i], &sol.controls[i], sol.time[i], false, &mut ev).is_err() {
+            continue;
+        }
+        for (k, p) in peak.iter_mut().enumerate() {
+            let f = ev.muscles[k].force;
+            if p.is_nan() || f > *p {
+                *p = f;
+            }
+        }
+    }
+    peak
+}
+
+fn parts(o: &ObjectiveParts) -> [f64; 5] {
+    [o.total, o.tracking, o.terminal, o.energy, o.stimulation_rate]
+}
+
+/// Mesh mode.
+fn mesh_convergence(problem: &Problem, settings: &RunSettings, mesh: &[usize]) -> Result<bool, String> {
+    println!("problem {} (ipopt, {}), mesh convergence over {mesh:?} nodes", problem.file.name, settings.scheme.name());
+    let muscles = problem.muscle_names();
+    let mut rows: Vec<(usize, Solution, f64, Vec<f64>)> = Vec::new();
+    let mut ok = true;
+    for &n in mesh {
+        let mut s = settings.clone();
+        s.nodes = n;
+        let (sol, wall) = solve(problem, &s)?;
+        if sol.status != Status::Solved {
+            eprintln!("{n} nodes: {}: {}", sol.status.as_str(), sol.message);
+            ok = false;
+        }
+        let peaks = peak_forces(problem, &sol);
+        rows.push((n, sol, wall, peaks));
+    }
+    let names = ["total", "tracking", "terminal", "energy", "stim_rate"];
+    println!();
+    print!("{:>6} {:>11} {:>6} {:>9}", "nodes", "status", "iters", "time");
+    for n in names {
+        print!(" {n:>12}");
+    }
+    println!();
+    for (n, sol, wall, _) in &rows {
+        print!("{n:>6} {:>11} {:>6} {:>9}", sol.status.as_str(), sol.iterations, ms(*wall));
+        for v in parts(&sol.objective) {
+            print!(" {v:>12.6}");
+        }
+        println!();
+    }
+    println!();
+    print!("{:<20}", "peak force (N)");
+    for (n, ..) in &rows {
+        print!(" {:>10}", format!("{n} nodes"));
+    }
+    println!();
+    for (k, name) in muscles.iter().enumerate() {
+        print!("{name:<20}");
+        for (.., peaks) in &rows {
+            print!(" {:>10.1}", peaks[k]);
+        }
+        println!();
+    }
+    if rows.len() > 1 {
+        println!();
+        println!("differences between consecutive meshes (finer minus coarser):");
+        print!("{:<12}", "meshes");
+        for n in names {
+            print!(" {n:>12}");
+        }
+        println!(" {:>16}", "peak force, max");
+        for w in rows.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            print!("{:<12}", format!("{}->{}", a.0, b.0));
+            for (x, y) in parts(&a.1.objective).iter().zip(parts(&b.1.objective)) {
+                print!(" {:>12.3e}", y - x);
+            }
+            let (mut worst, mut who) = (0.0f64, 0);
+            for k in 0..muscles.len() {
+                let d = (b.3[k] - a.3[k]).abs();
+                if d > worst {
+                    worst = d;
+                    who = k;
+                }
+            }
+            let rel = worst / b.3[who].abs().max(1.0);
+            println!(" {:>9.1} N ({:.1} %, {})", worst, 100.0 * rel, muscles.get(who).map(String::as_str).unwrap_or("-"));
+        }
+        for w in rows.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            let d: Vec<String> = muscles
+                .iter()
+                .enumerate()
+                .map(|(k, m)| format!("{m} {:+.1}", b.3[k] - a.3[k]))
+                .collect();
+            println!("peak force change {}->{} (N): {}", a.0, b.0, d.join(", "));
+        }
+    }
+    Ok(ok)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn median_of_odd_and_even_lists() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(&[]).is_nan());
+    }
+}
