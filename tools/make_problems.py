@@ -65,8 +65,11 @@ TENDON_STRAIN_AT_P = 0.049      # OpenSim / Millard tendon strain at max isometr
 YIELD_FORCE_RATIO = 1.33
 MUSCLE_DENSITY = 1000.0
 
-SOLVER = {"name": "ipopt", "scheme": "trapezoidal",
-          "ipopt": {"tol": 1e-6, "max_iter": 1000}, "start_stimulation": 0.02}
+# Ipopt settings measured on the flagship (2-core box, trapezoidal, 101 nodes):
+# adaptive mu 73 iterations vs 114 monotone; AMD ordering in MUMPS the fastest.
+SOLVER = {"name": "ipopt", "scheme": "trapezoidal", "muscle_dynamics": "implicit",
+          "ipopt": {"tol": 1e-6, "max_iter": 1000, "mu_strategy": "adaptive", "mumps_pivot_order": 0},
+          "start_stimulation": 0.02}
 SIMULATION = {"substeps": 8, "calcium": 0.01}
 # Defaults of schema.rs / model::muscle::Smoothing, written out so the files
 # stay reproducible if the defaults change.
