@@ -41,6 +41,7 @@ TERMINAL_VELOCITY_WEIGHT = 0.1  # B on terminal velocity errors, s^2/rad^2
 ENERGY_WEIGHT = 1.0e-3          # G, per J of metabolic energy
 STIMULATION_RATE_WEIGHT = 1.0e-4  # weight of int (ds/dt)^2 dt, s
 KNEE_DAMPING = 3.17             # N m s/rad; the paper's value (sensitive, MODEL.md 11)
+LOW_KNEE_DAMPING = 0.5          # N m s/rad; the variant file's value
 
 SUBJECT_HEIGHT_M = 1.6
 SUBJECT_MASS_KG = 80.0
@@ -968,7 +969,22 @@ def main():
     if b.replica_error > 5e-4:
         sys.exit(f"the 3-D replica does not reproduce the derived geometry file ({b.replica_error * 1e3:.2f} mm): check the frames")
     os.makedirs(args.out, exist_ok=True)
-    for name, f in (("davy_audu_1987.json", b.flagship()), ("knee_small.json", b.knee_small())):
+    flagship = b.flagship()
+    # The same problem with less knee damping: MODEL.md 11 measured that the
+    # paper's 3.17 N m s/rad makes the optimum recruit the vasti; this variant
+    # shows the paper's findings' sensitivity to that one value.
+    low = json.loads(json.dumps(flagship))
+    low["name"] = flagship["name"] + " (knee damping 0.5 N m s/rad)"
+    for j in low["joints"]:
+        if j["name"] == "knee":
+            j["damping_N_m_s_per_rad"] = LOW_KNEE_DAMPING
+            j["source"] = (j.get("source", "") + f" Damping lowered from the paper's {KNEE_DAMPING} to "
+                           f"{LOW_KNEE_DAMPING} N m s/rad in this variant (sensitivity, MODEL.md 11).").strip()
+    low["notes"] = list(low.get("notes", [])) + [
+        f"Variant of davy_audu_1987.json with knee damping {LOW_KNEE_DAMPING} N m s/rad instead of the paper's "
+        f"{KNEE_DAMPING}: everything else is identical."]
+    for name, f in (("davy_audu_1987.json", flagship), ("davy_audu_1987_low_knee_damping.json", low),
+                    ("knee_small.json", b.knee_small())):
         path = os.path.join(args.out, name)
         with open(path, "w") as fh:
             fh.write(dumps(f) + "\n")
