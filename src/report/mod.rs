@@ -31,6 +31,44 @@ fn argmax(v: &[f64]) -> usize {
     v.iter().enumerate().fold(0, |b, (i, x)| if *x > v[b] { i } else { b })
 }
 
+/// The shift tau in [-0.1, 0.15] s that best correlates the stimulation
+/// s(t) with the force F(t + tau) (positive: the force follows), on the
+/// solution's nodes; 0 when either is constant.
+pub fn lag_by_correlation(time: &[f64], s: &[f64], f: &[f64]) -> f64 {
+    let n = time.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let dt = (time[n - 1] - time[0]) / (n - 1) as f64;
+    let centred = |v: &[f64]| -> Vec<f64> {
+        let m = mean(v);
+        v.iter().map(|x| x - m).collect()
+    };
+    let (sc, fc) = (centred(s), centred(f));
+    let lo = -(0.1 / dt).round() as isize;
+    let hi = (0.15 / dt).round() as isize;
+    let mut best = (f64::NEG_INFINITY, 0isize);
+    for k in lo..=hi {
+        let (mut num, mut ss, mut ff) = (0.0, 0.0, 0.0);
+        for i in 0..n as isize {
+            let j = i + k;
+            if j < 0 || j >= n as isize {
+                continue;
+            }
+            num += sc[i as usize] * fc[j as usize];
+            ss += sc[i as usize] * sc[i as usize];
+            ff += fc[j as usize] * fc[j as usize];
+        }
+        if ss > 0.0 && ff > 0.0 {
+            let r = num / (ss * ff).sqrt();
+            if r > best.0 {
+                best = (r, k);
+            }
+        }
+    }
+    best.1 as f64 * dt
+}
+
 /// Findings of a dynamic solution (states and controls on its nodes).
 pub fn findings(problem: &Problem, sol: &Solution) -> Value {
     let model = &problem.model;
@@ -84,7 +122,8 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
                 "peak_force_N": force[k][ip],
                 "peak_force_time_s": sol.time[ip],
                 "peak_stimulation_time_s": sol.time[is],
-                "force_lags_stimulation_s": sol.time[ip] - sol.time[is],
+                "peak_force_after_peak_stimulation_s": sol.time[ip] - sol.time[is],
+                "force_lags_stimulation_s": lag_by_correlation(&sol.time, &s, &force[k]),
                 "active_fraction_first_60pct": early,
                 "active_fraction_last_40pct": late,
             }),
@@ -158,7 +197,11 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
     for name in ["iliopsoas", "biceps_femoris_sh"] {
         if idx(name).is_some() {
             let lag = per_muscle[name]["force_lags_stimulation_s"].as_f64().unwrap_or(0.0);
-            claim(&format!("{name}: stimulation leads force (excitation-contraction lag)"), Some(lag > 0.0), format!("force peak {:.3} s after the stimulation peak", lag));
+            claim(
+                &format!("{name}: stimulation leads force (excitation-contraction lag)"),
+                Some(lag > 0.0),
+                format!("force follows stimulation by {:.3} s (shift of best correlation)", lag),
+            );
         }
     }
     // Tracking, overall and split at 20 % of swing.
