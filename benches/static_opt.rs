@@ -25,12 +25,16 @@ fn bench(c: &mut Criterion) {
 
     let mut g = c.benchmark_group("static_pipeline");
     g.throughput(Throughput::Elements(nodes));
-    g.bench_function("flagship_101_instants", |b| b.iter(|| run_static(black_box(&problem)).unwrap()));
+    g.bench_function("flagship_101_instants", |b| {
+        b.iter(|| run_static(black_box(&problem)).unwrap())
+    });
     g.finish();
 
     let spec = &problem.file.solver.static_opt;
     let filter = design_filter(spec).unwrap();
-    c.bench_function("nerd_kinematics_flagship", |b| b.iter(|| smoothed_kinematics(black_box(&problem), &filter).unwrap()));
+    c.bench_function("nerd_kinematics_flagship", |b| {
+        b.iter(|| smoothed_kinematics(black_box(&problem), &filter).unwrap())
+    });
 
     // One instant: mid-swing (node 50), moments from the pipeline's kinematics.
     let kin = smoothed_kinematics(&problem, &filter).unwrap();
@@ -43,10 +47,18 @@ fn bench(c: &mut Criterion) {
         .into_iter()
         .map(|r| [r[0], r[1], r[2]])
         .collect();
-    let areas = model.muscles.iter().map(|m| m.params.cross_section_area).collect();
+    let areas = model
+        .muscles
+        .iter()
+        .map(|m| m.params.cross_section_area)
+        .collect();
     let sharing = ForceSharing::new(spec.exponent, areas).unwrap();
     c.bench_function("force_sharing_one_instant", |b| {
-        b.iter(|| sharing.solve(black_box(&arms), black_box([tau[0], tau[1], tau[2]])).unwrap())
+        b.iter(|| {
+            sharing
+                .solve(black_box(&arms), black_box([tau[0], tau[1], tau[2]]))
+                .unwrap()
+        })
     });
 }
 

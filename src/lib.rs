@@ -5,12 +5,12 @@
 //! back-end -> solution -> writers.
 
 pub mod model;
+pub mod ocp;
 pub mod problem;
 pub mod reference;
-pub mod ocp;
-pub mod simulate;
-pub mod solution;
-pub mod transcription;
 pub mod report;
 pub mod run;
+pub mod simulate;
+pub mod solution;
 pub mod static_opt;
+pub mod transcription;

@@ -15,7 +15,11 @@ use colloc::solution::{self, writers, Solution, Status};
 use colloc::transcription::Scheme;
 
 #[derive(Parser)]
-#[command(name = "colloc", version, about = "Direct-collocation optimal control of the swing phase of gait (Davy & Audu 1987)")]
+#[command(
+    name = "colloc",
+    version,
+    about = "Direct-collocation optimal control of the swing phase of gait (Davy & Audu 1987)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -94,14 +98,23 @@ fn main() -> ExitCode {
             }
             Err(e) => bad_input(&problem, &e.to_string()),
         },
-        Command::Simulate { problem, stimulation, stimulation_csv, out } => {
-            cmd_simulate(&problem, stimulation, stimulation_csv.as_deref(), out)
-        }
+        Command::Simulate {
+            problem,
+            stimulation,
+            stimulation_csv,
+            out,
+        } => cmd_simulate(&problem, stimulation, stimulation_csv.as_deref(), out),
         Command::Compare { a, b, out } => colloc::report::compare::main(&a, &b, out.as_deref()),
         Command::Bench(args) => colloc::report::bench::main(&args),
-        Command::Run { problem, solver, scheme, nodes, out, ipopt, quiet } => {
-            cmd_run(&problem, solver, scheme, nodes, out, &ipopt, quiet)
-        }
+        Command::Run {
+            problem,
+            solver,
+            scheme,
+            nodes,
+            out,
+            ipopt,
+            quiet,
+        } => cmd_run(&problem, solver, scheme, nodes, out, &ipopt, quiet),
     }
 }
 
@@ -111,7 +124,10 @@ fn bad_input(file: &Path, msg: &str) -> ExitCode {
 }
 
 fn default_out(problem: &Path, tag: &str) -> PathBuf {
-    let stem = problem.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "problem".into());
+    let stem = problem
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "problem".into());
     PathBuf::from("colloc-out").join(format!("{stem}-{tag}"))
 }
 
@@ -124,7 +140,12 @@ fn write(problem: &Problem, sol: &Solution, out: &Path, inputs: &[&Path]) -> Res
     Ok(())
 }
 
-fn cmd_simulate(path: &Path, stim: Option<f64>, csv: Option<&Path>, out: Option<PathBuf>) -> ExitCode {
+fn cmd_simulate(
+    path: &Path,
+    stim: Option<f64>,
+    csv: Option<&Path>,
+    out: Option<PathBuf>,
+) -> ExitCode {
     let problem = match Problem::load(path) {
         Ok(p) => p,
         Err(e) => return bad_input(path, &e.to_string()),
@@ -137,7 +158,13 @@ fn cmd_simulate(path: &Path, stim: Option<f64>, csv: Option<&Path>, out: Option<
             }
             Stimulation::Constant(s)
         }
-        (None, Some(f)) => match std::fs::read_to_string(f).map_err(|e| e.to_string()).and_then(|t| Stimulation::from_csv(&t, &problem.muscle_names())) {
+        (None, Some(f)) => match std::fs::read_to_string(f)
+            .map_err(|e| e.to_string())
+            .and_then(|t| Stimulation::from_csv(&t, &problem.muscle_names()))
+            .and_then(|s| {
+                s.covers(problem.file.grid.t0_s, problem.file.grid.tf_s)
+                    .map(|_| s)
+            }) {
             Ok(s) => s,
             Err(e) => return bad_input(f, &e),
         },
@@ -158,8 +185,22 @@ fn cmd_simulate(path: &Path, stim: Option<f64>, csv: Option<&Path>, out: Option<
     let started = std::time::Instant::now();
     let x0 = initial_state(&problem, problem.file.simulation.calcium);
     let time = problem.grid();
-    let (traj, status, message) = match simulate(&problem.model, &time, &x0, &stimulation, problem.file.simulation.substeps) {
-        Ok(t) => (t, Status::Simulated, format!("simulated {} nodes with RK4, {} substeps per interval", time.len(), problem.file.simulation.substeps)),
+    let (traj, status, message) = match simulate(
+        &problem.model,
+        &time,
+        &x0,
+        &stimulation,
+        problem.file.simulation.substeps,
+    ) {
+        Ok(t) => (
+            t,
+            Status::Simulated,
+            format!(
+                "simulated {} nodes with RK4, {} substeps per interval",
+                time.len(),
+                problem.file.simulation.substeps
+            ),
+        ),
         Err((t, e)) => (t, Status::Failed, format!("simulation stopped: {e}")),
     };
     let ocp = colloc::ocp::Ocp::new(&problem);
@@ -230,7 +271,9 @@ fn cmd_run(
         settings.ipopt_overrides.push((k.to_string(), value));
     }
     if quiet {
-        settings.ipopt_overrides.push(("print_level".into(), colloc_ipopt::OptionValue::Int(0)));
+        settings
+            .ipopt_overrides
+            .push(("print_level".into(), colloc_ipopt::OptionValue::Int(0)));
     }
     let tag = if settings.solver == "ipopt" {
         format!("{}-{}", settings.solver, settings.scheme.name())

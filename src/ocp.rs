@@ -78,7 +78,15 @@ impl<'a> Ocp<'a> {
     /// Tracking integrand z' H z at state x against reference x_ref, and its
     /// gradient in the angles and velocities (added into `grad`, scaled by `scale`).
     pub fn tracking(&self, x: &[f64], x_ref: &[f64], scale: f64, grad: Option<&mut [f64]>) -> f64 {
-        quadratic(x, x_ref, &self.weights.angle, &self.weights.velocity, self.layout.joints, scale, grad)
+        quadratic(
+            x,
+            x_ref,
+            &self.weights.angle,
+            &self.weights.velocity,
+            self.layout.joints,
+            scale,
+            grad,
+        )
     }
 
     /// Terminal cost z(tf)' B z(tf), gradient added into `grad`.

@@ -38,12 +38,19 @@ impl CubicSpline {
                 m[i] = (d[i] - c[i] * m[i + 1]) / b[i];
             }
         }
-        CubicSpline { t: t.to_vec(), y: y.to_vec(), m }
+        CubicSpline {
+            t: t.to_vec(),
+            y: y.to_vec(),
+            m,
+        }
     }
 
     fn interval(&self, x: f64) -> usize {
         let n = self.t.len();
-        match self.t.binary_search_by(|v| v.partial_cmp(&x).unwrap_or(std::cmp::Ordering::Less)) {
+        match self
+            .t
+            .binary_search_by(|v| v.partial_cmp(&x).unwrap_or(std::cmp::Ordering::Less))
+        {
             Ok(i) => i.min(n - 2),
             Err(i) => i.saturating_sub(1).min(n - 2),
         }

@@ -48,9 +48,16 @@ impl std::fmt::Display for RunError {
     }
 }
 
-/// Ipopt options of a problem: the file's `solver.ipopt` map, then overrides.
+/// Ipopt options of a problem: colloc's defaults, the file's `solver.ipopt`
+/// map, then overrides. colloc's defaults on top of the wrapper's: the
+/// constraint violation must fall below 1e-8 (unscaled), and the returned
+/// point is not pushed back onto the original bounds after the last
+/// evaluation (Ipopt's `honor_original_bounds yes` moves variables that
+/// sit on a bound by ~1e-8 and so reopens the defects by ~1e-7).
 pub fn ipopt_options(problem: &Problem, overrides: &[(String, OptionValue)]) -> Options {
     let mut o = Options::new();
+    o.set("constr_viol_tol", 1e-8);
+    o.set("honor_original_bounds", "no");
     for (k, v) in &problem.file.solver.ipopt {
         match v {
             Value::String(s) => {
@@ -85,18 +92,33 @@ pub fn run(problem: &Problem, settings: &RunSettings) -> Result<Solution, RunErr
 /// Direct collocation solved by Ipopt.
 pub fn run_ipopt(problem: &Problem, settings: &RunSettings) -> Result<Solution, RunError> {
     if settings.nodes < 3 {
-        return Err(RunError(format!("--nodes: expected at least 3 nodes, got {}", settings.nodes)));
+        return Err(RunError(format!(
+            "--nodes: expected at least 3 nodes, got {}",
+            settings.nodes
+        )));
     }
     let ocp = Ocp::new(problem);
     let started = Instant::now();
-    let ce = if problem.file.solver.muscle_dynamics == "explicit" { CeDynamics::Explicit } else { CeDynamics::Implicit };
-    let mut nlp = Transcription::new(&ocp, settings.scheme, settings.nodes, problem.file.solver.start_stimulation, ce);
+    let ce = if problem.file.solver.muscle_dynamics == "explicit" {
+        CeDynamics::Explicit
+    } else {
+        CeDynamics::Implicit
+    };
+    let mut nlp = Transcription::new(
+        &ocp,
+        settings.scheme,
+        settings.nodes,
+        problem.file.solver.start_stimulation,
+        ce,
+    );
     let options = ipopt_options(problem, &settings.ipopt_overrides);
-    let res = colloc_ipopt::solve(&mut nlp, &options).map_err(|e| RunError(format!("Ipopt did not start: {e}")))?;
+    let res = colloc_ipopt::solve(&mut nlp, &options)
+        .map_err(|e| RunError(format!("Ipopt did not start: {e}")))?;
     let wall = started.elapsed().as_secs_f64();
     let x = res.x.clone();
     let parts = nlp.objective_parts(&x).unwrap_or_default();
     let max_defect = nlp.max_defect(&x);
+    let kkt = kkt_residuals(&mut nlp, &x, &res.lambda, &res.z_lower, &res.z_upper);
     let (time, states, controls) = nlp.node_trajectory(&x);
     let status = if res.status.is_success() {
         Status::Solved
@@ -117,7 +139,10 @@ pub fn run_ipopt(problem: &Problem, settings: &RunSettings) -> Result<Solution, 
         message.push_str(&format!("; an evaluation panicked: {p}"));
     }
     if nlp.failed_evaluations > 0 {
-        message.push_str(&format!("; {} evaluations failed (non-finite values)", nlp.failed_evaluations));
+        message.push_str(&format!(
+            "; {} evaluations failed (non-finite values)",
+            nlp.failed_evaluations
+        ));
     }
     let mut sol = Solution::new("ipopt", status, message);
     sol.scheme = Some(settings.scheme.name().into());
@@ -148,8 +173,14 @@ pub fn run_ipopt(problem: &Problem, settings: &RunSettings) -> Result<Solution, 
             "status_code": res.status.code(),
             "final_inf_pr": res.final_inf_pr,
             "final_inf_du": res.final_inf_du,
-            "kkt_residual": res.final_inf_du.max(res.final_inf_pr),
+            "kkt": {
+                "stationarity": kkt.0,
+                "complementarity": kkt.1,
+                "primal": max_defect,
+                "note": "unscaled, at the returned point: max |grad f + J' lambda - z_L + z_U| over free variables; max |z (x - bound)|",
+            },
             "max_defect": max_defect,
+            "max_defect_note": "largest |constraint| at the returned point: collocation defects and, in the implicit form, the force-velocity residuals (divided by P)",
             "num_variables": colloc_nlp::Nlp::num_variables(&nlp),
             "num_constraints": colloc_nlp::Nlp::num_constraints(&nlp),
             "jacobian_nonzeros": colloc_nlp::Nlp::jacobian_structure(&nlp).len(),
@@ -168,4 +199,49 @@ pub fn run_ipopt(problem: &Problem, settings: &RunSettings) -> Result<Solution, 
         }),
     );
     Ok(sol)
+}
+
+/// Unscaled KKT residuals at x with Ipopt's multipliers: stationarity of
+/// the Lagrangian over the free variables, and complementarity of the bounds.
+fn kkt_residuals<P: colloc_nlp::Nlp>(
+    nlp: &mut P,
+    x: &[f64],
+    lambda: &[f64],
+    zl: &[f64],
+    zu: &[f64],
+) -> (f64, f64) {
+    let n = nlp.num_variables();
+    let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
+    nlp.variable_bounds(&mut lo, &mut hi);
+    let mut grad = vec![0.0; n];
+    if !nlp.gradient(x, &mut grad)
+        || lambda.len() != nlp.num_constraints()
+        || zl.len() != n
+        || zu.len() != n
+    {
+        return (f64::NAN, f64::NAN);
+    }
+    let structure = nlp.jacobian_structure().to_vec();
+    let mut jac = vec![0.0; structure.len()];
+    if !nlp.jacobian_values(x, &mut jac) {
+        return (f64::NAN, f64::NAN);
+    }
+    for (k, &(r, c)) in structure.iter().enumerate() {
+        grad[c] += jac[k] * lambda[r];
+    }
+    let mut stat: f64 = 0.0;
+    let mut comp: f64 = 0.0;
+    for i in 0..n {
+        if lo[i] == hi[i] {
+            continue; // fixed: a parameter, not a variable
+        }
+        stat = stat.max((grad[i] - zl[i] + zu[i]).abs());
+        if lo[i].is_finite() {
+            comp = comp.max((zl[i] * (x[i] - lo[i])).abs());
+        }
+        if hi[i].is_finite() {
+            comp = comp.max((zu[i] * (hi[i] - x[i])).abs());
+        }
+    }
+    (stat, comp)
 }

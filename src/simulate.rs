@@ -11,7 +11,10 @@ use crate::problem::Problem;
 pub enum Stimulation {
     Constant(f64),
     /// time (s) and per-muscle values at those times.
-    Table { time: Vec<f64>, values: Vec<Vec<f64>> },
+    Table {
+        time: Vec<f64>,
+        values: Vec<Vec<f64>>,
+    },
 }
 
 impl Stimulation {
@@ -49,31 +52,57 @@ impl Stimulation {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let field = |s: &str| -> String {
             let t = s.trim();
-            t.strip_prefix('"').and_then(|t| t.strip_suffix('"')).unwrap_or(t).trim().to_string()
+            t.strip_prefix('"')
+                .and_then(|t| t.strip_suffix('"'))
+                .unwrap_or(t)
+                .trim()
+                .to_string()
         };
         // (line number in the file, line)
-        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l)).filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l))
+            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
         let expected = format!("expected a header `time,{}`", muscles.join(","));
-        let (_, header) = lines.next().ok_or_else(|| format!("the stimulation CSV is empty; {expected}"))?;
+        let (_, header) = lines
+            .next()
+            .ok_or_else(|| format!("the stimulation CSV is empty; {expected}"))?;
         let header: Vec<String> = header.split(',').map(field).collect();
         for (c, h) in header.iter().enumerate() {
             if h.is_empty() {
-                return Err(format!("stimulation CSV header: column {} has no name; {expected}", c + 1));
+                return Err(format!(
+                    "stimulation CSV header: column {} has no name; {expected}",
+                    c + 1
+                ));
             }
             if header[..c].contains(h) {
-                return Err(format!("stimulation CSV header: column `{h}` appears twice"));
+                return Err(format!(
+                    "stimulation CSV header: column `{h}` appears twice"
+                ));
             }
         }
         let is_time = |h: &str| h == "time" || h == "time_s";
         let tcols: Vec<usize> = (0..header.len()).filter(|&c| is_time(&header[c])).collect();
         let tcol = match tcols.as_slice() {
             [c] => *c,
-            [] => return Err(format!("the stimulation CSV has no `time` column; {expected}")),
-            _ => return Err("the stimulation CSV has both a `time` and a `time_s` column; expected one".into()),
+            [] => {
+                return Err(format!(
+                    "the stimulation CSV has no `time` column; {expected}"
+                ))
+            }
+            _ => {
+                return Err(
+                    "the stimulation CSV has both a `time` and a `time_s` column; expected one"
+                        .into(),
+                )
+            }
         };
         let mut cols = Vec::new();
         for m in muscles {
-            cols.push(header.iter().position(|h| h == m).ok_or_else(|| format!("the stimulation CSV has no column for muscle `{m}`; {expected}"))?);
+            cols.push(header.iter().position(|h| h == m).ok_or_else(|| {
+                format!("the stimulation CSV has no column for muscle `{m}`; {expected}")
+            })?);
         }
         for h in &header {
             if !is_time(h) && !muscles.contains(h) {
@@ -85,14 +114,25 @@ impl Stimulation {
         for (row, line) in lines {
             let f: Vec<String> = line.split(',').map(field).collect();
             if f.len() != header.len() {
-                return Err(format!("stimulation CSV line {row}: expected {} fields (as in the header), got {}", header.len(), f.len()));
+                return Err(format!(
+                    "stimulation CSV line {row}: expected {} fields (as in the header), got {}",
+                    header.len(),
+                    f.len()
+                ));
             }
             let parse = |s: &str, what: &str| -> Result<f64, String> {
-                s.parse::<f64>().map_err(|_| format!("stimulation CSV line {row}, column `{what}`: expected a number, got `{s}`"))
+                s.parse::<f64>().map_err(|_| {
+                    format!(
+                        "stimulation CSV line {row}, column `{what}`: expected a number, got `{s}`"
+                    )
+                })
             };
             let t = parse(&f[tcol], &header[tcol])?;
             if !t.is_finite() {
-                return Err(format!("stimulation CSV line {row}, column `{}`: expected a finite time in s, got {t}", header[tcol]));
+                return Err(format!(
+                    "stimulation CSV line {row}, column `{}`: expected a finite time in s, got {t}",
+                    header[tcol]
+                ));
             }
             if let Some(&last) = time.last() {
                 if t <= last {
@@ -109,7 +149,9 @@ impl Stimulation {
             }
         }
         if time.is_empty() {
-            return Err(format!("the stimulation CSV has a header but no data rows; {expected}"));
+            return Err(format!(
+                "the stimulation CSV has a header but no data rows; {expected}"
+            ));
         }
         Ok(Stimulation::Table { time, values })
     }
@@ -206,7 +248,11 @@ pub fn simulate(
     let mut ev = NodeEval::<f64>::new(model);
     let mut x = x0.to_vec();
     let mut u = vec![0.0; l.muscles];
-    let mut out = Trajectory { time: vec![time[0]], states: vec![x.clone()], controls: Vec::new() };
+    let mut out = Trajectory {
+        time: vec![time[0]],
+        states: vec![x.clone()],
+        controls: Vec::new(),
+    };
     stim.at(time[0], &mut u);
     out.controls.push(u.clone());
     let mut k1 = vec![0.0; nx];
@@ -216,7 +262,9 @@ pub fn simulate(
     let mut xt = vec![0.0; nx];
     let mut f = |t: f64, x: &[f64], k: &mut [f64], u: &mut [f64]| -> Result<(), String> {
         stim.at(t, u);
-        model.eval(x, u, t, false, &mut ev).map_err(|e| format!("at t = {t:.4} s: {e}"))?;
+        model
+            .eval(x, u, t, false, &mut ev)
+            .map_err(|e| format!("at t = {t:.4} s: {e}"))?;
         k.copy_from_slice(&ev.f);
         Ok(())
     };
@@ -247,7 +295,10 @@ pub fn simulate(
                 return Err((out, e));
             }
             if x.iter().any(|v| !v.is_finite()) {
-                return Err((out, format!("the state stopped being finite at t = {:.4} s", t + h)));
+                return Err((
+                    out,
+                    format!("the state stopped being finite at t = {:.4} s", t + h),
+                ));
             }
         }
         out.time.push(w[1]);

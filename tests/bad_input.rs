@@ -16,7 +16,8 @@ fn manifest(rel: &str) -> PathBuf {
 }
 
 fn flagship_text() -> String {
-    std::fs::read_to_string(manifest("problems/davy_audu_1987.json")).expect("flagship problem file")
+    std::fs::read_to_string(manifest("problems/davy_audu_1987.json"))
+        .expect("flagship problem file")
 }
 
 fn flagship() -> Value {
@@ -36,7 +37,11 @@ const MUSCLES: [&str; 9] = [
 ];
 
 fn colloc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(BIN).args(args).current_dir(cwd).output().expect("run colloc")
+    Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run colloc")
 }
 
 fn text(b: &[u8]) -> String {
@@ -48,12 +53,18 @@ fn text(b: &[u8]) -> String {
 #[track_caller]
 fn assert_bad(what: &str, out: &Output, needles: &[&str]) {
     let err = text(&out.stderr);
-    let ctx = format!("{what}\n--- stdout:\n{}\n--- stderr:\n{err}", text(&out.stdout));
+    let ctx = format!(
+        "{what}\n--- stdout:\n{}\n--- stderr:\n{err}",
+        text(&out.stdout)
+    );
     assert!(!err.contains("panicked"), "panic: {ctx}");
     assert_eq!(out.status.code(), Some(2), "exit code: {ctx}");
     let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(lines.len(), 1, "expected one line on stderr: {ctx}");
-    assert!(lines[0].starts_with("error: "), "expected `error: ...`: {ctx}");
+    assert!(
+        lines[0].starts_with("error: "),
+        "expected `error: ...`: {ctx}"
+    );
     for n in needles {
         assert!(lines[0].contains(n), "stderr lacks `{n}`: {ctx}");
     }
@@ -64,7 +75,11 @@ fn assert_bad(what: &str, out: &Output, needles: &[&str]) {
 fn assert_usage_error(what: &str, out: &Output) {
     let err = text(&out.stderr);
     assert!(!err.contains("panicked"), "{what}: panic: {err}");
-    assert_eq!(out.status.code(), Some(2), "{what}: exit code; stderr: {err}");
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{what}: exit code; stderr: {err}"
+    );
 }
 
 /// The three commands that load a problem, each with its output in `out`.
@@ -88,7 +103,10 @@ fn check_file(dir: &Path, name: &str, contents: &str, needles: &[&str]) {
         let mut all = vec![f];
         all.extend_from_slice(needles);
         assert_bad(&format!("colloc {}", args.join(" ")), &out, &all);
-        assert!(!out_dir.join("solution.json").exists(), "{name}: bad input wrote outputs");
+        assert!(
+            !out_dir.join("solution.json").exists(),
+            "{name}: bad input wrote outputs"
+        );
     }
 }
 
@@ -104,19 +122,59 @@ fn corpus() -> Vec<(&'static str, Mutation, Vec<&'static str>)> {
     }
     vec![
         // Incomplete files.
-        ("missing_muscles", |v| { obj(v).remove("muscles"); }, vec!["muscles: missing", "required"]),
-        ("missing_tf", |v| { obj(&mut v["grid"]).remove("tf_s"); }, vec!["grid.tf_s: missing", "required"]),
+        (
+            "missing_muscles",
+            |v| {
+                obj(v).remove("muscles");
+            },
+            vec!["muscles: missing", "required"],
+        ),
+        (
+            "missing_tf",
+            |v| {
+                obj(&mut v["grid"]).remove("tf_s");
+            },
+            vec!["grid.tf_s: missing", "required"],
+        ),
         (
             "missing_max_force",
-            |v| { obj(&mut v["muscles"][3]).remove("max_isometric_force_N"); },
+            |v| {
+                obj(&mut v["muscles"][3]).remove("max_isometric_force_N");
+            },
             vec!["muscles[3].max_isometric_force_N: missing", "required"],
         ),
-        ("missing_path_point_segment", |v| { obj(&mut v["muscles"][4]["path"][1]).remove("segment"); }, vec!["muscles[4].path[1].segment: missing"]),
+        (
+            "missing_path_point_segment",
+            |v| {
+                obj(&mut v["muscles"][4]["path"][1]).remove("segment");
+            },
+            vec!["muscles[4].path[1].segment: missing"],
+        ),
         // Out-of-range values.
-        ("negative_mass", |v| seg1(v)["mass_kg"] = json!(-3), vec!["linkage.segments[1].mass_kg", "expected a positive mass", "-3"]),
-        ("zero_inertia", |v| seg1(v)["inertia_kg_m2"] = json!(0.0), vec!["linkage.segments[1].inertia_kg_m2", "positive"]),
-        ("negative_gravity", |v| v["gravity_m_per_s2"] = json!(-9.81), vec!["gravity_m_per_s2", "positive"]),
-        ("negative_damping", |v| v["joints"][1]["damping_N_m_s_per_rad"] = json!(-1.0), vec!["joints[1].damping_N_m_s_per_rad", "non-negative"]),
+        (
+            "negative_mass",
+            |v| seg1(v)["mass_kg"] = json!(-3),
+            vec![
+                "linkage.segments[1].mass_kg",
+                "expected a positive mass",
+                "-3",
+            ],
+        ),
+        (
+            "zero_inertia",
+            |v| seg1(v)["inertia_kg_m2"] = json!(0.0),
+            vec!["linkage.segments[1].inertia_kg_m2", "positive"],
+        ),
+        (
+            "negative_gravity",
+            |v| v["gravity_m_per_s2"] = json!(-9.81),
+            vec!["gravity_m_per_s2", "positive"],
+        ),
+        (
+            "negative_damping",
+            |v| v["joints"][1]["damping_N_m_s_per_rad"] = json!(-1.0),
+            vec!["joints[1].damping_N_m_s_per_rad", "non-negative"],
+        ),
         (
             "swapped_stiffening_angles",
             |v| {
@@ -127,8 +185,16 @@ fn corpus() -> Vec<(&'static str, Mutation, Vec<&'static str>)> {
             },
             vec!["joints[0].theta2_rad", "theta1_rad"],
         ),
-        ("negative_tendon_slack", |v| v["muscles"][7]["tendon_slack_length_m"] = json!(-0.1), vec!["muscles[7].tendon_slack_length_m", "non-negative"]),
-        ("low_yield_ratio", |v| v["muscles"][0]["yield_force_ratio"] = json!(1.05), vec!["muscles[0].yield_force_ratio", "above"]),
+        (
+            "negative_tendon_slack",
+            |v| v["muscles"][7]["tendon_slack_length_m"] = json!(-0.1),
+            vec!["muscles[7].tendon_slack_length_m", "non-negative"],
+        ),
+        (
+            "low_yield_ratio",
+            |v| v["muscles"][0]["yield_force_ratio"] = json!(1.05),
+            vec!["muscles[0].yield_force_ratio", "above"],
+        ),
         (
             "time_not_increasing",
             |v| {
@@ -146,13 +212,37 @@ fn corpus() -> Vec<(&'static str, Mutation, Vec<&'static str>)> {
         (
             "unknown_segment",
             |v| v["muscles"][2]["path"][0]["segment"] = json!("femur"),
-            vec!["muscles[2].path[0].segment", "unknown segment `femur`", "expected one of: pelvis, thigh, shank, foot"],
+            vec![
+                "muscles[2].path[0].segment",
+                "unknown segment `femur`",
+                "expected one of: pelvis, thigh, shank, foot",
+            ],
         ),
-        ("duplicate_muscle", |v| v["muscles"][1]["name"] = json!("iliopsoas"), vec!["muscles[1].name", "twice"]),
-        ("muscle_name_with_comma", |v| v["muscles"][1]["name"] = json!("ham,strings"), vec!["muscles[1].name", "ham,strings"]),
-        ("muscle_named_time", |v| v["muscles"][1]["name"] = json!("time"), vec!["muscles[1].name", "reserved"]),
-        ("empty_joint_name", |v| v["joints"][2]["name"] = json!(""), vec!["joints[2].name", "non-empty"]),
-        ("segment_named_pelvis", |v| seg1(v)["name"] = json!("pelvis"), vec!["linkage.segments[1].name", "pelvis"]),
+        (
+            "duplicate_muscle",
+            |v| v["muscles"][1]["name"] = json!("iliopsoas"),
+            vec!["muscles[1].name", "twice"],
+        ),
+        (
+            "muscle_name_with_comma",
+            |v| v["muscles"][1]["name"] = json!("ham,strings"),
+            vec!["muscles[1].name", "ham,strings"],
+        ),
+        (
+            "muscle_named_time",
+            |v| v["muscles"][1]["name"] = json!("time"),
+            vec!["muscles[1].name", "reserved"],
+        ),
+        (
+            "empty_joint_name",
+            |v| v["joints"][2]["name"] = json!(""),
+            vec!["joints[2].name", "non-empty"],
+        ),
+        (
+            "segment_named_pelvis",
+            |v| seg1(v)["name"] = json!("pelvis"),
+            vec!["linkage.segments[1].name", "pelvis"],
+        ),
         (
             "path_on_one_segment",
             |v| {
@@ -163,40 +253,129 @@ fn corpus() -> Vec<(&'static str, Mutation, Vec<&'static str>)> {
             },
             vec!["muscles[4].path", "crosses no joint"],
         ),
-        ("one_path_point", |v| { v["muscles"][4]["path"].as_array_mut().unwrap().truncate(1); }, vec!["muscles[4].path", "at least 2"]),
+        (
+            "one_path_point",
+            |v| {
+                v["muscles"][4]["path"].as_array_mut().unwrap().truncate(1);
+            },
+            vec!["muscles[4].path", "at least 2"],
+        ),
         (
             "repeated_path_point",
             |v| {
                 let p0 = v["muscles"][0]["path"][0].clone();
-                v["muscles"][0]["path"].as_array_mut().unwrap().insert(1, p0);
+                v["muscles"][0]["path"]
+                    .as_array_mut()
+                    .unwrap()
+                    .insert(1, p0);
             },
             vec!["muscles[0].path[1]", "previous"],
         ),
         // Unknown fields.
-        ("unknown_top_level", |v| v["colour"] = json!("red"), vec![": colour: unknown field `colour`", "expected one of"]),
-        ("unknown_nested", |v| v["muscles"][0]["colour"] = json!("red"), vec!["muscles[0].colour: unknown field `colour`", "expected one of"]),
-        ("unknown_deep", |v| v["linkage"]["hip_path"]["amplitude"] = json!(0.1), vec!["linkage.hip_path.amplitude: unknown field"]),
+        (
+            "unknown_top_level",
+            |v| v["colour"] = json!("red"),
+            vec![": colour: unknown field `colour`", "expected one of"],
+        ),
+        (
+            "unknown_nested",
+            |v| v["muscles"][0]["colour"] = json!("red"),
+            vec![
+                "muscles[0].colour: unknown field `colour`",
+                "expected one of",
+            ],
+        ),
+        (
+            "unknown_deep",
+            |v| v["linkage"]["hip_path"]["amplitude"] = json!(0.1),
+            vec!["linkage.hip_path.amplitude: unknown field"],
+        ),
         // Wrong types.
         (
             "string_for_number",
             |v| seg1(v)["mass_kg"] = json!("heavy"),
-            vec!["linkage.segments[1].mass_kg", "invalid type: string \"heavy\", expected a number", "line", "column"],
+            vec![
+                "linkage.segments[1].mass_kg",
+                "invalid type: string \"heavy\", expected a number",
+                "line",
+                "column",
+            ],
         ),
-        ("null_for_number", |v| v["grid"]["t0_s"] = Value::Null, vec!["grid.t0_s", "expected a number"]),
-        ("string_for_nodes", |v| v["grid"]["nodes"] = json!("101"), vec!["grid.nodes", "expected a non-negative integer"]),
-        ("fractional_nodes", |v| v["grid"]["nodes"] = json!(50.5), vec!["grid.nodes", "expected a non-negative integer"]),
-        ("negative_nodes", |v| v["grid"]["nodes"] = json!(-5), vec!["grid.nodes", "expected a non-negative integer"]),
-        ("number_for_string", |v| v["muscles"][5]["name"] = json!(5), vec!["muscles[5].name", "expected a string"]),
-        ("short_point", |v| v["muscles"][6]["path"][0]["point_m"] = json!([0.1]), vec!["muscles[6].path[0].point_m", "length 2"]),
-        ("array_for_object", |v| v["grid"] = json!([0.0, 0.45, 101]), vec!["grid: expected an object"]),
-        ("array_for_path_point", |v| v["muscles"][1]["path"][0] = json!(["pelvis", [0.0, 0.0]]), vec!["muscles[1].path[0]: expected an object"]),
-        ("string_for_object", |v| v["bounds"] = json!("default"), vec!["bounds", "expected an object"]),
-        ("object_for_list", |v| v["muscles"] = json!({"iliopsoas": {}}), vec!["muscles", "expected an array"]),
+        (
+            "null_for_number",
+            |v| v["grid"]["t0_s"] = Value::Null,
+            vec!["grid.t0_s", "expected a number"],
+        ),
+        (
+            "string_for_nodes",
+            |v| v["grid"]["nodes"] = json!("101"),
+            vec!["grid.nodes", "expected a non-negative integer"],
+        ),
+        (
+            "fractional_nodes",
+            |v| v["grid"]["nodes"] = json!(50.5),
+            vec!["grid.nodes", "expected a non-negative integer"],
+        ),
+        (
+            "negative_nodes",
+            |v| v["grid"]["nodes"] = json!(-5),
+            vec!["grid.nodes", "expected a non-negative integer"],
+        ),
+        (
+            "number_for_string",
+            |v| v["muscles"][5]["name"] = json!(5),
+            vec!["muscles[5].name", "expected a string"],
+        ),
+        (
+            "short_point",
+            |v| v["muscles"][6]["path"][0]["point_m"] = json!([0.1]),
+            vec!["muscles[6].path[0].point_m", "length 2"],
+        ),
+        (
+            "array_for_object",
+            |v| v["grid"] = json!([0.0, 0.45, 101]),
+            vec!["grid: expected an object"],
+        ),
+        (
+            "array_for_path_point",
+            |v| v["muscles"][1]["path"][0] = json!(["pelvis", [0.0, 0.0]]),
+            vec!["muscles[1].path[0]: expected an object"],
+        ),
+        (
+            "string_for_object",
+            |v| v["bounds"] = json!("default"),
+            vec!["bounds", "expected an object"],
+        ),
+        (
+            "object_for_list",
+            |v| v["muscles"] = json!({"iliopsoas": {}}),
+            vec!["muscles", "expected an array"],
+        ),
         // Structure.
-        ("empty_muscles", |v| v["muscles"] = json!([]), vec!["muscles: expected at least one muscle"]),
-        ("no_segments", |v| v["linkage"]["segments"] = json!([]), vec!["linkage.segments", "1 to 3"]),
-        ("joint_count", |v| { v["joints"].as_array_mut().unwrap().pop(); }, vec!["joints", "one joint per moving segment"]),
-        ("reference_missing_joint", |v| { obj(&mut v["reference"]["angles_deg"]).remove("knee"); }, vec!["reference.angles_deg.knee", "missing"]),
+        (
+            "empty_muscles",
+            |v| v["muscles"] = json!([]),
+            vec!["muscles: expected at least one muscle"],
+        ),
+        (
+            "no_segments",
+            |v| v["linkage"]["segments"] = json!([]),
+            vec!["linkage.segments", "1 to 3"],
+        ),
+        (
+            "joint_count",
+            |v| {
+                v["joints"].as_array_mut().unwrap().pop();
+            },
+            vec!["joints", "one joint per moving segment"],
+        ),
+        (
+            "reference_missing_joint",
+            |v| {
+                obj(&mut v["reference"]["angles_deg"]).remove("knee");
+            },
+            vec!["reference.angles_deg.knee", "missing"],
+        ),
         (
             "reference_unknown_joint",
             |v| {
@@ -205,57 +384,208 @@ fn corpus() -> Vec<(&'static str, Mutation, Vec<&'static str>)> {
             },
             vec!["reference.angles_deg.toe", "unknown joint"],
         ),
-        ("reference_length", |v| { v["reference"]["angles_deg"]["ankle"].as_array_mut().unwrap().pop(); }, vec!["reference.angles_deg.ankle", "samples"]),
-        ("weights_length", |v| v["objective"]["angle_weight"] = json!([1.0, 1.0]), vec!["objective.angle_weight", "3 weights"]),
-        ("negative_weight", |v| v["objective"]["energy_weight"] = json!(-1.0), vec!["objective.energy_weight", "non-negative"]),
+        (
+            "reference_length",
+            |v| {
+                v["reference"]["angles_deg"]["ankle"]
+                    .as_array_mut()
+                    .unwrap()
+                    .pop();
+            },
+            vec!["reference.angles_deg.ankle", "samples"],
+        ),
+        (
+            "weights_length",
+            |v| v["objective"]["angle_weight"] = json!([1.0, 1.0]),
+            vec!["objective.angle_weight", "3 weights"],
+        ),
+        (
+            "negative_weight",
+            |v| v["objective"]["energy_weight"] = json!(-1.0),
+            vec!["objective.energy_weight", "non-negative"],
+        ),
         // Grid.
-        ("reference_short_of_grid", |v| v["grid"]["tf_s"] = json!(0.7), vec!["reference.time_s", "cover the grid"]),
-        ("reference_after_grid_start", |v| v["grid"]["t0_s"] = json!(-0.5), vec!["reference.time_s", "cover the grid"]),
-        ("tf_equals_t0", |v| v["grid"]["tf_s"] = json!(0.0), vec!["grid.tf_s", "after t0_s"]),
-        ("tf_before_t0", |v| v["grid"]["tf_s"] = json!(-0.1), vec!["grid.tf_s", "after t0_s"]),
-        ("two_nodes", |v| v["grid"]["nodes"] = json!(2), vec!["grid.nodes", "got 2"]),
-        ("zero_nodes", |v| v["grid"]["nodes"] = json!(0), vec!["grid.nodes", "got 0"]),
-        ("huge_nodes", |v| v["grid"]["nodes"] = json!(1_000_000_000u64), vec!["grid.nodes", "got 1000000000"]),
+        (
+            "reference_short_of_grid",
+            |v| v["grid"]["tf_s"] = json!(0.7),
+            vec!["reference.time_s", "cover the grid"],
+        ),
+        (
+            "reference_after_grid_start",
+            |v| v["grid"]["t0_s"] = json!(-0.5),
+            vec!["reference.time_s", "cover the grid"],
+        ),
+        (
+            "tf_equals_t0",
+            |v| v["grid"]["tf_s"] = json!(0.0),
+            vec!["grid.tf_s", "after t0_s"],
+        ),
+        (
+            "tf_before_t0",
+            |v| v["grid"]["tf_s"] = json!(-0.1),
+            vec!["grid.tf_s", "after t0_s"],
+        ),
+        (
+            "two_nodes",
+            |v| v["grid"]["nodes"] = json!(2),
+            vec!["grid.nodes", "got 2"],
+        ),
+        (
+            "zero_nodes",
+            |v| v["grid"]["nodes"] = json!(0),
+            vec!["grid.nodes", "got 0"],
+        ),
+        (
+            "huge_nodes",
+            |v| v["grid"]["nodes"] = json!(1_000_000_000u64),
+            vec!["grid.nodes", "got 1000000000"],
+        ),
         // Solver.
-        ("unknown_solver", |v| v["solver"]["name"] = json!("snopt"), vec!["solver.name", "unknown solver `snopt`", "ipopt, static, cg"]),
-        ("unknown_scheme", |v| v["solver"]["scheme"] = json!("euler"), vec!["solver.scheme", "unknown scheme `euler`", "trapezoidal or hermite-simpson"]),
-        ("ipopt_option_array", |v| v["solver"]["ipopt"]["tol"] = json!([1e-6]), vec!["solver.ipopt.tol", "expected a string or a number"]),
-        ("ipopt_option_bool", |v| v["solver"]["ipopt"]["mu_strategy"] = json!(true), vec!["solver.ipopt.mu_strategy", "expected a string or a number"]),
-        ("ipopt_option_null", |v| v["solver"]["ipopt"]["max_iter"] = Value::Null, vec!["solver.ipopt.max_iter", "expected a string or a number"]),
-        ("ipopt_option_object", |v| v["solver"]["ipopt"]["tol"] = json!({"value": 1}), vec!["solver.ipopt.tol", "expected a string or a number"]),
-        ("start_stimulation", |v| v["solver"]["start_stimulation"] = json!(2.0), vec!["solver.start_stimulation", "bounds.stimulation"]),
-        ("nerd_passband", |v| v["solver"]["static"] = json!({"nerd_half_length": 30, "nerd_passband": 1.5, "nerd_ripple": 0.01, "exponent": 3.0, "subtract_passive": false}), vec!["solver.static.nerd_passband", "(0, 1)"]),
-        ("nerd_half_length", |v| v["solver"]["static"] = json!({"nerd_half_length": 0, "nerd_passband": 0.08, "nerd_ripple": 0.01, "exponent": 3.0, "subtract_passive": false}), vec!["solver.static.nerd_half_length"]),
-        ("static_exponent", |v| v["solver"]["static"] = json!({"nerd_half_length": 30, "nerd_passband": 0.08, "nerd_ripple": 0.01, "exponent": 1.0, "subtract_passive": false}), vec!["solver.static.exponent", "above 1"]),
-        ("cg_tol", |v| v["solver"]["cg"] = json!({"max_iter": 10, "tol": 0.0}), vec!["solver.cg.tol", "positive"]),
+        (
+            "unknown_solver",
+            |v| v["solver"]["name"] = json!("snopt"),
+            vec!["solver.name", "unknown solver `snopt`", "ipopt, static, cg"],
+        ),
+        (
+            "unknown_scheme",
+            |v| v["solver"]["scheme"] = json!("euler"),
+            vec![
+                "solver.scheme",
+                "unknown scheme `euler`",
+                "trapezoidal or hermite-simpson",
+            ],
+        ),
+        (
+            "ipopt_option_array",
+            |v| v["solver"]["ipopt"]["tol"] = json!([1e-6]),
+            vec!["solver.ipopt.tol", "expected a string or a number"],
+        ),
+        (
+            "ipopt_option_bool",
+            |v| v["solver"]["ipopt"]["mu_strategy"] = json!(true),
+            vec!["solver.ipopt.mu_strategy", "expected a string or a number"],
+        ),
+        (
+            "ipopt_option_null",
+            |v| v["solver"]["ipopt"]["max_iter"] = Value::Null,
+            vec!["solver.ipopt.max_iter", "expected a string or a number"],
+        ),
+        (
+            "ipopt_option_object",
+            |v| v["solver"]["ipopt"]["tol"] = json!({"value": 1}),
+            vec!["solver.ipopt.tol", "expected a string or a number"],
+        ),
+        (
+            "start_stimulation",
+            |v| v["solver"]["start_stimulation"] = json!(2.0),
+            vec!["solver.start_stimulation", "bounds.stimulation"],
+        ),
+        (
+            "nerd_passband",
+            |v| v["solver"]["static"] = json!({"nerd_half_length": 30, "nerd_passband": 1.5, "nerd_ripple": 0.01, "exponent": 3.0, "subtract_passive": false}),
+            vec!["solver.static.nerd_passband", "(0, 1)"],
+        ),
+        (
+            "nerd_half_length",
+            |v| v["solver"]["static"] = json!({"nerd_half_length": 0, "nerd_passband": 0.08, "nerd_ripple": 0.01, "exponent": 3.0, "subtract_passive": false}),
+            vec!["solver.static.nerd_half_length"],
+        ),
+        (
+            "static_exponent",
+            |v| v["solver"]["static"] = json!({"nerd_half_length": 30, "nerd_passband": 0.08, "nerd_ripple": 0.01, "exponent": 1.0, "subtract_passive": false}),
+            vec!["solver.static.exponent", "above 1"],
+        ),
+        (
+            "cg_tol",
+            |v| v["solver"]["cg"] = json!({"max_iter": 10, "tol": 0.0}),
+            vec!["solver.cg.tol", "positive"],
+        ),
         // Bounds and initial state.
-        ("bounds_reversed", |v| v["bounds"]["calcium"] = json!([1.0, 0.0]), vec!["bounds.calcium", "lower < upper"]),
-        ("bounds_stimulation", |v| v["bounds"]["stimulation"] = json!([0.0, 1.5]), vec!["bounds.stimulation", "within [0, 1]"]),
-        ("bounds_ce_length", |v| v["bounds"]["ce_length_norm"] = json!([0.0, 2.0]), vec!["bounds.ce_length_norm", "positive lower bound"]),
-        ("calcium_length", |v| v["initial_state"]["calcium"] = json!(vec![0.1; 8]), vec!["initial_state.calcium", "expected 9 values", "got 8"]),
-        ("calcium_too_long", |v| v["initial_state"]["calcium"] = json!(vec![0.1; 10]), vec!["initial_state.calcium", "expected 9 values", "got 10"]),
+        (
+            "bounds_reversed",
+            |v| v["bounds"]["calcium"] = json!([1.0, 0.0]),
+            vec!["bounds.calcium", "lower < upper"],
+        ),
+        (
+            "bounds_stimulation",
+            |v| v["bounds"]["stimulation"] = json!([0.0, 1.5]),
+            vec!["bounds.stimulation", "within [0, 1]"],
+        ),
+        (
+            "bounds_ce_length",
+            |v| v["bounds"]["ce_length_norm"] = json!([0.0, 2.0]),
+            vec!["bounds.ce_length_norm", "positive lower bound"],
+        ),
+        (
+            "calcium_length",
+            |v| v["initial_state"]["calcium"] = json!(vec![0.1; 8]),
+            vec!["initial_state.calcium", "expected 9 values", "got 8"],
+        ),
+        (
+            "calcium_too_long",
+            |v| v["initial_state"]["calcium"] = json!(vec![0.1; 10]),
+            vec!["initial_state.calcium", "expected 9 values", "got 10"],
+        ),
         (
             "calcium_out_of_bounds",
-            |v| v["initial_state"]["calcium"] = json!([0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 1.5]),
-            vec!["initial_state.calcium[8]", "within bounds.calcium [0, 1]", "1.5"],
+            |v| {
+                v["initial_state"]["calcium"] = json!([0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 1.5])
+            },
+            vec![
+                "initial_state.calcium[8]",
+                "within bounds.calcium [0, 1]",
+                "1.5",
+            ],
         ),
         (
             "calcium_negative",
-            |v| v["initial_state"]["calcium"] = json!([0.1, 0.1, -0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]),
+            |v| {
+                v["initial_state"]["calcium"] =
+                    json!([0.1, 0.1, -0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1])
+            },
             vec!["initial_state.calcium[2]", "within bounds.calcium"],
         ),
-        ("ce_length_length", |v| v["initial_state"]["ce_length_norm"] = json!(vec![1.0; 3]), vec!["initial_state.ce_length_norm", "expected 9 values"]),
-        ("ce_length_out_of_bounds", |v| v["initial_state"]["ce_length_norm"] = json!([1.0, 1.0, 1.0, 1.0, 5.0, 1.0, 1.0, 1.0, 1.0]), vec!["initial_state.ce_length_norm[4]", "bounds.ce_length_norm"]),
-        ("calcium_string", |v| v["initial_state"]["calcium"] = json!("free"), vec!["initial_state.calcium", "invalid type"]),
+        (
+            "ce_length_length",
+            |v| v["initial_state"]["ce_length_norm"] = json!(vec![1.0; 3]),
+            vec!["initial_state.ce_length_norm", "expected 9 values"],
+        ),
+        (
+            "ce_length_out_of_bounds",
+            |v| {
+                v["initial_state"]["ce_length_norm"] =
+                    json!([1.0, 1.0, 1.0, 1.0, 5.0, 1.0, 1.0, 1.0, 1.0])
+            },
+            vec!["initial_state.ce_length_norm[4]", "bounds.ce_length_norm"],
+        ),
+        (
+            "calcium_string",
+            |v| v["initial_state"]["calcium"] = json!("free"),
+            vec!["initial_state.calcium", "invalid type"],
+        ),
         // Simulation settings.
-        ("zero_substeps", |v| v["simulation"]["substeps"] = json!(0), vec!["simulation.substeps"]),
-        ("simulation_calcium", |v| v["simulation"]["calcium"] = json!(1.5), vec!["simulation.calcium", "bounds.calcium"]),
+        (
+            "zero_substeps",
+            |v| v["simulation"]["substeps"] = json!(0),
+            vec!["simulation.substeps"],
+        ),
+        (
+            "simulation_calcium",
+            |v| v["simulation"]["calcium"] = json!(1.5),
+            vec!["simulation.calcium", "bounds.calcium"],
+        ),
     ]
 }
 
 #[test]
 fn the_flagship_itself_is_accepted() {
-    let out = colloc(&["check", manifest("problems/davy_audu_1987.json").to_str().unwrap()], &manifest(""));
+    let out = colloc(
+        &[
+            "check",
+            manifest("problems/davy_audu_1987.json").to_str().unwrap(),
+        ],
+        &manifest(""),
+    );
     assert!(out.status.success(), "{}", text(&out.stderr));
 }
 
@@ -267,9 +597,17 @@ fn broken_problem_files_are_refused_with_their_json_path() {
         let mut v = flagship();
         mutate(&mut v);
         assert_ne!(v, flagship(), "{name}: the mutation changed nothing");
-        check_file(dir.path(), &format!("{name}.json"), &serde_json::to_string_pretty(&v).unwrap(), needles);
+        check_file(
+            dir.path(),
+            &format!("{name}.json"),
+            &serde_json::to_string_pretty(&v).unwrap(),
+            needles,
+        );
     }
-    println!("{} broken problem files, 3 commands each: all refused", cases.len());
+    println!(
+        "{} broken problem files, 3 commands each: all refused",
+        cases.len()
+    );
 }
 
 #[test]
@@ -277,39 +615,97 @@ fn malformed_json_is_refused_with_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     let t = flagship_text();
     // Truncated in the middle.
-    check_file(dir.path(), "truncated.json", &t[..t.len() / 2], &["invalid JSON", "ends early", "line ", "column "]);
+    check_file(
+        dir.path(),
+        "truncated.json",
+        &t[..t.len() / 2],
+        &["invalid JSON", "ends early", "line ", "column "],
+    );
     // Truncated just before the final brace.
     let cut = t.trim_end().len() - 1;
-    check_file(dir.path(), "truncated_end.json", &t[..cut], &["invalid JSON", "ends early", "line "]);
+    check_file(
+        dir.path(),
+        "truncated_end.json",
+        &t[..cut],
+        &["invalid JSON", "ends early", "line "],
+    );
     // A trailing comma in an object...
     let key = "\"nodes\": 101";
     let i = t.find(key).expect("flagship has nodes") + key.len();
     let line = t[..i].lines().count();
     let s = format!("{},{}", &t[..i], &t[i..]);
-    check_file(dir.path(), "trailing_comma.json", &s, &["grid: invalid JSON: trailing comma", &format!("line {}", line + 1), "column "]);
+    check_file(
+        dir.path(),
+        "trailing_comma.json",
+        &s,
+        &[
+            "grid: invalid JSON: trailing comma",
+            &format!("line {}", line + 1),
+            "column ",
+        ],
+    );
     // ...and in an array.
     let i = t.find("\"time_s\": [").unwrap();
     let j = i + t[i..].find(']').unwrap();
     let s = format!("{},{}", &t[..j], &t[j..]);
-    check_file(dir.path(), "trailing_comma_array.json", &s, &["reference.time_s: invalid JSON: trailing comma", "line ", "column "]);
+    check_file(
+        dir.path(),
+        "trailing_comma_array.json",
+        &s,
+        &[
+            "reference.time_s: invalid JSON: trailing comma",
+            "line ",
+            "column ",
+        ],
+    );
     // A missing comma between two fields.
     let s = t.replacen("\"tf_s\": 0.45,", "\"tf_s\": 0.45", 1);
     assert_ne!(s, t);
-    check_file(dir.path(), "missing_comma.json", &s, &["invalid JSON", "line ", "column "]);
+    check_file(
+        dir.path(),
+        "missing_comma.json",
+        &s,
+        &["invalid JSON", "line ", "column "],
+    );
     // Not JSON at all, empty, a top-level array or null.
-    check_file(dir.path(), "garbage.json", "<problem/>\n", &["invalid JSON", "expected value", "line 1, column 1"]);
+    check_file(
+        dir.path(),
+        "garbage.json",
+        "<problem/>\n",
+        &["invalid JSON", "expected value", "line 1, column 1"],
+    );
     check_file(dir.path(), "empty.json", "", &["empty"]);
     check_file(dir.path(), "blank.json", "  \n\n", &["empty"]);
-    check_file(dir.path(), "array.json", "[1, 2, 3]", &["expected the problem as a JSON object"]);
+    check_file(
+        dir.path(),
+        "array.json",
+        "[1, 2, 3]",
+        &["expected the problem as a JSON object"],
+    );
     check_file(dir.path(), "null.json", "null", &["expected an object"]);
     // Deeply nested (serde_json's recursion limit, not a stack overflow).
-    check_file(dir.path(), "deep.json", &"[".repeat(100_000), &["invalid JSON", "recursion limit"]);
+    check_file(
+        dir.path(),
+        "deep.json",
+        &"[".repeat(100_000),
+        &["invalid JSON", "recursion limit"],
+    );
     // A number beyond f64.
     let s = t.replacen("\"tf_s\": 0.45,", "\"tf_s\": 1e400,", 1);
-    check_file(dir.path(), "overflow.json", &s, &["grid.tf_s", "invalid JSON"]);
+    check_file(
+        dir.path(),
+        "overflow.json",
+        &s,
+        &["grid.tf_s", "invalid JSON"],
+    );
     // Duplicate field.
     let s = t.replacen("\"tf_s\": 0.45,", "\"tf_s\": 0.45, \"tf_s\": 0.5,", 1);
-    check_file(dir.path(), "duplicate_field.json", &s, &["grid", "duplicate field `tf_s`"]);
+    check_file(
+        dir.path(),
+        "duplicate_field.json",
+        &s,
+        &["grid", "duplicate field `tf_s`"],
+    );
 }
 
 #[test]
@@ -320,11 +716,19 @@ fn unreadable_problem_paths_are_refused() {
     let out_dir = dir.path().join("out");
     let o = out_dir.to_str().unwrap();
     for args in commands(m, o) {
-        assert_bad(&args.join(" "), &colloc(&args, dir.path()), &[m, "cannot read"]);
+        assert_bad(
+            &args.join(" "),
+            &colloc(&args, dir.path()),
+            &[m, "cannot read"],
+        );
     }
     let d = dir.path().to_str().unwrap();
     for args in commands(d, o) {
-        assert_bad(&args.join(" "), &colloc(&args, dir.path()), &["cannot read"]);
+        assert_bad(
+            &args.join(" "),
+            &colloc(&args, dir.path()),
+            &["cannot read"],
+        );
     }
     assert!(!out_dir.exists());
 }
@@ -337,30 +741,72 @@ fn bad_flags_are_refused() {
     let out = dir.path().join("out");
     let o = out.to_str().unwrap();
     let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
-        (vec!["run", p, "--solver", "snopt", "--out", o], vec!["--solver", "snopt", "ipopt, static, cg"]),
-        (vec!["run", p, "--solver", "static", "--scheme", "euler", "--out", o], vec!["--scheme", "euler", "trapezoidal or hermite-simpson"]),
-        (vec!["run", p, "--solver", "static", "--nodes", "2", "--out", o], vec!["--nodes", "got 2"]),
-        (vec!["run", p, "--solver", "static", "--ipopt", "tol", "--out", o], vec!["--ipopt", "NAME=VALUE"]),
-        (vec!["simulate", p, "--stimulation", "1.5", "--out", o], vec!["--stimulation", "[0, 1]", "1.5"]),
-        (vec!["simulate", p, "--stimulation=-0.1", "--out", o], vec!["--stimulation", "[0, 1]"]),
-        (vec!["simulate", p, "--stimulation", "NaN", "--out", o], vec!["--stimulation", "[0, 1]"]),
-        (vec!["simulate", p, "--stimulation", "inf", "--out", o], vec!["--stimulation", "[0, 1]"]),
+        (
+            vec!["run", p, "--solver", "snopt", "--out", o],
+            vec!["--solver", "snopt", "ipopt, static, cg"],
+        ),
+        (
+            vec![
+                "run", p, "--solver", "static", "--scheme", "euler", "--out", o,
+            ],
+            vec!["--scheme", "euler", "trapezoidal or hermite-simpson"],
+        ),
+        (
+            vec!["run", p, "--solver", "static", "--nodes", "2", "--out", o],
+            vec!["--nodes", "got 2"],
+        ),
+        (
+            vec!["run", p, "--solver", "static", "--ipopt", "tol", "--out", o],
+            vec!["--ipopt", "NAME=VALUE"],
+        ),
+        (
+            vec!["simulate", p, "--stimulation", "1.5", "--out", o],
+            vec!["--stimulation", "[0, 1]", "1.5"],
+        ),
+        (
+            vec!["simulate", p, "--stimulation=-0.1", "--out", o],
+            vec!["--stimulation", "[0, 1]"],
+        ),
+        (
+            vec!["simulate", p, "--stimulation", "NaN", "--out", o],
+            vec!["--stimulation", "[0, 1]"],
+        ),
+        (
+            vec!["simulate", p, "--stimulation", "inf", "--out", o],
+            vec!["--stimulation", "[0, 1]"],
+        ),
         (vec!["simulate", p, "--out", o], vec!["--stimulation"]),
     ];
     for (args, needles) in &cases {
-        assert_bad(&format!("colloc {}", args.join(" ")), &colloc(args, dir.path()), needles);
+        assert_bad(
+            &format!("colloc {}", args.join(" ")),
+            &colloc(args, dir.path()),
+            needles,
+        );
     }
     // clap's own usage errors.
     for args in [
         vec!["simulate", p, "--stimulation", "lots", "--out", o],
-        vec!["simulate", p, "--stimulation", "0.1", "--stimulation-csv", "x.csv", "--out", o],
+        vec![
+            "simulate",
+            p,
+            "--stimulation",
+            "0.1",
+            "--stimulation-csv",
+            "x.csv",
+            "--out",
+            o,
+        ],
         vec!["run", p, "--nodes", "many", "--out", o],
         vec!["run", p, "--nodes", "-3", "--out", o],
         vec!["check"],
         vec!["frobnicate", p],
         vec![],
     ] {
-        assert_usage_error(&format!("colloc {}", args.join(" ")), &colloc(&args, dir.path()));
+        assert_usage_error(
+            &format!("colloc {}", args.join(" ")),
+            &colloc(&args, dir.path()),
+        );
     }
     assert!(!out.exists(), "a refused command wrote outputs");
 }
@@ -381,12 +827,13 @@ fn good_header() -> Vec<&'static str> {
 }
 
 fn good_rows() -> Vec<Vec<String>> {
-    (0..=9).map(|i| {
-        let mut r = vec![format!("{}", 0.05 * i as f64)];
-        r.extend((0..9).map(|k| format!("{}", 0.01 * (k + i) as f64)));
-        r
-    })
-    .collect()
+    (0..=9)
+        .map(|i| {
+            let mut r = vec![format!("{}", 0.05 * i as f64)];
+            r.extend((0..9).map(|k| format!("{}", 0.01 * (k + i) as f64)));
+            r
+        })
+        .collect()
 }
 
 #[test]
@@ -400,60 +847,148 @@ fn bad_stimulation_csvs_are_refused() {
     // The good one is accepted (so the failures below are the edits').
     let good = dir.path().join("good.csv");
     std::fs::write(&good, stim_csv(&good_header(), &good_rows())).unwrap();
-    let r = colloc(&["simulate", p, "--stimulation-csv", good.to_str().unwrap(), "--out", o], dir.path());
+    let r = colloc(
+        &[
+            "simulate",
+            p,
+            "--stimulation-csv",
+            good.to_str().unwrap(),
+            "--out",
+            o,
+        ],
+        dir.path(),
+    );
     assert!(r.status.success(), "good CSV: {}", text(&r.stderr));
     std::fs::remove_dir_all(&out).unwrap();
 
     let mut cases: Vec<(&str, String, Vec<&str>)> = Vec::new();
     // Missing muscle column.
-    let h: Vec<&str> = good_header().into_iter().filter(|h| *h != "vasti").collect();
-    let rows: Vec<Vec<String>> = good_rows().into_iter().map(|mut r| { r.remove(6); r }).collect();
-    cases.push(("missing_column", stim_csv(&h, &rows), vec!["no column for muscle `vasti`", "expected a header `time,iliopsoas,"]));
+    let h: Vec<&str> = good_header()
+        .into_iter()
+        .filter(|h| *h != "vasti")
+        .collect();
+    let rows: Vec<Vec<String>> = good_rows()
+        .into_iter()
+        .map(|mut r| {
+            r.remove(6);
+            r
+        })
+        .collect();
+    cases.push((
+        "missing_column",
+        stim_csv(&h, &rows),
+        vec![
+            "no column for muscle `vasti`",
+            "expected a header `time,iliopsoas,",
+        ],
+    ));
     // Non-numeric cell (line 4 of the file: header + 3rd data row; soleus is column 9).
     let mut rows = good_rows();
     rows[2][8] = "abc".into();
-    cases.push(("non_numeric", stim_csv(&good_header(), &rows), vec!["line 4", "column `soleus`", "expected a number", "`abc`"]));
+    cases.push((
+        "non_numeric",
+        stim_csv(&good_header(), &rows),
+        vec!["line 4", "column `soleus`", "expected a number", "`abc`"],
+    ));
     let mut rows = good_rows();
     rows[2][8] = String::new();
-    cases.push(("empty_cell", stim_csv(&good_header(), &rows), vec!["line 4", "column `soleus`", "expected a number"]));
+    cases.push((
+        "empty_cell",
+        stim_csv(&good_header(), &rows),
+        vec!["line 4", "column `soleus`", "expected a number"],
+    ));
     let mut rows = good_rows();
     rows[1][0] = "soon".into();
-    cases.push(("non_numeric_time", stim_csv(&good_header(), &rows), vec!["line 3", "column `time`", "expected a number"]));
+    cases.push((
+        "non_numeric_time",
+        stim_csv(&good_header(), &rows),
+        vec!["line 3", "column `time`", "expected a number"],
+    ));
     // Non-increasing times.
     let mut rows = good_rows();
     rows[5][0] = rows[4][0].clone();
-    cases.push(("repeated_time", stim_csv(&good_header(), &rows), vec!["line 7", "strictly increasing"]));
+    cases.push((
+        "repeated_time",
+        stim_csv(&good_header(), &rows),
+        vec!["line 7", "strictly increasing"],
+    ));
     let mut rows = good_rows();
     rows[5][0] = "0.1".into();
-    cases.push(("decreasing_time", stim_csv(&good_header(), &rows), vec!["line 7", "strictly increasing"]));
+    cases.push((
+        "decreasing_time",
+        stim_csv(&good_header(), &rows),
+        vec!["line 7", "strictly increasing"],
+    ));
     let mut rows = good_rows();
     rows[3][0] = "NaN".into();
-    cases.push(("nan_time", stim_csv(&good_header(), &rows), vec!["line 5", "finite time"]));
+    cases.push((
+        "nan_time",
+        stim_csv(&good_header(), &rows),
+        vec!["line 5", "finite time"],
+    ));
     // Values outside [0, 1].
     let mut rows = good_rows();
     rows[0][1] = "1.2".into();
-    cases.push(("above_one", stim_csv(&good_header(), &rows), vec!["line 2", "column `iliopsoas`", "[0, 1]", "1.2"]));
+    cases.push((
+        "above_one",
+        stim_csv(&good_header(), &rows),
+        vec!["line 2", "column `iliopsoas`", "[0, 1]", "1.2"],
+    ));
     let mut rows = good_rows();
     rows[9][9] = "-0.01".into();
-    cases.push(("negative", stim_csv(&good_header(), &rows), vec!["line 11", "column `gluteus_maximus`", "[0, 1]"]));
+    cases.push((
+        "negative",
+        stim_csv(&good_header(), &rows),
+        vec!["line 11", "column `gluteus_maximus`", "[0, 1]"],
+    ));
     let mut rows = good_rows();
     rows[9][9] = "nan".into();
-    cases.push(("nan_value", stim_csv(&good_header(), &rows), vec!["line 11", "column `gluteus_maximus`", "[0, 1]"]));
+    cases.push((
+        "nan_value",
+        stim_csv(&good_header(), &rows),
+        vec!["line 11", "column `gluteus_maximus`", "[0, 1]"],
+    ));
     // Shape.
     let mut h = good_header();
     h.push("deltoid");
-    let rows: Vec<Vec<String>> = good_rows().into_iter().map(|mut r| { r.push("0".into()); r }).collect();
-    cases.push(("unknown_column", stim_csv(&h, &rows), vec!["`deltoid`", "names no muscle"]));
+    let rows: Vec<Vec<String>> = good_rows()
+        .into_iter()
+        .map(|mut r| {
+            r.push("0".into());
+            r
+        })
+        .collect();
+    cases.push((
+        "unknown_column",
+        stim_csv(&h, &rows),
+        vec!["`deltoid`", "names no muscle"],
+    ));
     let mut h = good_header();
     h[9] = "vasti";
-    cases.push(("duplicate_column", stim_csv(&h, &good_rows()), vec!["`vasti`", "twice"]));
+    cases.push((
+        "duplicate_column",
+        stim_csv(&h, &good_rows()),
+        vec!["`vasti`", "twice"],
+    ));
     let mut h = good_header();
     h[0] = "t";
-    cases.push(("no_time_column", stim_csv(&h, &good_rows()), vec!["no `time` column"]));
+    cases.push((
+        "no_time_column",
+        stim_csv(&h, &good_rows()),
+        vec!["no `time` column"],
+    ));
     let mut rows = good_rows();
     rows[6].pop();
-    cases.push(("short_row", stim_csv(&good_header(), &rows), vec!["line 8", "expected 10 fields", "got 9"]));
-    cases.push(("header_only", stim_csv(&good_header(), &[]), vec!["no data rows"]));
+    cases.push((
+        "short_row",
+        stim_csv(&good_header(), &rows),
+        vec!["line 8", "expected 10 fields", "got 9"],
+    ));
+    cases.push((
+        "header_only",
+        stim_csv(&good_header(), &[]),
+        vec!["no data rows"],
+    ));
     cases.push(("empty", String::new(), vec!["empty"]));
 
     for (name, csv, needles) in &cases {
@@ -462,17 +997,26 @@ fn bad_stimulation_csvs_are_refused() {
         let fs = f.to_str().unwrap();
         let mut all = vec![fs];
         all.extend_from_slice(needles);
-        let r = colloc(&["simulate", p, "--stimulation-csv", fs, "--out", o], dir.path());
+        let r = colloc(
+            &["simulate", p, "--stimulation-csv", fs, "--out", o],
+            dir.path(),
+        );
         assert_bad(&format!("stimulation CSV {name}"), &r, &all);
     }
     let missing = dir.path().join("no_such.csv");
     let m = missing.to_str().unwrap();
-    assert_bad("missing CSV", &colloc(&["simulate", p, "--stimulation-csv", m, "--out", o], dir.path()), &[m]);
+    assert_bad(
+        "missing CSV",
+        &colloc(
+            &["simulate", p, "--stimulation-csv", m, "--out", o],
+            dir.path(),
+        ),
+        &[m],
+    );
     assert!(!out.exists(), "a refused command wrote outputs");
 }
 
 #[test]
-#[ignore = "needs main.rs to call Stimulation::covers(t0, tf) after from_csv (see the report)"]
 fn a_stimulation_csv_must_cover_the_grid() {
     let dir = tempfile::tempdir().unwrap();
     let p = manifest("problems/davy_audu_1987.json");
@@ -480,7 +1024,17 @@ fn a_stimulation_csv_must_cover_the_grid() {
     let f = dir.path().join("short.csv");
     std::fs::write(&f, stim_csv(&good_header(), &rows)).unwrap();
     let o = dir.path().join("out");
-    let r = colloc(&["simulate", p.to_str().unwrap(), "--stimulation-csv", f.to_str().unwrap(), "--out", o.to_str().unwrap()], dir.path());
+    let r = colloc(
+        &[
+            "simulate",
+            p.to_str().unwrap(),
+            "--stimulation-csv",
+            f.to_str().unwrap(),
+            "--out",
+            o.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
     assert_bad("short CSV", &r, &["cover the grid"]);
 }
 
@@ -490,8 +1044,17 @@ fn a_stimulation_csv_must_cover_the_grid() {
 fn assert_refused_overwrite(args: &[&str], cwd: &Path, input: &Path) {
     let before = std::fs::read(input).unwrap();
     let out = colloc(args, cwd);
-    assert_bad(&format!("colloc {}", args.join(" ")), &out, &["refusing", "input"]);
-    assert_eq!(std::fs::read(input).unwrap(), before, "{} changed", input.display());
+    assert_bad(
+        &format!("colloc {}", args.join(" ")),
+        &out,
+        &["refusing", "input"],
+    );
+    assert_eq!(
+        std::fs::read(input).unwrap(),
+        before,
+        "{} changed",
+        input.display()
+    );
 }
 
 #[test]
@@ -503,12 +1066,31 @@ fn out_is_refused_where_it_would_overwrite_an_input() {
     let problem = d.join("solution.json");
     std::fs::copy(manifest("problems/davy_audu_1987.json"), &problem).unwrap();
     let ps = problem.to_str().unwrap();
-    assert_refused_overwrite(&["simulate", ps, "--stimulation", "0.05", "--out", ds], d, &problem);
+    assert_refused_overwrite(
+        &["simulate", ps, "--stimulation", "0.05", "--out", ds],
+        d,
+        &problem,
+    );
     assert_refused_overwrite(&["run", ps, "--solver", "static", "--out", ds], d, &problem);
     // The same directory spelled differently, and relative paths.
     let dotted = format!("{ds}/./");
-    assert_refused_overwrite(&["simulate", ps, "--stimulation", "0.05", "--out", &dotted], d, &problem);
-    assert_refused_overwrite(&["simulate", "solution.json", "--stimulation", "0.05", "--out", "."], d, &problem);
+    assert_refused_overwrite(
+        &["simulate", ps, "--stimulation", "0.05", "--out", &dotted],
+        d,
+        &problem,
+    );
+    assert_refused_overwrite(
+        &[
+            "simulate",
+            "solution.json",
+            "--stimulation",
+            "0.05",
+            "--out",
+            ".",
+        ],
+        d,
+        &problem,
+    );
     // A symbolic link to the problem in the output directory.
     #[cfg(unix)]
     {
@@ -516,14 +1098,25 @@ fn out_is_refused_where_it_would_overwrite_an_input() {
         std::fs::create_dir(&elsewhere).unwrap();
         std::os::unix::fs::symlink(&problem, elsewhere.join("solution.json")).unwrap();
         let es = elsewhere.to_str().unwrap();
-        assert_refused_overwrite(&["simulate", ps, "--stimulation", "0.05", "--out", es], d, &problem);
+        assert_refused_overwrite(
+            &["simulate", ps, "--stimulation", "0.05", "--out", es],
+            d,
+            &problem,
+        );
     }
     // A stimulation CSV named like an output.
     let csv = d.join("controls.csv");
     std::fs::write(&csv, stim_csv(&good_header(), &good_rows())).unwrap();
     let flagship = manifest("problems/davy_audu_1987.json");
     assert_refused_overwrite(
-        &["simulate", flagship.to_str().unwrap(), "--stimulation-csv", csv.to_str().unwrap(), "--out", ds],
+        &[
+            "simulate",
+            flagship.to_str().unwrap(),
+            "--stimulation-csv",
+            csv.to_str().unwrap(),
+            "--out",
+            ds,
+        ],
         d,
         &csv,
     );
@@ -536,13 +1129,22 @@ fn out_is_refused_where_it_would_overwrite_an_input() {
     let p2 = other.path().join("problem.json");
     std::fs::copy(manifest("problems/davy_audu_1987.json"), &p2).unwrap();
     let before = std::fs::read(&p2).unwrap();
-    let r = colloc(&["simulate", p2.to_str().unwrap(), "--stimulation", "0.05", "--out", other.path().to_str().unwrap()], other.path());
+    let r = colloc(
+        &[
+            "simulate",
+            p2.to_str().unwrap(),
+            "--stimulation",
+            "0.05",
+            "--out",
+            other.path().to_str().unwrap(),
+        ],
+        other.path(),
+    );
     assert!(r.status.success(), "{}", text(&r.stderr));
     assert_eq!(std::fs::read(&p2).unwrap(), before);
 }
 
 #[test]
-#[ignore = "needs writers::same_file to compare (device, inode), not canonical paths (see the report)"]
 fn out_is_refused_where_a_hard_link_to_an_input_would_be_overwritten() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -552,7 +1154,14 @@ fn out_is_refused_where_a_hard_link_to_an_input_would_be_overwritten() {
     std::fs::create_dir(&out).unwrap();
     std::fs::hard_link(&problem, out.join("solution.json")).unwrap();
     assert_refused_overwrite(
-        &["simulate", problem.to_str().unwrap(), "--stimulation", "0.05", "--out", out.to_str().unwrap()],
+        &[
+            "simulate",
+            problem.to_str().unwrap(),
+            "--stimulation",
+            "0.05",
+            "--out",
+            out.to_str().unwrap(),
+        ],
         d,
         &problem,
     );

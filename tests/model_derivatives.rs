@@ -24,11 +24,23 @@ fn state_equation_jacobian_matches_finite_differences() {
         let (x, u, t) = common::random_point(model, &mut rng);
         model.eval(&x, &u, t, true, &mut ev).unwrap();
         let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
-        let (err, holes) = common::compare_jacobian(&structure, &ev.jac, nx, &z, |z, out| {
-            model.eval(&z[..nx], &z[nx..], t, false, &mut fd_ev).unwrap();
-            out.copy_from_slice(&fd_ev.f);
-        }, 1e-7);
-        assert!(holes.is_empty(), "entries missing from the structure: {holes:?}");
+        let (err, holes) = common::compare_jacobian(
+            &structure,
+            &ev.jac,
+            nx,
+            &z,
+            |z, out| {
+                model
+                    .eval(&z[..nx], &z[nx..], t, false, &mut fd_ev)
+                    .unwrap();
+                out.copy_from_slice(&fd_ev.f);
+            },
+            1e-7,
+        );
+        assert!(
+            holes.is_empty(),
+            "entries missing from the structure: {holes:?}"
+        );
         worst = worst.max(err);
     }
     println!("df/dz: worst relative error {worst:.2e} over {POINTS} points");
@@ -51,10 +63,19 @@ fn energy_rate_gradient_matches_finite_differences() {
         let (x, u, t) = common::random_point(model, &mut rng);
         model.eval(&x, &u, t, true, &mut ev).unwrap();
         let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
-        let (err, _) = common::compare_jacobian(&structure, &ev.energy_grad, 1, &z, |z, out| {
-            model.eval(&z[..nx], &z[nx..], t, false, &mut fd_ev).unwrap();
-            out[0] = fd_ev.energy;
-        }, 1e-7);
+        let (err, _) = common::compare_jacobian(
+            &structure,
+            &ev.energy_grad,
+            1,
+            &z,
+            |z, out| {
+                model
+                    .eval(&z[..nx], &z[nx..], t, false, &mut fd_ev)
+                    .unwrap();
+                out[0] = fd_ev.energy;
+            },
+            1e-7,
+        );
         worst = worst.max(err);
     }
     println!("dE/dz: worst relative error {worst:.2e} over {POINTS} points");
@@ -84,14 +105,25 @@ fn objective_integrand_gradient_matches_finite_differences() {
         let (x, u, t) = common::random_point(model, &mut rng);
         let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
         model.eval(&x, &u, t, true, &mut ev).unwrap();
-        let mut grad: Vec<f64> = ev.energy_grad.iter().map(|g| g * ocp.weights.energy).collect();
+        let mut grad: Vec<f64> = ev
+            .energy_grad
+            .iter()
+            .map(|g| g * ocp.weights.energy)
+            .collect();
         ocp.reference(t, &mut xr);
         ocp.tracking(&x, &xr, 1.0, Some(&mut grad[..nx]));
         let mut fd_ev = NodeEval::<f64>::new(model);
         let mut xr2 = vec![0.0; nx];
-        let (err, _) = common::compare_jacobian(&structure, &grad, 1, &z, |z, out| {
-            out[0] = integrand(z, t, &mut fd_ev, &mut xr2);
-        }, 1e-7);
+        let (err, _) = common::compare_jacobian(
+            &structure,
+            &grad,
+            1,
+            &z,
+            |z, out| {
+                out[0] = integrand(z, t, &mut fd_ev, &mut xr2);
+            },
+            1e-7,
+        );
         worst = worst.max(err);
     }
     println!("integrand gradient: worst relative error {worst:.2e} over {POINTS} points");
@@ -116,25 +148,54 @@ fn a_deliberately_wrong_derivative_fails_the_check() {
     let mut caught = 0;
     for k in 0..structure.len() {
         let row = structure[k].0;
-        let row_max = structure.iter().zip(&ev.jac).filter(|((r, _), _)| *r == row).fold(0.0f64, |a, (_, v)| a.max(v.abs()));
+        let row_max = structure
+            .iter()
+            .zip(&ev.jac)
+            .filter(|((r, _), _)| *r == row)
+            .fold(0.0f64, |a, (_, v)| a.max(v.abs()));
         if ev.jac[k].abs() < common::FLOOR * row_max.max(ev.f[row].abs()) {
             continue;
         }
         let mut wrong = ev.jac.clone();
         wrong[k] *= 1.0 + 1e-4;
-        let (err, _) = common::compare_jacobian(&structure, &wrong, nx, &z, |z, out| {
-            model.eval(&z[..nx], &z[nx..], t, false, &mut fd_ev).unwrap();
-            out.copy_from_slice(&fd_ev.f);
-        }, 1e-7);
-        assert!(err > TOL, "a wrong entry {k} {:?} went unnoticed (error {err:e})", structure[k]);
+        let (err, _) = common::compare_jacobian(
+            &structure,
+            &wrong,
+            nx,
+            &z,
+            |z, out| {
+                model
+                    .eval(&z[..nx], &z[nx..], t, false, &mut fd_ev)
+                    .unwrap();
+                out.copy_from_slice(&fd_ev.f);
+            },
+            1e-7,
+        );
+        assert!(
+            err > TOL,
+            "a wrong entry {k} {:?} went unnoticed (error {err:e})",
+            structure[k]
+        );
         caught += 1;
     }
-    assert!(caught > structure.len() / 2, "only {caught} entries were tried");
+    assert!(
+        caught > structure.len() / 2,
+        "only {caught} entries were tried"
+    );
     // And a missing entry is reported as a hole.
-    let (_, holes) = common::compare_jacobian(&structure[1..], &ev.jac[1..], nx, &z, |z, out| {
-        model.eval(&z[..nx], &z[nx..], t, false, &mut fd_ev).unwrap();
-        out.copy_from_slice(&fd_ev.f);
-    }, 1e-7);
+    let (_, holes) = common::compare_jacobian(
+        &structure[1..],
+        &ev.jac[1..],
+        nx,
+        &z,
+        |z, out| {
+            model
+                .eval(&z[..nx], &z[nx..], t, false, &mut fd_ev)
+                .unwrap();
+            out.copy_from_slice(&fd_ev.f);
+        },
+        1e-7,
+    );
     assert!(!holes.is_empty());
 }
 
@@ -157,7 +218,8 @@ fn exact_hessian_matches_finite_differences_of_the_exact_jacobian() {
         let mu: Vec<f64> = (0..nx).map(|_| rng.random_range(-1.0..1.0)).collect();
         let sigma = rng.random_range(0.0..2.0);
         let mut vals = vec![0.0; structure.len()];
-        hess.hessian(model, &x, &u, t, &mu, &[], sigma, &mut vals).unwrap();
+        hess.hessian(model, &x, &u, t, &mu, &[], sigma, &mut vals)
+            .unwrap();
         // Gradient of the Lagrangian mu' f + sigma E from the exact Jacobian.
         let z: Vec<f64> = x.iter().chain(&u).cloned().collect();
         let mut lower_structure = Vec::new();
@@ -170,18 +232,138 @@ fn exact_hessian_matches_finite_differences_of_the_exact_jacobian() {
                 lower_vals.push(vals[k]);
             }
         }
-        let (err, holes) = common::compare_jacobian(&lower_structure, &lower_vals, nz, &z, |z, out| {
-            model.eval(&z[..nx], &z[nx..], t, true, &mut ev).unwrap();
-            for (o, g) in out.iter_mut().zip(&ev.energy_grad) {
-                *o = sigma * g;
-            }
-            for (k, &(r, c)) in jac_structure.iter().enumerate() {
-                out[c] += mu[r] * ev.jac[k];
-            }
-        }, 1e-6);
-        assert!(holes.is_empty(), "Hessian entries missing from the structure: {holes:?}");
+        let (err, holes) = common::compare_jacobian(
+            &lower_structure,
+            &lower_vals,
+            nz,
+            &z,
+            |z, out| {
+                model.eval(&z[..nx], &z[nx..], t, true, &mut ev).unwrap();
+                for (o, g) in out.iter_mut().zip(&ev.energy_grad) {
+                    *o = sigma * g;
+                }
+                for (k, &(r, c)) in jac_structure.iter().enumerate() {
+                    out[c] += mu[r] * ev.jac[k];
+                }
+            },
+            1e-6,
+        );
+        assert!(
+            holes.is_empty(),
+            "Hessian entries missing from the structure: {holes:?}"
+        );
         worst = worst.max(err);
     }
     println!("Hessian: worst relative error {worst:.2e}");
     assert!(worst < 1e-5, "worst relative error {worst:e}");
+}
+
+/// Timing of one Hessian evaluation per point (run with `--ignored --nocapture`).
+#[test]
+#[ignore]
+fn hessian_timing() {
+    use rand::Rng;
+    let p = common::flagship();
+    for implicit in [false, true] {
+        let mut model = p.model.clone();
+        if implicit {
+            model.ce_dynamics = colloc::model::system::CeDynamics::Implicit;
+        }
+        let l = model.layout();
+        let mut rng = common::rng(7);
+        let mut pts = Vec::new();
+        for _ in 0..101 {
+            let (x, mut u, t) = common::random_point(&model, &mut rng);
+            if implicit {
+                for k in 0..l.muscles {
+                    let m = &model.muscles[k].params;
+                    let vmax = m.shortening_rate / m.hill_a;
+                    u.push(rng.random_range(-0.9 * vmax..0.9 * vmax));
+                }
+            }
+            let mu: Vec<f64> = (0..l.num_states())
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            let nu: Vec<f64> = (0..if implicit { l.muscles } else { 0 })
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            pts.push((x, u, t, mu, nu));
+        }
+        let mut hess = HessianEvaluator::new(&model);
+        let mut vals = vec![0.0; hess.structure.len()];
+        let reps = 30;
+        let start = std::time::Instant::now();
+        for _ in 0..reps {
+            for (x, u, t, mu, nu) in &pts {
+                hess.hessian(&model, x, u, *t, mu, nu, 0.7, &mut vals)
+                    .unwrap();
+            }
+        }
+        let per_call = start.elapsed().as_secs_f64() / reps as f64;
+        println!(
+            "implicit={implicit}: {:.3} ms per 101-point Hessian",
+            per_call * 1e3
+        );
+    }
+}
+
+#[test]
+#[ignore]
+fn tmp_dump_values() {
+    use rand::Rng;
+    use std::io::Write;
+    let p = common::flagship();
+    let path = std::env::var("DUMP").unwrap();
+    let mut f = std::fs::File::create(path).unwrap();
+    for implicit in [false, true] {
+        let mut model = p.model.clone();
+        if implicit {
+            model.ce_dynamics = colloc::model::system::CeDynamics::Implicit;
+        }
+        let l = model.layout();
+        let mut rng = common::rng(11);
+        let mut hess = HessianEvaluator::new(&model);
+        let mut ev = NodeEval::<f64>::new(&model);
+        for _ in 0..50 {
+            let (x, mut u, t) = common::random_point(&model, &mut rng);
+            if implicit {
+                for k in 0..l.muscles {
+                    let m = &model.muscles[k].params;
+                    let vmax = m.shortening_rate / m.hill_a;
+                    u.push(rng.random_range(-0.9 * vmax..0.9 * vmax));
+                }
+            }
+            let mu: Vec<f64> = (0..l.num_states())
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            let nu: Vec<f64> = (0..if implicit { l.muscles } else { 0 })
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            model.eval(&x, &u, t, true, &mut ev).unwrap();
+            let mut vals = vec![0.0; hess.structure.len()];
+            hess.hessian(&model, &x, &u, t, &mu, &nu, 0.7, &mut vals)
+                .unwrap();
+            let all: Vec<f64> =
+                ev.f.iter()
+                    .chain(&ev.jac)
+                    .chain(&ev.energy_grad)
+                    .chain(&ev.path)
+                    .chain(&ev.path_jac)
+                    .chain(std::iter::once(&ev.energy))
+                    .cloned()
+                    .collect();
+            writeln!(
+                f,
+                "E {:?}",
+                all.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            )
+            .unwrap();
+            writeln!(
+                f,
+                "H {:?}",
+                vals.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            )
+            .unwrap();
+        }
+    }
 }

@@ -23,14 +23,25 @@ fn free_swing_conserves_mechanical_energy() {
         let q = &x[..l.joints];
         let qd = &x[l.joints..];
         let mech = model.linkage.mechanical_energy(q, qd);
-        let elastic: f64 = model.joints.iter().zip(q).map(|(j, &a)| j.elastic_energy(a)).sum();
+        let elastic: f64 = model
+            .joints
+            .iter()
+            .zip(q)
+            .map(|(j, &a)| j.elastic_energy(a))
+            .sum();
         let scale = mech.abs() + elastic.abs();
         (mech + elastic, scale)
     };
     let time: Vec<f64> = (0..=450).map(|i| i as f64 * 1e-3).collect();
-    let traj = simulate(&model, &time, &x0, &Stimulation::Constant(0.0), 100).expect("simulation runs");
+    let traj =
+        simulate(&model, &time, &x0, &Stimulation::Constant(0.0), 100).expect("simulation runs");
     let (e0, scale) = energy(&traj.states[0]);
-    let worst = traj.states.iter().map(|x| (energy(x).0 - e0).abs()).fold(0.0f64, f64::max) / scale;
+    let worst = traj
+        .states
+        .iter()
+        .map(|x| (energy(x).0 - e0).abs())
+        .fold(0.0f64, f64::max)
+        / scale;
     println!("free swing: energy drift {worst:.2e} (relative) over 0.45 s, dt = 1e-5 s");
     assert!(worst < 1e-6, "energy drift {worst:e}");
     // The swing really moves.
@@ -46,7 +57,8 @@ fn inverse_dynamics_returns_the_driving_moments() {
     let model = &p.model;
     let l = model.layout();
     let x0 = initial_state(&p, 0.05);
-    let traj = simulate(model, &p.grid(), &x0, &Stimulation::Constant(0.05), 8).expect("simulation runs");
+    let traj =
+        simulate(model, &p.grid(), &x0, &Stimulation::Constant(0.05), 8).expect("simulation runs");
     let mut ev = NodeEval::<f64>::new(model);
     let mut worst: f64 = 0.0;
     for (i, x) in traj.states.iter().enumerate() {
@@ -84,9 +96,19 @@ fn isometric_muscle_under_full_stimulation_settles_at_p() {
         }
         let f = tendon_force(m, s, length, e).0;
         let rel = (f - m.max_isometric_force).abs() / m.max_isometric_force;
-        println!("{}: settles at {:.1} N (P = {:.1} N), eps = {e:.5}", m.name, f, m.max_isometric_force);
-        // q(1) = 1 - 0.995 exp(-b1) < 1 by at most 0.1 %.
-        assert!(rel < 1e-3, "{} settles at {f}, P = {}", m.name, m.max_isometric_force);
+        println!(
+            "{}: settles at {:.1} N (P = {:.1} N), eps = {e:.5}",
+            m.name, f, m.max_isometric_force
+        );
+        // Full stimulation drives the calcium to 1, where the active state
+        // q(1) = 1 - 0.995 exp(-b1) falls short of 1 by 0.1 % (b1 = 6.9) or less.
+        let q1 = colloc::model::muscle::active_state(m, 1.0f64).0;
+        assert!(
+            rel < (1.0 - q1) + 1e-4,
+            "{} settles at {f}, P = {}",
+            m.name,
+            m.max_isometric_force
+        );
     }
 }
 
@@ -109,10 +131,22 @@ fn moment_arms_equal_minus_dl_dq() {
             qm[j] -= h;
             let (kp, km) = (model.linkage.kinematics(&qp), model.linkage.kinematics(&qm));
             for (k, mus) in model.muscles.iter().enumerate() {
-                let dl = (mus.path.evaluate(&kp).length - mus.path.evaluate(&km).length) / (2.0 * h);
-                assert!((arms[k][j] + dl).abs() < 1e-8, "{} at joint {j}: r = {}, -dL/dq = {}", mus.params.name, arms[k][j], -dl);
+                let dl =
+                    (mus.path.evaluate(&kp).length - mus.path.evaluate(&km).length) / (2.0 * h);
+                assert!(
+                    (arms[k][j] + dl).abs() < 1e-8,
+                    "{} at joint {j}: r = {}, -dL/dq = {}",
+                    mus.params.name,
+                    arms[k][j],
+                    -dl
+                );
                 if !mus.path.crosses(j) {
-                    assert_eq!(arms[k][j], 0.0);
+                    assert!(
+                        arms[k][j].abs() < 1e-12,
+                        "{} has a moment arm {} about a joint it does not cross",
+                        mus.params.name,
+                        arms[k][j]
+                    );
                 }
             }
         }

@@ -7,7 +7,9 @@ use std::path::PathBuf;
 use colloc::problem::Problem;
 
 fn load(name: &str) -> Problem {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems").join(name);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("problems")
+        .join(name);
     Problem::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
@@ -55,11 +57,19 @@ fn flagship_has_the_papers_structure() {
     assert!((p.file.grid.tf_s - 0.45).abs() < 1e-12 && p.file.grid.t0_s == 0.0);
     // The reference extends beyond the grid on both sides (end velocities).
     let t = &p.file.reference.time_s;
-    assert!(t[0] <= -0.1 && t[t.len() - 1] >= 0.55, "reference covers {}..{}", t[0], t[t.len() - 1]);
+    assert!(
+        t[0] <= -0.1 && t[t.len() - 1] >= 0.55,
+        "reference covers {}..{}",
+        t[0],
+        t[t.len() - 1]
+    );
     // Toe-off: hip extended, knee flexed about 44 deg (knee angle negative in flexion).
     let (hip0, _, _) = p.reference_at(0, 0.0);
     let (knee0, _, _) = p.reference_at(1, 0.0);
-    assert!(hip0.to_degrees() < -10.0 && knee0.to_degrees() < -40.0, "toe-off hip {hip0}, knee {knee0}");
+    assert!(
+        hip0.to_degrees() < -10.0 && knee0.to_degrees() < -40.0,
+        "toe-off hip {hip0}, knee {knee0}"
+    );
     // Winter's masses for 80 kg.
     let m: Vec<f64> = p.model.linkage.segments.iter().map(|s| s.mass).collect();
     assert!((m[0] - 8.0).abs() < 1e-9 && (m[1] - 3.72).abs() < 1e-9 && (m[2] - 1.16).abs() < 1e-9);
@@ -67,7 +77,10 @@ fn flagship_has_the_papers_structure() {
         let q = &mm.params;
         // b12 = 0.33 b11 / (1 + b13): the C1 join of the branches.
         let b12 = 0.33 * q.shortening_rate / (1.0 + q.hill_a);
-        assert!((q.lengthening_rate - b12).abs() < 1e-5 * b12, "muscle {k}: b12");
+        assert!(
+            (q.lengthening_rate - b12).abs() < 1e-5 * b12,
+            "muscle {k}: b12"
+        );
         // Rest length L0 = L_CE0 + L_SR.
         assert!((q.rest_length - q.optimal_ce_length - q.tendon_slack_length).abs() < 2e-6);
     }
@@ -77,10 +90,22 @@ fn flagship_has_the_papers_structure() {
 fn neutral_pose_tendons_and_moment_arms() {
     let p = load("davy_audu_1987.json");
     let kin = p.model.linkage.kinematics(&[0.0f64; 3]);
-    println!("\nneutral pose (q = 0), scaled planar model vs unscaled 3-D OpenSim (moment arms in mm)");
+    println!(
+        "\nneutral pose (q = 0), scaled planar model vs unscaled 3-D OpenSim (moment arms in mm)"
+    );
     println!(
         "{:18} {:>8} {:>8} {:>8} {:>9} | {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7}",
-        "muscle", "L_MTU", "L_CE0", "L_SR", "strain", "r_hip", "r_knee", "r_ank", "os_hip", "os_knee", "os_ank"
+        "muscle",
+        "L_MTU",
+        "L_CE0",
+        "L_SR",
+        "strain",
+        "r_hip",
+        "r_knee",
+        "r_ank",
+        "os_hip",
+        "os_knee",
+        "os_ank"
     );
     let mut failures = Vec::new();
     for (k, mm) in p.model.muscles.iter().enumerate() {
@@ -106,9 +131,18 @@ fn neutral_pose_tendons_and_moment_arms() {
             1e3 * os[1],
             1e3 * os[2]
         );
-        let band = if SLACK_AT_NEUTRAL.contains(&name.as_str()) { (-0.65, 0.15) } else { (-0.15, 0.15) };
+        let band = if SLACK_AT_NEUTRAL.contains(&name.as_str()) {
+            (-0.65, 0.15)
+        } else {
+            (-0.15, 0.15)
+        };
         if !(strain >= band.0 && strain <= band.1) {
-            failures.push(format!("{name}: neutral tendon strain {:.1} % outside [{}, {}] %", 100.0 * strain, 100.0 * band.0, 100.0 * band.1));
+            failures.push(format!(
+                "{name}: neutral tendon strain {:.1} % outside [{}, {}] %",
+                100.0 * strain,
+                100.0 * band.0,
+                100.0 * band.1
+            ));
         }
         for j in 0..3 {
             let crosses = mm.path.crosses(j);
@@ -117,10 +151,16 @@ fn neutral_pose_tendons_and_moment_arms() {
                 // point set change knee moment arms by up to a factor ~1.5).
                 let ratio = r[j] / os[j];
                 if !(crosses && ratio > 0.4 && ratio < 2.5) {
-                    failures.push(format!("{name}: moment arm about joint {j} {:.1} mm vs OpenSim {:.1} mm", 1e3 * r[j], 1e3 * os[j]));
+                    failures.push(format!(
+                        "{name}: moment arm about joint {j} {:.1} mm vs OpenSim {:.1} mm",
+                        1e3 * r[j],
+                        1e3 * os[j]
+                    ));
                 }
             } else if crosses || r[j].abs() > 1e-9 {
-                failures.push(format!("{name}: crosses joint {j}, which OpenSim's path does not"));
+                failures.push(format!(
+                    "{name}: crosses joint {j}, which OpenSim's path does not"
+                ));
             }
         }
     }
@@ -134,7 +174,9 @@ fn tendons_can_take_up_slack_during_swing() {
     // every muscle can produce force somewhere in the swing.
     let p = load("davy_audu_1987.json");
     let lo = p.file.bounds.ce_length_norm[0];
-    println!("\nswing (0..0.45 s): eps = (L_MTU - L_SR) / L_CE0 at which the tendon takes up slack");
+    println!(
+        "\nswing (0..0.45 s): eps = (L_MTU - L_SR) / L_CE0 at which the tendon takes up slack"
+    );
     for mm in &p.model.muscles {
         let (mut emin, mut emax) = (f64::INFINITY, f64::NEG_INFINITY);
         for t in p.grid() {
@@ -146,7 +188,11 @@ fn tendons_can_take_up_slack_during_swing() {
             emax = emax.max(e);
         }
         println!("{:18} eps {:6.3} .. {:6.3}", mm.params.name, emin, emax);
-        assert!(emax > lo, "{}: tendon slack throughout the swing for every CE length within bounds", mm.params.name);
+        assert!(
+            emax > lo,
+            "{}: tendon slack throughout the swing for every CE length within bounds",
+            mm.params.name
+        );
     }
 }
 
@@ -176,13 +222,30 @@ fn knee_small_is_the_flagships_knee() {
             let kf_idx = f.muscle_names().iter().position(|n| n == name).unwrap();
             let a = s.model.muscles[k].path.evaluate(&ks);
             let b = f.model.muscles[kf_idx].path.evaluate(&kf);
-            assert!((a.length - b.length).abs() < 2e-6, "{name} at knee {knee}: {} vs {}", a.length, b.length);
-            assert!((a.moment_arm(0) - b.moment_arm(1)).abs() < 2e-6, "{name}: moment arm");
+            assert!(
+                (a.length - b.length).abs() < 2e-6,
+                "{name} at knee {knee}: {} vs {}",
+                a.length,
+                b.length
+            );
+            assert!(
+                (a.moment_arm(0) - b.moment_arm(1)).abs() < 2e-6,
+                "{name}: moment arm"
+            );
         }
         // Vasti extend (positive moment arm: knee angle negative in flexion), the short head flexes.
         let arms = s.model.moment_arms(&[knee]);
         let v = s.muscle_names().iter().position(|n| n == "vasti").unwrap();
-        let b = s.muscle_names().iter().position(|n| n == "biceps_femoris_sh").unwrap();
-        assert!(arms[v][0] > 0.0 && arms[b][0] < 0.0, "knee {knee}: vasti {}, biceps sh {}", arms[v][0], arms[b][0]);
+        let b = s
+            .muscle_names()
+            .iter()
+            .position(|n| n == "biceps_femoris_sh")
+            .unwrap();
+        assert!(
+            arms[v][0] > 0.0 && arms[b][0] < 0.0,
+            "knee {knee}: vasti {}, biceps sh {}",
+            arms[v][0],
+            arms[b][0]
+        );
     }
 }

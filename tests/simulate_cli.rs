@@ -37,9 +37,25 @@ const CROSSES: [(&str, &[&str]); 9] = [
     ("soleus", &["ankle"]),
     ("gluteus_maximus", &["hip"]),
 ];
-const MUSCLE_SERIES: [&str; 9] =
-    ["calcium", "ce_length_norm", "active_state", "force", "tendon_force", "parallel_force", "damper_force", "length", "velocity"];
-const ENERGY_PARTS: [&str; 6] = ["total", "activation", "maintenance", "shortening", "work", "dissipation"];
+const MUSCLE_SERIES: [&str; 9] = [
+    "calcium",
+    "ce_length_norm",
+    "active_state",
+    "force",
+    "tendon_force",
+    "parallel_force",
+    "damper_force",
+    "length",
+    "velocity",
+];
+const ENERGY_PARTS: [&str; 6] = [
+    "total",
+    "activation",
+    "maintenance",
+    "shortening",
+    "work",
+    "dissipation",
+];
 
 fn flagship() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/davy_audu_1987.json")
@@ -59,20 +75,28 @@ fn simulate(extra: &[&str], out: &Path) -> f64 {
         .expect("run colloc");
     let secs = t.elapsed().as_secs_f64();
     let err = String::from_utf8_lossy(&r.stderr);
-    assert!(r.status.success(), "colloc simulate {extra:?} failed ({:?}):\n{}\n{err}", r.status, String::from_utf8_lossy(&r.stdout));
+    assert!(
+        r.status.success(),
+        "colloc simulate {extra:?} failed ({:?}):\n{}\n{err}",
+        r.status,
+        String::from_utf8_lossy(&r.stdout)
+    );
     assert!(!err.contains("panicked"), "{err}");
     secs
 }
 
 fn read_json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 #[track_caller]
 fn get<'a>(v: &'a Value, path: &str) -> &'a Value {
     let mut cur = v;
     for key in path.split('.') {
-        cur = cur.get(key).unwrap_or_else(|| panic!("solution.json lacks `{path}` (no `{key}`)"));
+        cur = cur
+            .get(key)
+            .unwrap_or_else(|| panic!("solution.json lacks `{path}` (no `{key}`)"));
     }
     cur
 }
@@ -80,12 +104,16 @@ fn get<'a>(v: &'a Value, path: &str) -> &'a Value {
 /// A series of NODES finite numbers.
 #[track_caller]
 fn series<'a>(v: &'a Value, path: &str) -> Vec<f64> {
-    let a = get(v, path).as_array().unwrap_or_else(|| panic!("`{path}` is not an array"));
+    let a = get(v, path)
+        .as_array()
+        .unwrap_or_else(|| panic!("`{path}` is not an array"));
     assert_eq!(a.len(), NODES, "`{path}` has {} values", a.len());
     a.iter()
         .enumerate()
         .map(|(i, x)| {
-            let x = x.as_f64().unwrap_or_else(|| panic!("`{path}[{i}]` = {x} is not a number"));
+            let x = x
+                .as_f64()
+                .unwrap_or_else(|| panic!("`{path}[{i}]` = {x} is not a number"));
             assert!(x.is_finite(), "`{path}[{i}]` = {x}");
             x
         })
@@ -94,14 +122,21 @@ fn series<'a>(v: &'a Value, path: &str) -> Vec<f64> {
 
 #[track_caller]
 fn number(v: &Value, path: &str) -> f64 {
-    let x = get(v, path).as_f64().unwrap_or_else(|| panic!("`{path}` is not a number"));
+    let x = get(v, path)
+        .as_f64()
+        .unwrap_or_else(|| panic!("`{path}` is not a number"));
     assert!(x.is_finite(), "`{path}` = {x}");
     x
 }
 
 #[track_caller]
 fn keys(v: &Value, path: &str) -> BTreeSet<String> {
-    get(v, path).as_object().unwrap_or_else(|| panic!("`{path}` is not an object")).keys().cloned().collect()
+    get(v, path)
+        .as_object()
+        .unwrap_or_else(|| panic!("`{path}` is not an object"))
+        .keys()
+        .cloned()
+        .collect()
 }
 
 fn set(names: &[&str]) -> BTreeSet<String> {
@@ -114,17 +149,40 @@ fn set(names: &[&str]) -> BTreeSet<String> {
 fn check_csv(path: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut lines = text.lines();
-    let header: Vec<String> = lines.next().expect("a header").split(',').map(String::from).collect();
+    let header: Vec<String> = lines
+        .next()
+        .expect("a header")
+        .split(',')
+        .map(String::from)
+        .collect();
     assert_eq!(header[0], "time_s", "{}", path.display());
-    assert_eq!(header.iter().collect::<BTreeSet<_>>().len(), header.len(), "{}: repeated column names", path.display());
+    assert_eq!(
+        header.iter().collect::<BTreeSet<_>>().len(),
+        header.len(),
+        "{}: repeated column names",
+        path.display()
+    );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), NODES, "{}: data rows", path.display());
     for (i, row) in rows.iter().enumerate() {
         let f: Vec<&str> = row.split(',').collect();
         assert_eq!(f.len(), header.len(), "{} row {}", path.display(), i + 1);
         for (c, x) in f.iter().enumerate() {
-            let v: f64 = x.parse().unwrap_or_else(|_| panic!("{} row {} column {}: `{x}`", path.display(), i + 1, header[c]));
-            assert!(v.is_finite(), "{} row {} column {}: {v}", path.display(), i + 1, header[c]);
+            let v: f64 = x.parse().unwrap_or_else(|_| {
+                panic!(
+                    "{} row {} column {}: `{x}`",
+                    path.display(),
+                    i + 1,
+                    header[c]
+                )
+            });
+            assert!(
+                v.is_finite(),
+                "{} row {} column {}: {v}",
+                path.display(),
+                i + 1,
+                header[c]
+            );
         }
     }
     header
@@ -135,7 +193,9 @@ fn simulate_writes_the_whole_solution_format() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sim");
     let secs = simulate(&["--stimulation", "0.05"], &out);
-    println!("colloc simulate davy_audu_1987.json --stimulation 0.05: {secs:.3} s (process wall clock)");
+    println!(
+        "colloc simulate davy_audu_1987.json --stimulation 0.05: {secs:.3} s (process wall clock)"
+    );
     assert!(secs < 5.0, "simulate took {secs} s");
 
     let doc = read_json(&out.join("solution.json"));
@@ -144,11 +204,17 @@ fn simulate_writes_the_whole_solution_format() {
     assert_eq!(get(&doc, "solver"), "simulate");
     assert!(get(&doc, "message").is_string());
     let scheme = get(&doc, "scheme");
-    assert!(scheme.is_null() || scheme == "trapezoidal" || scheme == "hermite-simpson", "scheme {scheme}");
+    assert!(
+        scheme.is_null() || scheme == "trapezoidal" || scheme == "hermite-simpson",
+        "scheme {scheme}"
+    );
     assert_eq!(get(&doc, "nodes").as_u64(), Some(NODES as u64));
     assert!(get(&doc, "iterations").is_u64());
     let solve = number(&doc, "solve_time_s");
-    assert!((0.0..secs + 1e-3).contains(&solve), "solve_time_s {solve}, process {secs}");
+    assert!(
+        (0.0..secs + 1e-3).contains(&solve),
+        "solve_time_s {solve}, process {secs}"
+    );
     println!("solve_time_s {solve:.4} s");
     let mut parts = 0.0;
     for part in ["tracking", "terminal", "energy"] {
@@ -157,7 +223,10 @@ fn simulate_writes_the_whole_solution_format() {
         parts += x;
     }
     let total = number(&doc, "objective.total");
-    assert!(total >= parts * (1.0 - 1e-12), "objective.total {total} < sum of parts {parts}");
+    assert!(
+        total >= parts * (1.0 - 1e-12),
+        "objective.total {total} < sum of parts {parts}"
+    );
     if let Some(h) = doc.get("history") {
         assert!(h.is_null() || h.is_array(), "history {h}");
     }
@@ -165,16 +234,32 @@ fn simulate_writes_the_whole_solution_format() {
     // Time.
     let time = series(&doc, "time");
     assert_eq!(time[0], 0.0);
-    assert!((time[NODES - 1] - 0.45).abs() < 1e-12, "tf {}", time[NODES - 1]);
+    assert!(
+        (time[NODES - 1] - 0.45).abs() < 1e-12,
+        "tf {}",
+        time[NODES - 1]
+    );
     assert!(time.windows(2).all(|w| w[1] > w[0]));
 
     // Joints.
-    for key in ["angles", "velocities", "reference", "tracking_rms_deg", "joint_moments"] {
+    for key in [
+        "angles",
+        "velocities",
+        "reference",
+        "tracking_rms_deg",
+        "joint_moments",
+    ] {
         assert_eq!(keys(&doc, key), set(&JOINTS), "`{key}` joints");
     }
     for j in JOINTS {
-        for a in [series(&doc, &format!("angles.{j}")), series(&doc, &format!("reference.{j}"))] {
-            assert!(a.iter().all(|x| x.abs() <= std::f64::consts::PI), "{j} angles in rad");
+        for a in [
+            series(&doc, &format!("angles.{j}")),
+            series(&doc, &format!("reference.{j}")),
+        ] {
+            assert!(
+                a.iter().all(|x| x.abs() <= std::f64::consts::PI),
+                "{j} angles in rad"
+            );
         }
         series(&doc, &format!("velocities.{j}"));
         let rms = number(&doc, &format!("tracking_rms_deg.{j}"));
@@ -183,27 +268,57 @@ fn simulate_writes_the_whole_solution_format() {
             series(&doc, &format!("joint_moments.{j}.{part}"));
         }
         // The motion starts on the reference.
-        let (a, r) = (series(&doc, &format!("angles.{j}")), series(&doc, &format!("reference.{j}")));
-        assert!((a[0] - r[0]).abs() < 1e-9, "{j}: starts at {} rad, reference {}", a[0], r[0]);
+        let (a, r) = (
+            series(&doc, &format!("angles.{j}")),
+            series(&doc, &format!("reference.{j}")),
+        );
+        assert!(
+            (a[0] - r[0]).abs() < 1e-9,
+            "{j}: starts at {} rad, reference {}",
+            a[0],
+            r[0]
+        );
     }
 
     // Muscles, in the paper's order.
-    let order: Vec<String> = get(&doc, "controls").as_object().unwrap().keys().cloned().collect();
-    assert_eq!(keys(&doc, "controls"), set(&MUSCLES), "control names: {order:?}");
+    let order: Vec<String> = get(&doc, "controls")
+        .as_object()
+        .unwrap()
+        .keys()
+        .cloned()
+        .collect();
+    assert_eq!(
+        keys(&doc, "controls"),
+        set(&MUSCLES),
+        "control names: {order:?}"
+    );
     assert_eq!(keys(&doc, "muscles"), set(&MUSCLES));
     for (m, crosses) in CROSSES {
         let u = series(&doc, &format!("controls.{m}"));
-        assert!(u.iter().all(|&x| x == 0.05), "controls.{m} is not the constant 0.05");
+        assert!(
+            u.iter().all(|&x| x == 0.05),
+            "controls.{m} is not the constant 0.05"
+        );
         for key in MUSCLE_SERIES {
             series(&doc, &format!("muscles.{m}.{key}"));
         }
-        assert_eq!(keys(&doc, &format!("muscles.{m}.moment_arm")), set(crosses), "{m} crosses");
+        assert_eq!(
+            keys(&doc, &format!("muscles.{m}.moment_arm")),
+            set(crosses),
+            "{m} crosses"
+        );
         for j in crosses {
             let r = series(&doc, &format!("muscles.{m}.moment_arm.{j}"));
-            assert!(r.iter().all(|x| x.abs() < 0.2), "{m} moment arm about the {j} in m");
+            assert!(
+                r.iter().all(|x| x.abs() < 0.2),
+                "{m} moment arm about the {j} in m"
+            );
         }
         let g = series(&doc, &format!("muscles.{m}.calcium"));
-        assert!(g.iter().all(|&x| (0.0..=1.0).contains(&x)), "{m} calcium in [0, 1]");
+        assert!(
+            g.iter().all(|&x| (0.0..=1.0).contains(&x)),
+            "{m} calcium in [0, 1]"
+        );
     }
 
     for part in ENERGY_PARTS {
@@ -216,10 +331,16 @@ fn simulate_writes_the_whole_solution_format() {
     let controls = check_csv(&out.join("controls.csv"));
     let mut expect = vec!["time_s".to_string()];
     expect.extend(MUSCLES.iter().map(|m| m.to_string()));
-    assert_eq!(controls, expect, "controls.csv columns in the paper's order");
+    assert_eq!(
+        controls, expect,
+        "controls.csv columns in the paper's order"
+    );
     let forces = check_csv(&out.join("muscle_forces.csv"));
     for m in MUSCLES {
-        assert!(forces.contains(&format!("{m}_force")), "muscle_forces.csv lacks {m}_force");
+        assert!(
+            forces.contains(&format!("{m}_force")),
+            "muscle_forces.csv lacks {m}_force"
+        );
     }
     let moments = check_csv(&out.join("joint_moments.csv"));
     assert_eq!(moments.len(), 1 + 3 * JOINTS.len());
@@ -230,14 +351,19 @@ fn simulate_writes_the_whole_solution_format() {
     let sto = std::fs::read_to_string(out.join("states.sto")).unwrap();
     let mut lines = sto.lines();
     let name = lines.next().unwrap();
-    assert!(!name.is_empty() && !name.contains('='), "first line is the name: `{name}`");
+    assert!(
+        !name.is_empty() && !name.contains('='),
+        "first line is the name: `{name}`"
+    );
     let mut header = BTreeMap::new();
     loop {
         let l = lines.next().expect("states.sto has no `endheader`");
         if l == "endheader" {
             break;
         }
-        let (k, v) = l.split_once('=').unwrap_or_else(|| panic!("header line `{l}` is not key=value"));
+        let (k, v) = l
+            .split_once('=')
+            .unwrap_or_else(|| panic!("header line `{l}` is not key=value"));
         header.insert(k.to_string(), v.to_string());
     }
     assert_eq!(header.get("version").map(String::as_str), Some("1"));
@@ -247,7 +373,11 @@ fn simulate_writes_the_whole_solution_format() {
     let labels: Vec<&str> = lines.next().unwrap().split('\t').collect();
     assert_eq!(labels.len(), ncols, "nColumns vs labels");
     assert_eq!(labels[0], "time");
-    assert_eq!(labels.iter().collect::<BTreeSet<_>>().len(), ncols, "repeated labels");
+    assert_eq!(
+        labels.iter().collect::<BTreeSet<_>>().len(),
+        ncols,
+        "repeated labels"
+    );
     // Angle and speed per joint, calcium and CE length per muscle, and the controls.
     assert_eq!(ncols, 1 + 2 * JOINTS.len() + 3 * MUSCLES.len());
     let rows: Vec<&str> = lines.collect();
@@ -256,7 +386,11 @@ fn simulate_writes_the_whole_solution_format() {
         let f: Vec<&str> = row.split('\t').collect();
         assert_eq!(f.len(), ncols, "states.sto row {}", i + 1);
         for x in f {
-            assert!(x.parse::<f64>().is_ok_and(f64::is_finite), "states.sto row {}: `{x}`", i + 1);
+            assert!(
+                x.parse::<f64>().is_ok_and(f64::is_finite),
+                "states.sto row {}: `{x}`",
+                i + 1
+            );
         }
     }
     let t0: f64 = rows[0].split('\t').next().unwrap().parse().unwrap();
@@ -266,7 +400,10 @@ fn simulate_writes_the_whole_solution_format() {
 /// solution.json without `solve_time_s`.
 fn without_timing(path: &Path) -> Value {
     let mut v = read_json(path);
-    v.as_object_mut().unwrap().remove("solve_time_s").expect("solve_time_s");
+    v.as_object_mut()
+        .unwrap()
+        .remove("solve_time_s")
+        .expect("solve_time_s");
     v
 }
 
@@ -286,12 +423,43 @@ fn a_constant_stimulation_csv_equals_the_constant() {
     std::fs::write(&f, csv).unwrap();
     let b = dir.path().join("table");
     simulate(&["--stimulation-csv", f.to_str().unwrap()], &b);
-    let (da, db) = (without_timing(&a.join("solution.json")), without_timing(&b.join("solution.json")));
-    for key in ["status", "nodes", "objective", "time", "angles", "velocities", "reference", "tracking_rms_deg", "controls", "muscles", "joint_moments", "energy_rate"] {
-        assert_eq!(da.get(key), db.get(key), "`{key}` differs between the constant and the CSV");
+    let (da, db) = (
+        without_timing(&a.join("solution.json")),
+        without_timing(&b.join("solution.json")),
+    );
+    for key in [
+        "status",
+        "nodes",
+        "objective",
+        "time",
+        "angles",
+        "velocities",
+        "reference",
+        "tracking_rms_deg",
+        "controls",
+        "muscles",
+        "joint_moments",
+        "energy_rate",
+    ] {
+        assert_eq!(
+            da.get(key),
+            db.get(key),
+            "`{key}` differs between the constant and the CSV"
+        );
     }
-    for file in ["angles.csv", "controls.csv", "muscle_forces.csv", "joint_moments.csv", "energy_rate.csv", "states.sto"] {
-        assert_eq!(std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap(), "{file} differs");
+    for file in [
+        "angles.csv",
+        "controls.csv",
+        "muscle_forces.csv",
+        "joint_moments.csv",
+        "energy_rate.csv",
+        "states.sto",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+            "{file} differs"
+        );
     }
 }
 
@@ -312,8 +480,22 @@ fn simulate_is_deterministic() {
     };
     let (ta, tb) = (strip(&a), strip(&b));
     assert!(ta == tb, "solution.json differs between two runs");
-    assert_eq!(without_timing(&a.join("solution.json")), without_timing(&b.join("solution.json")));
-    for file in ["angles.csv", "controls.csv", "muscle_forces.csv", "joint_moments.csv", "energy_rate.csv", "states.sto"] {
-        assert_eq!(std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap(), "{file} differs between two runs");
+    assert_eq!(
+        without_timing(&a.join("solution.json")),
+        without_timing(&b.join("solution.json"))
+    );
+    for file in [
+        "angles.csv",
+        "controls.csv",
+        "muscle_forces.csv",
+        "joint_moments.csv",
+        "energy_rate.csv",
+        "states.sto",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+            "{file} differs between two runs"
+        );
     }
 }

@@ -32,18 +32,26 @@ fn with_static(f: impl FnOnce(&mut colloc::problem::schema::StaticSpec)) -> Prob
 fn series(doc: &Value, path: &[&str]) -> Vec<f64> {
     let mut v = doc;
     for k in path {
-        v = v.get(*k).unwrap_or_else(|| panic!("solution.json has no key {path:?}"));
+        v = v
+            .get(*k)
+            .unwrap_or_else(|| panic!("solution.json has no key {path:?}"));
     }
     v.as_array()
         .unwrap_or_else(|| panic!("{path:?} is not an array"))
         .iter()
-        .map(|x| x.as_f64().unwrap_or_else(|| panic!("{path:?} holds a non-number {x}")))
+        .map(|x| {
+            x.as_f64()
+                .unwrap_or_else(|| panic!("{path:?} holds a non-number {x}"))
+        })
         .collect()
 }
 
 fn deviation(doc: &Value, joint: &str) -> (f64, f64) {
     let d = &doc["static"]["reintegration_deviation"][joint];
-    (d["rms_deg"].as_f64().expect("rms_deg"), d["max_deg"].as_f64().expect("max_deg"))
+    (
+        d["rms_deg"].as_f64().expect("rms_deg"),
+        d["max_deg"].as_f64().expect("max_deg"),
+    )
 }
 
 #[test]
@@ -52,13 +60,24 @@ fn solves_every_instant_quickly() {
     let started = Instant::now();
     let (sol, doc) = run(&p);
     let wall = started.elapsed().as_secs_f64();
-    eprintln!("static pipeline on the flagship: {wall:.4} s wall ({} nodes, solve_time_s {:.4})", sol.time.len(), sol.solve_time_s);
+    eprintln!(
+        "static pipeline on the flagship: {wall:.4} s wall ({} nodes, solve_time_s {:.4})",
+        sol.time.len(),
+        sol.solve_time_s
+    );
     assert_eq!(sol.status, Status::Solved, "{}", sol.message);
     assert_eq!(sol.time.len(), 101);
     let st = sol.static_result.as_ref().expect("static result");
     assert_eq!(st.solved.len(), 101);
-    assert!(st.solved.iter().all(|&b| b), "unsolved instants: {}", sol.message);
-    assert_eq!(doc["static"]["infeasible_nodes"].as_array().map(Vec::len), Some(0));
+    assert!(
+        st.solved.iter().all(|&b| b),
+        "unsolved instants: {}",
+        sol.message
+    );
+    assert_eq!(
+        doc["static"]["infeasible_nodes"].as_array().map(Vec::len),
+        Some(0)
+    );
     assert_eq!(doc["status"], "solved");
     assert_eq!(doc["solver"], "static");
 }
@@ -67,20 +86,51 @@ fn solves_every_instant_quickly() {
 fn solution_json_has_the_static_keys() {
     let p = common::flagship();
     let (_, doc) = run(&p);
-    for key in ["status", "message", "solver", "scheme", "nodes", "objective", "iterations", "solve_time_s", "time", "angles", "velocities", "reference", "tracking_rms_deg", "muscles", "joint_moments", "history"] {
+    for key in [
+        "status",
+        "message",
+        "solver",
+        "scheme",
+        "nodes",
+        "objective",
+        "iterations",
+        "solve_time_s",
+        "time",
+        "angles",
+        "velocities",
+        "reference",
+        "tracking_rms_deg",
+        "muscles",
+        "joint_moments",
+        "history",
+    ] {
         assert!(doc.get(key).is_some(), "solution.json lacks `{key}`");
     }
     let n = series(&doc, &["time"]).len();
     for m in p.muscle_names() {
-        assert_eq!(series(&doc, &["muscles", &m, "force"]).len(), n, "{m}: force");
-        assert!(doc["muscles"][&m]["moment_arm"].is_object(), "{m}: moment_arm");
+        assert_eq!(
+            series(&doc, &["muscles", &m, "force"]).len(),
+            n,
+            "{m}: force"
+        );
+        assert!(
+            doc["muscles"][&m]["moment_arm"].is_object(),
+            "{m}: moment_arm"
+        );
     }
     for j in p.joint_names() {
         for part in ["muscle", "passive", "total"] {
-            assert_eq!(series(&doc, &["joint_moments", &j, part]).len(), n, "{j}.{part}");
+            assert_eq!(
+                series(&doc, &["joint_moments", &j, part]).len(),
+                n,
+                "{j}.{part}"
+            );
         }
         let (rms, max) = deviation(&doc, &j);
-        assert!(rms.is_finite() && max.is_finite() && rms <= max, "{j}: {rms} {max}");
+        assert!(
+            rms.is_finite() && max.is_finite() && rms <= max,
+            "{j}: {rms} {max}"
+        );
     }
     let f = &doc["static"]["filter"];
     assert_eq!(f["half_length"], 30);
@@ -104,13 +154,23 @@ fn forces_are_nonnegative_and_plausible() {
     }
     for (k, m) in p.model.muscles.iter().enumerate() {
         // Swing needs far less than the maximum isometric force.
-        assert!(peak[k] < 0.5 * m.params.max_isometric_force, "{}: peak {} N of P = {} N", m.params.name, peak[k], m.params.max_isometric_force);
+        assert!(
+            peak[k] < 0.5 * m.params.max_isometric_force,
+            "{}: peak {} N of P = {} N",
+            m.params.name,
+            peak[k],
+            m.params.max_isometric_force
+        );
     }
     let names = p.muscle_names();
     let idx = |n: &str| names.iter().position(|x| x == n).unwrap();
     // The swing is driven: hip flexors early, hamstrings braking late, in the hundreds of N.
     for m in ["iliopsoas", "hamstrings"] {
-        assert!(peak[idx(m)] > 100.0 && peak[idx(m)] < 2000.0, "{m}: peak {} N", peak[idx(m)]);
+        assert!(
+            peak[idx(m)] > 100.0 && peak[idx(m)] < 2000.0,
+            "{m}: peak {} N",
+            peak[idx(m)]
+        );
     }
 }
 
@@ -121,22 +181,40 @@ fn forces_are_nonnegative_and_plausible() {
 #[test]
 fn muscle_moments_reproduce_inverse_dynamics() {
     let p = common::flagship();
-    assert!(!p.file.solver.static_opt.subtract_passive, "the flagship follows the paper");
+    assert!(
+        !p.file.solver.static_opt.subtract_passive,
+        "the flagship follows the paper"
+    );
     let (_, doc) = run(&p);
     let joints = p.joint_names();
     let muscles = p.muscle_names();
     let time = series(&doc, &["time"]);
-    let q: Vec<Vec<f64>> = joints.iter().map(|j| series(&doc, &["angles", j])).collect();
-    let qd: Vec<Vec<f64>> = joints.iter().map(|j| series(&doc, &["velocities", j])).collect();
-    let qdd: Vec<Vec<f64>> = joints.iter().map(|j| series(&doc, &["static", "accelerations", j])).collect();
-    let forces: Vec<Vec<f64>> = muscles.iter().map(|m| series(&doc, &["muscles", m, "force"])).collect();
+    let q: Vec<Vec<f64>> = joints
+        .iter()
+        .map(|j| series(&doc, &["angles", j]))
+        .collect();
+    let qd: Vec<Vec<f64>> = joints
+        .iter()
+        .map(|j| series(&doc, &["velocities", j]))
+        .collect();
+    let qdd: Vec<Vec<f64>> = joints
+        .iter()
+        .map(|j| series(&doc, &["static", "accelerations", j]))
+        .collect();
+    let forces: Vec<Vec<f64>> = muscles
+        .iter()
+        .map(|m| series(&doc, &["muscles", m, "force"]))
+        .collect();
     let mut worst: f64 = 0.0;
     for i in 0..time.len() {
         let qi: Vec<f64> = (0..joints.len()).map(|j| q[j][i]).collect();
         let qdi: Vec<f64> = (0..joints.len()).map(|j| qd[j][i]).collect();
         let qddi: Vec<f64> = (0..joints.len()).map(|j| qdd[j][i]).collect();
         let tau = p.model.inverse_dynamics(&qi, &qdi, &qddi, time[i]);
-        let scale = tau[..joints.len()].iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-3);
+        let scale = tau[..joints.len()]
+            .iter()
+            .fold(0.0f64, |m, x| m.max(x.abs()))
+            .max(1e-3);
         for (j, jn) in joints.iter().enumerate() {
             let mut sum = 0.0;
             for (k, m) in muscles.iter().enumerate() {
@@ -146,11 +224,25 @@ fn muscle_moments_reproduce_inverse_dynamics() {
             }
             let total = doc["joint_moments"][jn]["total"][i].as_f64().unwrap();
             let muscle = doc["joint_moments"][jn]["muscle"][i].as_f64().unwrap();
-            assert!((total - tau[j]).abs() <= 1e-9 * scale, "t = {}: {jn} total {total} vs inverse dynamics {}", time[i], tau[j]);
+            assert!(
+                (total - tau[j]).abs() <= 1e-9 * scale,
+                "t = {}: {jn} total {total} vs inverse dynamics {}",
+                time[i],
+                tau[j]
+            );
             let rel = (sum - tau[j]).abs() / scale;
             worst = worst.max(rel);
-            assert!(rel <= 1e-6, "t = {}: {jn}: sum r f = {sum} N m, inverse dynamics {} N m", time[i], tau[j]);
-            assert!((muscle - total).abs() <= 1e-6 * scale, "t = {}: {jn}: muscle {muscle} != total {total}", time[i]);
+            assert!(
+                rel <= 1e-6,
+                "t = {}: {jn}: sum r f = {sum} N m, inverse dynamics {} N m",
+                time[i],
+                tau[j]
+            );
+            assert!(
+                (muscle - total).abs() <= 1e-6 * scale,
+                "t = {}: {jn}: muscle {muscle} != total {total}",
+                time[i]
+            );
         }
     }
     eprintln!("largest relative moment mismatch {worst:.2e}");
@@ -168,7 +260,13 @@ fn subtract_passive_shares_the_rest() {
         let t = series(&doc, &["joint_moments", &j, "total"]);
         let scale = t.iter().fold(1.0f64, |a, x| a.max(x.abs()));
         for i in 0..t.len() {
-            assert!((m[i] + pa[i] - t[i]).abs() <= 1e-6 * scale, "{j} node {i}: {} + {} != {}", m[i], pa[i], t[i]);
+            assert!(
+                (m[i] + pa[i] - t[i]).abs() <= 1e-6 * scale,
+                "{j} node {i}: {} + {} != {}",
+                m[i],
+                pa[i],
+                t[i]
+            );
         }
     }
 }
@@ -184,14 +282,31 @@ fn forces_are_the_crowninshield_brand_optimum() {
     let joints = p.joint_names();
     let muscles = p.muscle_names();
     let time = series(&doc, &["time"]);
-    let areas: Vec<f64> = p.model.muscles.iter().map(|m| m.params.cross_section_area).collect();
+    let areas: Vec<f64> = p
+        .model
+        .muscles
+        .iter()
+        .map(|m| m.params.cross_section_area)
+        .collect();
     let sharing = ForceSharing::new(3.0, areas.clone()).unwrap();
     let mut checked_kkt = 0;
     for i in 0..time.len() {
-        let qi: Vec<f64> = joints.iter().map(|j| doc["angles"][j][i].as_f64().unwrap()).collect();
-        let qdi: Vec<f64> = joints.iter().map(|j| doc["velocities"][j][i].as_f64().unwrap()).collect();
-        let qddi: Vec<f64> = joints.iter().map(|j| doc["static"]["accelerations"][j][i].as_f64().unwrap()).collect();
-        let f: Vec<f64> = muscles.iter().map(|m| doc["muscles"][m]["force"][i].as_f64().unwrap()).collect();
+        let qi: Vec<f64> = joints
+            .iter()
+            .map(|j| doc["angles"][j][i].as_f64().unwrap())
+            .collect();
+        let qdi: Vec<f64> = joints
+            .iter()
+            .map(|j| doc["velocities"][j][i].as_f64().unwrap())
+            .collect();
+        let qddi: Vec<f64> = joints
+            .iter()
+            .map(|j| doc["static"]["accelerations"][j][i].as_f64().unwrap())
+            .collect();
+        let f: Vec<f64> = muscles
+            .iter()
+            .map(|m| doc["muscles"][m]["force"][i].as_f64().unwrap())
+            .collect();
         let arms: Vec<[f64; JOINTS]> = muscles
             .iter()
             .map(|m| {
@@ -210,7 +325,13 @@ fn forces_are_the_crowninshield_brand_optimum() {
             let direct = sharing.solve(&arms, [tau[0], tau[1], tau[2]]).unwrap();
             assert_eq!(direct.status, SharingStatus::Solved);
             for k in 0..f.len() {
-                assert!((direct.forces[k] - f[k]).abs() <= 1e-6 * fmax.max(1.0), "node {i} {}: {} vs {}", muscles[k], direct.forces[k], f[k]);
+                assert!(
+                    (direct.forces[k] - f[k]).abs() <= 1e-6 * fmax.max(1.0),
+                    "node {i} {}: {} vs {}",
+                    muscles[k],
+                    direct.forces[k],
+                    f[k]
+                );
             }
         }
         // KKT: 3 f_k^2 / A_k^3 = sum_j r_kj mu_j on the active set, <= 0 off it.
@@ -224,15 +345,25 @@ fn forces_are_the_crowninshield_brand_optimum() {
         let mu = a.clone().svd(true, true).solve(&b, 1e-14).unwrap();
         let gmax = b.amax();
         let stationarity = (&a * &mu - &b).amax() / gmax;
-        assert!(stationarity < 1e-6, "node {i}: stationarity residual {stationarity:.2e}");
+        assert!(
+            stationarity < 1e-6,
+            "node {i}: stationarity residual {stationarity:.2e}"
+        );
         for k in (0..f.len()).filter(|k| !active.contains(k)) {
             let c: f64 = (0..JOINTS).map(|j| arms[k][j] * mu[j]).sum();
-            assert!(c <= 1e-6 * gmax, "node {i}: silent {} would lower the objective ({c:.3e})", muscles[k]);
+            assert!(
+                c <= 1e-6 * gmax,
+                "node {i}: silent {} would lower the objective ({c:.3e})",
+                muscles[k]
+            );
         }
         checked_kkt += 1;
     }
     eprintln!("KKT checked at {checked_kkt} of {} instants", time.len());
-    assert!(checked_kkt >= 50, "KKT checked at only {checked_kkt} instants");
+    assert!(
+        checked_kkt >= 50,
+        "KKT checked at only {checked_kkt} instants"
+    );
 }
 
 /// The paper (Fig. 8): static results depend strongly on the filter. Each
@@ -254,12 +385,21 @@ fn results_depend_on_the_filter_passband() {
         }
         eprintln!(
             "B = {b}: re-integration RMS/max (deg) {}; wall {:.4} s",
-            p.joint_names().iter().zip(&dev).map(|(j, (r, m))| format!("{j} {r:.2}/{m:.2}")).collect::<Vec<_>>().join(", "),
+            p.joint_names()
+                .iter()
+                .zip(&dev)
+                .map(|(j, (r, m))| format!("{j} {r:.2}/{m:.2}"))
+                .collect::<Vec<_>>()
+                .join(", "),
             sol.solve_time_s
         );
         let peaks: Vec<String> = (0..muscles.len())
             .map(|k| {
-                let (i, f) = forces.iter().enumerate().map(|(i, f)| (i, f[k])).fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+                let (i, f) = forces
+                    .iter()
+                    .enumerate()
+                    .map(|(i, f)| (i, f[k]))
+                    .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
                 format!("{} {f:.0} N @ {:.3} s", muscles[k], sol.time[i])
             })
             .collect();
@@ -269,9 +409,21 @@ fn results_depend_on_the_filter_passband() {
     for x in 0..runs.len() {
         for y in x + 1..runs.len() {
             let (fx, fy) = (&runs[x].1, &runs[y].1);
-            let diff = fx.iter().zip(fy).flat_map(|(a, b)| a.iter().zip(b).map(|(u, v)| (u - v).abs())).fold(0.0f64, f64::max);
-            assert!(diff > 10.0, "B = {} and B = {}: forces differ by only {diff} N", runs[x].0, runs[y].0);
-            assert_ne!(runs[x].2, runs[y].2, "same re-integration deviation for different B");
+            let diff = fx
+                .iter()
+                .zip(fy)
+                .flat_map(|(a, b)| a.iter().zip(b).map(|(u, v)| (u - v).abs()))
+                .fold(0.0f64, f64::max);
+            assert!(
+                diff > 10.0,
+                "B = {} and B = {}: forces differ by only {diff} N",
+                runs[x].0,
+                runs[y].0
+            );
+            assert_ne!(
+                runs[x].2, runs[y].2,
+                "same re-integration deviation for different B"
+            );
         }
     }
 }
@@ -285,12 +437,27 @@ fn cubic_normalisation_reintegrates_better_at_the_papers_passband() {
         let p = with_static(|s| s.nerd_normalisation = mode);
         let (_, doc) = run(&p);
         assert_eq!(doc["static"]["filter"]["normalisation"], mode.name());
-        p.joint_names().iter().map(|j| deviation(&doc, j)).fold((0.0f64, 0.0f64), |a, (r, m)| (a.0.max(r), a.1.max(m)))
+        p.joint_names()
+            .iter()
+            .map(|j| deviation(&doc, j))
+            .fold((0.0f64, 0.0f64), |a, (r, m)| (a.0.max(r), a.1.max(m)))
     };
-    let (lin, cub) = (worst(DcNormalisation::Linear), worst(DcNormalisation::Cubic));
-    eprintln!("worst-joint re-integration RMS/max (deg): linear {:.3}/{:.3}, cubic {:.3}/{:.3}", lin.0, lin.1, cub.0, cub.1);
-    assert!(cub.0 < 0.5 * lin.0 && cub.1 < 0.5 * lin.1, "linear {lin:?} cubic {cub:?}");
-    assert_eq!(common::flagship().file.solver.static_opt.nerd_normalisation, DcNormalisation::Cubic);
+    let (lin, cub) = (
+        worst(DcNormalisation::Linear),
+        worst(DcNormalisation::Cubic),
+    );
+    eprintln!(
+        "worst-joint re-integration RMS/max (deg): linear {:.3}/{:.3}, cubic {:.3}/{:.3}",
+        lin.0, lin.1, cub.0, cub.1
+    );
+    assert!(
+        cub.0 < 0.5 * lin.0 && cub.1 < 0.5 * lin.1,
+        "linear {lin:?} cubic {cub:?}"
+    );
+    assert_eq!(
+        common::flagship().file.solver.static_opt.nerd_normalisation,
+        DcNormalisation::Cubic
+    );
 }
 
 /// Bad filter settings are reported as errors, not panics.

@@ -1,5 +1,6 @@
 //! The NLP of the transcription (`colloc::transcription::Transcription`), for
-//! both schemes, on the small problem and on a coarse flagship:
+//! both schemes and both forms of the CE dynamics (explicit, implicit), on the
+//! small problem and on a coarse flagship (11 nodes):
 //!
 //! - constraint Jacobian and objective gradient against Richardson-extrapolated
 //!   central differences of the NLP's own constraints and objective, at random
@@ -8,9 +9,11 @@
 //! - the Hessian of the Lagrangian (lower triangle, duplicates summed, mirrored)
 //!   against central differences of sigma grad f + J' lambda, built from the
 //!   exact gradient and Jacobian;
-//! - the small problem solved end to end by Ipopt (both schemes): converged,
-//!   defects at the solution below 1e-8, dual infeasibility below the tolerance;
-//! - two solves give bit-identical objectives and states.
+//! - the checks themselves catch a spoiled value and a dropped entry;
+//! - the small problem solved end to end by Ipopt (`colloc::run::run` with the
+//!   file's settings, both schemes): converged, defects at the returned x below
+//!   1e-8, final dual infeasibility below the tolerance;
+//! - two solves give bit-identical objectives, states and controls.
 
 mod common;
 
@@ -44,13 +47,34 @@ fn cases() -> Vec<Case> {
     let small = common::small();
     let nodes = small.file.grid.nodes;
     vec![
-        Case { name: "knee_small", problem: small, nodes, points: 4 },
-        Case { name: "davy_audu_1987", problem: common::flagship(), nodes: FLAGSHIP_NODES, points: 2 },
+        Case {
+            name: "knee_small",
+            problem: small,
+            nodes,
+            points: 4,
+        },
+        Case {
+            name: "davy_audu_1987",
+            problem: common::flagship(),
+            nodes: FLAGSHIP_NODES,
+            points: 2,
+        },
     ]
 }
 
-fn transcription<'a>(ocp: &'a Ocp<'a>, scheme: Scheme, nodes: usize, ce: CeDynamics) -> Transcription<'a> {
-    Transcription::new(ocp, scheme, nodes, ocp.problem.file.solver.start_stimulation, ce)
+fn transcription<'a>(
+    ocp: &'a Ocp<'a>,
+    scheme: Scheme,
+    nodes: usize,
+    ce: CeDynamics,
+) -> Transcription<'a> {
+    Transcription::new(
+        ocp,
+        scheme,
+        nodes,
+        ocp.problem.file.solver.start_stimulation,
+        ce,
+    )
 }
 
 /// Both forms of the CE dynamics.
@@ -75,7 +99,9 @@ fn perturbed_start(nlp: &Transcription, rng: &mut ChaCha8Rng) -> Vec<f64> {
     let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
     nlp.variable_bounds(&mut lo, &mut hi);
     let l = nlp.layout;
-    let activations: Vec<usize> = (0..l.muscles).flat_map(|k| [l.calcium(k), l.stimulation(k)]).collect();
+    let activations: Vec<usize> = (0..l.muscles)
+        .flat_map(|k| [l.calcium(k), l.stimulation(k)])
+        .collect();
     let ce_lengths: Vec<usize> = (0..l.muscles).map(|k| l.ce_length(k)).collect();
     for p in &nlp.points {
         for i in 0..l.num_z() {
@@ -97,7 +123,14 @@ fn perturbed_start(nlp: &Transcription, rng: &mut ChaCha8Rng) -> Vec<f64> {
                 x[v] = x[v].clamp(1e-3, 1.0);
             }
             if i >= 2 * l.joints && lo[v] < hi[v] {
-                x[v] = x[v].clamp(lo[v].max(if activations.contains(&i) { 1e-3 } else { lo[v] }), hi[v]);
+                x[v] = x[v].clamp(
+                    lo[v].max(if activations.contains(&i) {
+                        1e-3
+                    } else {
+                        lo[v]
+                    }),
+                    hi[v],
+                );
             }
         }
     }
@@ -106,37 +139,79 @@ fn perturbed_start(nlp: &Transcription, rng: &mut ChaCha8Rng) -> Vec<f64> {
 
 /// Jacobian and gradient of `nlp` at x against finite differences: (worst
 /// Jacobian error, Jacobian holes, worst gradient error, gradient holes).
-fn check_first_derivatives<N: Nlp>(nlp: &mut N, x: &[f64]) -> (f64, Vec<(usize, usize, f64)>, f64, Vec<(usize, usize, f64)>) {
+fn check_first_derivatives<N: Nlp>(
+    nlp: &mut N,
+    x: &[f64],
+) -> (f64, Vec<(usize, usize, f64)>, f64, Vec<(usize, usize, f64)>) {
     let n = nlp.num_variables();
     let m = nlp.num_constraints();
     let structure = nlp.jacobian_structure().to_vec();
     for &(r, c) in &structure {
-        assert!(r < m && c < n, "Jacobian entry ({r}, {c}) outside {m} x {n}");
+        assert!(
+            r < m && c < n,
+            "Jacobian entry ({r}, {c}) outside {m} x {n}"
+        );
     }
     let mut jac = vec![0.0; structure.len()];
-    assert!(nlp.jacobian_values(x, &mut jac), "Jacobian fails at a perturbed start");
+    assert!(
+        nlp.jacobian_values(x, &mut jac),
+        "Jacobian fails at a perturbed start"
+    );
     let mut grad = vec![0.0; n];
-    assert!(nlp.gradient(x, &mut grad), "gradient fails at a perturbed start");
-    let (jac_err, jac_holes) = common::compare_jacobian(&structure, &jac, m, x, |z, out| {
-        assert!(nlp.constraints(z, out), "constraints fail near a perturbed start");
-    }, HOLE_TOL);
+    assert!(
+        nlp.gradient(x, &mut grad),
+        "gradient fails at a perturbed start"
+    );
+    let (jac_err, jac_holes) = common::compare_jacobian(
+        &structure,
+        &jac,
+        m,
+        x,
+        |z, out| {
+            assert!(
+                nlp.constraints(z, out),
+                "constraints fail near a perturbed start"
+            );
+        },
+        HOLE_TOL,
+    );
     let grad_structure: Vec<(usize, usize)> = (0..n).map(|c| (0, c)).collect();
-    let (grad_err, grad_holes) = common::compare_jacobian(&grad_structure, &grad, 1, x, |z, out| {
-        out[0] = nlp.objective(z).expect("objective fails near a perturbed start");
-    }, HOLE_TOL);
+    let (grad_err, grad_holes) = common::compare_jacobian(
+        &grad_structure,
+        &grad,
+        1,
+        x,
+        |z, out| {
+            out[0] = nlp
+                .objective(z)
+                .expect("objective fails near a perturbed start");
+        },
+        HOLE_TOL,
+    );
     (jac_err, jac_holes, grad_err, grad_holes)
 }
 
 /// Hessian of the Lagrangian of `nlp` at (x, sigma, lambda) against finite
 /// differences of sigma grad f + J' lambda: (worst error, holes).
-fn check_hessian<N: Nlp>(nlp: &mut N, x: &[f64], sigma: f64, lambda: &[f64]) -> (f64, Vec<(usize, usize, f64)>) {
+fn check_hessian<N: Nlp>(
+    nlp: &mut N,
+    x: &[f64],
+    sigma: f64,
+    lambda: &[f64],
+) -> (f64, Vec<(usize, usize, f64)>) {
     let n = nlp.num_variables();
     let hs = nlp.hessian_structure().to_vec();
     for &(r, c) in &hs {
-        assert!(r < n && c <= r, "Hessian entry ({r}, {c}) not in the lower triangle");
+        assert!(
+            r < n && c <= r,
+            "Hessian entry ({r}, {c}) not in the lower triangle"
+        );
     }
     let mut h = vec![0.0; hs.len()];
-    assert!(nlp.hessian_values(x, sigma, lambda, &mut h), "Hessian fails at a perturbed start");
+    assert!(
+        nlp.hessian_values(x, sigma, lambda, &mut h),
+        "Hessian fails at a perturbed start"
+    );
     // Mirror the lower triangle: the finite differences see the full matrix,
     // so symmetry is checked too.
     let mut full = Vec::with_capacity(2 * hs.len());
@@ -151,31 +226,60 @@ fn check_hessian<N: Nlp>(nlp: &mut N, x: &[f64], sigma: f64, lambda: &[f64]) -> 
     }
     let jac_structure = nlp.jacobian_structure().to_vec();
     let mut jac = vec![0.0; jac_structure.len()];
-    common::compare_jacobian(&full, &exact, n, x, |z, out| {
-        assert!(nlp.gradient(z, out), "gradient fails near a perturbed start");
-        for v in out.iter_mut() {
-            *v *= sigma;
-        }
-        assert!(nlp.jacobian_values(z, &mut jac), "Jacobian fails near a perturbed start");
-        for (k, &(r, c)) in jac_structure.iter().enumerate() {
-            out[c] += lambda[r] * jac[k];
-        }
-    }, HOLE_TOL)
+    common::compare_jacobian(
+        &full,
+        &exact,
+        n,
+        x,
+        |z, out| {
+            assert!(
+                nlp.gradient(z, out),
+                "gradient fails near a perturbed start"
+            );
+            for v in out.iter_mut() {
+                *v *= sigma;
+            }
+            assert!(
+                nlp.jacobian_values(z, &mut jac),
+                "Jacobian fails near a perturbed start"
+            );
+            for (k, &(r, c)) in jac_structure.iter().enumerate() {
+                out[c] += lambda[r] * jac[k];
+            }
+        },
+        HOLE_TOL,
+    )
 }
 
 #[test]
 fn constraint_jacobian_and_gradient_match_finite_differences() {
     for case in cases() {
         let ocp = Ocp::new(&case.problem);
-        for (si, (scheme, ce)) in SCHEMES.into_iter().flat_map(|s| CE_FORMS.map(|c| (s, c))).enumerate() {
+        for (si, (scheme, ce)) in SCHEMES
+            .into_iter()
+            .flat_map(|s| CE_FORMS.map(|c| (s, c)))
+            .enumerate()
+        {
             let mut nlp = transcription(&ocp, scheme, case.nodes, ce);
             let mut rng = common::rng(10 + si as u64);
             let (mut worst_jac, mut worst_grad) = (0.0f64, 0.0f64);
             for _ in 0..case.points {
                 let x = perturbed_start(&nlp, &mut rng);
                 let (je, jh, ge, gh) = check_first_derivatives(&mut nlp, &x);
-                assert!(jh.is_empty(), "{} {} {}: Jacobian entries missing from the structure: {jh:?}", case.name, scheme.name(), ce_name(ce));
-                assert!(gh.is_empty(), "{} {} {}: gradient holes {gh:?}", case.name, scheme.name(), ce_name(ce));
+                assert!(
+                    jh.is_empty(),
+                    "{} {} {}: Jacobian entries missing from the structure: {jh:?}",
+                    case.name,
+                    scheme.name(),
+                    ce_name(ce)
+                );
+                assert!(
+                    gh.is_empty(),
+                    "{} {} {}: gradient holes {gh:?}",
+                    case.name,
+                    scheme.name(),
+                    ce_name(ce)
+                );
                 worst_jac = worst_jac.max(je);
                 worst_grad = worst_grad.max(ge);
             }
@@ -190,8 +294,20 @@ fn constraint_jacobian_and_gradient_match_finite_differences() {
                 nlp.jacobian_structure().len(),
                 case.points
             );
-            assert!(worst_jac < TOL, "{} {} {}: Jacobian worst relative error {worst_jac:e}", case.name, scheme.name(), ce_name(ce));
-            assert!(worst_grad < TOL, "{} {} {}: gradient worst relative error {worst_grad:e}", case.name, scheme.name(), ce_name(ce));
+            assert!(
+                worst_jac < TOL,
+                "{} {} {}: Jacobian worst relative error {worst_jac:e}",
+                case.name,
+                scheme.name(),
+                ce_name(ce)
+            );
+            assert!(
+                worst_grad < TOL,
+                "{} {} {}: gradient worst relative error {worst_grad:e}",
+                case.name,
+                scheme.name(),
+                ce_name(ce)
+            );
         }
     }
 }
@@ -200,7 +316,11 @@ fn constraint_jacobian_and_gradient_match_finite_differences() {
 fn hessian_of_the_lagrangian_matches_finite_differences() {
     for case in cases() {
         let ocp = Ocp::new(&case.problem);
-        for (si, (scheme, ce)) in SCHEMES.into_iter().flat_map(|s| CE_FORMS.map(|c| (s, c))).enumerate() {
+        for (si, (scheme, ce)) in SCHEMES
+            .into_iter()
+            .flat_map(|s| CE_FORMS.map(|c| (s, c)))
+            .enumerate()
+        {
             let mut nlp = transcription(&ocp, scheme, case.nodes, ce);
             let m = nlp.num_constraints();
             let mut rng = common::rng(20 + si as u64);
@@ -210,7 +330,13 @@ fn hessian_of_the_lagrangian_matches_finite_differences() {
                 let sigma: f64 = rng.random_range(0.5..2.0);
                 let lambda: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
                 let (err, holes) = check_hessian(&mut nlp, &x, sigma, &lambda);
-                assert!(holes.is_empty(), "{} {} {}: Hessian entries missing from the structure: {holes:?}", case.name, scheme.name(), ce_name(ce));
+                assert!(
+                    holes.is_empty(),
+                    "{} {} {}: Hessian entries missing from the structure: {holes:?}",
+                    case.name,
+                    scheme.name(),
+                    ce_name(ce)
+                );
                 worst = worst.max(err);
             }
             println!(
@@ -222,7 +348,13 @@ fn hessian_of_the_lagrangian_matches_finite_differences() {
                 nlp.hessian_structure().len(),
                 case.points
             );
-            assert!(worst < TOL, "{} {} {}: Hessian worst relative error {worst:e}", case.name, scheme.name(), ce_name(ce));
+            assert!(
+                worst < TOL,
+                "{} {} {}: Hessian worst relative error {worst:e}",
+                case.name,
+                scheme.name(),
+                ce_name(ce)
+            );
         }
     }
 }
@@ -250,7 +382,15 @@ impl<'s, 'a> Spoiled<'s, 'a> {
                 hess.remove(entry);
             }
         }
-        Spoiled { inner, jacobian, entry, drop, jac, hess, buf: Vec::new() }
+        Spoiled {
+            inner,
+            jacobian,
+            entry,
+            drop,
+            jac,
+            hess,
+            buf: Vec::new(),
+        }
     }
     fn spoil(&mut self, values: &mut [f64]) {
         if self.drop {
@@ -310,7 +450,13 @@ impl Nlp for Spoiled<'_, '_> {
     fn hessian_structure(&self) -> &[(usize, usize)] {
         &self.hess
     }
-    fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) -> bool {
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> bool {
         if self.jacobian {
             return self.inner.hessian_values(x, sigma, lambda, values);
         }
@@ -342,43 +488,61 @@ fn largest_unique_off_diagonal(structure: &[(usize, usize)], values: &[f64]) -> 
 fn a_spoiled_derivative_fails_the_checks() {
     let p = common::small();
     let ocp = Ocp::new(&p);
-    let mut nlp = transcription(&ocp, Scheme::HermiteSimpson, p.file.grid.nodes);
-    let mut rng = common::rng(30);
-    let x = perturbed_start(&nlp, &mut rng);
-    let m = nlp.num_constraints();
-    let sigma = 1.0;
-    let lambda: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
-    let js = nlp.jacobian_structure().to_vec();
-    let mut jv = vec![0.0; js.len()];
-    assert!(nlp.jacobian_values(&x, &mut jv));
-    let hs = nlp.hessian_structure().to_vec();
-    let mut hv = vec![0.0; hs.len()];
-    assert!(nlp.hessian_values(&x, sigma, &lambda, &mut hv));
-    let jk = largest_unique_off_diagonal(&js, &jv);
-    let hk = largest_unique_off_diagonal(&hs, &hv);
-    for drop in [false, true] {
-        let mut s = Spoiled::new(&mut nlp, true, jk, drop);
-        let (err, holes, _, _) = check_first_derivatives(&mut s, &x);
-        println!("Jacobian entry {:?} {}: worst error {err:.2e}, holes {holes:?}", js[jk], if drop { "dropped" } else { "off by 1e-4" });
-        if drop {
-            assert_eq!(holes.len(), 1, "a dropped Jacobian entry is a hole");
-            assert_eq!((holes[0].0, holes[0].1), js[jk]);
-        } else {
-            assert!(err > TOL && holes.is_empty(), "a wrong Jacobian value is caught");
-        }
-        let mut s = Spoiled::new(&mut nlp, false, hk, drop);
-        let (err, holes) = check_hessian(&mut s, &x, sigma, &lambda);
-        println!("Hessian entry {:?} {}: worst error {err:.2e}, holes {holes:?}", hs[hk], if drop { "dropped" } else { "off by 1e-4" });
-        if drop {
-            // Both (r, c) and its mirror (c, r) are missing.
-            let (r, c) = hs[hk];
-            let mut got: Vec<(usize, usize)> = holes.iter().map(|h| (h.0, h.1)).collect();
-            got.sort();
-            let mut want = vec![(r, c), (c, r)];
-            want.sort();
-            assert_eq!(got, want, "a dropped Hessian entry is a hole, mirrored");
-        } else {
-            assert!(err > TOL && holes.is_empty(), "a wrong Hessian value is caught");
+    for ce in CE_FORMS {
+        let mut nlp = transcription(&ocp, Scheme::HermiteSimpson, p.file.grid.nodes, ce);
+        let mut rng = common::rng(30);
+        let x = perturbed_start(&nlp, &mut rng);
+        let m = nlp.num_constraints();
+        let sigma = 1.0;
+        let lambda: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let js = nlp.jacobian_structure().to_vec();
+        let mut jv = vec![0.0; js.len()];
+        assert!(nlp.jacobian_values(&x, &mut jv));
+        let hs = nlp.hessian_structure().to_vec();
+        let mut hv = vec![0.0; hs.len()];
+        assert!(nlp.hessian_values(&x, sigma, &lambda, &mut hv));
+        let jk = largest_unique_off_diagonal(&js, &jv);
+        let hk = largest_unique_off_diagonal(&hs, &hv);
+        for drop in [false, true] {
+            let mut s = Spoiled::new(&mut nlp, true, jk, drop);
+            let (err, holes, _, _) = check_first_derivatives(&mut s, &x);
+            println!(
+                "{} Jacobian entry {:?} {}: worst error {err:.2e}, holes {holes:?}",
+                ce_name(ce),
+                js[jk],
+                if drop { "dropped" } else { "off by 1e-4" }
+            );
+            if drop {
+                assert_eq!(holes.len(), 1, "a dropped Jacobian entry is a hole");
+                assert_eq!((holes[0].0, holes[0].1), js[jk]);
+            } else {
+                assert!(
+                    err > TOL && holes.is_empty(),
+                    "a wrong Jacobian value is caught"
+                );
+            }
+            let mut s = Spoiled::new(&mut nlp, false, hk, drop);
+            let (err, holes) = check_hessian(&mut s, &x, sigma, &lambda);
+            println!(
+                "{} Hessian entry {:?} {}: worst error {err:.2e}, holes {holes:?}",
+                ce_name(ce),
+                hs[hk],
+                if drop { "dropped" } else { "off by 1e-4" }
+            );
+            if drop {
+                // Both (r, c) and its mirror (c, r) are missing.
+                let (r, c) = hs[hk];
+                let mut got: Vec<(usize, usize)> = holes.iter().map(|h| (h.0, h.1)).collect();
+                got.sort();
+                let mut want = vec![(r, c), (c, r)];
+                want.sort();
+                assert_eq!(got, want, "a dropped Hessian entry is a hole, mirrored");
+            } else {
+                assert!(
+                    err > TOL && holes.is_empty(),
+                    "a wrong Hessian value is caught"
+                );
+            }
         }
     }
 }
@@ -388,7 +552,8 @@ fn quiet_settings(problem: &Problem, scheme: Scheme) -> RunSettings {
     let mut s = RunSettings::from_problem(problem);
     s.solver = "ipopt".into();
     s.scheme = scheme;
-    s.ipopt_overrides.push(("print_level".into(), OptionValue::Int(0)));
+    s.ipopt_overrides
+        .push(("print_level".into(), OptionValue::Int(0)));
     s
 }
 
@@ -418,13 +583,33 @@ fn small_problem_solves_with_ipopt_for_both_schemes() {
             sol.iterations,
             sol.objective.total
         );
-        assert_eq!(sol.status, Status::Solved, "{}: {}", scheme.name(), sol.message);
-        assert!(inf_du < tol, "{}: final inf_du {inf_du:e} not below tol {tol:e}", scheme.name());
+        assert_eq!(
+            sol.status,
+            Status::Solved,
+            "{}: {}",
+            scheme.name(),
+            sol.message
+        );
+        assert!(
+            inf_du < tol,
+            "{}: final inf_du {inf_du:e} not below tol {tol:e}",
+            scheme.name()
+        );
         if !(max_defect < 1e-8) {
-            failures.push(format!("{}: max defect {max_defect:e} at the returned x (Ipopt's own inf_pr {inf_pr:e})", scheme.name()));
+            failures.push(format!(
+                "{}: max defect {max_defect:e} at the returned x (Ipopt's own inf_pr {inf_pr:e})",
+                scheme.name()
+            ));
         }
     }
-    assert!(failures.is_empty(), "defects at the solution not below 1e-8: {}", failures.join("; "));
+    // (Ipopt's default honor_original_bounds moves bound-active variables
+    // after its last constraint evaluation; its tol bounds only the scaled
+    // violation.)
+    assert!(
+        failures.is_empty(),
+        "defects at the solution not below 1e-8: {}",
+        failures.join("; ")
+    );
 }
 
 #[test]
@@ -434,7 +619,12 @@ fn two_solves_are_bit_identical() {
         let a = run(&p, &quiet_settings(&p, scheme)).expect("the run starts");
         let b = run(&p, &quiet_settings(&p, scheme)).expect("the run starts");
         assert_eq!(a.status, Status::Solved, "{}: {}", scheme.name(), a.message);
-        assert_eq!(a.iterations, b.iterations, "{}: iteration counts differ", scheme.name());
+        assert_eq!(
+            a.iterations,
+            b.iterations,
+            "{}: iteration counts differ",
+            scheme.name()
+        );
         assert_eq!(
             a.objective.total.to_bits(),
             b.objective.total.to_bits(),
@@ -447,13 +637,23 @@ fn two_solves_are_bit_identical() {
         for (i, (sa, sb)) in a.states.iter().zip(&b.states).enumerate() {
             let ba: Vec<u64> = sa.iter().map(|v| v.to_bits()).collect();
             let bb: Vec<u64> = sb.iter().map(|v| v.to_bits()).collect();
-            assert_eq!(ba, bb, "{}: states at node {i} differ: {sa:?} vs {sb:?}", scheme.name());
+            assert_eq!(
+                ba,
+                bb,
+                "{}: states at node {i} differ: {sa:?} vs {sb:?}",
+                scheme.name()
+            );
         }
         for (i, (ua, ub)) in a.controls.iter().zip(&b.controls).enumerate() {
             let ba: Vec<u64> = ua.iter().map(|v| v.to_bits()).collect();
             let bb: Vec<u64> = ub.iter().map(|v| v.to_bits()).collect();
             assert_eq!(ba, bb, "{}: controls at node {i} differ", scheme.name());
         }
-        println!("knee_small {}: two solves identical bit for bit (objective {:e}, {} iterations)", scheme.name(), a.objective.total, a.iterations);
+        println!(
+            "knee_small {}: two solves identical bit for bit (objective {:e}, {} iterations)",
+            scheme.name(),
+            a.objective.total,
+            a.iterations
+        );
     }
 }

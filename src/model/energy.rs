@@ -39,7 +39,15 @@ pub enum Lengthening {
 impl<T: Real> EnergyTerms<T> {
     pub fn zero() -> Self {
         let z = T::from(0.0);
-        EnergyTerms { activation: z, maintenance: z, shortening: z, work: z, dissipation: z, net_shortening_work: z, net_slope: z }
+        EnergyTerms {
+            activation: z,
+            maintenance: z,
+            shortening: z,
+            work: z,
+            dissipation: z,
+            net_shortening_work: z,
+            net_slope: z,
+        }
     }
 
     pub fn total(&self) -> T {

@@ -116,7 +116,10 @@ impl<T: Real> Kinematics<T> {
     pub fn point(&self, segment: usize, local: [f64; 2]) -> V2<T> {
         if segment == 0 {
             let (cs, sn) = (self.pelvis_cos, self.pelvis_sin);
-            [c(cs * local[0] - sn * local[1]), c(sn * local[0] + cs * local[1])]
+            [
+                c(cs * local[0] - sn * local[1]),
+                c(sn * local[0] + cs * local[1]),
+            ]
         } else {
             let j = segment - 1;
             let o = self.joint[j];
@@ -183,7 +186,10 @@ impl Linkage {
         let zero = c::<T>(0.0);
         let mut e = [[[zero; 2]; MAX_JOINTS]; MAX_JOINTS];
         let rot = |j: usize, v: [f64; 2]| -> V2<T> {
-            [kin.cos[j] * v[0] - kin.sin[j] * v[1], kin.sin[j] * v[0] + kin.cos[j] * v[1]]
+            [
+                kin.cos[j] * v[0] - kin.sin[j] * v[1],
+                kin.sin[j] * v[0] + kin.cos[j] * v[1],
+            ]
         };
         for i in 0..n {
             for j in 0..i {
@@ -319,7 +325,10 @@ impl Linkage {
 
 /// Cholesky factor (lower) of a symmetric positive definite n x n matrix,
 /// n <= 3, or None if it is not positive definite.
-pub fn cholesky<T: Real>(a: &[[T; MAX_JOINTS]; MAX_JOINTS], n: usize) -> Option<[[T; MAX_JOINTS]; MAX_JOINTS]> {
+pub fn cholesky<T: Real>(
+    a: &[[T; MAX_JOINTS]; MAX_JOINTS],
+    n: usize,
+) -> Option<[[T; MAX_JOINTS]; MAX_JOINTS]> {
     let zero = c::<T>(0.0);
     let mut l = [[zero; MAX_JOINTS]; MAX_JOINTS];
     for i in 0..n {
@@ -342,7 +351,11 @@ pub fn cholesky<T: Real>(a: &[[T; MAX_JOINTS]; MAX_JOINTS], n: usize) -> Option<
 }
 
 /// Solves L L' x = b in place.
-pub fn cholesky_solve<T: Real>(l: &[[T; MAX_JOINTS]; MAX_JOINTS], n: usize, b: &mut [T; MAX_JOINTS]) {
+pub fn cholesky_solve<T: Real>(
+    l: &[[T; MAX_JOINTS]; MAX_JOINTS],
+    n: usize,
+    b: &mut [T; MAX_JOINTS],
+) {
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {

@@ -108,8 +108,21 @@ pub fn length_tension<T: Real>(m: &MuscleParams, ce_length_norm: T) -> (T, T) {
 /// Isometric force F_I = b4 q(g) k(eps) (11)/(A14), with dF_I/dg and dF_I/deps.
 #[inline]
 pub fn isometric_force<T: Real>(m: &MuscleParams, calcium: T, ce_length_norm: T) -> (T, T, T) {
-    let (q, dq) = active_state(m, calcium);
-    let (k, dk) = length_tension(m, ce_length_norm);
+    isometric_force_of(
+        m,
+        active_state(m, calcium),
+        length_tension(m, ce_length_norm),
+    )
+}
+
+/// F_I, dF_I/dg and dF_I/deps from (q, dq/dg) of [`active_state`] and
+/// (k, dk/deps) of [`length_tension`] already at hand.
+#[inline]
+pub fn isometric_force_of<T: Real>(
+    m: &MuscleParams,
+    (q, dq): (T, T),
+    (k, dk): (T, T),
+) -> (T, T, T) {
     let p = m.max_isometric_force;
     (q * k * p, dq * k * p, q * dk * p)
 }
@@ -141,7 +154,10 @@ pub fn tendon_force<T: Real>(
 pub fn parallel_force<T: Real>(m: &MuscleParams, s: &Smoothing, length: T) -> (T, T) {
     let (sp, dsp) = softplus(length - m.rest_length, s.parallel_slack);
     let em1 = (sp * m.parallel_exponent).exp_m1();
-    (em1 * m.parallel_scale, (em1 + 1.0) * dsp * (m.parallel_scale * m.parallel_exponent))
+    (
+        em1 * m.parallel_scale,
+        (em1 + 1.0) * dsp * (m.parallel_scale * m.parallel_exponent),
+    )
 }
 
 /// Normalized CE velocity eps' as a function of rho = F_SE / F_I, the
@@ -191,12 +207,18 @@ pub fn force_velocity_ratio<T: Real>(m: &MuscleParams, s: &Smoothing, v: T) -> (
     let w = s.branch_blend * m.shortening_rate / (1.0 + m.hill_a);
     let short = |v: T| {
         let den = -v + m.shortening_rate;
-        ((v * m.hill_a + m.shortening_rate) / den, (den * den).recip() * (m.shortening_rate * (1.0 + m.hill_a)))
+        (
+            (v * m.hill_a + m.shortening_rate) / den,
+            (den * den).recip() * (m.shortening_rate * (1.0 + m.hill_a)),
+        )
     };
     let long = |v: T| {
         let den = v + m.lengthening_rate;
         let y = m.yield_ratio;
-        ((v * y + m.lengthening_rate) / den, (den * den).recip() * (m.lengthening_rate * (y - 1.0)))
+        (
+            (v * y + m.lengthening_rate) / den,
+            (den * den).recip() * (m.lengthening_rate * (y - 1.0)),
+        )
     };
     if v.re() <= -w {
         short(v)
@@ -207,7 +229,10 @@ pub fn force_velocity_ratio<T: Real>(m: &MuscleParams, s: &Smoothing, v: T) -> (
         let (fl, dfl) = long(v);
         let (b, db) = smoothstep(v, -w, w);
         let one = c::<T>(1.0);
-        (fs * (one - b) + fl * b, dfs * (one - b) + dfl * b + db * (fl - fs))
+        (
+            fs * (one - b) + fl * b,
+            dfs * (one - b) + dfl * b + db * (fl - fs),
+        )
     }
 }
 
@@ -226,7 +251,10 @@ fn yielding_branch<T: Real>(m: &MuscleParams, s: &Smoothing, rho: T) -> (T, T) {
     let rc = y - s.yield_margin;
     if rho.re() < rc {
         let den = -rho + y;
-        ((rho - 1.0) / den * b12, (den * den).recip() * (b12 * (y - 1.0)))
+        (
+            (rho - 1.0) / den * b12,
+            (den * den).recip() * (b12 * (y - 1.0)),
+        )
     } else {
         // C2 continuation at rc that saturates at the maximum lengthening
         // speed V = b11 / b13 (the shortening limit, mirrored):
@@ -293,14 +321,20 @@ mod tests {
         // Second derivative continuous: no jump across the joins. Without the
         // blend the branches' curvatures differ at rho = 1 by `kink`; across
         // each join the second derivative changes by far less than that.
-        let d2 = |r: f64| {
-            (ce_velocity(&m, &s, r + h).1 - ce_velocity(&m, &s, r - h).1) / (2.0 * h)
-        };
+        let d2 = |r: f64| (ce_velocity(&m, &s, r + h).1 - ce_velocity(&m, &s, r - h).1) / (2.0 * h);
         let b13 = m.hill_a;
-        let kink = 2.0 * m.shortening_rate / (1.0 + b13).powi(2) + 2.0 * m.lengthening_rate / 0.33f64.powi(2);
-        for &join in &[1.0 - s.branch_blend, 1.0 + s.branch_blend, 1.33 - s.yield_margin] {
+        let kink = 2.0 * m.shortening_rate / (1.0 + b13).powi(2)
+            + 2.0 * m.lengthening_rate / 0.33f64.powi(2);
+        for &join in &[
+            1.0 - s.branch_blend,
+            1.0 + s.branch_blend,
+            1.33 - s.yield_margin,
+        ] {
             let jump = (d2(join + 1e-6) - d2(join - 1e-6)).abs();
-            assert!(jump < 1e-3 * kink.max(d2(join).abs()), "second derivative jumps by {jump} at {join} (kink {kink})");
+            assert!(
+                jump < 1e-3 * kink.max(d2(join).abs()),
+                "second derivative jumps by {jump} at {join} (kink {kink})"
+            );
         }
         // Isometric at rho = 1, maximal shortening speed b11/b13 at rho = 0.
         assert!(ce_velocity(&m, &s, 1.0f64).0.abs() < 1e-12);
@@ -320,13 +354,21 @@ mod tests {
             let (rho, d) = force_velocity_ratio(&m, &s, v);
             assert!(rho > prev, "rho must increase with v");
             prev = rho;
-            let fd = (force_velocity_ratio(&m, &s, v + h).0 - force_velocity_ratio(&m, &s, v - h).0) / (2.0 * h);
+            let fd = (force_velocity_ratio(&m, &s, v + h).0
+                - force_velocity_ratio(&m, &s, v - h).0)
+                / (2.0 * h);
             assert!((d - fd).abs() < 1e-5 * (1.0 + d.abs()), "slope at {v}");
             // Outside both blends and below the yield continuation, it is the
             // exact inverse of ce_velocity.
-            if v.abs() > 1.5 * wv && rho < 1.33 - s.yield_margin && (rho - 1.0).abs() > s.branch_blend {
+            if v.abs() > 1.5 * wv
+                && rho < 1.33 - s.yield_margin
+                && (rho - 1.0).abs() > s.branch_blend
+            {
                 let back = ce_velocity(&m, &s, rho).0;
-                assert!((back - v).abs() < 1e-9 * (1.0 + v.abs()), "v {v} -> rho {rho} -> {back}");
+                assert!(
+                    (back - v).abs() < 1e-9 * (1.0 + v.abs()),
+                    "v {v} -> rho {rho} -> {back}"
+                );
             }
         }
         assert!(force_velocity_ratio(&m, &s, -vmax).0.abs() < 1e-12);

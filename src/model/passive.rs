@@ -34,8 +34,16 @@ impl PassiveJoint {
 
     /// Potential energy V with -dV/dx = M_p (for the energy-conservation check), J.
     pub fn elastic_energy(&self, angle: f64) -> f64 {
-        let a = if self.k2 != 0.0 { self.k1 / self.k2 * (-self.k2 * (angle - self.theta1)).exp() } else { -self.k1 * angle };
-        let b = if self.k4 != 0.0 { self.k3 / self.k4 * (-self.k4 * (self.theta2 - angle)).exp() } else { self.k3 * angle };
+        let a = if self.k2 != 0.0 {
+            self.k1 / self.k2 * (-self.k2 * (angle - self.theta1)).exp()
+        } else {
+            -self.k1 * angle
+        };
+        let b = if self.k4 != 0.0 {
+            self.k3 / self.k4 * (-self.k4 * (self.theta2 - angle)).exp()
+        } else {
+            self.k3 * angle
+        };
         a + b
     }
 
@@ -52,7 +60,15 @@ mod tests {
 
     #[test]
     fn elastic_moment_slope_and_potential_agree() {
-        let j = PassiveJoint { k1: 3.1, k2: 5.9, k3: 10.5, k4: 11.8, theta1: -1.92, theta2: 0.1, damping: 0.0 };
+        let j = PassiveJoint {
+            k1: 3.1,
+            k2: 5.9,
+            k3: 10.5,
+            k4: 11.8,
+            theta1: -1.92,
+            theta2: 0.1,
+            damping: 0.0,
+        };
         for i in 0..50 {
             let x = -1.9 + i as f64 * 0.04;
             let h = 1e-6;

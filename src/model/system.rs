@@ -19,8 +19,11 @@ use num_dual::Dual64;
 
 use super::energy::{energy_terms, EnergyTerms, Lengthening};
 use super::geometry::{MusclePath, PathState};
-use super::linkage::{cholesky, cholesky_solve, Linkage, MAX_JOINTS};
-use super::muscle::{ce_velocity, isometric_force, length_tension, active_state, parallel_force, tendon_force, MuscleParams, Smoothing};
+use super::linkage::{cholesky, cholesky_solve, Kinematics, LinkTerms, Linkage, MAX_JOINTS};
+use super::muscle::{
+    active_state, ce_velocity, force_velocity_ratio, isometric_force_of, length_tension,
+    parallel_force, tendon_force, MuscleParams, Smoothing,
+};
 use super::passive::PassiveJoint;
 use super::real::{c, Real};
 
@@ -113,7 +116,11 @@ pub struct MuscleState<T> {
     /// dL'/dq_j.
     pub dlength_velocity_dq: [T; MAX_JOINTS],
     pub active_state: T,
+    /// dq/dg.
+    pub dactive_dg: T,
     pub length_tension: T,
+    /// dk/deps.
+    pub dlength_tension_de: T,
     pub isometric_force: T,
     pub disometric_dg: T,
     pub disometric_de: T,
@@ -130,6 +137,67 @@ pub struct MuscleState<T> {
     pub dcev_dl: T,
     pub dcev_dg: T,
     pub dcev_de: T,
+}
+
+/// Where the entries of the Jacobians sit, in the order of
+/// [`Model::jacobian_structure`] and [`Model::path_jacobian_structure`].
+#[derive(Debug, Clone)]
+struct JacobianLayout {
+    joints: usize,
+    muscles: usize,
+    /// Start of muscle k's CE-length row in the Jacobian of f.
+    ce_row: Vec<usize>,
+    /// Start of muscle k's entries in the path Jacobian.
+    path_row: Vec<usize>,
+}
+
+impl JacobianLayout {
+    fn new(model: &Model) -> Self {
+        let l = model.layout();
+        let mut ce_row = Vec::with_capacity(l.muscles);
+        let mut path_row = Vec::with_capacity(l.muscles);
+        let mut p = l.joints + l.joints * (2 * l.joints + l.muscles) + 2 * l.muscles;
+        let mut pp = 0;
+        for k in 0..l.muscles {
+            let crossed = model.crossed_joints(k).count();
+            ce_row.push(p);
+            path_row.push(pp);
+            if l.implicit {
+                p += 1;
+                pp += crossed + 3;
+            } else {
+                p += crossed + 2;
+            }
+        }
+        debug_assert_eq!(p, model.jacobian_structure().len());
+        debug_assert_eq!(pp, model.path_jacobian_structure().len());
+        JacobianLayout {
+            joints: l.joints,
+            muscles: l.muscles,
+            ce_row,
+            path_row,
+        }
+    }
+    /// Row r of omega' (its q, omega and eps columns follow each other).
+    fn omega_row(&self, r: usize) -> usize {
+        self.joints + r * (2 * self.joints + self.muscles)
+    }
+    /// Entry (omega'_r, q_j).
+    fn omega_q(&self, r: usize, j: usize) -> usize {
+        self.omega_row(r) + j
+    }
+    /// Entry (omega'_r, omega_j).
+    fn omega_w(&self, r: usize, j: usize) -> usize {
+        self.omega_row(r) + self.joints + j
+    }
+    /// Entry (omega'_r, eps_k).
+    fn omega_e(&self, r: usize, k: usize) -> usize {
+        self.omega_row(r) + 2 * self.joints + k
+    }
+    /// Entries (g'_k, g_k), (g'_k, s_k).
+    fn calcium_row(&self, k: usize) -> usize {
+        self.omega_row(self.joints) + 2 * k
+    }
 }
 
 /// Values and derivatives of f and E at one instant.
@@ -154,9 +222,17 @@ pub struct NodeEval<T> {
     pub path: Vec<T>,
     /// Their Jacobian in z, in the order of [`Model::path_jacobian_structure`].
     pub path_jac: Vec<T>,
-    // scratch for the link Jacobian
+    // Intermediate results, kept for the partial passes of the Hessian.
+    kin: Kinematics<T>,
+    terms: LinkTerms<T>,
+    /// Cholesky factor of the mass matrix.
+    chol: [[T; MAX_JOINTS]; MAX_JOINTS],
+    /// Total joint moments tau and q''.
+    tau: [T; MAX_JOINTS],
+    qdd: [T; MAX_JOINTS],
     dtau_dq: [[T; MAX_JOINTS]; MAX_JOINTS],
     dtau_dw: [[T; MAX_JOINTS]; MAX_JOINTS],
+    offsets: JacobianLayout,
 }
 
 impl<T: Real> NodeEval<T> {
@@ -164,11 +240,17 @@ impl<T: Real> NodeEval<T> {
         let lay = model.layout();
         let zero = c::<T>(0.0);
         let ms = MuscleState {
-            path: PathState { length: zero, dlength: [zero; MAX_JOINTS], d2length: [[zero; MAX_JOINTS]; MAX_JOINTS] },
+            path: PathState {
+                length: zero,
+                dlength: [zero; MAX_JOINTS],
+                d2length: [[zero; MAX_JOINTS]; MAX_JOINTS],
+            },
             length_velocity: zero,
             dlength_velocity_dq: [zero; MAX_JOINTS],
             active_state: zero,
+            dactive_dg: zero,
             length_tension: zero,
+            dlength_tension_de: zero,
             isometric_force: zero,
             disometric_dg: zero,
             disometric_de: zero,
@@ -184,6 +266,9 @@ impl<T: Real> NodeEval<T> {
             dcev_dg: zero,
             dcev_de: zero,
         };
+        let zeros = [zero; MAX_JOINTS];
+        let kin = model.linkage.kinematics(&zeros[..lay.joints]);
+        let terms = model.linkage.terms(&kin, &zeros[..lay.joints], 0.0);
         NodeEval {
             f: vec![zero; lay.num_states()],
             jac: vec![zero; model.jacobian_structure().len()],
@@ -196,8 +281,14 @@ impl<T: Real> NodeEval<T> {
             energy_terms: vec![EnergyTerms::zero(); lay.muscles],
             path: vec![zero; if lay.implicit { lay.muscles } else { 0 }],
             path_jac: vec![zero; model.path_jacobian_structure().len()],
+            kin,
+            terms,
+            chol: [[zero; MAX_JOINTS]; MAX_JOINTS],
+            tau: [zero; MAX_JOINTS],
+            qdd: [zero; MAX_JOINTS],
             dtau_dq: [[zero; MAX_JOINTS]; MAX_JOINTS],
             dtau_dw: [[zero; MAX_JOINTS]; MAX_JOINTS],
+            offsets: JacobianLayout::new(model),
         }
     }
 }
@@ -258,6 +349,13 @@ impl Model {
             s.push((l.ce_length(k), l.ce_length(k)));
         }
         s
+    }
+
+    /// Whether state equation `row` is linear in z (its Jacobian row is
+    /// constant): q' = omega, g' = b9 (s - g) and, in the implicit form, eps' = v.
+    pub fn is_linear_row(&self, row: usize) -> bool {
+        let l = self.layout();
+        row < l.joints || (row >= 2 * l.joints && (row < l.ce_length(0) || l.implicit))
     }
 
     /// Structure of the Jacobian of the implicit form's force-velocity
@@ -332,38 +430,42 @@ impl Model {
     pub fn muscle_state<T: Real>(
         &self,
         k: usize,
-        kin: &super::linkage::Kinematics<T>,
+        kin: &Kinematics<T>,
         qd: &[T],
         calcium: T,
         ce: T,
     ) -> MuscleState<T> {
-        let n = self.linkage.num_joints();
-        let mus = &self.muscles[k];
-        let m = &mus.params;
+        self.muscle_state_on_path(k, self.muscles[k].path.evaluate(kin), qd, calcium, ce)
+    }
+
+    /// One muscle's quantities, its path state (which depends on q only)
+    /// being given.
+    pub fn muscle_state_on_path<T: Real>(
+        &self,
+        k: usize,
+        path: PathState<T>,
+        qd: &[T],
+        calcium: T,
+        ce: T,
+    ) -> MuscleState<T> {
+        let m = &self.muscles[k].params;
         let sm = &self.smoothing;
-        let path = mus.path.evaluate(kin);
-        let lv = path.velocity(qd, n);
         let zero = c::<T>(0.0);
-        let mut dlv = [zero; MAX_JOINTS];
-        for j in 0..n {
-            for l in 0..n {
-                dlv[j] += path.d2length[l][j] * qd[l];
-            }
-        }
-        let (q, _) = active_state(m, calcium);
-        let (kk, _) = length_tension(m, ce);
-        let (fi, fi_g, fi_e) = isometric_force(m, calcium, ce);
+        let (q, dq) = active_state(m, calcium);
+        let (kk, dk) = length_tension(m, ce);
+        let (fi, fi_g, fi_e) = isometric_force_of(m, (q, dq), (kk, dk));
         let (fse, fse_l, fse_e) = tendon_force(m, sm, path.length, ce);
         let (fpe, fpe_l) = parallel_force(m, sm, path.length);
-        let fde = lv * m.damping;
         let rho = fse / fi;
         let (v, dv) = ce_velocity(m, sm, rho);
-        MuscleState {
+        let mut ms = MuscleState {
             path,
-            length_velocity: lv,
-            dlength_velocity_dq: dlv,
+            length_velocity: zero,
+            dlength_velocity_dq: [zero; MAX_JOINTS],
             active_state: q,
+            dactive_dg: dq,
             length_tension: kk,
+            dlength_tension_de: dk,
             isometric_force: fi,
             disometric_dg: fi_g,
             disometric_de: fi_e,
@@ -372,65 +474,76 @@ impl Model {
             dtendon_de: fse_e,
             parallel_force: fpe,
             dparallel_dl: fpe_l,
-            damper_force: fde,
-            force: fse + fpe + fde,
+            damper_force: zero,
+            force: zero,
             ce_velocity: v,
             dcev_dl: dv * fse_l / fi,
             dcev_dg: -(dv * rho * fi_g / fi),
             dcev_de: dv * (fse_e - rho * fi_e) / fi,
-        }
+        };
+        self.set_muscle_motion(k, &mut ms, qd);
+        ms
     }
 
-    /// f, its Jacobian (if `jacobian`), E and dE/dz at (x, u, t).
-    pub fn eval<T: Real>(
-        &self,
-        x: &[T],
-        u: &[T],
-        t: f64,
-        jacobian: bool,
-        out: &mut NodeEval<T>,
-    ) -> Result<(), EvalError> {
-        let lay = self.layout();
-        let n = lay.joints;
-        let zero = c::<T>(0.0);
-        let q = &x[0..n];
-        let qd = &x[n..2 * n];
-        let kin = self.linkage.kinematics(q);
-        // Muscles.
-        for k in 0..lay.muscles {
-            out.muscles[k] = self.muscle_state(k, &kin, qd, x[lay.calcium(k)], x[lay.ce_length(k)]);
-        }
-        if lay.implicit {
-            // The CE velocity is given; the force-velocity relation becomes
-            // the residual (F_SE - F_I rho(v)) / P.
-            let mut p = 0;
-            for k in 0..lay.muscles {
-                let m = &self.muscles[k].params;
-                let v = u[lay.muscles + k];
-                let (rho, drho) = super::muscle::force_velocity_ratio(m, &self.smoothing, v);
-                let ms = &mut out.muscles[k];
-                ms.ce_velocity = v;
-                ms.dcev_dl = zero;
-                ms.dcev_dg = zero;
-                ms.dcev_de = zero;
-                let ip = 1.0 / m.max_isometric_force;
-                out.path[k] = (ms.tendon_force - ms.isometric_force * rho) * ip;
-                if jacobian {
-                    for j in 0..n {
-                        if self.muscles[k].path.crosses(j) {
-                            out.path_jac[p] = ms.dtendon_dl * ms.path.dlength[j] * ip;
-                            p += 1;
-                        }
-                    }
-                    out.path_jac[p] = -(ms.disometric_dg * rho) * ip;
-                    out.path_jac[p + 1] = (ms.dtendon_de - ms.disometric_de * rho) * ip;
-                    out.path_jac[p + 2] = -(ms.isometric_force * drho) * ip;
-                    p += 3;
-                }
+    /// The parts of a muscle's state that depend on the joint velocities:
+    /// L', dL'/dq, the damper force F_DE = c L' and F_M.
+    pub fn set_muscle_motion<T: Real>(&self, k: usize, ms: &mut MuscleState<T>, qd: &[T]) {
+        let n = self.linkage.num_joints();
+        let lv = ms.path.velocity(qd, n);
+        let mut dlv = [c::<T>(0.0); MAX_JOINTS];
+        for j in 0..n {
+            for l in 0..n {
+                dlv[j] += ms.path.d2length[l][j] * qd[l];
             }
         }
-        // Joint moments tau and their derivatives.
-        let mut tau = [zero; MAX_JOINTS];
+        let fde = lv * self.muscles[k].params.damping;
+        ms.length_velocity = lv;
+        ms.dlength_velocity_dq = dlv;
+        ms.damper_force = fde;
+        ms.force = ms.tendon_force + ms.parallel_force + fde;
+    }
+
+    /// Implicit form: sets muscle k's CE velocity to the control `v` and
+    /// returns the force-velocity residual (F_SE - F_I rho(v)) / P; with
+    /// `jacobian`, writes its Jacobian row into `path_jac` (from the start,
+    /// in the order of [`Model::path_jacobian_structure`]).
+    fn implicit_ce<T: Real>(
+        &self,
+        k: usize,
+        v: T,
+        jacobian: bool,
+        ms: &mut MuscleState<T>,
+        path_jac: &mut [T],
+    ) -> T {
+        let n = self.linkage.num_joints();
+        let zero = c::<T>(0.0);
+        let m = &self.muscles[k].params;
+        let (rho, drho) = force_velocity_ratio(m, &self.smoothing, v);
+        ms.ce_velocity = v;
+        ms.dcev_dl = zero;
+        ms.dcev_dg = zero;
+        ms.dcev_de = zero;
+        let ip = 1.0 / m.max_isometric_force;
+        if jacobian {
+            let mut p = 0;
+            for j in 0..n {
+                if self.muscles[k].path.crosses(j) {
+                    path_jac[p] = ms.dtendon_dl * ms.path.dlength[j] * ip;
+                    p += 1;
+                }
+            }
+            path_jac[p] = -(ms.disometric_dg * rho) * ip;
+            path_jac[p + 1] = (ms.dtendon_de - ms.disometric_de * rho) * ip;
+            path_jac[p + 2] = -(ms.isometric_force * drho) * ip;
+        }
+        (ms.tendon_force - ms.isometric_force * rho) * ip
+    }
+
+    /// Joint moments tau (15)-(17) from the muscle states in `out` and, with
+    /// `jacobian`, dtau/dq and dtau/domega.
+    fn joint_moments<T: Real>(&self, q: &[T], qd: &[T], jacobian: bool, out: &mut NodeEval<T>) {
+        let n = self.linkage.num_joints();
+        let zero = c::<T>(0.0);
         for l in 0..n {
             let pj = &self.joints[l];
             let (mp, dmp) = pj.elastic_moment(q[l]);
@@ -442,7 +555,7 @@ impl Model {
             out.muscle_moment[l] = mm;
             out.passive_moment[l] = mp;
             out.damping_moment[l] = md;
-            tau[l] = mm + mp + md;
+            out.tau[l] = mm + mp + md;
             if jacobian {
                 for j in 0..n {
                     let mut dq = if j == l { dmp } else { zero };
@@ -459,152 +572,327 @@ impl Model {
                 }
             }
         }
-        // Forward dynamics.
-        let terms = self.linkage.terms(&kin, qd, t);
-        let chol = cholesky(&terms.mass_matrix, n).ok_or(EvalError::MassMatrix)?;
-        let mut qdd = [zero; MAX_JOINTS];
+    }
+
+    /// Forward dynamics q'' = A^-1 (tau - b) and the state rates f.
+    fn state_rates<T: Real>(&self, x: &[T], u: &[T], out: &mut NodeEval<T>) {
+        let lay = self.layout();
+        let n = lay.joints;
         for l in 0..n {
-            qdd[l] = tau[l] - terms.bias[l];
+            out.qdd[l] = out.tau[l] - out.terms.bias[l];
         }
-        cholesky_solve(&chol, n, &mut qdd);
+        cholesky_solve(&out.chol, n, &mut out.qdd);
         for j in 0..n {
-            out.f[lay.angle(j)] = qd[j];
-            out.f[lay.velocity(j)] = qdd[j];
+            out.f[lay.angle(j)] = x[lay.velocity(j)];
+            out.f[lay.velocity(j)] = out.qdd[j];
         }
         for k in 0..lay.muscles {
             let m = &self.muscles[k].params;
             out.f[lay.calcium(k)] = (u[k] - x[lay.calcium(k)]) * m.excitation_rate;
             out.f[lay.ce_length(k)] = out.muscles[k].ce_velocity;
         }
-        // Energy.
-        out.energy = zero;
-        for k in 0..lay.muscles {
-            let ms = &out.muscles[k];
-            let e = energy_terms(
-                &self.muscles[k].params,
-                u[k],
-                ms.active_state,
-                ms.length_tension,
-                ms.isometric_force,
-                ms.tendon_force,
-                ms.ce_velocity,
-                ms.length_velocity,
-                self.lengthening,
-            );
+    }
+
+    /// Energy terms of muscle k at stimulation s.
+    fn muscle_energy<T: Real>(
+        &self,
+        k: usize,
+        stimulation: T,
+        ms: &MuscleState<T>,
+    ) -> EnergyTerms<T> {
+        energy_terms(
+            &self.muscles[k].params,
+            stimulation,
+            ms.active_state,
+            ms.length_tension,
+            ms.isometric_force,
+            ms.tendon_force,
+            ms.ce_velocity,
+            ms.length_velocity,
+            self.lengthening,
+        )
+    }
+
+    /// Every muscle's energy terms and the energy rate E.
+    fn energy<T: Real>(&self, u: &[T], out: &mut NodeEval<T>) {
+        out.energy = c(0.0);
+        for k in 0..self.muscles.len() {
+            let e = self.muscle_energy(k, u[k], &out.muscles[k]);
             out.energy += e.total();
             out.energy_terms[k] = e;
         }
-        if !jacobian {
-            return Ok(());
-        }
-        // Jacobian of q'' : columns q_j, omega_j, eps_k.
-        // d qdd / d z = A^-1 (dtau/dz - db/dz - dA/dz qdd)
-        let mut col_q = [[zero; MAX_JOINTS]; MAX_JOINTS]; // [j][row]
-        let mut col_w = [[zero; MAX_JOINTS]; MAX_JOINTS];
-        for j in 0..n {
+    }
+
+    /// The q columns `q_cols` and the omega columns `w_cols` of the omega'
+    /// rows: d q''/dz = A^-1 (dtau/dz - db/dz - dA/dz q''). The q columns
+    /// need q'' in `out`.
+    fn link_columns<T: Real>(
+        &self,
+        q_cols: std::ops::Range<usize>,
+        w_cols: std::ops::Range<usize>,
+        out: &mut NodeEval<T>,
+    ) {
+        let n = self.linkage.num_joints();
+        let zero = c::<T>(0.0);
+        for j in q_cols {
             let mut rq = [zero; MAX_JOINTS];
-            let mut rw = [zero; MAX_JOINTS];
             for r in 0..n {
                 let mut aq = zero;
                 for s in 0..n {
-                    aq += terms.dmass_dq[j][r][s] * qdd[s];
+                    aq += out.terms.dmass_dq[j][r][s] * out.qdd[s];
                 }
-                rq[r] = out.dtau_dq[r][j] - terms.dbias_dq[j][r] - aq;
-                rw[r] = out.dtau_dw[r][j] - terms.dbias_dqd[j][r];
+                rq[r] = out.dtau_dq[r][j] - out.terms.dbias_dq[j][r] - aq;
             }
-            cholesky_solve(&chol, n, &mut rq);
-            cholesky_solve(&chol, n, &mut rw);
-            col_q[j] = rq;
-            col_w[j] = rw;
-        }
-        let mut p = 0;
-        for _ in 0..n {
-            out.jac[p] = c(1.0);
-            p += 1;
-        }
-        // Rows of omega': q columns, omega columns, then one eps column per muscle.
-        let stride = 2 * n + lay.muscles;
-        for r in 0..n {
-            for j in 0..n {
-                out.jac[p + r * stride + j] = col_q[j][r];
-                out.jac[p + r * stride + n + j] = col_w[j][r];
-            }
-        }
-        for k in 0..lay.muscles {
-            let ms = &out.muscles[k];
-            let mut col = [zero; MAX_JOINTS];
-            for l in 0..n {
-                col[l] = ms.path.moment_arm(l) * ms.dtendon_de;
-            }
-            cholesky_solve(&chol, n, &mut col);
+            cholesky_solve(&out.chol, n, &mut rq);
             for r in 0..n {
-                out.jac[p + r * stride + 2 * n + k] = col[r];
+                out.jac[out.offsets.omega_q(r, j)] = rq[r];
             }
         }
-        p += n * stride;
-        for k in 0..lay.muscles {
-            let b9 = self.muscles[k].params.excitation_rate;
-            out.jac[p] = c(-b9);
-            out.jac[p + 1] = c(b9);
-            p += 2;
+        for j in w_cols {
+            let mut rw = [zero; MAX_JOINTS];
+            for r in 0..n {
+                rw[r] = out.dtau_dw[r][j] - out.terms.dbias_dqd[j][r];
+            }
+            cholesky_solve(&out.chol, n, &mut rw);
+            for r in 0..n {
+                out.jac[out.offsets.omega_w(r, j)] = rw[r];
+            }
         }
-        for k in 0..lay.muscles {
-            if lay.implicit {
-                out.jac[p] = c(1.0);
+    }
+
+    /// The eps_k column of the omega' rows, A^-1 r_k dF_SE/deps, into `jac`.
+    fn ce_length_column<T: Real>(
+        &self,
+        ms: &MuscleState<T>,
+        k: usize,
+        chol: &[[T; MAX_JOINTS]; MAX_JOINTS],
+        offsets: &JacobianLayout,
+        jac: &mut [T],
+    ) {
+        let n = self.linkage.num_joints();
+        let mut col = [c::<T>(0.0); MAX_JOINTS];
+        for l in 0..n {
+            col[l] = ms.path.moment_arm(l) * ms.dtendon_de;
+        }
+        cholesky_solve(chol, n, &mut col);
+        for r in 0..n {
+            jac[offsets.omega_e(r, k)] = col[r];
+        }
+    }
+
+    /// Muscle k's rows g' and eps' of the Jacobian of f, into `jac`.
+    fn muscle_rows<T: Real>(
+        &self,
+        ms: &MuscleState<T>,
+        k: usize,
+        offsets: &JacobianLayout,
+        jac: &mut [T],
+    ) {
+        let b9 = self.muscles[k].params.excitation_rate;
+        let p = offsets.calcium_row(k);
+        jac[p] = c(-b9);
+        jac[p + 1] = c(b9);
+        let mut p = offsets.ce_row[k];
+        if self.ce_dynamics == CeDynamics::Implicit {
+            jac[p] = c(1.0);
+            return;
+        }
+        for j in 0..self.linkage.num_joints() {
+            if self.muscles[k].path.crosses(j) {
+                jac[p] = ms.dcev_dl * ms.path.dlength[j];
                 p += 1;
-                continue;
             }
-            let ms = &out.muscles[k];
-            for j in 0..n {
-                if self.muscles[k].path.crosses(j) {
-                    out.jac[p] = ms.dcev_dl * ms.path.dlength[j];
-                    p += 1;
-                }
-            }
-            out.jac[p] = ms.dcev_dg;
-            out.jac[p + 1] = ms.dcev_de;
-            p += 2;
         }
-        debug_assert_eq!(p, out.jac.len());
-        // Energy gradient.
+        jac[p] = ms.dcev_dg;
+        jac[p + 1] = ms.dcev_de;
+    }
+
+    /// Adds muscle k's share of dE/dz into `grad`.
+    fn add_energy_gradient<T: Real>(
+        &self,
+        ms: &MuscleState<T>,
+        e: &EnergyTerms<T>,
+        k: usize,
+        grad: &mut [T],
+    ) {
+        let lay = self.layout();
+        let m = &self.muscles[k].params;
+        let b5 = m.optimal_ce_length;
+        let dq = ms.dactive_dg;
+        let dk = ms.dlength_tension_de;
+        let wm_fm = m.mass * m.maintenance_heat_rate;
+        // S + W = -b5 eps' G, G = b13 F_I + F_SE.
+        let g = ms.isometric_force * m.hill_a + ms.tendon_force;
+        let g_l = ms.dtendon_dl;
+        let g_g = ms.disometric_dg * m.hill_a;
+        let g_e = ms.disometric_de * m.hill_a + ms.dtendon_de;
+        let ns = e.net_slope; // d(net)/d(S+W)
+        let d_l = -(ms.dcev_dl * g + ms.ce_velocity * g_l) * b5 * ns; // d(S+W)/dL
+        for j in 0..lay.joints {
+            grad[lay.angle(j)] += d_l * ms.path.dlength[j]
+                + ms.length_velocity * ms.dlength_velocity_dq[j] * (2.0 * m.damping);
+            grad[lay.velocity(j)] += ms.length_velocity * ms.path.dlength[j] * (2.0 * m.damping);
+        }
+        grad[lay.calcium(k)] +=
+            ms.length_tension * dq * wm_fm - (ms.dcev_dg * g + ms.ce_velocity * g_g) * b5 * ns;
+        grad[lay.ce_length(k)] +=
+            dk * ms.active_state * wm_fm - (ms.dcev_de * g + ms.ce_velocity * g_e) * b5 * ns;
+        grad[lay.stimulation(k)] += c::<T>(m.mass * m.activation_heat_rate);
+        if lay.implicit {
+            grad[lay.ce_velocity(k)] += -(g * b5 * ns);
+        }
+    }
+
+    /// dE/dz from the muscle states and energy terms in `out`.
+    fn energy_gradient<T: Real>(&self, out: &mut NodeEval<T>) {
         for v in out.energy_grad.iter_mut() {
-            *v = zero;
+            *v = c(0.0);
         }
+        for k in 0..self.muscles.len() {
+            self.add_energy_gradient(
+                &out.muscles[k],
+                &out.energy_terms[k],
+                k,
+                &mut out.energy_grad,
+            );
+        }
+    }
+
+    /// f, its Jacobian (if `jacobian`), E and dE/dz at (x, u, t).
+    pub fn eval<T: Real>(
+        &self,
+        x: &[T],
+        u: &[T],
+        t: f64,
+        jacobian: bool,
+        out: &mut NodeEval<T>,
+    ) -> Result<(), EvalError> {
+        let lay = self.layout();
+        let n = lay.joints;
+        let q = &x[0..n];
+        let qd = &x[n..2 * n];
+        out.kin = self.linkage.kinematics(q);
+        // Muscles.
         for k in 0..lay.muscles {
-            let m = &self.muscles[k].params;
-            let ms = &out.muscles[k];
-            let b5 = m.optimal_ce_length;
-            let (_, dq) = active_state(m, x[lay.calcium(k)]);
-            let (_, dk) = length_tension(m, x[lay.ce_length(k)]);
-            let wm_fm = m.mass * m.maintenance_heat_rate;
-            // S + W = -b5 eps' G, G = b13 F_I + F_SE.
-            let g = ms.isometric_force * m.hill_a + ms.tendon_force;
-            let g_l = ms.dtendon_dl;
-            let g_g = ms.disometric_dg * m.hill_a;
-            let g_e = ms.disometric_de * m.hill_a + ms.dtendon_de;
-            let ns = out.energy_terms[k].net_slope; // d(net)/d(S+W)
-            let d_l = -(ms.dcev_dl * g + ms.ce_velocity * g_l) * b5 * ns; // d(S+W)/dL
-            for j in 0..n {
-                out.energy_grad[lay.angle(j)] += d_l * ms.path.dlength[j]
-                    + ms.length_velocity * ms.dlength_velocity_dq[j] * (2.0 * m.damping);
-                out.energy_grad[lay.velocity(j)] +=
-                    ms.length_velocity * ms.path.dlength[j] * (2.0 * m.damping);
-            }
-            out.energy_grad[lay.calcium(k)] +=
-                ms.length_tension * dq * wm_fm - (ms.dcev_dg * g + ms.ce_velocity * g_g) * b5 * ns;
-            out.energy_grad[lay.ce_length(k)] +=
-                dk * ms.active_state * wm_fm - (ms.dcev_de * g + ms.ce_velocity * g_e) * b5 * ns;
-            out.energy_grad[lay.stimulation(k)] += c::<T>(m.mass * m.activation_heat_rate);
-            if lay.implicit {
-                out.energy_grad[lay.ce_velocity(k)] += -(g * b5 * ns);
+            let path = self.muscles[k].path.evaluate(&out.kin);
+            out.muscles[k] =
+                self.muscle_state_on_path(k, path, qd, x[lay.calcium(k)], x[lay.ce_length(k)]);
+        }
+        if lay.implicit {
+            // The CE velocity is given; the force-velocity relation becomes
+            // the residual (F_SE - F_I rho(v)) / P.
+            for k in 0..lay.muscles {
+                let p = out.offsets.path_row[k];
+                out.path[k] = self.implicit_ce(
+                    k,
+                    u[lay.muscles + k],
+                    jacobian,
+                    &mut out.muscles[k],
+                    &mut out.path_jac[p..],
+                );
             }
         }
+        self.joint_moments(q, qd, jacobian, out);
+        // Forward dynamics.
+        out.terms = self.linkage.terms(&out.kin, qd, t);
+        out.chol = cholesky(&out.terms.mass_matrix, n).ok_or(EvalError::MassMatrix)?;
+        self.state_rates(x, u, out);
+        self.energy(u, out);
+        if !jacobian {
+            return Ok(());
+        }
+        for j in 0..n {
+            out.jac[j] = c(1.0);
+        }
+        self.link_columns(0..n, 0..n, out);
+        for k in 0..lay.muscles {
+            self.ce_length_column(&out.muscles[k], k, &out.chol, &out.offsets, &mut out.jac);
+            self.muscle_rows(&out.muscles[k], k, &out.offsets, &mut out.jac);
+        }
+        self.energy_gradient(out);
         Ok(())
+    }
+
+    /// Partial re-evaluation for a derivative along the joint velocities
+    /// only: `base` holds an evaluation at the same q, g, eps (and v); from
+    /// it, recomputes what depends on omega — L' of every muscle, the joint
+    /// moments, the linkage terms b(q, omega, t), E — and writes into `out`
+    /// the omega columns `w_cols` of the omega' rows and dE/dz. Nothing else
+    /// in `out` is meaningful afterwards.
+    pub fn eval_velocity_direction<T: Real>(
+        &self,
+        base: &NodeEval<T>,
+        x: &[T],
+        u: &[T],
+        t: f64,
+        w_cols: std::ops::Range<usize>,
+        out: &mut NodeEval<T>,
+    ) {
+        let n = self.linkage.num_joints();
+        let q = &x[0..n];
+        let qd = &x[n..2 * n];
+        out.kin = base.kin;
+        out.chol = base.chol;
+        for k in 0..self.muscles.len() {
+            out.muscles[k] = base.muscles[k];
+            self.set_muscle_motion(k, &mut out.muscles[k], qd);
+        }
+        self.joint_moments(q, qd, true, out);
+        out.terms = self.linkage.terms(&out.kin, qd, t);
+        self.link_columns(0..0, w_cols, out);
+        self.energy(u, out);
+        self.energy_gradient(out);
+    }
+
+    /// Partial re-evaluation for a derivative along muscle k's own
+    /// variables (g_k, eps_k and, in the implicit form, v_k) only: `base`
+    /// holds an evaluation at the same q, omega; recomputes muscle k's state
+    /// on its path from `base`, and writes into `out` muscle k's rows of the
+    /// Jacobians (g'_k, eps'_k, its path residual), the eps_k column of the
+    /// omega' rows (with the mass matrix factor of `base`) and, in
+    /// `energy_grad`, muscle k's share of dE/dz only. Nothing else in `out`
+    /// is meaningful afterwards.
+    pub fn eval_muscle_direction<T: Real>(
+        &self,
+        base: &NodeEval<T>,
+        k: usize,
+        x: &[T],
+        u: &[T],
+        out: &mut NodeEval<T>,
+    ) {
+        let lay = self.layout();
+        let qd = &x[lay.joints..2 * lay.joints];
+        let mut ms = self.muscle_state_on_path(
+            k,
+            base.muscles[k].path,
+            qd,
+            x[lay.calcium(k)],
+            x[lay.ce_length(k)],
+        );
+        if lay.implicit {
+            let p = out.offsets.path_row[k];
+            out.path[k] =
+                self.implicit_ce(k, u[lay.muscles + k], true, &mut ms, &mut out.path_jac[p..]);
+        }
+        out.muscles[k] = ms;
+        self.ce_length_column(&ms, k, &base.chol, &out.offsets, &mut out.jac);
+        self.muscle_rows(&ms, k, &out.offsets, &mut out.jac);
+        out.energy_terms[k] = self.muscle_energy(k, u[k], &ms);
+        for v in out.energy_grad.iter_mut() {
+            *v = c(0.0);
+        }
+        self.add_energy_gradient(&ms, &out.energy_terms[k], k, &mut out.energy_grad);
     }
 
     /// Inverse dynamics (32): joint moments that produce accelerations `qdd`
     /// at angles `q`, velocities `qd`, time `t`: tau = A q'' + b.
-    pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], t: f64) -> [f64; MAX_JOINTS] {
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        t: f64,
+    ) -> [f64; MAX_JOINTS] {
         let n = self.linkage.num_joints();
         let kin = self.linkage.kinematics(q);
         let terms = self.linkage.terms(&kin, qd, t);
@@ -635,18 +923,46 @@ impl Model {
     }
 }
 
-/// Exact second derivatives of `sum_r mu_r f_r + sigma E` in z, by running
-/// the hand-derived Jacobian on dual numbers, one pass per nonlinear
-/// variable. Holds its scratch so no allocation happens per call.
+/// How one second-derivative direction is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    /// A joint angle: everything changes, full dual evaluation.
+    Full,
+    /// Joint velocity j: [`Model::eval_velocity_direction`].
+    Velocity(usize),
+    /// Muscle k's calcium, CE length or CE velocity: [`Model::eval_muscle_direction`].
+    Muscle(usize),
+}
+
+/// Exact second derivatives of `sum_r mu_r f_r + sum_k nu_k c_k + sigma E`
+/// in z, by running the hand-derived Jacobian on dual numbers, one pass per
+/// nonlinear variable. Holds its scratch so no allocation happens per call.
+///
+/// [`HessianEvaluator::hessian`] needs, for direction d, only the Hessian
+/// column d from row d down, i.e. d/dz_d of the Jacobian columns c >= d in
+/// the Hessian structure, and exploits what each direction changes: a joint
+/// velocity leaves the geometry, the muscle forces other than F_DE and the
+/// mass matrix alone; a muscle's own variable changes only that muscle's
+/// state, and only the Jacobian columns of that muscle's own variables are
+/// needed. [`HessianEvaluator::hessian_reference`] is the straightforward
+/// full pass per direction, for comparison.
 pub struct HessianEvaluator {
+    base: NodeEval<Dual64>,
     dual: NodeEval<Dual64>,
     xd: Vec<Dual64>,
     ud: Vec<Dual64>,
     jac_structure: Vec<(usize, usize)>,
     path_structure: Vec<(usize, usize)>,
     directions: Vec<usize>,
+    passes: Vec<Pass>,
     /// For each direction index: (z row, Hessian value index) of its column.
     column_entries: Vec<Vec<(usize, usize)>>,
+    /// For each direction index, what its column reads: (Jacobian entry,
+    /// f row, z column) of the nonlinear rows, (path-Jacobian entry, muscle,
+    /// z column), and energy-gradient columns.
+    jac_terms: Vec<Vec<(usize, usize, usize)>>,
+    path_terms: Vec<Vec<(usize, usize, usize)>>,
+    grad_terms: Vec<Vec<usize>>,
     column: Vec<f64>,
     pub structure: Vec<(usize, usize)>,
 }
@@ -656,7 +972,7 @@ impl HessianEvaluator {
         let lay = model.layout();
         let structure = model.hessian_structure();
         let directions = model.nonlinear_variables();
-        let column_entries = directions
+        let column_entries: Vec<Vec<(usize, usize)>> = directions
             .iter()
             .map(|&d| {
                 structure
@@ -667,16 +983,79 @@ impl HessianEvaluator {
                     .collect()
             })
             .collect();
+        let jac_structure = model.jacobian_structure();
+        let path_structure = model.path_jacobian_structure();
+        let n = lay.joints;
+        let passes = directions
+            .iter()
+            .map(|&d| {
+                if d < n {
+                    Pass::Full
+                } else if d < 2 * n {
+                    Pass::Velocity(d - n)
+                } else if d < lay.num_states() {
+                    Pass::Muscle((d - 2 * n) % lay.muscles)
+                } else {
+                    Pass::Muscle(d - lay.ce_velocity(0))
+                }
+            })
+            .collect();
+        let mut jac_terms = Vec::new();
+        let mut path_terms = Vec::new();
+        let mut grad_terms = Vec::new();
+        for entries in &column_entries {
+            let needed = |cc: usize| entries.iter().any(|&(r, _)| r == cc);
+            jac_terms.push(
+                jac_structure
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &(r, cc))| needed(cc) && !model.is_linear_row(r))
+                    .map(|(p, &(r, cc))| (p, r, cc))
+                    .collect(),
+            );
+            path_terms.push(
+                path_structure
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &(_, cc))| needed(cc))
+                    .map(|(p, &(k, cc))| (p, k, cc))
+                    .collect(),
+            );
+            grad_terms.push((0..lay.num_z()).filter(|&cc| needed(cc)).collect());
+        }
         HessianEvaluator {
+            base: NodeEval::new(model),
             dual: NodeEval::new(model),
             xd: vec![Dual64::from(0.0); lay.num_states()],
             ud: vec![Dual64::from(0.0); lay.num_controls()],
-            jac_structure: model.jacobian_structure(),
-            path_structure: model.path_jacobian_structure(),
+            jac_structure,
+            path_structure,
             directions,
+            passes,
             column_entries,
+            jac_terms,
+            path_terms,
+            grad_terms,
             column: vec![0.0; lay.num_z()],
             structure,
+        }
+    }
+
+    fn lift(&mut self, x: &[f64], u: &[f64]) {
+        for (d, v) in self.xd.iter_mut().zip(x) {
+            *d = Dual64::from(*v);
+        }
+        for (d, v) in self.ud.iter_mut().zip(u) {
+            *d = Dual64::from(*v);
+        }
+    }
+
+    fn seed(&mut self, dir: usize, eps: f64) {
+        let nx = self.xd.len();
+        if dir < nx {
+            self.xd[dir].eps = eps;
+        } else {
+            self.ud[dir - nx].eps = eps;
         }
     }
 
@@ -696,25 +1075,70 @@ impl HessianEvaluator {
         sigma: f64,
         values: &mut [f64],
     ) -> Result<(), EvalError> {
-        for (d, v) in self.xd.iter_mut().zip(x) {
-            *d = Dual64::from(*v);
-        }
-        for (d, v) in self.ud.iter_mut().zip(u) {
-            *d = Dual64::from(*v);
-        }
-        let nx = x.len();
-        for (di, &dir) in self.directions.iter().enumerate() {
-            if dir < nx {
-                self.xd[dir].eps = 1.0;
-            } else {
-                self.ud[dir - nx].eps = 1.0;
+        self.lift(x, u);
+        // The point itself (eps = 0), for the partial passes.
+        model.eval(&self.xd, &self.ud, t, false, &mut self.base)?;
+        let n = model.linkage.num_joints();
+        for di in 0..self.directions.len() {
+            let dir = self.directions[di];
+            self.seed(dir, 1.0);
+            match self.passes[di] {
+                Pass::Full => model.eval(&self.xd, &self.ud, t, true, &mut self.dual)?,
+                Pass::Velocity(j) => model.eval_velocity_direction(
+                    &self.base,
+                    &self.xd,
+                    &self.ud,
+                    t,
+                    j..n,
+                    &mut self.dual,
+                ),
+                Pass::Muscle(k) => {
+                    model.eval_muscle_direction(&self.base, k, &self.xd, &self.ud, &mut self.dual)
+                }
             }
+            self.seed(dir, 0.0);
+            let col = &mut self.column;
+            for &(r, _) in &self.column_entries[di] {
+                col[r] = 0.0;
+            }
+            for &(p, r, cc) in &self.jac_terms[di] {
+                col[cc] += mu[r] * self.dual.jac[p].eps;
+            }
+            for &(p, k, cc) in &self.path_terms[di] {
+                col[cc] += nu[k] * self.dual.path_jac[p].eps;
+            }
+            if sigma != 0.0 {
+                for &cc in &self.grad_terms[di] {
+                    col[cc] += sigma * self.dual.energy_grad[cc].eps;
+                }
+            }
+            for &(r, idx) in &self.column_entries[di] {
+                values[idx] += col[r];
+            }
+        }
+        Ok(())
+    }
+
+    /// The same as [`HessianEvaluator::hessian`], straightforwardly: a full
+    /// dual evaluation of f's and E's Jacobians per nonlinear direction.
+    #[allow(clippy::too_many_arguments)]
+    pub fn hessian_reference(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        u: &[f64],
+        t: f64,
+        mu: &[f64],
+        nu: &[f64],
+        sigma: f64,
+        values: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.lift(x, u);
+        for di in 0..self.directions.len() {
+            let dir = self.directions[di];
+            self.seed(dir, 1.0);
             model.eval(&self.xd, &self.ud, t, true, &mut self.dual)?;
-            if dir < nx {
-                self.xd[dir].eps = 0.0;
-            } else {
-                self.ud[dir - nx].eps = 0.0;
-            }
+            self.seed(dir, 0.0);
             self.column.fill(0.0);
             for (p, &(r, cc)) in self.jac_structure.iter().enumerate() {
                 self.column[cc] += mu[r] * self.dual.jac[p].eps;

@@ -351,7 +351,10 @@ pub struct CgSpec {
 
 impl Default for CgSpec {
     fn default() -> Self {
-        CgSpec { max_iter: 200, tol: 1e-6 }
+        CgSpec {
+            max_iter: 200,
+            tol: 1e-6,
+        }
     }
 }
 
@@ -368,6 +371,9 @@ pub struct SimulationSpec {
 
 impl Default for SimulationSpec {
     fn default() -> Self {
-        SimulationSpec { substeps: 8, calcium: 0.01 }
+        SimulationSpec {
+            substeps: 8,
+            calcium: 0.01,
+        }
     }
 }

@@ -63,15 +63,20 @@ pub fn main(args: &BenchArgs) -> ExitCode {
 
 /// Runs the benchmark; Ok(false) if a solve failed, Err for bad input.
 fn bench(args: &BenchArgs) -> Result<bool, String> {
-    let problem = Problem::load(&args.problem).map_err(|e| format!("{}: {e}", args.problem.display()))?;
+    let problem =
+        Problem::load(&args.problem).map_err(|e| format!("{}: {e}", args.problem.display()))?;
     let mut settings = RunSettings::from_problem(&problem);
     settings.solver = args.solver.clone().unwrap_or_else(|| "ipopt".into());
     if !["ipopt", "static"].contains(&settings.solver.as_str()) {
-        return Err(format!("--solver: cannot benchmark solver `{}`; expected ipopt or static", settings.solver));
+        return Err(format!(
+            "--solver: cannot benchmark solver `{}`; expected ipopt or static",
+            settings.solver
+        ));
     }
     if let Some(s) = &args.scheme {
-        settings.scheme =
-            Scheme::parse(s).ok_or_else(|| format!("--scheme: unknown scheme `{s}`; expected trapezoidal or hermite-simpson"))?;
+        settings.scheme = Scheme::parse(s).ok_or_else(|| {
+            format!("--scheme: unknown scheme `{s}`; expected trapezoidal or hermite-simpson")
+        })?;
     }
     if let Some(n) = args.nodes {
         if n < 3 {
@@ -87,7 +92,9 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
     if args.repeats == 0 {
         return Err("--repeats: expected at least 1".into());
     }
-    settings.ipopt_overrides.push(("print_level".into(), colloc_ipopt::OptionValue::Int(0)));
+    settings
+        .ipopt_overrides
+        .push(("print_level".into(), colloc_ipopt::OptionValue::Int(0)));
     print_machine();
     match &args.mesh {
         Some(mesh) => {
@@ -105,7 +112,9 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
 
 /// The machine and build profile.
 fn print_machine() {
-    let nproc = std::thread::available_parallelism().map(|n| n.get().to_string()).unwrap_or_else(|_| "?".into());
+    let nproc = std::thread::available_parallelism()
+        .map(|n| n.get().to_string())
+        .unwrap_or_else(|_| "?".into());
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|t| {
@@ -115,7 +124,11 @@ fn print_machine() {
                 .map(|(_, v)| v.trim().to_string())
         })
         .unwrap_or_else(|| "unknown".into());
-    let profile = if cfg!(debug_assertions) { "debug" } else { "release" };
+    let profile = if cfg!(debug_assertions) {
+        "debug"
+    } else {
+        "release"
+    };
     println!("machine: nproc {nproc}, CPU {cpu}; build profile {profile}");
 }
 
@@ -145,7 +158,10 @@ pub fn median(v: &[f64]) -> f64 {
 }
 
 fn min_max(v: &[f64]) -> (f64, f64) {
-    (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max))
+    (
+        v.iter().cloned().fold(f64::INFINITY, f64::min),
+        v.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+    )
 }
 
 fn num(v: &Value, path: &[&str]) -> f64 {
@@ -157,15 +173,30 @@ fn num(v: &Value, path: &[&str]) -> f64 {
 }
 
 fn ms(s: f64) -> String {
-    format!("{:.1} ms", 1e3 * s)
+    let m = 1e3 * s;
+    if m < 10.0 {
+        format!("{m:.3} ms")
+    } else {
+        format!("{m:.1} ms")
+    }
 }
 
-const EVALUATIONS: [&str; 5] = ["objective", "gradient", "constraints", "jacobian", "hessian"];
+const EVALUATIONS: [&str; 5] = [
+    "objective",
+    "gradient",
+    "constraints",
+    "jacobian",
+    "hessian",
+];
 
 /// Timing mode.
 fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<bool, String> {
     let what = if settings.solver == "ipopt" {
-        format!("ipopt, {}, {} nodes", settings.scheme.name(), settings.nodes)
+        format!(
+            "ipopt, {}, {} nodes",
+            settings.scheme.name(),
+            settings.nodes
+        )
     } else {
         format!("static, {} nodes", problem.file.grid.nodes)
     };
@@ -175,38 +206,79 @@ fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<b
     for r in 0..repeats {
         let (sol, wall) = solve(problem, settings)?;
         if sol.status != Status::Solved {
-            eprintln!("solve {} of {repeats}: {}: {}", r + 1, sol.status.as_str(), sol.message);
+            eprintln!(
+                "solve {} of {repeats}: {}: {}",
+                r + 1,
+                sol.status.as_str(),
+                sol.message
+            );
         }
         walls.push(wall);
         sols.push(sol);
     }
     let (lo, hi) = min_max(&walls);
-    println!("wall time: median {}, min {}, max {}", ms(median(&walls)), ms(lo), ms(hi));
+    println!(
+        "wall time: median {}, min {}, max {}",
+        ms(median(&walls)),
+        ms(lo),
+        ms(hi)
+    );
     let mut statuses: Vec<String> = sols.iter().map(|s| s.status.as_str().to_string()).collect();
     statuses.dedup();
     let iterations: Vec<usize> = sols.iter().map(|s| s.iterations).collect();
     let mut distinct = iterations.clone();
     distinct.sort();
     distinct.dedup();
-    let iters = if distinct.len() == 1 { distinct[0].to_string() } else { format!("{iterations:?} (differ between solves)") };
+    let iters = if distinct.len() == 1 {
+        distinct[0].to_string()
+    } else {
+        format!("{iterations:?} (differ between solves)")
+    };
     if settings.solver == "ipopt" {
         let ip: Vec<&Value> = sols.iter().map(|s| &s.extra["ipopt"]).collect();
         let solve_t: Vec<f64> = sols.iter().map(|s| s.solve_time_s).collect();
-        println!("Ipopt solve time: median {}; iterations {iters}; status {} ({})", ms(median(&solve_t)), statuses.join(", "), ip[0]["status"].as_str().unwrap_or("?"));
+        println!(
+            "Ipopt solve time: median {}; iterations {iters}; status {} ({})",
+            ms(median(&solve_t)),
+            statuses.join(", "),
+            ip[0]["status"].as_str().unwrap_or("?")
+        );
         println!(
             "NLP: {} variables, {} constraints, {} Jacobian and {} Hessian nonzeros",
-            ip[0]["num_variables"], ip[0]["num_constraints"], ip[0]["jacobian_nonzeros"], ip[0]["hessian_nonzeros"]
+            ip[0]["num_variables"],
+            ip[0]["num_constraints"],
+            ip[0]["jacobian_nonzeros"],
+            ip[0]["hessian_nonzeros"]
         );
         println!("our evaluations (median over solves; share of Ipopt's solve time):");
         for kind in EVALUATIONS {
-            let t: Vec<f64> = ip.iter().map(|v| num(v, &["evaluation_time_s", kind])).collect();
-            let share: Vec<f64> = ip.iter().zip(&solve_t).map(|(v, s)| num(v, &["evaluation_time_s", kind]) / s).collect();
+            let t: Vec<f64> = ip
+                .iter()
+                .map(|v| num(v, &["evaluation_time_s", kind]))
+                .collect();
+            let share: Vec<f64> = ip
+                .iter()
+                .zip(&solve_t)
+                .map(|(v, s)| num(v, &["evaluation_time_s", kind]) / s)
+                .collect();
             let calls = ip[0]["evaluation_calls"][kind].as_u64().unwrap_or(0);
-            println!("  {kind:<12} {:>10}  {:>5.1} %  ({calls} calls)", ms(median(&t)), 100.0 * median(&share));
+            println!(
+                "  {kind:<12} {:>10}  {:>5.1} %  ({calls} calls)",
+                ms(median(&t)),
+                100.0 * median(&share)
+            );
         }
-        let total: Vec<f64> = ip.iter().map(|v| num(v, &["evaluation_time_s", "total"])).collect();
+        let total: Vec<f64> = ip
+            .iter()
+            .map(|v| num(v, &["evaluation_time_s", "total"]))
+            .collect();
         let share: Vec<f64> = ip.iter().map(|v| num(v, &["evaluation_share"])).collect();
-        println!("  {:<12} {:>10}  {:>5.1} %  (the rest is Ipopt and MUMPS)", "total", ms(median(&total)), 100.0 * median(&share));
+        println!(
+            "  {:<12} {:>10}  {:>5.1} %  (the rest is Ipopt and MUMPS)",
+            "total",
+            ms(median(&total)),
+            100.0 * median(&share)
+        );
         let s = &sols[0];
         println!(
             "objective {:.9} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); final inf_pr {:.2e}, inf_du {:.2e}, max defect {:.2e}",
@@ -220,8 +292,14 @@ fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<b
             num(ip[0], &["max_defect"])
         );
     } else {
-        let per: Vec<f64> = sols.iter().map(|s| num(&s.extra["static"], &["time_per_instant_s", "median"])).collect();
-        let worst: Vec<f64> = sols.iter().map(|s| num(&s.extra["static"], &["time_per_instant_s", "max"])).collect();
+        let per: Vec<f64> = sols
+            .iter()
+            .map(|s| num(&s.extra["static"], &["time_per_instant_s", "median"]))
+            .collect();
+        let worst: Vec<f64> = sols
+            .iter()
+            .map(|s| num(&s.extra["static"], &["time_per_instant_s", "max"]))
+            .collect();
         println!(
             "time per instant: median {:.3} ms (median over solves of each solve's median), slowest instant {:.3} ms; {} instants; iterations {iters}; status {}",
             1e3 * median(&per),
@@ -239,7 +317,16 @@ fn peak_forces(problem: &Problem, sol: &Solution) -> Vec<f64> {
     let mut ev = NodeEval::<f64>::new(model);
     let mut peak = vec![f64::NAN; model.muscles.len()];
     for i in 0..sol.time.len() {
-        if model.eval(&sol.states[i], &sol.controls[i], sol.time[i], false, &mut ev).is_err() {
+        if model
+            .eval(
+                &sol.states[i],
+                &sol.controls[i],
+                sol.time[i],
+                false,
+                &mut ev,
+            )
+            .is_err()
+        {
             continue;
         }
         for (k, p) in peak.iter_mut().enumerate() {
@@ -253,12 +340,26 @@ fn peak_forces(problem: &Problem, sol: &Solution) -> Vec<f64> {
 }
 
 fn parts(o: &ObjectiveParts) -> [f64; 5] {
-    [o.total, o.tracking, o.terminal, o.energy, o.stimulation_rate]
+    [
+        o.total,
+        o.tracking,
+        o.terminal,
+        o.energy,
+        o.stimulation_rate,
+    ]
 }
 
 /// Mesh mode.
-fn mesh_convergence(problem: &Problem, settings: &RunSettings, mesh: &[usize]) -> Result<bool, String> {
-    println!("problem {} (ipopt, {}), mesh convergence over {mesh:?} nodes", problem.file.name, settings.scheme.name());
+fn mesh_convergence(
+    problem: &Problem,
+    settings: &RunSettings,
+    mesh: &[usize],
+) -> Result<bool, String> {
+    println!(
+        "problem {} (ipopt, {}), mesh convergence over {mesh:?} nodes",
+        problem.file.name,
+        settings.scheme.name()
+    );
     let muscles = problem.muscle_names();
     let mut rows: Vec<(usize, Solution, f64, Vec<f64>)> = Vec::new();
     let mut ok = true;
@@ -275,13 +376,21 @@ fn mesh_convergence(problem: &Problem, settings: &RunSettings, mesh: &[usize]) -
     }
     let names = ["total", "tracking", "terminal", "energy", "stim_rate"];
     println!();
-    print!("{:>6} {:>11} {:>6} {:>9}", "nodes", "status", "iters", "time");
+    print!(
+        "{:>6} {:>11} {:>6} {:>9}",
+        "nodes", "status", "iters", "time"
+    );
     for n in names {
         print!(" {n:>12}");
     }
     println!();
     for (n, sol, wall, _) in &rows {
-        print!("{n:>6} {:>11} {:>6} {:>9}", sol.status.as_str(), sol.iterations, ms(*wall));
+        print!(
+            "{n:>6} {:>11} {:>6} {:>9}",
+            sol.status.as_str(),
+            sol.iterations,
+            ms(*wall)
+        );
         for v in parts(&sol.objective) {
             print!(" {v:>12.6}");
         }
@@ -323,7 +432,12 @@ fn mesh_convergence(problem: &Problem, settings: &RunSettings, mesh: &[usize]) -
                 }
             }
             let rel = worst / b.3[who].abs().max(1.0);
-            println!(" {:>9.1} N ({:.1} %, {})", worst, 100.0 * rel, muscles.get(who).map(String::as_str).unwrap_or("-"));
+            println!(
+                " {:>9.1} N ({:.1} %, {})",
+                worst,
+                100.0 * rel,
+                muscles.get(who).map(String::as_str).unwrap_or("-")
+            );
         }
         for w in rows.windows(2) {
             let (a, b) = (&w[0], &w[1]);

@@ -50,7 +50,11 @@ pub struct CompareError {
 
 impl CompareError {
     fn new(file: &Path, key: Option<&str>, message: impl Into<String>) -> Self {
-        CompareError { file: Some(file.to_path_buf()), key: key.map(str::to_string), message: message.into() }
+        CompareError {
+            file: Some(file.to_path_buf()),
+            key: key.map(str::to_string),
+            message: message.into(),
+        }
     }
 }
 
@@ -84,26 +88,54 @@ pub struct SolutionData {
 }
 
 fn order(names: Vec<String>, preferred: &[&str]) -> Vec<String> {
-    let mut out: Vec<String> = preferred.iter().filter(|p| names.iter().any(|n| n == *p)).map(|p| p.to_string()).collect();
-    let mut rest: Vec<String> = names.into_iter().filter(|n| !preferred.contains(&n.as_str())).collect();
+    let mut out: Vec<String> = preferred
+        .iter()
+        .filter(|p| names.iter().any(|n| n == *p))
+        .map(|p| p.to_string())
+        .collect();
+    let mut rest: Vec<String> = names
+        .into_iter()
+        .filter(|n| !preferred.contains(&n.as_str()))
+        .collect();
     rest.sort();
     out.extend(rest);
     out
 }
 
-fn number_series(file: &Path, key: &str, v: Option<&Value>, len: Option<usize>) -> Result<Vec<f64>, CompareError> {
+fn number_series(
+    file: &Path,
+    key: &str,
+    v: Option<&Value>,
+    len: Option<usize>,
+) -> Result<Vec<f64>, CompareError> {
     let v = v.ok_or_else(|| CompareError::new(file, Some(key), "missing"))?;
-    let arr = v.as_array().ok_or_else(|| CompareError::new(file, Some(key), format!("expected an array of numbers, got {}", kind(v))))?;
+    let arr = v.as_array().ok_or_else(|| {
+        CompareError::new(
+            file,
+            Some(key),
+            format!("expected an array of numbers, got {}", kind(v)),
+        )
+    })?;
     let mut out = Vec::with_capacity(arr.len());
     for (i, x) in arr.iter().enumerate() {
         match x.as_f64() {
             Some(n) if n.is_finite() => out.push(n),
-            _ => return Err(CompareError::new(file, Some(&format!("{key}[{i}]")), format!("expected a finite number, got {}", kind(x)))),
+            _ => {
+                return Err(CompareError::new(
+                    file,
+                    Some(&format!("{key}[{i}]")),
+                    format!("expected a finite number, got {}", kind(x)),
+                ))
+            }
         }
     }
     if let Some(n) = len {
         if out.len() != n {
-            return Err(CompareError::new(file, Some(key), format!("has {} values but `time` has {n}", out.len())));
+            return Err(CompareError::new(
+                file,
+                Some(key),
+                format!("has {} values but `time` has {n}", out.len()),
+            ));
         }
     }
     Ok(out)
@@ -120,25 +152,58 @@ fn kind(v: &Value) -> &'static str {
     }
 }
 
-fn object<'a>(file: &Path, key: &str, v: Option<&'a Value>) -> Result<&'a serde_json::Map<String, Value>, CompareError> {
+fn object<'a>(
+    file: &Path,
+    key: &str,
+    v: Option<&'a Value>,
+) -> Result<&'a serde_json::Map<String, Value>, CompareError> {
     let v = v.ok_or_else(|| CompareError::new(file, Some(key), "missing"))?;
-    v.as_object().ok_or_else(|| CompareError::new(file, Some(key), format!("expected an object, got {}", kind(v))))
+    v.as_object().ok_or_else(|| {
+        CompareError::new(
+            file,
+            Some(key),
+            format!("expected an object, got {}", kind(v)),
+        )
+    })
 }
 
 /// Reads the keys the comparison needs from a `solution.json`.
 pub fn load(path: &Path) -> Result<SolutionData, CompareError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CompareError::new(path, None, format!("cannot read: {e}")))?;
-    let doc: Value = serde_json::from_str(&text).map_err(|e| CompareError::new(path, None, format!("not valid JSON: {e}")))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CompareError::new(path, None, format!("cannot read: {e}")))?;
+    let doc: Value = serde_json::from_str(&text)
+        .map_err(|e| CompareError::new(path, None, format!("not valid JSON: {e}")))?;
     if !doc.is_object() {
-        return Err(CompareError::new(path, None, format!("expected a solution.json object, got {}", kind(&doc))));
+        return Err(CompareError::new(
+            path,
+            None,
+            format!("expected a solution.json object, got {}", kind(&doc)),
+        ));
     }
-    let string = |key: &str| doc.get(key).and_then(Value::as_str).unwrap_or("?").to_string();
+    let string = |key: &str| {
+        doc.get(key)
+            .and_then(Value::as_str)
+            .unwrap_or("?")
+            .to_string()
+    };
     let time = number_series(path, "time", doc.get("time"), None)?;
     if time.len() < 2 {
-        return Err(CompareError::new(path, Some("time"), format!("expected at least 2 nodes, got {}", time.len())));
+        return Err(CompareError::new(
+            path,
+            Some("time"),
+            format!("expected at least 2 nodes, got {}", time.len()),
+        ));
     }
     if let Some(i) = (1..time.len()).find(|&i| time[i] <= time[i - 1]) {
-        return Err(CompareError::new(path, Some("time"), format!("not increasing at index {i} ({} after {})", time[i], time[i - 1])));
+        return Err(CompareError::new(
+            path,
+            Some("time"),
+            format!(
+                "not increasing at index {i} ({} after {})",
+                time[i],
+                time[i - 1]
+            ),
+        ));
     }
     let n = Some(time.len());
     let muscles = object(path, "muscles", doc.get("muscles"))?;
@@ -149,7 +214,10 @@ pub fn load(path: &Path) -> Result<SolutionData, CompareError> {
     for name in order(muscles.keys().cloned().collect(), MUSCLE_ORDER) {
         let key = format!("muscles.{name}");
         let m = object(path, &key, muscles.get(&name))?;
-        forces.push((name.clone(), number_series(path, &format!("{key}.force"), m.get("force"), n)?));
+        forces.push((
+            name.clone(),
+            number_series(path, &format!("{key}.force"), m.get("force"), n)?,
+        ));
     }
     let jm = object(path, "joint_moments", doc.get("joint_moments"))?;
     if jm.is_empty() {
@@ -159,7 +227,10 @@ pub fn load(path: &Path) -> Result<SolutionData, CompareError> {
     for name in order(jm.keys().cloned().collect(), JOINT_ORDER) {
         let key = format!("joint_moments.{name}");
         let j = object(path, &key, jm.get(&name))?;
-        muscle_moments.push((name.clone(), number_series(path, &format!("{key}.muscle"), j.get("muscle"), n)?));
+        muscle_moments.push((
+            name.clone(),
+            number_series(path, &format!("{key}.muscle"), j.get("muscle"), n)?,
+        ));
     }
     let mut tracking_rms_deg = Vec::new();
     if let Some(t) = doc.get("tracking_rms_deg").and_then(Value::as_object) {
@@ -169,7 +240,15 @@ pub fn load(path: &Path) -> Result<SolutionData, CompareError> {
             }
         }
     }
-    Ok(SolutionData { path: path.to_path_buf(), solver: string("solver"), status: string("status"), time, forces, muscle_moments, tracking_rms_deg })
+    Ok(SolutionData {
+        path: path.to_path_buf(),
+        solver: string("solver"),
+        status: string("status"),
+        time,
+        forces,
+        muscle_moments,
+        tracking_rms_deg,
+    })
 }
 
 /// One muscle's row.
@@ -227,7 +306,9 @@ fn peak(time: &[f64], v: &[f64]) -> (f64, f64) {
 
 /// Trapezoidal integral.
 pub fn trapezoid(time: &[f64], v: &[f64]) -> f64 {
-    (1..time.len()).map(|i| 0.5 * (time[i] - time[i - 1]) * (v[i] + v[i - 1])).sum()
+    (1..time.len())
+        .map(|i| 0.5 * (time[i] - time[i - 1]) * (v[i] + v[i - 1]))
+        .sum()
 }
 
 /// Linear interpolation of (tb, vb) at t, `tb` increasing, `t` inside its range.
@@ -247,10 +328,19 @@ fn names(v: &[(String, Vec<f64>)]) -> Vec<&str> {
 }
 
 fn difference(a: &[&str], b: &[&str]) -> Vec<String> {
-    a.iter().filter(|x| !b.contains(x)).map(|s| s.to_string()).collect()
+    a.iter()
+        .filter(|x| !b.contains(x))
+        .map(|s| s.to_string())
+        .collect()
 }
 
-fn mismatch(a: &SolutionData, b: &SolutionData, key: &str, na: Vec<&str>, nb: Vec<&str>) -> Result<(), CompareError> {
+fn mismatch(
+    a: &SolutionData,
+    b: &SolutionData,
+    key: &str,
+    na: Vec<&str>,
+    nb: Vec<&str>,
+) -> Result<(), CompareError> {
     if na == nb {
         return Ok(());
     }
@@ -258,23 +348,53 @@ fn mismatch(a: &SolutionData, b: &SolutionData, key: &str, na: Vec<&str>, nb: Ve
     let only_b = difference(&nb, &na);
     let mut msg = format!("the solutions are not comparable: different `{key}` names");
     if !only_a.is_empty() {
-        msg.push_str(&format!("; only in {}: {}", a.path.display(), only_a.join(", ")));
+        msg.push_str(&format!(
+            "; only in {}: {}",
+            a.path.display(),
+            only_a.join(", ")
+        ));
     }
     if !only_b.is_empty() {
-        msg.push_str(&format!("; only in {}: {}", b.path.display(), only_b.join(", ")));
+        msg.push_str(&format!(
+            "; only in {}: {}",
+            b.path.display(),
+            only_b.join(", ")
+        ));
     }
-    Err(CompareError { file: Some(b.path.clone()), key: Some(key.into()), message: msg })
+    Err(CompareError {
+        file: Some(b.path.clone()),
+        key: Some(key.into()),
+        message: msg,
+    })
 }
 
 /// Compares B with A (muscle and joint names must agree).
 pub fn compare(a: SolutionData, b: SolutionData) -> Result<Comparison, CompareError> {
     mismatch(&a, &b, "muscles", names(&a.forces), names(&b.forces))?;
-    mismatch(&a, &b, "joint_moments", names(&a.muscle_moments), names(&b.muscle_moments))?;
-    let span = (a.time[a.time.len() - 1] - a.time[0]).abs().max(f64::MIN_POSITIVE);
-    let same = a.time.len() == b.time.len() && a.time.iter().zip(&b.time).all(|(x, y)| (x - y).abs() <= SAME_GRID_TOL * span);
+    mismatch(
+        &a,
+        &b,
+        "joint_moments",
+        names(&a.muscle_moments),
+        names(&b.muscle_moments),
+    )?;
+    let span = (a.time[a.time.len() - 1] - a.time[0])
+        .abs()
+        .max(f64::MIN_POSITIVE);
+    let same = a.time.len() == b.time.len()
+        && a.time
+            .iter()
+            .zip(&b.time)
+            .all(|(x, y)| (x - y).abs() <= SAME_GRID_TOL * span);
     let tol = SAME_GRID_TOL * span;
     let (b0, b1) = (b.time[0], b.time[b.time.len() - 1]);
-    let nodes: Vec<usize> = if same { (0..a.time.len()).collect() } else { (0..a.time.len()).filter(|&i| a.time[i] >= b0 - tol && a.time[i] <= b1 + tol).collect() };
+    let nodes: Vec<usize> = if same {
+        (0..a.time.len()).collect()
+    } else {
+        (0..a.time.len())
+            .filter(|&i| a.time[i] >= b0 - tol && a.time[i] <= b1 + tol)
+            .collect()
+    };
     if nodes.is_empty() {
         return Err(CompareError {
             file: Some(b.path.clone()),
@@ -288,10 +408,35 @@ pub fn compare(a: SolutionData, b: SolutionData) -> Result<Comparison, CompareEr
             ),
         });
     }
-    let grid = if same { GridMatch::Same } else { GridMatch::Interpolated { used: nodes.len(), total: a.time.len() } };
-    let on_a = |vb: &[f64], i: usize| if same { vb[i] } else { interp(&b.time, vb, a.time[i].clamp(b0, b1)) };
-    let rms = |va: &[f64], vb: &[f64]| (nodes.iter().map(|&i| (va[i] - on_a(vb, i)).powi(2)).sum::<f64>() / nodes.len() as f64).sqrt();
-    let find = |v: &[(String, Vec<f64>)], n: &str| v.iter().find(|(s, _)| s == n).map(|(_, x)| x.clone()).unwrap_or_default();
+    let grid = if same {
+        GridMatch::Same
+    } else {
+        GridMatch::Interpolated {
+            used: nodes.len(),
+            total: a.time.len(),
+        }
+    };
+    let on_a = |vb: &[f64], i: usize| {
+        if same {
+            vb[i]
+        } else {
+            interp(&b.time, vb, a.time[i].clamp(b0, b1))
+        }
+    };
+    let rms = |va: &[f64], vb: &[f64]| {
+        (nodes
+            .iter()
+            .map(|&i| (va[i] - on_a(vb, i)).powi(2))
+            .sum::<f64>()
+            / nodes.len() as f64)
+            .sqrt()
+    };
+    let find = |v: &[(String, Vec<f64>)], n: &str| {
+        v.iter()
+            .find(|(s, _)| s == n)
+            .map(|(_, x)| x.clone())
+            .unwrap_or_default()
+    };
     let muscles = a
         .forces
         .iter()
@@ -311,7 +456,12 @@ pub fn compare(a: SolutionData, b: SolutionData) -> Result<Comparison, CompareEr
             }
         })
         .collect();
-    let track = |d: &SolutionData, n: &str| d.tracking_rms_deg.iter().find(|(s, _)| s == n).map(|(_, x)| *x);
+    let track = |d: &SolutionData, n: &str| {
+        d.tracking_rms_deg
+            .iter()
+            .find(|(s, _)| s == n)
+            .map(|(_, x)| *x)
+    };
     let joints = a
         .muscle_moments
         .iter()
@@ -322,11 +472,18 @@ pub fn compare(a: SolutionData, b: SolutionData) -> Result<Comparison, CompareEr
             tracking_rms_b: track(&b, name),
         })
         .collect();
-    Ok(Comparison { a, b, grid, muscles, joints })
+    Ok(Comparison {
+        a,
+        b,
+        grid,
+        muscles,
+        joints,
+    })
 }
 
 fn opt(v: Option<f64>, prec: usize) -> String {
-    v.map(|x| format!("{x:.prec$}")).unwrap_or_else(|| "-".into())
+    v.map(|x| format!("{x:.prec$}"))
+        .unwrap_or_else(|| "-".into())
 }
 
 impl Comparison {
@@ -350,21 +507,57 @@ impl Comparison {
     /// The side-by-side table.
     pub fn table(&self) -> String {
         let mut s = String::new();
-        let desc = |d: &SolutionData| format!("{} (solver {}, status {}, {} nodes)", d.path.display(), d.solver, d.status, d.time.len());
-        s.push_str(&format!("A: {}\nB: {}\n{}\n\n", desc(&self.a), desc(&self.b), self.grid_note()));
+        let desc = |d: &SolutionData| {
+            format!(
+                "{} (solver {}, status {}, {} nodes)",
+                d.path.display(),
+                d.solver,
+                d.status,
+                d.time.len()
+            )
+        };
+        s.push_str(&format!(
+            "A: {}\nB: {}\n{}\n\n",
+            desc(&self.a),
+            desc(&self.b),
+            self.grid_note()
+        ));
         s.push_str(&format!(
             "{:<18} {:>11} {:>8} {:>11} {:>8} {:>12} {:>12} {:>12}\n",
-            "muscle", "peak A (N)", "t A (s)", "peak B (N)", "t B (s)", "impulse A", "impulse B", "RMS diff (N)"
+            "muscle",
+            "peak A (N)",
+            "t A (s)",
+            "peak B (N)",
+            "t B (s)",
+            "impulse A",
+            "impulse B",
+            "RMS diff (N)"
         ));
-        s.push_str(&format!("{:<18} {:>11} {:>8} {:>11} {:>8} {:>12} {:>12} {:>12}\n", "", "", "", "", "", "(N s)", "(N s)", ""));
+        s.push_str(&format!(
+            "{:<18} {:>11} {:>8} {:>11} {:>8} {:>12} {:>12} {:>12}\n",
+            "", "", "", "", "", "(N s)", "(N s)", ""
+        ));
         for r in &self.muscles {
             s.push_str(&format!(
                 "{:<18} {:>11.1} {:>8.4} {:>11.1} {:>8.4} {:>12.3} {:>12.3} {:>12.2}\n",
-                r.name, r.peak_a, r.t_peak_a, r.peak_b, r.t_peak_b, r.impulse_a, r.impulse_b, r.rms_diff
+                r.name,
+                r.peak_a,
+                r.t_peak_a,
+                r.peak_b,
+                r.t_peak_b,
+                r.impulse_a,
+                r.impulse_b,
+                r.rms_diff
             ));
         }
-        s.push_str(&format!("\n{:<18} {:>22} {:>16} {:>16}\n", "joint", "muscle moment RMS", "tracking RMS A", "tracking RMS B"));
-        s.push_str(&format!("{:<18} {:>22} {:>16} {:>16}\n", "", "diff (N m)", "(deg)", "(deg)"));
+        s.push_str(&format!(
+            "\n{:<18} {:>22} {:>16} {:>16}\n",
+            "joint", "muscle moment RMS", "tracking RMS A", "tracking RMS B"
+        ));
+        s.push_str(&format!(
+            "{:<18} {:>22} {:>16} {:>16}\n",
+            "", "diff (N m)", "(deg)", "(deg)"
+        ));
         for r in &self.joints {
             s.push_str(&format!(
                 "{:<18} {:>22.3} {:>16} {:>16}\n",
@@ -385,12 +578,26 @@ impl Comparison {
              rms_muscle_moment_diff_N_m,tracking_rms_a_deg,tracking_rms_b_deg\n",
         );
         for r in &self.muscles {
-            let v = [r.peak_a, r.t_peak_a, r.peak_b, r.t_peak_b, r.impulse_a, r.impulse_b, r.rms_diff];
+            let v = [
+                r.peak_a,
+                r.t_peak_a,
+                r.peak_b,
+                r.t_peak_b,
+                r.impulse_a,
+                r.impulse_b,
+                r.rms_diff,
+            ];
             s.push_str(&format!("muscle,{},{},,,\n", r.name, v.map(num).join(",")));
         }
         let o = |v: Option<f64>| v.map(num).unwrap_or_default();
         for r in &self.joints {
-            s.push_str(&format!("joint,{},,,,,,,,{},{},{}\n", r.name, num(r.rms_moment_diff), o(r.tracking_rms_a), o(r.tracking_rms_b)));
+            s.push_str(&format!(
+                "joint,{},,,,,,,,{},{},{}\n",
+                r.name,
+                num(r.rms_moment_diff),
+                o(r.tracking_rms_a),
+                o(r.tracking_rms_b)
+            ));
         }
         s
     }
@@ -420,7 +627,14 @@ pub fn run(a: &Path, b: &Path, out: Option<&Path>) -> Result<Comparison, (u8, St
     if let Some(o) = out {
         for input in [a, b] {
             if same_file(o, input) {
-                return Err((2, format!("--out {}: refusing to overwrite the input {}", o.display(), input.display())));
+                return Err((
+                    2,
+                    format!(
+                        "--out {}: refusing to overwrite the input {}",
+                        o.display(),
+                        input.display()
+                    ),
+                ));
             }
         }
     }
@@ -431,7 +645,8 @@ pub fn run(a: &Path, b: &Path, out: Option<&Path>) -> Result<Comparison, (u8, St
     let mut stdout = std::io::stdout().lock();
     let _ = write!(stdout, "{}", c.table());
     if let Some(o) = out {
-        std::fs::write(o, c.csv()).map_err(|e| (1, format!("{}: cannot write the CSV: {e}", o.display())))?;
+        std::fs::write(o, c.csv())
+            .map_err(|e| (1, format!("{}: cannot write the CSV: {e}", o.display())))?;
         let _ = writeln!(stdout, "\nwrote {}", o.display());
     }
     Ok(c)

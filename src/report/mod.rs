@@ -28,7 +28,9 @@ fn mean(v: &[f64]) -> f64 {
 }
 
 fn argmax(v: &[f64]) -> usize {
-    v.iter().enumerate().fold(0, |b, (i, x)| if *x > v[b] { i } else { b })
+    v.iter()
+        .enumerate()
+        .fold(0, |b, (i, x)| if *x > v[b] { i } else { b })
 }
 
 /// The shift tau in [-0.1, 0.15] s that best correlates the stimulation
@@ -85,7 +87,16 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
     let mut moment = vec![vec![0.0; n]; l.joints];
     let mut contrib = vec![vec![vec![0.0; n]; l.joints]; l.muscles];
     for i in 0..n {
-        if model.eval(&sol.states[i], &sol.controls[i], sol.time[i], false, &mut ev).is_err() {
+        if model
+            .eval(
+                &sol.states[i],
+                &sol.controls[i],
+                sol.time[i],
+                false,
+                &mut ev,
+            )
+            .is_err()
+        {
             continue;
         }
         for k in 0..l.muscles {
@@ -101,7 +112,9 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
     let stim = |k: usize| -> Vec<f64> { sol.controls.iter().map(|u| u[k]).collect() };
     let idx = |name: &str| muscles.iter().position(|m| m == name);
     let jdx = |name: &str| joints.iter().position(|m| m == name);
-    let window = |lo: f64, hi: f64| -> Vec<usize> { (0..n).filter(|&i| frac(i) >= lo && frac(i) <= hi).collect() };
+    let window = |lo: f64, hi: f64| -> Vec<usize> {
+        (0..n).filter(|&i| frac(i) >= lo && frac(i) <= hi).collect()
+    };
 
     let mut per_muscle = Map::new();
     for (k, name) in muscles.iter().enumerate() {
@@ -137,7 +150,11 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
     for name in ["vasti", "gastrocnemius", "soleus"] {
         if let Some(k) = idx(name) {
             let m = stim(k).iter().cloned().fold(0.0, f64::max);
-            claim(&format!("{name} silent throughout swing"), silent(name), format!("max stimulation {m:.3}"));
+            claim(
+                &format!("{name} silent throughout swing"),
+                silent(name),
+                format!("max stimulation {m:.3}"),
+            );
         }
     }
     for name in ["iliopsoas", "rectus_femoris"] {
@@ -159,19 +176,46 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
         let late = window(0.75, 1.0);
         let e = mean(&early.iter().map(|&i| moment[h][i]).collect::<Vec<_>>());
         let lt = mean(&late.iter().map(|&i| moment[h][i]).collect::<Vec<_>>());
-        claim("early hip flexor muscle moment", Some(e > 0.0), format!("mean hip muscle moment first 40 %: {e:.2} N m (flexion positive)"));
-        claim("late hip extensor muscle moment (braking before heel strike)", Some(lt < 0.0), format!("mean hip muscle moment last 25 %: {lt:.2} N m"));
+        claim(
+            "early hip flexor muscle moment",
+            Some(e > 0.0),
+            format!("mean hip muscle moment first 40 %: {e:.2} N m (flexion positive)"),
+        );
+        claim(
+            "late hip extensor muscle moment (braking before heel strike)",
+            Some(lt < 0.0),
+            format!("mean hip muscle moment last 25 %: {lt:.2} N m"),
+        );
         let ext: f64 = ["gluteus_maximus", "hamstrings"]
             .iter()
             .filter_map(|m| idx(m))
-            .map(|k| mean(&late.iter().map(|&i| contrib[k][h][i].min(0.0)).collect::<Vec<_>>()))
+            .map(|k| {
+                mean(
+                    &late
+                        .iter()
+                        .map(|&i| contrib[k][h][i].min(0.0))
+                        .collect::<Vec<_>>(),
+                )
+            })
             .sum();
-        let all: f64 = (0..l.muscles).map(|k| mean(&late.iter().map(|&i| contrib[k][h][i].min(0.0)).collect::<Vec<_>>())).sum();
+        let all: f64 = (0..l.muscles)
+            .map(|k| {
+                mean(
+                    &late
+                        .iter()
+                        .map(|&i| contrib[k][h][i].min(0.0))
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .sum();
         if all < 0.0 {
             claim(
                 "gluteus maximus and hamstrings give the late hip extensor moment",
                 Some(ext / all > 0.5),
-                format!("their share of the extensor moment in the last 25 %: {:.0} %", 100.0 * ext / all),
+                format!(
+                    "their share of the extensor moment in the last 25 %: {:.0} %",
+                    100.0 * ext / all
+                ),
             );
         }
     }
@@ -180,7 +224,14 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
         let flex: f64 = ["hamstrings", "biceps_femoris_sh"]
             .iter()
             .filter_map(|m| idx(m))
-            .map(|k| mean(&late.iter().map(|&i| contrib[k][kn][i].min(0.0)).collect::<Vec<_>>()))
+            .map(|k| {
+                mean(
+                    &late
+                        .iter()
+                        .map(|&i| contrib[k][kn][i].min(0.0))
+                        .collect::<Vec<_>>(),
+                )
+            })
             .sum();
         let lt = mean(&late.iter().map(|&i| moment[kn][i]).collect::<Vec<_>>());
         claim(
@@ -190,17 +241,24 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
         );
     }
     if let Some(ta) = idx("tibialis_anterior") {
-        let others_silent = ["gastrocnemius", "soleus"].iter().all(|m| silent(m).unwrap_or(true));
+        let others_silent = ["gastrocnemius", "soleus"]
+            .iter()
+            .all(|m| silent(m).unwrap_or(true));
         let ta_active = stim(ta).iter().any(|&v| v > ACTIVE);
         claim("at the ankle only tibialis anterior is active", Some(ta_active && others_silent), format!("tibialis anterior active: {ta_active}, gastrocnemius and soleus silent: {others_silent}"));
     }
     for name in ["iliopsoas", "biceps_femoris_sh"] {
         if idx(name).is_some() {
-            let lag = per_muscle[name]["force_lags_stimulation_s"].as_f64().unwrap_or(0.0);
+            let lag = per_muscle[name]["force_lags_stimulation_s"]
+                .as_f64()
+                .unwrap_or(0.0);
             claim(
                 &format!("{name}: stimulation leads force (excitation-contraction lag)"),
                 Some(lag > 0.0),
-                format!("force follows stimulation by {:.3} s (shift of best correlation)", lag),
+                format!(
+                    "force follows stimulation by {:.3} s (shift of best correlation)",
+                    lag
+                ),
             );
         }
     }

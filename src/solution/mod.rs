@@ -99,7 +99,12 @@ impl Solution {
 
 /// Objective parts of a state-control trajectory on its nodes, by the
 /// trapezoidal rule (used where no transcription gives them).
-pub fn objective_on_nodes(ocp: &Ocp, time: &[f64], states: &[Vec<f64>], controls: &[Vec<f64>]) -> ObjectiveParts {
+pub fn objective_on_nodes(
+    ocp: &Ocp,
+    time: &[f64],
+    states: &[Vec<f64>],
+    controls: &[Vec<f64>],
+) -> ObjectiveParts {
     let model = ocp.model;
     let mut ev = NodeEval::<f64>::new(model);
     let l = model.layout();
@@ -108,7 +113,14 @@ pub fn objective_on_nodes(ocp: &Ocp, time: &[f64], states: &[Vec<f64>], controls
     for i in 0..time.len() {
         ocp.reference(time[i], &mut xr);
         let tr = ocp.tracking(&states[i], &xr, 0.0, None);
-        let e = if model.eval(&states[i], &controls[i], time[i], false, &mut ev).is_ok() { ev.energy } else { f64::NAN };
+        let e = if model
+            .eval(&states[i], &controls[i], time[i], false, &mut ev)
+            .is_ok()
+        {
+            ev.energy
+        } else {
+            f64::NAN
+        };
         run.push((tr, e));
     }
     let mut p = ObjectiveParts::default();
@@ -135,7 +147,9 @@ fn col(rows: &[Vec<f64>], j: usize) -> Vec<f64> {
 
 fn rms_deg(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().max(1) as f64;
-    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n).sqrt().to_degrees()
+    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n)
+        .sqrt()
+        .to_degrees()
 }
 
 /// Builds the `solution.json` document.
@@ -173,10 +187,21 @@ pub fn to_json(problem: &Problem, sol: &Solution) -> Value {
     doc.insert("iterations".into(), json!(sol.iterations));
     doc.insert("solve_time_s".into(), json!(sol.solve_time_s));
     doc.insert("time".into(), json!(sol.time));
-    let (angles, velocities): (Vec<Vec<f64>>, Vec<Vec<f64>>) = if let Some(st) = &sol.static_result {
-        ((0..l.joints).map(|j| col(&st.angles, j)).collect(), (0..l.joints).map(|j| col(&st.velocities, j)).collect())
+    let (angles, velocities): (Vec<Vec<f64>>, Vec<Vec<f64>>) = if let Some(st) = &sol.static_result
+    {
+        (
+            (0..l.joints).map(|j| col(&st.angles, j)).collect(),
+            (0..l.joints).map(|j| col(&st.velocities, j)).collect(),
+        )
     } else {
-        ((0..l.joints).map(|j| col(&sol.states, l.angle(j))).collect(), (0..l.joints).map(|j| col(&sol.states, l.velocity(j))).collect())
+        (
+            (0..l.joints)
+                .map(|j| col(&sol.states, l.angle(j)))
+                .collect(),
+            (0..l.joints)
+                .map(|j| col(&sol.states, l.velocity(j)))
+                .collect(),
+        )
     };
     let by_joint = |v: &[Vec<f64>]| -> Value {
         let mut m = Map::new();
@@ -199,7 +224,13 @@ pub fn to_json(problem: &Problem, sol: &Solution) -> Value {
     let mut jm_muscle = vec![vec![0.0; nodes]; l.joints];
     let mut jm_passive = vec![vec![0.0; nodes]; l.joints];
     let mut jm_total = vec![vec![0.0; nodes]; l.joints];
-    let terms = ["activation", "maintenance", "shortening", "work", "dissipation"];
+    let terms = [
+        "activation",
+        "maintenance",
+        "shortening",
+        "work",
+        "dissipation",
+    ];
     let mut energy = vec![vec![0.0; nodes]; 6];
     let mut muscle_energy = vec![vec![0.0; nodes]; l.muscles];
     if let Some(st) = &sol.static_result {
@@ -219,7 +250,8 @@ pub fn to_json(problem: &Problem, sol: &Solution) -> Value {
             }
             for j in 0..l.joints {
                 let pj = &model.joints[j];
-                jm_passive[j][i] = pj.elastic_moment(st.angles[i][j]).0 + pj.damping_moment(st.velocities[i][j]);
+                jm_passive[j][i] =
+                    pj.elastic_moment(st.angles[i][j]).0 + pj.damping_moment(st.velocities[i][j]);
                 jm_total[j][i] = st.moments[i][j];
             }
         }
@@ -240,8 +272,17 @@ pub fn to_json(problem: &Problem, sol: &Solution) -> Value {
     } else {
         let mut ev = NodeEval::<f64>::new(model);
         let names = [
-            "calcium", "ce_length_norm", "active_state", "force", "tendon_force", "parallel_force",
-            "damper_force", "length", "velocity", "isometric_force", "ce_velocity",
+            "calcium",
+            "ce_length_norm",
+            "active_state",
+            "force",
+            "tendon_force",
+            "parallel_force",
+            "damper_force",
+            "length",
+            "velocity",
+            "isometric_force",
+            "ce_velocity",
         ];
         let mut series = vec![vec![vec![0.0; nodes]; names.len()]; l.muscles];
         let mut arms = vec![vec![vec![0.0; nodes]; l.joints]; l.muscles];
@@ -254,9 +295,17 @@ pub fn to_json(problem: &Problem, sol: &Solution) -> Value {
             for k in 0..l.muscles {
                 let ms = &ev.muscles[k];
                 let vals = [
-                    x[l.calcium(k)], x[l.ce_length(k)], ms.active_state, ms.force, ms.tendon_force,
-                    ms.parallel_force, ms.damper_force, ms.path.length, ms.length_velocity,
-                    ms.isometric_force, ms.ce_velocity,
+                    x[l.calcium(k)],
+                    x[l.ce_length(k)],
+                    ms.active_state,
+                    ms.force,
+                    ms.tendon_force,
+                    ms.parallel_force,
+                    ms.damper_force,
+                    ms.path.length,
+                    ms.length_velocity,
+                    ms.isometric_force,
+                    ms.ce_velocity,
                 ];
                 for (s, v) in vals.iter().enumerate() {
                     series[k][s][i] = *v;
@@ -265,7 +314,13 @@ pub fn to_json(problem: &Problem, sol: &Solution) -> Value {
                     arms[k][j][i] = ms.path.moment_arm(j);
                 }
                 let e = &ev.energy_terms[k];
-                let parts = [e.activation, e.maintenance, e.shortening, e.work, e.dissipation];
+                let parts = [
+                    e.activation,
+                    e.maintenance,
+                    e.shortening,
+                    e.work,
+                    e.dissipation,
+                ];
                 for (s, v) in parts.iter().enumerate() {
                     energy[s + 1][i] += v;
                 }

@@ -21,6 +21,12 @@ pub const OUTPUT_FILES: &[&str] = &[
 /// Refuses an output directory where writing would replace one of the
 /// user's inputs.
 pub fn check_output_dir(out: &Path, inputs: &[&Path]) -> Result<(), String> {
+    if out.exists() && !out.is_dir() {
+        return Err(format!(
+            "--out {}: expected a directory, it is a file",
+            out.display()
+        ));
+    }
     for name in OUTPUT_FILES {
         let target = out.join(name);
         for input in inputs {
@@ -35,10 +41,23 @@ pub fn check_output_dir(out: &Path, inputs: &[&Path]) -> Result<(), String> {
     Ok(())
 }
 
+/// Whether two paths name the same file: the same (device, inode) on Unix,
+/// so hard and symbolic links are caught too.
 fn same_file(a: &Path, b: &Path) -> bool {
-    match (fs::canonicalize(a), fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (fs::metadata(a), fs::metadata(b)) {
+            (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        match (fs::canonicalize(a), fs::canonicalize(b)) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => false,
+        }
     }
 }
 
@@ -69,12 +88,19 @@ fn fmt_num(v: Option<&Value>) -> String {
 }
 
 fn keys(v: Option<&Value>) -> Vec<String> {
-    v.and_then(|x| x.as_object()).map(|m| m.keys().cloned().collect()).unwrap_or_default()
+    v.and_then(|x| x.as_object())
+        .map(|m| m.keys().cloned().collect())
+        .unwrap_or_default()
 }
 
 /// Writes every output file of a solution document into `out`, returning
 /// the paths written.
-pub fn write_all(doc: &Value, out: &Path, joints: &[String], muscles: &[String]) -> std::io::Result<Vec<PathBuf>> {
+pub fn write_all(
+    doc: &Value,
+    out: &Path,
+    joints: &[String],
+    muscles: &[String],
+) -> std::io::Result<Vec<PathBuf>> {
     fs::create_dir_all(out)?;
     let mut written = Vec::new();
     let p = out.join("solution.json");
@@ -86,10 +112,18 @@ pub fn write_all(doc: &Value, out: &Path, joints: &[String], muscles: &[String])
     // angles.csv: angle, reference and velocity per joint, degrees.
     let mut header = vec!["time_s".to_string()];
     let mut cols: Vec<&Vec<Value>> = vec![time];
-    let deg = |v: &Vec<Value>| -> Vec<Value> { v.iter().map(|x| Value::from(x.as_f64().unwrap_or(f64::NAN).to_degrees())).collect() };
+    let deg = |v: &Vec<Value>| -> Vec<Value> {
+        v.iter()
+            .map(|x| Value::from(x.as_f64().unwrap_or(f64::NAN).to_degrees()))
+            .collect()
+    };
     let mut owned: Vec<Vec<Value>> = Vec::new();
     for j in joints {
-        for (key, label) in [("angles", "deg"), ("reference", "ref_deg"), ("velocities", "vel_deg_per_s")] {
+        for (key, label) in [
+            ("angles", "deg"),
+            ("reference", "ref_deg"),
+            ("velocities", "vel_deg_per_s"),
+        ] {
             owned.push(deg(series(doc, &[key, j]).unwrap_or(&empty)));
             header.push(format!("{j}_{label}"));
         }
@@ -148,10 +182,21 @@ pub fn write_all(doc: &Value, out: &Path, joints: &[String], muscles: &[String])
     written.push(p);
 
     // energy_rate.csv
-    if doc.get("energy_rate").map(|c| c.is_object()).unwrap_or(false) {
+    if doc
+        .get("energy_rate")
+        .map(|c| c.is_object())
+        .unwrap_or(false)
+    {
         let mut header = vec!["time_s".to_string()];
         let mut cols: Vec<&Vec<Value>> = vec![time];
-        for part in ["total", "activation", "maintenance", "shortening", "work", "dissipation"] {
+        for part in [
+            "total",
+            "activation",
+            "maintenance",
+            "shortening",
+            "work",
+            "dissipation",
+        ] {
             header.push(part.into());
             cols.push(series(doc, &["energy_rate", part]).unwrap_or(&empty));
         }
@@ -170,7 +215,10 @@ pub fn write_all(doc: &Value, out: &Path, joints: &[String], muscles: &[String])
         cols.push(series(doc, &["velocities", j]).unwrap_or(&empty));
     }
     for m in muscles {
-        for (key, label) in [("calcium", "activation"), ("ce_length_norm", "normalized_fiber_length")] {
+        for (key, label) in [
+            ("calcium", "activation"),
+            ("ce_length_norm", "normalized_fiber_length"),
+        ] {
             if let Some(s) = series(doc, &["muscles", m, key]) {
                 labels.push(format!("/forceset/{m}/{label}"));
                 cols.push(s);

@@ -36,8 +36,14 @@ pub fn smoothed_kinematics(problem: &Problem, filter: &NerdFilter) -> Result<Kin
     let tab = &problem.file.reference.time_s;
     let (t_lo, t_hi) = (tab[0], tab[tab.len() - 1]);
     let want = 2 * filter.half_length();
-    let before = (0..=want).take_while(|&k| time[0] - k as f64 * dt >= t_lo - 1e-12).last().unwrap_or(0);
-    let after = (0..=want).take_while(|&k| time[n - 1] + k as f64 * dt <= t_hi + 1e-12).last().unwrap_or(0);
+    let before = (0..=want)
+        .take_while(|&k| time[0] - k as f64 * dt >= t_lo - 1e-12)
+        .last()
+        .unwrap_or(0);
+    let after = (0..=want)
+        .take_while(|&k| time[n - 1] + k as f64 * dt <= t_hi + 1e-12)
+        .last()
+        .unwrap_or(0);
     let nj = problem.model.linkage.num_joints();
     let mut out = Kinematics {
         angles: vec![vec![0.0; nj]; n],
@@ -47,7 +53,11 @@ pub fn smoothed_kinematics(problem: &Problem, filter: &NerdFilter) -> Result<Kin
     };
     for j in 0..nj {
         let samples: Vec<f64> = (0..before + n + after)
-            .map(|i| problem.reference_at(j, time[0] + (i as f64 - before as f64) * dt).0)
+            .map(|i| {
+                problem
+                    .reference_at(j, time[0] + (i as f64 - before as f64) * dt)
+                    .0
+            })
             .collect();
         let d1 = filter.derivative(&samples, dt).map_err(|e| e.to_string())?;
         let d2 = filter.derivative(&d1, dt).map_err(|e| e.to_string())?;
@@ -116,9 +126,16 @@ pub fn design_filter(spec: &StaticSpec) -> Result<NerdFilter, String> {
 /// Grid nodes at the start and at the end whose smoothed acceleration (the
 /// filter applied twice) depends on the odd-reflection end handling, because
 /// the reference table does not reach `2N` samples beyond the grid.
-pub fn end_affected_nodes(half_length: usize, padding: (usize, usize), nodes: usize) -> (usize, usize) {
+pub fn end_affected_nodes(
+    half_length: usize,
+    padding: (usize, usize),
+    nodes: usize,
+) -> (usize, usize) {
     let need = 2 * half_length;
-    (need.saturating_sub(padding.0).min(nodes), need.saturating_sub(padding.1).min(nodes))
+    (
+        need.saturating_sub(padding.0).min(nodes),
+        need.saturating_sub(padding.1).min(nodes),
+    )
 }
 
 /// The static back-end.
@@ -134,8 +151,13 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
     }
     let dt = time[1] - time[0];
     let kin = smoothed_kinematics(problem, &filter)?;
-    let areas: Vec<f64> = model.muscles.iter().map(|m| m.params.cross_section_area).collect();
-    let sharing = ForceSharing::new(spec.exponent, areas).map_err(|e| format!("solver.static: {e}"))?;
+    let areas: Vec<f64> = model
+        .muscles
+        .iter()
+        .map(|m| m.params.cross_section_area)
+        .collect();
+    let sharing =
+        ForceSharing::new(spec.exponent, areas).map_err(|e| format!("solver.static: {e}"))?;
     let mut result = StaticResult::default();
     let mut infeasible = Vec::new();
     let mut failed = Vec::new();
@@ -165,7 +187,9 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
                 a
             })
             .collect();
-        let s = sharing.solve(&arms, target).map_err(|e| format!("force sharing at t = {t:.4} s: {e}"))?;
+        let s = sharing
+            .solve(&arms, target)
+            .map_err(|e| format!("force sharing at t = {t:.4} s: {e}"))?;
         instant_times.push(s.solve_time_s);
         iterations += s.iterations as usize;
         polished += s.polished as usize;
@@ -181,11 +205,20 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
             SharingStatus::Infeasible => infeasible.push(i),
             SharingStatus::Failed(name) => failed.push((i, name.clone())),
         }
-        criterion.push(if ok && s.objective.is_finite() { Some(s.objective) } else { None });
+        criterion.push(if ok && s.objective.is_finite() {
+            Some(s.objective)
+        } else {
+            None
+        });
         result.angles.push(q.clone());
         result.velocities.push(qd.clone());
         result.accelerations.push(qdd.clone());
-        result.forces.push(s.forces.iter().map(|f| if f.is_finite() { *f } else { 0.0 }).collect());
+        result.forces.push(
+            s.forces
+                .iter()
+                .map(|f| if f.is_finite() { *f } else { 0.0 })
+                .collect(),
+        );
         result.moments.push(tau[..nj].to_vec());
         result.solved.push(ok);
     }
@@ -219,9 +252,21 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
         ));
     }
     if let Some((i, name)) = failed.first() {
-        message.push_str(&format!("; Clarabel failed at {} instants, first at t = {:.4} s ({name})", failed.len(), time[*i]));
+        message.push_str(&format!(
+            "; Clarabel failed at {} instants, first at t = {:.4} s ({name})",
+            failed.len(),
+            time[*i]
+        ));
     }
-    let mut sol = Solution::new("static", if all_ok { Status::Solved } else { Status::Failed }, message);
+    let mut sol = Solution::new(
+        "static",
+        if all_ok {
+            Status::Solved
+        } else {
+            Status::Failed
+        },
+        message,
+    );
     sol.time = time.clone();
     sol.iterations = iterations;
     sol.solve_time_s = started.elapsed().as_secs_f64();

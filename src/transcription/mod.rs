@@ -102,7 +102,13 @@ pub struct Transcription<'a> {
 impl<'a> Transcription<'a> {
     /// Transcribes the problem on `nodes` nodes with the given scheme and
     /// CE dynamics.
-    pub fn new(ocp: &'a Ocp<'a>, scheme: Scheme, nodes: usize, start_stimulation: f64, ce: CeDynamics) -> Self {
+    pub fn new(
+        ocp: &'a Ocp<'a>,
+        scheme: Scheme,
+        nodes: usize,
+        start_stimulation: f64,
+        ce: CeDynamics,
+    ) -> Self {
         let mut owned = ocp.model.clone();
         owned.ce_dynamics = ce;
         let model = &owned;
@@ -117,7 +123,13 @@ impl<'a> Transcription<'a> {
             let mut x_ref = vec![0.0; nx];
             ocp.reference(t, &mut x_ref);
             let offset = points.len() * nz;
-            points.push(Point { time: t, offset, weight: w, is_node, x_ref });
+            points.push(Point {
+                time: t,
+                offset,
+                weight: w,
+                is_node,
+                x_ref,
+            });
         };
         let mut defects = Vec::new();
         match scheme {
@@ -153,7 +165,12 @@ impl<'a> Transcription<'a> {
                     push(grid[i], w, true, &mut points);
                     if i + 1 < nodes {
                         let h = grid[i + 1] - grid[i];
-                        push(0.5 * (grid[i] + grid[i + 1]), 4.0 * h / 6.0, false, &mut points);
+                        push(
+                            0.5 * (grid[i] + grid[i + 1]),
+                            4.0 * h / 6.0,
+                            false,
+                            &mut points,
+                        );
                     }
                 }
                 for i in 0..nodes - 1 {
@@ -191,7 +208,10 @@ impl<'a> Transcription<'a> {
         let path_row0 = defects.len() * nx;
         for (pi, p) in points.iter().enumerate() {
             for &(k, c) in &node_path {
-                jac_structure.push((path_row0 + pi * nm * (layout.implicit as usize) + k, p.offset + c));
+                jac_structure.push((
+                    path_row0 + pi * nm * (layout.implicit as usize) + k,
+                    p.offset + c,
+                ));
             }
         }
         // Hessian structure: per point its model block and control
@@ -239,8 +259,9 @@ impl<'a> Transcription<'a> {
             for k in 0..layout.muscles {
                 start[o + layout.calcium(k)] = start_stimulation;
                 let len = model.muscles[k].path.evaluate(&kin).length;
-                start[o + layout.ce_length(k)] = equilibrium_ce_length(model, k, len, start_stimulation)
-                    .clamp(b.x_lo[layout.ce_length(k)], b.x_hi[layout.ce_length(k)]);
+                start[o + layout.ce_length(k)] =
+                    equilibrium_ce_length(model, k, len, start_stimulation)
+                        .clamp(b.x_lo[layout.ce_length(k)], b.x_hi[layout.ce_length(k)]);
                 start[o + nx + k] = start_stimulation;
             }
             if pi == 0 {
@@ -326,7 +347,11 @@ impl<'a> Transcription<'a> {
         let nx = self.layout.num_states();
         for (p, ev) in self.points.iter().zip(self.evals.iter_mut()) {
             let z = &x[p.offset..p.offset + nx + self.layout.num_controls()];
-            if self.model.eval(&z[..nx], &z[nx..], p.time, jacobians, ev).is_err() {
+            if self
+                .model
+                .eval(&z[..nx], &z[nx..], p.time, jacobians, ev)
+                .is_err()
+            {
                 self.failed_evaluations += 1;
                 return false;
             }
@@ -354,7 +379,9 @@ impl<'a> Transcription<'a> {
             parts.energy += p.weight * w.energy * ev.energy;
         }
         let last = self.points.last().unwrap();
-        parts.terminal = self.ocp.terminal(&x[last.offset..last.offset + nx], &last.x_ref, None);
+        parts.terminal = self
+            .ocp
+            .terminal(&x[last.offset..last.offset + nx], &last.x_ref, None);
         if w.stimulation_rate > 0.0 {
             for pair in self.points.windows(2) {
                 let h = pair[1].time - pair[0].time;
@@ -431,14 +458,20 @@ impl Nlp for Transcription<'_> {
         let we = self.ocp.weights.energy;
         for (p, ev) in self.points.iter().zip(&self.evals) {
             let o = p.offset;
-            self.ocp.tracking(&x[o..o + nx], &p.x_ref, p.weight, Some(&mut grad[o..o + nx]));
+            self.ocp.tracking(
+                &x[o..o + nx],
+                &p.x_ref,
+                p.weight,
+                Some(&mut grad[o..o + nx]),
+            );
             for c in 0..nz {
                 grad[o + c] += p.weight * we * ev.energy_grad[c];
             }
         }
         let last = self.points.last().unwrap();
         let o = last.offset;
-        self.ocp.terminal(&x[o..o + nx], &last.x_ref, Some(&mut grad[o..o + nx]));
+        self.ocp
+            .terminal(&x[o..o + nx], &last.x_ref, Some(&mut grad[o..o + nx]));
         let ws = self.ocp.weights.stimulation_rate;
         if ws > 0.0 {
             for pair in self.points.windows(2) {
@@ -522,7 +555,13 @@ impl Nlp for Transcription<'_> {
         &self.hess_structure
     }
 
-    fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64]) -> bool {
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> bool {
         let nx = self.layout.num_states();
         let nu = self.layout.num_controls();
         let n = self.layout.joints;
@@ -546,7 +585,16 @@ impl Nlp for Transcription<'_> {
             let vals = &mut values[pi * block..pi * block + self.node_hess_len];
             if self
                 .hessian
-                .hessian(&self.model, &x[o..o + nx], &x[o + nx..o + nx + nu], p.time, &self.mu, &self.nu, sigma * p.weight * w.energy, vals)
+                .hessian(
+                    &self.model,
+                    &x[o..o + nx],
+                    &x[o + nx..o + nx + nu],
+                    p.time,
+                    &self.mu,
+                    &self.nu,
+                    sigma * p.weight * w.energy,
+                    vals,
+                )
                 .is_err()
             {
                 return false;
@@ -557,7 +605,11 @@ impl Nlp for Transcription<'_> {
                 let wa = if a < n { w.angle[a] } else { w.velocity[a - n] };
                 let mut add = 2.0 * sigma * p.weight * wa;
                 if pi == self.points.len() - 1 {
-                    let wt = if a < n { w.terminal_angle[a] } else { w.terminal_velocity[a - n] };
+                    let wt = if a < n {
+                        w.terminal_angle[a]
+                    } else {
+                        w.terminal_velocity[a - n]
+                    };
                     add += 2.0 * sigma * wt;
                 }
                 vals[idx] += add;

@@ -43,7 +43,8 @@ pub fn random_point(model: &Model, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>,
         x[l.calcium(k)] = rng.random_range(0.0..1.0);
         let len = model.muscles[k].path.evaluate(&kin).length;
         let delta = rng.random_range(-0.3..1.2);
-        let eps = (len - m.tendon_slack_length - delta * m.tendon_stretch_at_max_force) / m.optimal_ce_length;
+        let eps = (len - m.tendon_slack_length - delta * m.tendon_stretch_at_max_force)
+            / m.optimal_ce_length;
         x[l.ce_length(k)] = eps.clamp(0.5, 1.5);
     }
     let u = (0..l.muscles).map(|_| rng.random_range(0.0..1.0)).collect();
@@ -121,11 +122,17 @@ pub fn compare_jacobian(
     let mut worst: f64 = 0.0;
     let mut holes = Vec::new();
     for r in 0..rows {
-        let row_scale = (0..cols).fold(0.0f64, |a, c| a.max(dense_exact[r][c].abs()).max(fd[r][c].abs()));
+        let row_scale = (0..cols).fold(0.0f64, |a, c| {
+            a.max(dense_exact[r][c].abs()).max(fd[r][c].abs())
+        });
         for c in 0..cols {
             let (a, b) = (dense_exact[r][c], fd[r][c]);
             if listed[r][c] {
-                let s = a.abs().max(b.abs()).max(FLOOR * row_scale.max(f0[r].abs())).max(1e-6);
+                let s = a
+                    .abs()
+                    .max(b.abs())
+                    .max(FLOOR * row_scale.max(f0[r].abs()))
+                    .max(1e-6);
                 let e = (a - b).abs() / s;
                 if e > 1e-6 && std::env::var("COLLOC_DEBUG").is_ok() {
                     eprintln!("over 1e-6: row {r} col {c}: exact {a:e} fd {b:e} (row scale {row_scale:e}, value {:e}, err {e:e})", f0[r]);

@@ -51,13 +51,8 @@ pub trait Nlp {
     fn hessian_structure(&self) -> &[(usize, usize)];
     /// Values of the Hessian of `sigma f + sum_i lambda_i g_i`, lower triangle,
     /// in the order of `hessian_structure`.
-    fn hessian_values(
-        &mut self,
-        x: &[f64],
-        sigma: f64,
-        lambda: &[f64],
-        values: &mut [f64],
-    ) -> bool;
+    fn hessian_values(&mut self, x: &[f64], sigma: f64, lambda: &[f64], values: &mut [f64])
+        -> bool;
 
     /// Optional scaling: objective factor, one factor per variable and per
     /// constraint (the solver works with `factor * quantity`). `None` leaves
