@@ -111,6 +111,7 @@ pub fn run_ipopt(problem: &Problem, settings: &RunSettings) -> Result<Solution, 
         problem.file.solver.start_stimulation,
         ce,
     );
+    nlp.nominal_scaling = problem.file.solver.nlp_scaling == "nominal";
     let options = ipopt_options(problem, &settings.ipopt_overrides);
     let res = colloc_ipopt::solve(&mut nlp, &options)
         .map_err(|e| RunError(format!("Ipopt did not start: {e}")))?;

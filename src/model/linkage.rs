@@ -204,21 +204,40 @@ impl Linkage {
     pub fn terms<T: Real>(&self, kin: &Kinematics<T>, qd: &[T], t: f64) -> LinkTerms<T> {
         let n = self.num_joints();
         let zero = c::<T>(0.0);
+        let mut out = LinkTerms {
+            n,
+            mass_matrix: [[zero; MAX_JOINTS]; MAX_JOINTS],
+            bias: [zero; MAX_JOINTS],
+            dmass_dq: [[[zero; MAX_JOINTS]; MAX_JOINTS]; MAX_JOINTS],
+            dbias_dq: [[zero; MAX_JOINTS]; MAX_JOINTS],
+            dbias_dqd: [[zero; MAX_JOINTS]; MAX_JOINTS],
+        };
         let e = self.arms(kin);
-        // Absolute angular velocities.
-        let mut phid = [zero; MAX_JOINTS];
-        let mut acc = zero;
-        for j in 0..n {
-            acc += qd[j];
-            phid[j] = acc;
-        }
-        let a_vec: V2<T> = [zero, c(self.gravity + self.hip.vertical_acceleration(t))];
+        self.mass_terms(&e, &mut out);
+        self.bias_terms(&e, qd, t, &mut out);
+        out
+    }
+
+    /// Replaces b and its derivatives in `terms` by their values at joint
+    /// velocities `qd` and time `t` (A, which depends on q only, is kept).
+    pub fn update_bias<T: Real>(
+        &self,
+        kin: &Kinematics<T>,
+        qd: &[T],
+        t: f64,
+        terms: &mut LinkTerms<T>,
+    ) {
+        let e = self.arms(kin);
+        self.bias_terms(&e, qd, t, terms);
+    }
+
+    /// A and dA/dq into `out`.
+    fn mass_terms<T: Real>(&self, e: &[[V2<T>; MAX_JOINTS]; MAX_JOINTS], out: &mut LinkTerms<T>) {
+        let n = self.num_joints();
+        let zero = c::<T>(0.0);
         // Terms in absolute angles.
         let mut mm = [[zero; MAX_JOINTS]; MAX_JOINTS];
         let mut dmm = [[[zero; MAX_JOINTS]; MAX_JOINTS]; MAX_JOINTS]; // [m][k][l]
-        let mut h = [zero; MAX_JOINTS];
-        let mut dh = [[zero; MAX_JOINTS]; MAX_JOINTS]; // [m][k]
-        let mut dhd = [[zero; MAX_JOINTS]; MAX_JOINTS]; // [m][k]
         for k in 0..n {
             mm[k][k] += self.segments[k].inertia;
             for l in 0..n {
@@ -231,6 +250,46 @@ impl Linkage {
                     dmm[l][k][l] -= x;
                 }
             }
+        }
+        // To joint coordinates: A = S' M S, d/dq_c = sum_{m>=c} d/dphi_m.
+        out.mass_matrix = to_joint_matrix(&mm, n);
+        // Cumulate derivatives from the distal end: D_c = sum_{m>=c} d/dphi_m.
+        for cc in (0..n).rev() {
+            let mut dm = to_joint_matrix(&dmm[cc], n);
+            if cc + 1 < n {
+                for r in 0..n {
+                    for s in 0..n {
+                        dm[r][s] += out.dmass_dq[cc + 1][r][s];
+                    }
+                }
+            }
+            out.dmass_dq[cc] = dm;
+        }
+    }
+
+    /// b, db/dq and db/dq' into `out`.
+    fn bias_terms<T: Real>(
+        &self,
+        e: &[[V2<T>; MAX_JOINTS]; MAX_JOINTS],
+        qd: &[T],
+        t: f64,
+        out: &mut LinkTerms<T>,
+    ) {
+        let n = self.num_joints();
+        let zero = c::<T>(0.0);
+        // Absolute angular velocities.
+        let mut phid = [zero; MAX_JOINTS];
+        let mut acc = zero;
+        for j in 0..n {
+            acc += qd[j];
+            phid[j] = acc;
+        }
+        let a_vec: V2<T> = [zero, c(self.gravity + self.hip.vertical_acceleration(t))];
+        // Terms in absolute angles.
+        let mut h = [zero; MAX_JOINTS];
+        let mut dh = [[zero; MAX_JOINTS]; MAX_JOINTS]; // [m][k]
+        let mut dhd = [[zero; MAX_JOINTS]; MAX_JOINTS]; // [m][k]
+        for k in 0..n {
             for i in k..n {
                 let mi = self.segments[i].mass;
                 for j in 0..=i {
@@ -246,60 +305,21 @@ impl Linkage {
                 dh[k][k] -= dot(e[i][k], a_vec) * mi;
             }
         }
-        // To joint coordinates: A = S' M S, b = S' h, d/dq_c = sum_{m>=c} d/dphi_m.
-        let mut out = LinkTerms {
-            n,
-            mass_matrix: [[zero; MAX_JOINTS]; MAX_JOINTS],
-            bias: [zero; MAX_JOINTS],
-            dmass_dq: [[[zero; MAX_JOINTS]; MAX_JOINTS]; MAX_JOINTS],
-            dbias_dq: [[zero; MAX_JOINTS]; MAX_JOINTS],
-            dbias_dqd: [[zero; MAX_JOINTS]; MAX_JOINTS],
-        };
-        let st = |src: &[[T; MAX_JOINTS]; MAX_JOINTS]| {
-            let mut a = [[zero; MAX_JOINTS]; MAX_JOINTS];
-            for r in 0..n {
-                for cc in 0..n {
-                    let mut s = zero;
-                    for k in r..n {
-                        for l in cc..n {
-                            s += src[k][l];
-                        }
-                    }
-                    a[r][cc] = s;
-                }
-            }
-            a
-        };
-        let sv = |src: &[T; MAX_JOINTS]| {
-            let mut a = [zero; MAX_JOINTS];
-            for r in 0..n {
-                for k in r..n {
-                    a[r] += src[k];
-                }
-            }
-            a
-        };
-        out.mass_matrix = st(&mm);
-        out.bias = sv(&h);
+        // To joint coordinates: b = S' h, d/dq_c = sum_{m>=c} d/dphi_m.
+        out.bias = to_joint_vector(&h, n);
         // Cumulate derivatives from the distal end: D_c = sum_{m>=c} d/dphi_m.
         for cc in (0..n).rev() {
-            let mut dm = st(&dmm[cc]);
-            let mut db = sv(&dh[cc]);
-            let mut dbd = sv(&dhd[cc]);
+            let mut db = to_joint_vector(&dh[cc], n);
+            let mut dbd = to_joint_vector(&dhd[cc], n);
             if cc + 1 < n {
                 for r in 0..n {
-                    for s in 0..n {
-                        dm[r][s] += out.dmass_dq[cc + 1][r][s];
-                    }
                     db[r] += out.dbias_dq[cc + 1][r];
                     dbd[r] += out.dbias_dqd[cc + 1][r];
                 }
             }
-            out.dmass_dq[cc] = dm;
             out.dbias_dq[cc] = db;
             out.dbias_dqd[cc] = dbd;
         }
-        out
     }
 
     /// Mechanical energy (kinetic plus gravitational, hip fixed at the origin), J.
@@ -321,6 +341,38 @@ impl Linkage {
         }
         ke + pe
     }
+}
+
+/// S' X S for a matrix in absolute angles (S lower-triangular ones).
+fn to_joint_matrix<T: Real>(
+    src: &[[T; MAX_JOINTS]; MAX_JOINTS],
+    n: usize,
+) -> [[T; MAX_JOINTS]; MAX_JOINTS] {
+    let zero = c::<T>(0.0);
+    let mut a = [[zero; MAX_JOINTS]; MAX_JOINTS];
+    for r in 0..n {
+        for cc in 0..n {
+            let mut s = zero;
+            for k in r..n {
+                for l in cc..n {
+                    s += src[k][l];
+                }
+            }
+            a[r][cc] = s;
+        }
+    }
+    a
+}
+
+/// S' x for a vector in absolute angles.
+fn to_joint_vector<T: Real>(src: &[T; MAX_JOINTS], n: usize) -> [T; MAX_JOINTS] {
+    let mut a = [c::<T>(0.0); MAX_JOINTS];
+    for r in 0..n {
+        for k in r..n {
+            a[r] += src[k];
+        }
+    }
+    a
 }
 
 /// Cholesky factor (lower) of a symmetric positive definite n x n matrix,

@@ -40,6 +40,17 @@ pub enum CeDynamics {
     Implicit,
 }
 
+/// One of a muscle's own variables in z.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MuscleVariable {
+    /// Calcium g (a state).
+    Calcium,
+    /// Normalized CE length eps (a state).
+    CeLength,
+    /// CE velocity v (a control of the implicit form).
+    CeVelocity,
+}
+
 /// A muscle: constants and path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Muscle {
@@ -137,6 +148,12 @@ pub struct MuscleState<T> {
     pub dcev_dl: T,
     pub dcev_dg: T,
     pub dcev_de: T,
+}
+
+/// F_M = F_SE + F_PE + F_DE from a muscle state's parts.
+#[inline]
+fn set_muscle_force<T: Real>(ms: &mut MuscleState<T>) {
+    ms.force = ms.tendon_force + ms.parallel_force + ms.damper_force;
 }
 
 /// Where the entries of the Jacobians sit, in the order of
@@ -448,45 +465,60 @@ impl Model {
         calcium: T,
         ce: T,
     ) -> MuscleState<T> {
-        let m = &self.muscles[k].params;
-        let sm = &self.smoothing;
         let zero = c::<T>(0.0);
-        let (q, dq) = active_state(m, calcium);
-        let (kk, dk) = length_tension(m, ce);
-        let (fi, fi_g, fi_e) = isometric_force_of(m, (q, dq), (kk, dk));
-        let (fse, fse_l, fse_e) = tendon_force(m, sm, path.length, ce);
-        let (fpe, fpe_l) = parallel_force(m, sm, path.length);
-        let rho = fse / fi;
-        let (v, dv) = ce_velocity(m, sm, rho);
+        let (fpe, fpe_l) = parallel_force(&self.muscles[k].params, &self.smoothing, path.length);
         let mut ms = MuscleState {
             path,
             length_velocity: zero,
             dlength_velocity_dq: [zero; MAX_JOINTS],
-            active_state: q,
-            dactive_dg: dq,
-            length_tension: kk,
-            dlength_tension_de: dk,
-            isometric_force: fi,
-            disometric_dg: fi_g,
-            disometric_de: fi_e,
-            tendon_force: fse,
-            dtendon_dl: fse_l,
-            dtendon_de: fse_e,
+            active_state: zero,
+            dactive_dg: zero,
+            length_tension: zero,
+            dlength_tension_de: zero,
+            isometric_force: zero,
+            disometric_dg: zero,
+            disometric_de: zero,
+            tendon_force: zero,
+            dtendon_dl: zero,
+            dtendon_de: zero,
             parallel_force: fpe,
             dparallel_dl: fpe_l,
             damper_force: zero,
             force: zero,
-            ce_velocity: v,
-            dcev_dl: dv * fse_l / fi,
-            dcev_dg: -(dv * rho * fi_g / fi),
-            dcev_de: dv * (fse_e - rho * fi_e) / fi,
+            ce_velocity: zero,
+            dcev_dl: zero,
+            dcev_dg: zero,
+            dcev_de: zero,
         };
+        self.set_muscle_activation(k, &mut ms, calcium);
+        self.set_muscle_ce_length(k, &mut ms, ce);
         self.set_muscle_motion(k, &mut ms, qd);
+        set_muscle_force(&mut ms);
+        self.set_muscle_contraction(k, &mut ms);
         ms
     }
 
+    /// The parts of a muscle's state that depend on its calcium g: the
+    /// active state q(g) and dq/dg. ([`Model::set_muscle_contraction`]
+    /// completes F_I and eps'.)
+    fn set_muscle_activation<T: Real>(&self, k: usize, ms: &mut MuscleState<T>, calcium: T) {
+        (ms.active_state, ms.dactive_dg) = active_state(&self.muscles[k].params, calcium);
+    }
+
+    /// The parts of a muscle's state that depend on its CE length eps (and
+    /// on L): k(eps), dk/deps and the SE force F_SE with its derivatives.
+    /// ([`set_muscle_force`] and [`Model::set_muscle_contraction`] complete
+    /// F_M, F_I and eps'.)
+    fn set_muscle_ce_length<T: Real>(&self, k: usize, ms: &mut MuscleState<T>, ce: T) {
+        let m = &self.muscles[k].params;
+        (ms.length_tension, ms.dlength_tension_de) = length_tension(m, ce);
+        (ms.tendon_force, ms.dtendon_dl, ms.dtendon_de) =
+            tendon_force(m, &self.smoothing, ms.path.length, ce);
+    }
+
     /// The parts of a muscle's state that depend on the joint velocities:
-    /// L', dL'/dq, the damper force F_DE = c L' and F_M.
+    /// L', dL'/dq and the damper force F_DE = c L'. ([`set_muscle_force`]
+    /// completes F_M.)
     pub fn set_muscle_motion<T: Real>(&self, k: usize, ms: &mut MuscleState<T>, qd: &[T]) {
         let n = self.linkage.num_joints();
         let lv = ms.path.velocity(qd, n);
@@ -496,11 +528,30 @@ impl Model {
                 dlv[j] += ms.path.d2length[l][j] * qd[l];
             }
         }
-        let fde = lv * self.muscles[k].params.damping;
         ms.length_velocity = lv;
         ms.dlength_velocity_dq = dlv;
-        ms.damper_force = fde;
-        ms.force = ms.tendon_force + ms.parallel_force + fde;
+        ms.damper_force = lv * self.muscles[k].params.damping;
+    }
+
+    /// From q(g), k(eps) and F_SE: the isometric force F_I and its
+    /// derivatives, and eps' = v(F_SE / F_I) of the explicit form (10) with
+    /// its derivatives.
+    fn set_muscle_contraction<T: Real>(&self, k: usize, ms: &mut MuscleState<T>) {
+        let m = &self.muscles[k].params;
+        let (fi, fi_g, fi_e) = isometric_force_of(
+            m,
+            (ms.active_state, ms.dactive_dg),
+            (ms.length_tension, ms.dlength_tension_de),
+        );
+        let rho = ms.tendon_force / fi;
+        let (v, dv) = ce_velocity(m, &self.smoothing, rho);
+        ms.isometric_force = fi;
+        ms.disometric_dg = fi_g;
+        ms.disometric_de = fi_e;
+        ms.ce_velocity = v;
+        ms.dcev_dl = dv * ms.dtendon_dl / fi;
+        ms.dcev_dg = -(dv * rho * fi_g / fi);
+        ms.dcev_de = dv * (ms.dtendon_de - rho * fi_e) / fi;
     }
 
     /// Implicit form: sets muscle k's CE velocity to the control `v` and
@@ -559,17 +610,37 @@ impl Model {
             if jacobian {
                 for j in 0..n {
                     let mut dq = if j == l { dmp } else { zero };
-                    let mut dw = if j == l { c(-pj.damping) } else { zero };
                     for (k, ms) in out.muscles.iter().enumerate() {
                         let dm = self.muscles[k].params.damping;
                         let df_dq = (ms.dtendon_dl + ms.dparallel_dl) * ms.path.dlength[j]
                             + ms.dlength_velocity_dq[j] * dm;
                         dq += ms.path.moment_arm(l) * df_dq - ms.path.d2length[l][j] * ms.force;
-                        dw += ms.path.moment_arm(l) * ms.path.dlength[j] * dm;
                     }
                     out.dtau_dq[l][j] = dq;
-                    out.dtau_dw[l][j] = dw;
                 }
+            }
+        }
+        if jacobian {
+            self.moment_velocity_derivatives(out);
+        }
+    }
+
+    /// dtau/domega from the muscle states in `out`.
+    fn moment_velocity_derivatives<T: Real>(&self, out: &mut NodeEval<T>) {
+        let n = self.linkage.num_joints();
+        let zero = c::<T>(0.0);
+        for l in 0..n {
+            for j in 0..n {
+                let mut dw = if j == l {
+                    c(-self.joints[l].damping)
+                } else {
+                    zero
+                };
+                for (k, ms) in out.muscles.iter().enumerate() {
+                    dw +=
+                        ms.path.moment_arm(l) * ms.path.dlength[j] * self.muscles[k].params.damping;
+                }
+                out.dtau_dw[l][j] = dw;
             }
         }
     }
@@ -815,60 +886,68 @@ impl Model {
 
     /// Partial re-evaluation for a derivative along the joint velocities
     /// only: `base` holds an evaluation at the same q, g, eps (and v); from
-    /// it, recomputes what depends on omega — L' of every muscle, the joint
-    /// moments, the linkage terms b(q, omega, t), E — and writes into `out`
-    /// the omega columns `w_cols` of the omega' rows and dE/dz. Nothing else
-    /// in `out` is meaningful afterwards.
+    /// it, recomputes what depends on omega — L' and F_M of every muscle,
+    /// dtau/domega, b(q, omega, t) and its derivatives — and writes into
+    /// `out` the omega columns `w_cols` of the omega' rows and dE/dz. Nothing
+    /// else in `out` is meaningful afterwards.
     pub fn eval_velocity_direction<T: Real>(
         &self,
         base: &NodeEval<T>,
         x: &[T],
-        u: &[T],
         t: f64,
         w_cols: std::ops::Range<usize>,
         out: &mut NodeEval<T>,
     ) {
         let n = self.linkage.num_joints();
-        let q = &x[0..n];
         let qd = &x[n..2 * n];
         out.kin = base.kin;
         out.chol = base.chol;
+        out.terms = base.terms;
         for k in 0..self.muscles.len() {
-            out.muscles[k] = base.muscles[k];
-            self.set_muscle_motion(k, &mut out.muscles[k], qd);
+            let ms = &mut out.muscles[k];
+            *ms = base.muscles[k];
+            self.set_muscle_motion(k, ms, qd);
+            set_muscle_force(ms);
         }
-        self.joint_moments(q, qd, true, out);
-        out.terms = self.linkage.terms(&out.kin, qd, t);
+        self.moment_velocity_derivatives(out);
+        self.linkage.update_bias(&out.kin, qd, t, &mut out.terms);
         self.link_columns(0..0, w_cols, out);
-        self.energy(u, out);
+        // The energy terms' slopes (all dE/dz uses of them) do not depend on omega.
+        out.energy_terms.copy_from_slice(&base.energy_terms);
         self.energy_gradient(out);
     }
 
-    /// Partial re-evaluation for a derivative along muscle k's own
-    /// variables (g_k, eps_k and, in the implicit form, v_k) only: `base`
-    /// holds an evaluation at the same q, omega; recomputes muscle k's state
-    /// on its path from `base`, and writes into `out` muscle k's rows of the
-    /// Jacobians (g'_k, eps'_k, its path residual), the eps_k column of the
-    /// omega' rows (with the mass matrix factor of `base`) and, in
-    /// `energy_grad`, muscle k's share of dE/dz only. Nothing else in `out`
-    /// is meaningful afterwards.
+    /// Partial re-evaluation for a derivative along one of muscle k's own
+    /// variables (`var`: g_k, eps_k or, in the implicit form, v_k) only:
+    /// `base` holds an evaluation at the same point; recomputes from it the
+    /// parts of muscle k's state that depend on `var`, and writes into `out`
+    /// muscle k's rows of the Jacobians (g'_k, eps'_k, its path residual), the
+    /// eps_k column of the omega' rows (with the mass matrix factor of
+    /// `base`) and, in `energy_grad`, muscle k's share of dE/dz only. Nothing
+    /// else in `out` is meaningful afterwards.
     pub fn eval_muscle_direction<T: Real>(
         &self,
         base: &NodeEval<T>,
         k: usize,
+        var: MuscleVariable,
         x: &[T],
         u: &[T],
         out: &mut NodeEval<T>,
     ) {
         let lay = self.layout();
-        let qd = &x[lay.joints..2 * lay.joints];
-        let mut ms = self.muscle_state_on_path(
-            k,
-            base.muscles[k].path,
-            qd,
-            x[lay.calcium(k)],
-            x[lay.ce_length(k)],
-        );
+        let mut ms = base.muscles[k];
+        match var {
+            MuscleVariable::Calcium => {
+                self.set_muscle_activation(k, &mut ms, x[lay.calcium(k)]);
+                self.set_muscle_contraction(k, &mut ms);
+            }
+            MuscleVariable::CeLength => {
+                self.set_muscle_ce_length(k, &mut ms, x[lay.ce_length(k)]);
+                set_muscle_force(&mut ms);
+                self.set_muscle_contraction(k, &mut ms);
+            }
+            MuscleVariable::CeVelocity => {}
+        }
         if lay.implicit {
             let p = out.offsets.path_row[k];
             out.path[k] =
@@ -930,8 +1009,8 @@ enum Pass {
     Full,
     /// Joint velocity j: [`Model::eval_velocity_direction`].
     Velocity(usize),
-    /// Muscle k's calcium, CE length or CE velocity: [`Model::eval_muscle_direction`].
-    Muscle(usize),
+    /// One of muscle k's own variables: [`Model::eval_muscle_direction`].
+    Muscle(usize, MuscleVariable),
 }
 
 /// Exact second derivatives of `sum_r mu_r f_r + sum_k nu_k c_k + sigma E`
@@ -993,10 +1072,12 @@ impl HessianEvaluator {
                     Pass::Full
                 } else if d < 2 * n {
                     Pass::Velocity(d - n)
+                } else if d < lay.ce_length(0) {
+                    Pass::Muscle(d - lay.calcium(0), MuscleVariable::Calcium)
                 } else if d < lay.num_states() {
-                    Pass::Muscle((d - 2 * n) % lay.muscles)
+                    Pass::Muscle(d - lay.ce_length(0), MuscleVariable::CeLength)
                 } else {
-                    Pass::Muscle(d - lay.ce_velocity(0))
+                    Pass::Muscle(d - lay.ce_velocity(0), MuscleVariable::CeVelocity)
                 }
             })
             .collect();
@@ -1084,17 +1165,17 @@ impl HessianEvaluator {
             self.seed(dir, 1.0);
             match self.passes[di] {
                 Pass::Full => model.eval(&self.xd, &self.ud, t, true, &mut self.dual)?,
-                Pass::Velocity(j) => model.eval_velocity_direction(
+                Pass::Velocity(j) => {
+                    model.eval_velocity_direction(&self.base, &self.xd, t, j..n, &mut self.dual)
+                }
+                Pass::Muscle(k, var) => model.eval_muscle_direction(
                     &self.base,
+                    k,
+                    var,
                     &self.xd,
                     &self.ud,
-                    t,
-                    j..n,
                     &mut self.dual,
                 ),
-                Pass::Muscle(k) => {
-                    model.eval_muscle_direction(&self.base, k, &self.xd, &self.ud, &mut self.dual)
-                }
             }
             self.seed(dir, 0.0);
             let col = &mut self.column;

@@ -295,6 +295,11 @@ pub struct SolverSpec {
     /// `explicit` (eps' = v(F_SE/F_I) as printed).
     #[serde(default = "default_muscle_dynamics")]
     pub muscle_dynamics: String,
+    /// NLP scaling: `solver` (default: the solver's own, Ipopt's
+    /// gradient-based) or `nominal` (variables and defects divided by
+    /// nominal state magnitudes).
+    #[serde(default = "default_nlp_scaling")]
+    pub nlp_scaling: String,
     #[serde(default, rename = "static")]
     pub static_opt: StaticSpec,
     #[serde(default)]
@@ -303,6 +308,9 @@ pub struct SolverSpec {
 
 fn default_scheme() -> String {
     "trapezoidal".into()
+}
+fn default_nlp_scaling() -> String {
+    "solver".into()
 }
 fn default_muscle_dynamics() -> String {
     "implicit".into()

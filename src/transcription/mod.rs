@@ -97,6 +97,10 @@ pub struct Transcription<'a> {
     x_hi: Vec<f64>,
     start: Vec<f64>,
     pub failed_evaluations: usize,
+    /// Offer nominal-value scaling to the solver (else the solver scales;
+    /// on the flagship Ipopt's gradient-based scaling took 71 iterations,
+    /// these nominal values 129).
+    pub nominal_scaling: bool,
 }
 
 impl<'a> Transcription<'a> {
@@ -316,6 +320,7 @@ impl<'a> Transcription<'a> {
             x_hi,
             start,
             failed_evaluations: 0,
+            nominal_scaling: false,
         }
     }
 
@@ -632,6 +637,35 @@ impl Nlp for Transcription<'_> {
     }
 
     fn scaling(&self) -> Option<Scaling> {
-        None
+        if !self.nominal_scaling {
+            return None;
+        }
+        // Nominal magnitudes: angles 1 rad, angular velocities 5 rad/s,
+        // calcium, CE length and stimulation 1, CE velocity its bound
+        // b11/b13. Variables and the defects of each state are divided by the
+        // state's nominal value; the force-velocity rows are already per P.
+        let l = self.layout;
+        let nx = l.num_states();
+        let nz = self.nz();
+        let mut nominal = vec![1.0; nz];
+        for j in 0..l.joints {
+            nominal[l.velocity(j)] = 5.0;
+        }
+        if l.implicit {
+            for k in 0..l.muscles {
+                let m = &self.model.muscles[k].params;
+                nominal[l.ce_velocity(k)] = m.shortening_rate / m.hill_a;
+            }
+        }
+        let mut variables = Vec::with_capacity(self.num_vars);
+        for _ in &self.points {
+            variables.extend(nominal.iter().map(|v| 1.0 / v));
+        }
+        let mut constraints = Vec::with_capacity(self.num_constraints());
+        for _ in &self.defects {
+            constraints.extend(nominal[..nx].iter().map(|v| 1.0 / v));
+        }
+        constraints.resize(self.num_constraints(), 1.0);
+        Some(Scaling { objective: 1.0, variables, constraints })
     }
 }
