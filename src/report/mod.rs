@@ -33,6 +33,12 @@ fn argmax(v: &[f64]) -> usize {
         .fold(0, |b, (i, x)| if *x > v[b] { i } else { b })
 }
 
+/// Mean over the nodes `window` of the negative part of a muscle's moment
+/// contribution (its extensor share at the hip, flexor share at the knee).
+fn flexing_share(contribution: &[f64], window: &[usize]) -> f64 {
+    mean(&window.iter().map(|&i| contribution[i].min(0.0)).collect::<Vec<_>>())
+}
+
 /// The shift tau in [-0.1, 0.15] s that best correlates the stimulation
 /// s(t) with the force F(t + tau) (positive: the force follows), on the
 /// solution's nodes; 0 when either is constant.
@@ -189,25 +195,9 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
         let ext: f64 = ["gluteus_maximus", "hamstrings"]
             .iter()
             .filter_map(|m| idx(m))
-            .map(|k| {
-                mean(
-                    &late
-                        .iter()
-                        .map(|&i| contrib[k][h][i].min(0.0))
-                        .collect::<Vec<_>>(),
-                )
-            })
+            .map(|k| flexing_share(&contrib[k][h], &late))
             .sum();
-        let all: f64 = (0..l.muscles)
-            .map(|k| {
-                mean(
-                    &late
-                        .iter()
-                        .map(|&i| contrib[k][h][i].min(0.0))
-                        .collect::<Vec<_>>(),
-                )
-            })
-            .sum();
+        let all: f64 = (0..l.muscles).map(|k| flexing_share(&contrib[k][h], &late)).sum();
         if all < 0.0 {
             claim(
                 "gluteus maximus and hamstrings give the late hip extensor moment",
@@ -224,14 +214,7 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
         let flex: f64 = ["hamstrings", "biceps_femoris_sh"]
             .iter()
             .filter_map(|m| idx(m))
-            .map(|k| {
-                mean(
-                    &late
-                        .iter()
-                        .map(|&i| contrib[k][kn][i].min(0.0))
-                        .collect::<Vec<_>>(),
-                )
-            })
+            .map(|k| flexing_share(&contrib[k][kn], &late))
             .sum();
         let lt = mean(&late.iter().map(|&i| moment[kn][i]).collect::<Vec<_>>());
         claim(
