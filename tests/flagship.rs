@@ -12,7 +12,8 @@ fn solve(scheme: Scheme) -> (colloc::problem::Problem, colloc::solution::Solutio
     let p = common::flagship();
     let mut s = RunSettings::from_problem(&p);
     s.scheme = scheme;
-    s.ipopt_overrides.push(("print_level".into(), OptionValue::Int(0)));
+    s.ipopt_overrides
+        .push(("print_level".into(), OptionValue::Int(0)));
     let sol = run(&p, &s).expect("the run starts");
     (p, sol)
 }
@@ -21,16 +22,31 @@ fn solve(scheme: Scheme) -> (colloc::problem::Problem, colloc::solution::Solutio
 fn flagship_converges_and_tracks_with_both_schemes() {
     for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
         let (p, mut sol) = solve(scheme);
-        assert_eq!(sol.status, Status::Solved, "{}: {}", scheme.name(), sol.message);
+        assert_eq!(
+            sol.status,
+            Status::Solved,
+            "{}: {}",
+            scheme.name(),
+            sol.message
+        );
         let ip = &sol.extra["ipopt"];
         assert_eq!(ip["status"], "Solve_Succeeded");
-        assert!(ip["max_defect"].as_f64().unwrap() < 1e-8, "{}: defects {}", scheme.name(), ip["max_defect"]);
+        assert!(
+            ip["max_defect"].as_f64().unwrap() < 1e-8,
+            "{}: defects {}",
+            scheme.name(),
+            ip["max_defect"]
+        );
         let f = colloc::report::findings(&p, &sol);
         sol.extra.insert("findings".into(), f.clone());
         let doc = colloc::solution::to_json(&p, &sol);
         for joint in ["hip", "knee", "ankle"] {
             let rms = doc["tracking_rms_deg"][joint].as_f64().unwrap();
-            assert!(rms < 3.0, "{}: {joint} tracking RMS {rms} deg", scheme.name());
+            assert!(
+                rms < 3.0,
+                "{}: {joint} tracking RMS {rms} deg",
+                scheme.name()
+            );
             let t = &f["tracking"][joint];
             assert!(t["rms_first_20pct_deg"].is_number() && t["rms_rest_deg"].is_number());
         }
@@ -48,8 +64,14 @@ fn flagship_converges_and_tracks_with_both_schemes() {
 #[test]
 fn lag_by_correlation_recovers_a_known_shift() {
     let time: Vec<f64> = (0..101).map(|i| i as f64 * 0.0045).collect();
-    let s: Vec<f64> = time.iter().map(|t| (-((t - 0.15) / 0.03f64).powi(2)).exp()).collect();
-    let f: Vec<f64> = time.iter().map(|t| (-((t - 0.15 - 0.036) / 0.03f64).powi(2)).exp()).collect();
+    let s: Vec<f64> = time
+        .iter()
+        .map(|t| (-((t - 0.15) / 0.03f64).powi(2)).exp())
+        .collect();
+    let f: Vec<f64> = time
+        .iter()
+        .map(|t| (-((t - 0.15 - 0.036) / 0.03f64).powi(2)).exp())
+        .collect();
     let lag = colloc::report::lag_by_correlation(&time, &s, &f);
     assert!((lag - 0.036).abs() < 0.0046, "lag {lag}");
     let lead = colloc::report::lag_by_correlation(&time, &f, &s);

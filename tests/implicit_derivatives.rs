@@ -54,17 +54,38 @@ fn implicit_form_jacobians_match_finite_differences() {
                 _ => out[0] = fd.energy,
             }
         };
-        let (e, h) = common::compare_jacobian(&f_structure, &ev.jac, nx, &z, |z, o| run(0, o, z), 1e-7);
+        let (e, h) =
+            common::compare_jacobian(&f_structure, &ev.jac, nx, &z, |z, o| run(0, o, z), 1e-7);
         assert!(h.is_empty(), "f: entries missing from the structure: {h:?}");
         wf = wf.max(e);
-        let (e, h) = common::compare_jacobian(&p_structure, &ev.path_jac, nm, &z, |z, o| run(1, o, z), 1e-7);
-        assert!(h.is_empty(), "force-velocity residuals: entries missing from the structure: {h:?}");
+        let (e, h) = common::compare_jacobian(
+            &p_structure,
+            &ev.path_jac,
+            nm,
+            &z,
+            |z, o| run(1, o, z),
+            1e-7,
+        );
+        assert!(
+            h.is_empty(),
+            "force-velocity residuals: entries missing from the structure: {h:?}"
+        );
         wp = wp.max(e);
-        let (e, _) = common::compare_jacobian(&e_structure, &ev.energy_grad, 1, &z, |z, o| run(2, o, z), 1e-7);
+        let (e, _) = common::compare_jacobian(
+            &e_structure,
+            &ev.energy_grad,
+            1,
+            &z,
+            |z, o| run(2, o, z),
+            1e-7,
+        );
         we = we.max(e);
     }
     println!("implicit form, worst relative errors: f {wf:.2e}, residuals {wp:.2e}, E {we:.2e}");
-    assert!(wf < 1e-6 && wp < 1e-6 && we < 1e-6, "f {wf:e}, residuals {wp:e}, E {we:e}");
+    assert!(
+        wf < 1e-6 && wp < 1e-6 && we < 1e-6,
+        "f {wf:e}, residuals {wp:e}, E {we:e}"
+    );
 }
 
 /// At a CE velocity the explicit relation gives, the implicit residual vanishes:
@@ -95,9 +116,18 @@ fn implicit_residual_vanishes_on_the_explicit_solution() {
             // forms are exact inverses of each other.
             let m = &explicit.muscles[k].params;
             let wv = s.branch_blend * m.shortening_rate / (1.0 + m.hill_a);
-            if (rho - 1.0).abs() > s.branch_blend && rho < m.yield_ratio - s.yield_margin && ms.ce_velocity.abs() > 1.5 * wv && rho > 1e-3 {
+            if (rho - 1.0).abs() > s.branch_blend
+                && rho < m.yield_ratio - s.yield_margin
+                && ms.ce_velocity.abs() > 1.5 * wv
+                && rho > 1e-3
+            {
                 let scale = ms.tendon_force.abs().max(1.0) / m.max_isometric_force;
-                assert!(ei.path[k].abs() < 1e-9 * scale.max(1e-3), "{}: residual {}", m.name, ei.path[k]);
+                assert!(
+                    ei.path[k].abs() < 1e-9 * scale.max(1e-3),
+                    "{}: residual {}",
+                    m.name,
+                    ei.path[k]
+                );
                 checked += 1;
             }
         }
@@ -106,5 +136,8 @@ fn implicit_residual_vanishes_on_the_explicit_solution() {
             assert!((ei.f[r] - ee.f[r]).abs() <= 1e-12 * (1.0 + ee.f[r].abs()));
         }
     }
-    assert!(checked > 100, "only {checked} muscle states were in the comparable range");
+    assert!(
+        checked > 100,
+        "only {checked} muscle states were in the comparable range"
+    );
 }

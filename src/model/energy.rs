@@ -36,6 +36,21 @@ pub enum Lengthening {
     PositivePart(f64),
 }
 
+impl<T: Copy> EnergyTerms<T> {
+    /// The same terms converted one by one (e.g. lifted to dual numbers).
+    pub fn map<U>(&self, f: impl Fn(T) -> U) -> EnergyTerms<U> {
+        EnergyTerms {
+            activation: f(self.activation),
+            maintenance: f(self.maintenance),
+            shortening: f(self.shortening),
+            work: f(self.work),
+            dissipation: f(self.dissipation),
+            net_shortening_work: f(self.net_shortening_work),
+            net_slope: f(self.net_slope),
+        }
+    }
+}
+
 impl<T: Real> EnergyTerms<T> {
     pub fn zero() -> Self {
         let z = T::from(0.0);

@@ -35,6 +35,17 @@ pub struct PathState<T> {
     pub d2length: [[T; MAX_JOINTS]; MAX_JOINTS],
 }
 
+impl<T: Copy> PathState<T> {
+    /// The same quantities converted one by one (e.g. lifted to dual numbers).
+    pub fn map<U>(&self, f: impl Fn(T) -> U + Copy) -> PathState<U> {
+        PathState {
+            length: f(self.length),
+            dlength: self.dlength.map(f),
+            d2length: self.d2length.map(|r| r.map(f)),
+        }
+    }
+}
+
 impl<T: Real> PathState<T> {
     /// Moment arm about joint j, r_j = -dL/dq_j, m.
     #[inline]

@@ -145,6 +145,34 @@ pub struct LinkTerms<T> {
     pub dbias_dqd: [[T; MAX_JOINTS]; MAX_JOINTS],
 }
 
+impl<T: Copy> Kinematics<T> {
+    /// The same quantities converted one by one (e.g. lifted to dual numbers).
+    pub fn map<U>(&self, f: impl Fn(T) -> U + Copy) -> Kinematics<U> {
+        Kinematics {
+            n: self.n,
+            cos: self.cos.map(f),
+            sin: self.sin.map(f),
+            joint: self.joint.map(|p| p.map(f)),
+            pelvis_cos: self.pelvis_cos,
+            pelvis_sin: self.pelvis_sin,
+        }
+    }
+}
+
+impl<T: Copy> LinkTerms<T> {
+    /// The same quantities converted one by one (e.g. lifted to dual numbers).
+    pub fn map<U>(&self, f: impl Fn(T) -> U + Copy) -> LinkTerms<U> {
+        LinkTerms {
+            n: self.n,
+            mass_matrix: self.mass_matrix.map(|r| r.map(f)),
+            bias: self.bias.map(f),
+            dmass_dq: self.dmass_dq.map(|m| m.map(|r| r.map(f))),
+            dbias_dq: self.dbias_dq.map(|r| r.map(f)),
+            dbias_dqd: self.dbias_dqd.map(|r| r.map(f)),
+        }
+    }
+}
+
 impl Linkage {
     pub fn num_joints(&self) -> usize {
         self.segments.len()

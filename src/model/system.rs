@@ -150,6 +150,35 @@ pub struct MuscleState<T> {
     pub dcev_de: T,
 }
 
+impl<T: Copy> MuscleState<T> {
+    /// The same quantities converted one by one (e.g. lifted to dual numbers).
+    pub fn map<U>(&self, f: impl Fn(T) -> U + Copy) -> MuscleState<U> {
+        MuscleState {
+            path: self.path.map(f),
+            length_velocity: f(self.length_velocity),
+            dlength_velocity_dq: self.dlength_velocity_dq.map(f),
+            active_state: f(self.active_state),
+            dactive_dg: f(self.dactive_dg),
+            length_tension: f(self.length_tension),
+            dlength_tension_de: f(self.dlength_tension_de),
+            isometric_force: f(self.isometric_force),
+            disometric_dg: f(self.disometric_dg),
+            disometric_de: f(self.disometric_de),
+            tendon_force: f(self.tendon_force),
+            dtendon_dl: f(self.dtendon_dl),
+            dtendon_de: f(self.dtendon_de),
+            parallel_force: f(self.parallel_force),
+            dparallel_dl: f(self.dparallel_dl),
+            damper_force: f(self.damper_force),
+            force: f(self.force),
+            ce_velocity: f(self.ce_velocity),
+            dcev_dl: f(self.dcev_dl),
+            dcev_dg: f(self.dcev_dg),
+            dcev_de: f(self.dcev_de),
+        }
+    }
+}
+
 /// F_M = F_SE + F_PE + F_DE from a muscle state's parts.
 #[inline]
 fn set_muscle_force<T: Real>(ms: &mut MuscleState<T>) {
@@ -310,6 +339,25 @@ impl<T: Real> NodeEval<T> {
     }
 }
 
+impl<T: Copy> NodeEval<T> {
+    /// Sets what [`Model::eval_velocity_direction`] and
+    /// [`Model::eval_muscle_direction`] read from their base evaluation —
+    /// kinematics, linkage terms and mass-matrix factor, muscle states and
+    /// energy terms — from `src`, converted one by one (e.g. a dual-number
+    /// evaluation with its derivative parts dropped).
+    pub fn set_base_from<S: Copy>(&mut self, src: &NodeEval<S>, f: impl Fn(S) -> T + Copy) {
+        self.kin = src.kin.map(f);
+        self.terms = src.terms.map(f);
+        self.chol = src.chol.map(|r| r.map(f));
+        for (d, s) in self.muscles.iter_mut().zip(&src.muscles) {
+            *d = s.map(f);
+        }
+        for (d, s) in self.energy_terms.iter_mut().zip(&src.energy_terms) {
+            *d = s.map(f);
+        }
+    }
+}
+
 /// Error of an evaluation: the mass matrix was not positive definite, or a
 /// value was not finite.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -443,7 +491,8 @@ impl Model {
         v
     }
 
-    /// One muscle's quantities at a configuration.
+    /// One muscle's quantities at a configuration. In the implicit form the
+    /// CE velocity (a control) is left at zero here; [`Model::eval`] sets it.
     pub fn muscle_state<T: Real>(
         &self,
         k: usize,
@@ -519,7 +568,7 @@ impl Model {
     /// The parts of a muscle's state that depend on the joint velocities:
     /// L', dL'/dq and the damper force F_DE = c L'. ([`set_muscle_force`]
     /// completes F_M.)
-    pub fn set_muscle_motion<T: Real>(&self, k: usize, ms: &mut MuscleState<T>, qd: &[T]) {
+    fn set_muscle_motion<T: Real>(&self, k: usize, ms: &mut MuscleState<T>, qd: &[T]) {
         let n = self.linkage.num_joints();
         let lv = ms.path.velocity(qd, n);
         let mut dlv = [c::<T>(0.0); MAX_JOINTS];
@@ -534,8 +583,9 @@ impl Model {
     }
 
     /// From q(g), k(eps) and F_SE: the isometric force F_I and its
-    /// derivatives, and eps' = v(F_SE / F_I) of the explicit form (10) with
-    /// its derivatives.
+    /// derivatives and, in the explicit form, eps' = v(F_SE / F_I) (10) with
+    /// its derivatives (the implicit form sets eps' = v in
+    /// [`Model::implicit_ce`]).
     fn set_muscle_contraction<T: Real>(&self, k: usize, ms: &mut MuscleState<T>) {
         let m = &self.muscles[k].params;
         let (fi, fi_g, fi_e) = isometric_force_of(
@@ -543,11 +593,14 @@ impl Model {
             (ms.active_state, ms.dactive_dg),
             (ms.length_tension, ms.dlength_tension_de),
         );
-        let rho = ms.tendon_force / fi;
-        let (v, dv) = ce_velocity(m, &self.smoothing, rho);
         ms.isometric_force = fi;
         ms.disometric_dg = fi_g;
         ms.disometric_de = fi_e;
+        if self.ce_dynamics == CeDynamics::Implicit {
+            return;
+        }
+        let rho = ms.tendon_force / fi;
+        let (v, dv) = ce_velocity(m, &self.smoothing, rho);
         ms.ce_velocity = v;
         ms.dcev_dl = dv * ms.dtendon_dl / fi;
         ms.dcev_dg = -(dv * rho * fi_g / fi);
@@ -924,7 +977,7 @@ impl Model {
     /// muscle k's rows of the Jacobians (g'_k, eps'_k, its path residual), the
     /// eps_k column of the omega' rows (with the mass matrix factor of
     /// `base`) and, in `energy_grad`, muscle k's share of dE/dz only. Nothing
-    /// else in `out` is meaningful afterwards.
+    /// else in `out` (not even muscle k's state) is meaningful afterwards.
     pub fn eval_muscle_direction<T: Real>(
         &self,
         base: &NodeEval<T>,
@@ -953,14 +1006,13 @@ impl Model {
             out.path[k] =
                 self.implicit_ce(k, u[lay.muscles + k], true, &mut ms, &mut out.path_jac[p..]);
         }
-        out.muscles[k] = ms;
         self.ce_length_column(&ms, k, &base.chol, &out.offsets, &mut out.jac);
         self.muscle_rows(&ms, k, &out.offsets, &mut out.jac);
-        out.energy_terms[k] = self.muscle_energy(k, u[k], &ms);
+        let energy = self.muscle_energy(k, u[k], &ms);
         for v in out.energy_grad.iter_mut() {
             *v = c(0.0);
         }
-        self.add_energy_gradient(&ms, &out.energy_terms[k], k, &mut out.energy_grad);
+        self.add_energy_gradient(&ms, &energy, k, &mut out.energy_grad);
     }
 
     /// Inverse dynamics (32): joint moments that produce accelerations `qdd`
@@ -1018,14 +1070,26 @@ enum Pass {
 /// nonlinear variable. Holds its scratch so no allocation happens per call.
 ///
 /// [`HessianEvaluator::hessian`] needs, for direction d, only the Hessian
-/// column d from row d down, i.e. d/dz_d of the Jacobian columns c >= d in
-/// the Hessian structure, and exploits what each direction changes: a joint
-/// velocity leaves the geometry, the muscle forces other than F_DE and the
-/// mass matrix alone; a muscle's own variable changes only that muscle's
-/// state, and only the Jacobian columns of that muscle's own variables are
-/// needed. [`HessianEvaluator::hessian_reference`] is the straightforward
-/// full pass per direction, for comparison.
+/// column d from row d down, i.e. d/dz_d of the Jacobian columns c >= d
+/// that the Hessian structure holds (and of the nonlinear rows only), and
+/// re-evaluates only what the direction changes:
+///
+/// - a joint angle changes everything: full dual evaluation
+///   ([`Model::eval`]); the real parts of the last such pass are the point
+///   itself, the base of the partial passes;
+/// - a joint velocity leaves the geometry, the muscle forces other than
+///   F_DE, the mass matrix and its factor alone, and only the omega columns
+///   are needed ([`Model::eval_velocity_direction`]);
+/// - a muscle's own variable (g_k, eps_k, v_k) changes only that muscle's
+///   state, and only the columns of that muscle's own variables are needed
+///   ([`Model::eval_muscle_direction`]).
+///
+/// The values are those of the straightforward full pass per direction,
+/// [`HessianEvaluator::hessian_reference`] (bit for bit: the partial passes
+/// do the same dual-number operations on the same inputs, and leave out
+/// only terms whose derivative is exactly zero).
 pub struct HessianEvaluator {
+    /// The point itself, on dual numbers with eps = 0.
     base: NodeEval<Dual64>,
     dual: NodeEval<Dual64>,
     xd: Vec<Dual64>,
@@ -1140,10 +1204,10 @@ impl HessianEvaluator {
         }
     }
 
-    /// Adds the lower-triangle Hessian of `sum_r mu[r] f_r + sum_k nu[k] c_k
-    /// + sigma E` at (x, u, t) into `values` (in the order of `structure`);
-    /// c are the implicit form's force-velocity residuals (`nu` empty for
-    /// the explicit form).
+    /// Adds the lower-triangle Hessian of
+    /// `sum_r mu[r] f_r + sum_k nu[k] c_k + sigma E` at (x, u, t) into
+    /// `values` (in the order of `structure`); c are the implicit form's
+    /// force-velocity residuals (`nu` empty for the explicit form).
     #[allow(clippy::too_many_arguments)]
     pub fn hessian(
         &mut self,
@@ -1157,14 +1221,28 @@ impl HessianEvaluator {
         values: &mut [f64],
     ) -> Result<(), EvalError> {
         self.lift(x, u);
-        // The point itself (eps = 0), for the partial passes.
-        model.eval(&self.xd, &self.ud, t, false, &mut self.base)?;
         let n = model.linkage.num_joints();
+        // The full passes (joint angles) first: the real parts of the last
+        // one are the point itself, the base of the partial passes.
         for di in 0..self.directions.len() {
-            let dir = self.directions[di];
+            if self.passes[di] == Pass::Full {
+                let dir = self.directions[di];
+                self.seed(dir, 1.0);
+                let r = model.eval(&self.xd, &self.ud, t, true, &mut self.dual);
+                self.seed(dir, 0.0);
+                r?;
+                self.add_column(di, mu, nu, sigma, values);
+            }
+        }
+        self.base
+            .set_base_from(&self.dual, |d: Dual64| Dual64::from(d.re));
+        for di in 0..self.directions.len() {
+            let (dir, pass) = (self.directions[di], self.passes[di]);
+            if pass == Pass::Full {
+                continue;
+            }
             self.seed(dir, 1.0);
-            match self.passes[di] {
-                Pass::Full => model.eval(&self.xd, &self.ud, t, true, &mut self.dual)?,
+            match pass {
                 Pass::Velocity(j) => {
                     model.eval_velocity_direction(&self.base, &self.xd, t, j..n, &mut self.dual)
                 }
@@ -1176,28 +1254,34 @@ impl HessianEvaluator {
                     &self.ud,
                     &mut self.dual,
                 ),
+                Pass::Full => unreachable!(),
             }
             self.seed(dir, 0.0);
-            let col = &mut self.column;
-            for &(r, _) in &self.column_entries[di] {
-                col[r] = 0.0;
-            }
-            for &(p, r, cc) in &self.jac_terms[di] {
-                col[cc] += mu[r] * self.dual.jac[p].eps;
-            }
-            for &(p, k, cc) in &self.path_terms[di] {
-                col[cc] += nu[k] * self.dual.path_jac[p].eps;
-            }
-            if sigma != 0.0 {
-                for &cc in &self.grad_terms[di] {
-                    col[cc] += sigma * self.dual.energy_grad[cc].eps;
-                }
-            }
-            for &(r, idx) in &self.column_entries[di] {
-                values[idx] += col[r];
-            }
+            self.add_column(di, mu, nu, sigma, values);
         }
         Ok(())
+    }
+
+    /// Adds the column of direction `di` (from the pass in `self.dual`) into `values`.
+    fn add_column(&mut self, di: usize, mu: &[f64], nu: &[f64], sigma: f64, values: &mut [f64]) {
+        let col = &mut self.column;
+        for &(r, _) in &self.column_entries[di] {
+            col[r] = 0.0;
+        }
+        for &(p, r, cc) in &self.jac_terms[di] {
+            col[cc] += mu[r] * self.dual.jac[p].eps;
+        }
+        for &(p, k, cc) in &self.path_terms[di] {
+            col[cc] += nu[k] * self.dual.path_jac[p].eps;
+        }
+        if sigma != 0.0 {
+            for &cc in &self.grad_terms[di] {
+                col[cc] += sigma * self.dual.energy_grad[cc].eps;
+            }
+        }
+        for &(r, idx) in &self.column_entries[di] {
+            values[idx] += col[r];
+        }
     }
 
     /// The same as [`HessianEvaluator::hessian`], straightforwardly: a full

@@ -877,7 +877,13 @@ fn validate_rest(file: &ProblemFile, model: &Model) -> Result<(), ProblemError> 
         ));
     }
     if !["solver", "nominal"].contains(&s.nlp_scaling.as_str()) {
-        return Err(err("solver.nlp_scaling", format!("unknown value `{}`; expected `solver` or `nominal`", s.nlp_scaling)));
+        return Err(err(
+            "solver.nlp_scaling",
+            format!(
+                "unknown value `{}`; expected `solver` or `nominal`",
+                s.nlp_scaling
+            ),
+        ));
     }
     if !["implicit", "explicit"].contains(&s.muscle_dynamics.as_str()) {
         return Err(err(

@@ -36,7 +36,12 @@ fn argmax(v: &[f64]) -> usize {
 /// Mean over the nodes `window` of the negative part of a muscle's moment
 /// contribution (its extensor share at the hip, flexor share at the knee).
 fn flexing_share(contribution: &[f64], window: &[usize]) -> f64 {
-    mean(&window.iter().map(|&i| contribution[i].min(0.0)).collect::<Vec<_>>())
+    mean(
+        &window
+            .iter()
+            .map(|&i| contribution[i].min(0.0))
+            .collect::<Vec<_>>(),
+    )
 }
 
 /// The shift tau in [-0.1, 0.15] s that best correlates the stimulation
@@ -197,7 +202,9 @@ pub fn findings(problem: &Problem, sol: &Solution) -> Value {
             .filter_map(|m| idx(m))
             .map(|k| flexing_share(&contrib[k][h], &late))
             .sum();
-        let all: f64 = (0..l.muscles).map(|k| flexing_share(&contrib[k][h], &late)).sum();
+        let all: f64 = (0..l.muscles)
+            .map(|k| flexing_share(&contrib[k][h], &late))
+            .sum();
         if all < 0.0 {
             claim(
                 "gluteus maximus and hamstrings give the late hip extensor moment",

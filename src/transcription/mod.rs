@@ -666,6 +666,10 @@ impl Nlp for Transcription<'_> {
             constraints.extend(nominal[..nx].iter().map(|v| 1.0 / v));
         }
         constraints.resize(self.num_constraints(), 1.0);
-        Some(Scaling { objective: 1.0, variables, constraints })
+        Some(Scaling {
+            objective: 1.0,
+            variables,
+            constraints,
+        })
     }
 }
