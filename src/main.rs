@@ -76,6 +76,12 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Die quietly on a closed pipe (`colloc ... | head`) instead of panicking
+    // in println!, as command-line tools do.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     match cli.command {
         Command::Check { problem } => match Problem::load(&problem) {
@@ -297,10 +303,14 @@ fn cmd_run(
         sol.extra.insert("findings".into(), f);
     }
     println!("{}", sol.message);
-    println!(
+    if sol.static_result.is_some() {
+        println!("{:.3} s", sol.solve_time_s);
+    } else {
+        println!(
         "objective {:.6} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); {:.3} s",
         sol.objective.total, sol.objective.tracking, sol.objective.terminal, sol.objective.energy, sol.objective.stimulation_rate, sol.solve_time_s
     );
+    }
     if let Err(e) = write(&problem, &sol, &out, &[path]) {
         eprintln!("error: {e}");
         return ExitCode::from(1);

@@ -79,7 +79,12 @@ pub fn ipopt_options(problem: &Problem, overrides: &[(String, OptionValue)]) -> 
 pub fn run(problem: &Problem, settings: &RunSettings) -> Result<Solution, RunError> {
     match settings.solver.as_str() {
         "ipopt" => run_ipopt(problem, settings),
-        "static" => crate::static_opt::run_static(problem).map_err(RunError),
+        "static" => {
+            // The static back-end works on the problem's grid: --nodes resamples it.
+            let mut p = problem.clone();
+            p.file.grid.nodes = settings.nodes;
+            crate::static_opt::run_static(&p).map_err(RunError)
+        }
         "cg" => Err(RunError(
             "solver `cg` (the paper's conjugate-gradient shooting method) is not available in this version; \
              use `ipopt` or `static`"

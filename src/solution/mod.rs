@@ -176,14 +176,18 @@ pub fn to_json(problem: &Problem, sol: &Solution) -> Value {
     doc.insert("scheme".into(), json!(sol.scheme));
     doc.insert("problem".into(), json!(problem.file.name));
     doc.insert("nodes".into(), json!(nodes));
-    doc.insert(
-        "objective".into(),
+    // Static optimization minimises a criterion per instant, not eq. (1):
+    // its objective parts do not apply.
+    let objective = if sol.static_result.is_some() {
+        json!({"total": null, "tracking": null, "terminal": null, "energy": null, "stimulation_rate": null})
+    } else {
         json!({
             "total": sol.objective.total, "tracking": sol.objective.tracking,
             "terminal": sol.objective.terminal, "energy": sol.objective.energy,
             "stimulation_rate": sol.objective.stimulation_rate,
-        }),
-    );
+        })
+    };
+    doc.insert("objective".into(), objective);
     doc.insert("iterations".into(), json!(sol.iterations));
     doc.insert("solve_time_s".into(), json!(sol.solve_time_s));
     doc.insert("time".into(), json!(sol.time));
