@@ -246,6 +246,36 @@ impl JacobianLayout {
     }
 }
 
+impl<T: Real> MuscleState<T> {
+    /// Every quantity zero, on the given path state.
+    pub fn zeroed(path: PathState<T>) -> Self {
+        let zero = c::<T>(0.0);
+        MuscleState {
+            path,
+            length_velocity: zero,
+            dlength_velocity_dq: [zero; MAX_JOINTS],
+            active_state: zero,
+            dactive_dg: zero,
+            length_tension: zero,
+            dlength_tension_de: zero,
+            isometric_force: zero,
+            disometric_dg: zero,
+            disometric_de: zero,
+            tendon_force: zero,
+            dtendon_dl: zero,
+            dtendon_de: zero,
+            parallel_force: zero,
+            dparallel_dl: zero,
+            damper_force: zero,
+            force: zero,
+            ce_velocity: zero,
+            dcev_dl: zero,
+            dcev_dg: zero,
+            dcev_de: zero,
+        }
+    }
+}
+
 /// Values and derivatives of f and E at one instant.
 #[derive(Debug, Clone)]
 pub struct NodeEval<T> {
@@ -285,33 +315,11 @@ impl<T: Real> NodeEval<T> {
     pub fn new(model: &Model) -> Self {
         let lay = model.layout();
         let zero = c::<T>(0.0);
-        let ms = MuscleState {
-            path: PathState {
-                length: zero,
-                dlength: [zero; MAX_JOINTS],
-                d2length: [[zero; MAX_JOINTS]; MAX_JOINTS],
-            },
-            length_velocity: zero,
-            dlength_velocity_dq: [zero; MAX_JOINTS],
-            active_state: zero,
-            dactive_dg: zero,
-            length_tension: zero,
-            dlength_tension_de: zero,
-            isometric_force: zero,
-            disometric_dg: zero,
-            disometric_de: zero,
-            tendon_force: zero,
-            dtendon_dl: zero,
-            dtendon_de: zero,
-            parallel_force: zero,
-            dparallel_dl: zero,
-            damper_force: zero,
-            force: zero,
-            ce_velocity: zero,
-            dcev_dl: zero,
-            dcev_dg: zero,
-            dcev_de: zero,
-        };
+        let ms = MuscleState::zeroed(PathState {
+            length: zero,
+            dlength: [zero; MAX_JOINTS],
+            d2length: [[zero; MAX_JOINTS]; MAX_JOINTS],
+        });
         let zeros = [zero; MAX_JOINTS];
         let kin = model.linkage.kinematics(&zeros[..lay.joints]);
         let terms = model.linkage.terms(&kin, &zeros[..lay.joints], 0.0);
@@ -514,30 +522,11 @@ impl Model {
         calcium: T,
         ce: T,
     ) -> MuscleState<T> {
-        let zero = c::<T>(0.0);
         let (fpe, fpe_l) = parallel_force(&self.muscles[k].params, &self.smoothing, path.length);
         let mut ms = MuscleState {
-            path,
-            length_velocity: zero,
-            dlength_velocity_dq: [zero; MAX_JOINTS],
-            active_state: zero,
-            dactive_dg: zero,
-            length_tension: zero,
-            dlength_tension_de: zero,
-            isometric_force: zero,
-            disometric_dg: zero,
-            disometric_de: zero,
-            tendon_force: zero,
-            dtendon_dl: zero,
-            dtendon_de: zero,
             parallel_force: fpe,
             dparallel_dl: fpe_l,
-            damper_force: zero,
-            force: zero,
-            ce_velocity: zero,
-            dcev_dl: zero,
-            dcev_dg: zero,
-            dcev_de: zero,
+            ..MuscleState::zeroed(path)
         };
         self.set_muscle_activation(k, &mut ms, calcium);
         self.set_muscle_ce_length(k, &mut ms, ce);
