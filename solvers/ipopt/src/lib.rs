@@ -952,6 +952,24 @@ unsafe extern "C" fn cb_eval_g<P: Nlp + ?Sized>(
     })
 }
 
+/// Writes a sparse structure into Ipopt's row and column arrays (which hold
+/// `pairs.len()` entries; the caller checked the count).
+unsafe fn write_structure(
+    pairs: &[(i32, i32)],
+    i_row: *mut sys::CNLP_Index,
+    j_col: *mut sys::CNLP_Index,
+) {
+    if pairs.is_empty() {
+        return;
+    }
+    let rows = std::slice::from_raw_parts_mut(i_row, pairs.len());
+    let cols = std::slice::from_raw_parts_mut(j_col, pairs.len());
+    for (k, &(r, col)) in pairs.iter().enumerate() {
+        rows[k] = r;
+        cols[k] = col;
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 unsafe extern "C" fn cb_eval_jac_g<P: Nlp + ?Sized>(
     n: sys::CNLP_Index,
@@ -971,14 +989,7 @@ unsafe extern "C" fn cb_eval_jac_g<P: Nlp + ?Sized>(
         }
         if values.is_null() {
             // Structure (called once): no user code.
-            if nnz > 0 {
-                let rows = std::slice::from_raw_parts_mut(i_row, nnz);
-                let cols = std::slice::from_raw_parts_mut(j_col, nnz);
-                for (k, &(r, col)) in c.jac.iter().enumerate() {
-                    rows[k] = r;
-                    cols[k] = col;
-                }
-            }
+            write_structure(&c.jac, i_row, j_col);
             return true;
         }
         let x = slice(x, n as usize);
@@ -1012,14 +1023,7 @@ unsafe extern "C" fn cb_eval_h<P: Nlp + ?Sized>(
             return false;
         }
         if values.is_null() {
-            if nnz > 0 {
-                let rows = std::slice::from_raw_parts_mut(i_row, nnz);
-                let cols = std::slice::from_raw_parts_mut(j_col, nnz);
-                for (k, &(r, col)) in c.hess.iter().enumerate() {
-                    rows[k] = r;
-                    cols[k] = col;
-                }
-            }
+            write_structure(&c.hess, i_row, j_col);
             return true;
         }
         let x = slice(x, n as usize);
