@@ -10,9 +10,9 @@ use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
+use colloc::backend::static_opt::force_sharing::{ForceSharing, JOINTS};
+use colloc::backend::static_opt::{self, smoothed_kinematics};
 use colloc::problem::Problem;
-use colloc::static_opt::force_sharing::{ForceSharing, JOINTS};
-use colloc::static_opt::{design_filter, run_static, smoothed_kinematics};
 
 fn flagship() -> Problem {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/davy_audu_1987.json");
@@ -21,26 +21,33 @@ fn flagship() -> Problem {
 
 fn bench(c: &mut Criterion) {
     let problem = flagship();
-    let nodes = problem.grid().len() as u64;
+    let nodes = problem.grid_times().len() as u64;
 
     let mut g = c.benchmark_group("static_pipeline");
     g.throughput(Throughput::Elements(nodes));
     g.bench_function("flagship_101_instants", |b| {
-        b.iter(|| run_static(black_box(&problem)).unwrap())
+        b.iter(|| {
+            static_opt::solve(
+                black_box(&problem.ocp),
+                &problem.grid,
+                &problem.solver.static_opt,
+            )
+            .unwrap()
+        })
     });
     g.finish();
 
-    let spec = &problem.file.solver.static_opt;
-    let filter = design_filter(spec).unwrap();
+    let spec = &problem.solver.static_opt;
+    let filter = spec.design_filter().unwrap();
     c.bench_function("nerd_kinematics_flagship", |b| {
-        b.iter(|| smoothed_kinematics(black_box(&problem), &filter).unwrap())
+        b.iter(|| smoothed_kinematics(black_box(&problem.ocp), &problem.grid, &filter).unwrap())
     });
 
     // One instant: mid-swing (node 50), moments from the pipeline's kinematics.
-    let kin = smoothed_kinematics(&problem, &filter).unwrap();
+    let kin = smoothed_kinematics(&problem.ocp, &problem.grid, &filter).unwrap();
     let i = 50;
-    let t = problem.grid()[i];
-    let model = &problem.model;
+    let t = problem.grid_times()[i];
+    let model = &problem.ocp.model;
     let tau = model.inverse_dynamics(&kin.angles[i], &kin.velocities[i], &kin.accelerations[i], t);
     let arms: Vec<[f64; JOINTS]> = model
         .moment_arms(&kin.angles[i])

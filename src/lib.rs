@@ -1,16 +1,20 @@
 //! colloc: direct-collocation optimal control of the swing phase of gait
 //! (Davy & Audu 1987).
 //!
-//! Data flows one way: problem file -> model -> transcription -> NLP ->
-//! back-end -> solution -> writers.
+//! Data flows one way (docs/architecture.md):
+//! problem file -> model -> continuous problem ([`ocp`]) -> transcription ->
+//! NLP -> back-end -> [`solution`] -> writers, compare, bench.
 
+pub mod backend;
+pub(crate) mod choice;
 pub mod model;
 pub mod ocp;
+pub mod output;
 pub mod problem;
-pub mod reference;
 pub mod report;
 pub mod run;
 pub mod simulate;
 pub mod solution;
-pub mod static_opt;
 pub mod transcription;
+
+pub use choice::{SettingError, UnknownChoice};

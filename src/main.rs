@@ -8,10 +8,11 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use colloc::backend::{BackendKind, Silent, Status};
 use colloc::problem::Problem;
-use colloc::run::{run, RunSettings};
-use colloc::simulate::{initial_state, simulate, Stimulation};
-use colloc::solution::{self, writers, Solution, Status};
+use colloc::run::{run, solution, RunSettings};
+use colloc::simulate::{simulate, Stimulation};
+use colloc::solution::{self, writers, Solution};
 use colloc::transcription::Scheme;
 
 #[derive(Parser)]
@@ -25,29 +26,36 @@ struct Cli {
     command: Command,
 }
 
+/// The flags of `colloc run` that override the problem file.
+#[derive(Debug, Clone, clap::Args)]
+struct RunFlags {
+    /// Back-end: ipopt, static, cg.
+    #[arg(long)]
+    solver: Option<String>,
+    /// Collocation scheme: trapezoidal, hermite-simpson.
+    #[arg(long)]
+    scheme: Option<String>,
+    /// Number of grid nodes.
+    #[arg(long)]
+    nodes: Option<usize>,
+    /// Extra Ipopt option NAME=VALUE (repeatable).
+    #[arg(long = "ipopt", value_name = "NAME=VALUE")]
+    ipopt: Vec<String>,
+    /// Quiet: no Ipopt log.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Solve a problem with the back-end its file names (or --solver).
     Run {
         problem: PathBuf,
-        /// Back-end: ipopt, static.
-        #[arg(long)]
-        solver: Option<String>,
-        /// Collocation scheme: trapezoidal, hermite-simpson.
-        #[arg(long)]
-        scheme: Option<String>,
-        /// Number of grid nodes.
-        #[arg(long)]
-        nodes: Option<usize>,
+        #[command(flatten)]
+        flags: RunFlags,
         /// Output directory (default: colloc-out/<problem>-<solver>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Extra Ipopt option NAME=VALUE (repeatable).
-        #[arg(long = "ipopt", value_name = "NAME=VALUE")]
-        ipopt: Vec<String>,
-        /// Quiet: no Ipopt log.
-        #[arg(long, short)]
-        quiet: bool,
     },
     /// Integrate the state equations forward for given stimulation histories.
     Simulate {
@@ -79,31 +87,14 @@ fn main() -> ExitCode {
     // Die quietly on a closed pipe (`colloc ... | head`) instead of panicking
     // in println!, as command-line tools do.
     #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to the default before any
+    // thread starts has no preconditions.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
     match cli.command {
-        Command::Check { problem } => match Problem::load(&problem) {
-            Ok(p) => {
-                let l = p.model.layout();
-                println!(
-                    "{}: {} joints ({}), {} muscles ({}), {} nodes over [{}, {}] s, solver {} ({})",
-                    problem.display(),
-                    l.joints,
-                    p.joint_names().join(", "),
-                    l.muscles,
-                    p.muscle_names().join(", "),
-                    p.file.grid.nodes,
-                    p.file.grid.t0_s,
-                    p.file.grid.tf_s,
-                    p.file.solver.name,
-                    p.file.solver.scheme
-                );
-                ExitCode::SUCCESS
-            }
-            Err(e) => bad_input(&problem, &e.to_string()),
-        },
+        Command::Check { problem } => cmd_check(&problem),
         Command::Simulate {
             problem,
             stimulation,
@@ -114,18 +105,19 @@ fn main() -> ExitCode {
         Command::Bench(args) => colloc::report::bench::main(&args),
         Command::Run {
             problem,
-            solver,
-            scheme,
-            nodes,
+            flags,
             out,
-            ipopt,
-            quiet,
-        } => cmd_run(&problem, solver, scheme, nodes, out, &ipopt, quiet),
+        } => cmd_run(&problem, &flags, out),
     }
 }
 
 fn bad_input(file: &Path, msg: &str) -> ExitCode {
     eprintln!("error: {}: {msg}", file.display());
+    ExitCode::from(2)
+}
+
+fn usage(msg: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {msg}");
     ExitCode::from(2)
 }
 
@@ -137,13 +129,65 @@ fn default_out(problem: &Path, tag: &str) -> PathBuf {
     PathBuf::from("colloc-out").join(format!("{stem}-{tag}"))
 }
 
-fn write(problem: &Problem, sol: &Solution, out: &Path, inputs: &[&Path]) -> Result<(), String> {
-    writers::check_output_dir(out, inputs)?;
-    let doc = solution::to_json(problem, sol);
-    let files = writers::write_all(&doc, out, &problem.joint_names(), &problem.muscle_names())
+fn cmd_check(path: &Path) -> ExitCode {
+    match Problem::load(path) {
+        Ok(p) => {
+            let l = p.ocp.model.layout();
+            println!(
+                "{}: {} joints ({}), {} muscles ({}), {} nodes over [{}, {}] s, solver {} ({})",
+                path.display(),
+                l.joints,
+                p.ocp.joint_names().join(", "),
+                l.muscles,
+                p.ocp.muscle_names().join(", "),
+                p.grid.nodes,
+                p.grid.t0,
+                p.grid.tf,
+                p.solver.backend,
+                p.solver.collocation.scheme
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => bad_input(path, &e.to_string()),
+    }
+}
+
+fn write(sol: &Solution, out: &Path, inputs: &[&Path]) -> Result<(), String> {
+    writers::check_output_dir(out, inputs).map_err(|e| e.to_string())?;
+    let files = writers::write_all(sol, out)
         .map_err(|e| format!("cannot write outputs to {}: {e}", out.display()))?;
     println!("wrote {} files to {}", files.len(), out.display());
     Ok(())
+}
+
+/// The stimulation `colloc simulate` is asked for.
+fn stimulation_of(
+    problem: &Problem,
+    stim: Option<f64>,
+    csv: Option<&Path>,
+) -> Result<Stimulation, ExitCode> {
+    match (stim, csv) {
+        (Some(s), _) => {
+            if !(0.0..=1.0).contains(&s) {
+                return Err(usage(format!(
+                    "--stimulation: expected a value in [0, 1], got {s}"
+                )));
+            }
+            Ok(Stimulation::Constant(s))
+        }
+        (None, Some(f)) => std::fs::read_to_string(f)
+            .map_err(|e| e.to_string())
+            .and_then(|t| {
+                Stimulation::from_csv(&t, &problem.ocp.muscle_names()).map_err(|e| e.to_string())
+            })
+            .and_then(|s| {
+                s.covers(problem.grid.t0, problem.grid.tf)
+                    .map(|_| s)
+                    .map_err(|e| e.to_string())
+            })
+            .map_err(|e| bad_input(f, &e)),
+        (None, None) => Err(usage("give --stimulation S or --stimulation-csv FILE")),
+    }
 }
 
 fn cmd_simulate(
@@ -156,28 +200,9 @@ fn cmd_simulate(
         Ok(p) => p,
         Err(e) => return bad_input(path, &e.to_string()),
     };
-    let stimulation = match (stim, csv) {
-        (Some(s), _) => {
-            if !(0.0..=1.0).contains(&s) {
-                eprintln!("error: --stimulation: expected a value in [0, 1], got {s}");
-                return ExitCode::from(2);
-            }
-            Stimulation::Constant(s)
-        }
-        (None, Some(f)) => match std::fs::read_to_string(f)
-            .map_err(|e| e.to_string())
-            .and_then(|t| Stimulation::from_csv(&t, &problem.muscle_names()))
-            .and_then(|s| {
-                s.covers(problem.file.grid.t0_s, problem.file.grid.tf_s)
-                    .map(|_| s)
-            }) {
-            Ok(s) => s,
-            Err(e) => return bad_input(f, &e),
-        },
-        (None, None) => {
-            eprintln!("error: give --stimulation S or --stimulation-csv FILE");
-            return ExitCode::from(2);
-        }
+    let stimulation = match stimulation_of(&problem, stim, csv) {
+        Ok(s) => s,
+        Err(code) => return code,
     };
     let out = out.unwrap_or_else(|| default_out(path, "simulate"));
     let mut inputs = vec![path];
@@ -185,39 +210,36 @@ fn cmd_simulate(
         inputs.push(c);
     }
     if let Err(e) = writers::check_output_dir(&out, &inputs) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
+        return usage(e);
     }
     let started = std::time::Instant::now();
-    let x0 = initial_state(&problem, problem.file.simulation.calcium);
-    let time = problem.grid();
-    let (traj, status, message) = match simulate(
-        &problem.model,
-        &time,
-        &x0,
-        &stimulation,
-        problem.file.simulation.substeps,
-    ) {
-        Ok(t) => (
-            t,
-            Status::Simulated,
-            format!(
-                "simulated {} nodes with RK4, {} substeps per interval",
-                time.len(),
-                problem.file.simulation.substeps
+    let sim = &problem.simulation;
+    let x0 = problem.ocp.initial_state(sim.calcium);
+    let time = problem.grid.times();
+    let (traj, status, message) =
+        match simulate(&problem.ocp.model, &time, &x0, &stimulation, sim.substeps) {
+            Ok(t) => (
+                t,
+                Status::Simulated,
+                format!(
+                    "simulated {} nodes with RK4, {} substeps per interval",
+                    time.len(),
+                    sim.substeps
+                ),
             ),
-        ),
-        Err((t, e)) => (t, Status::Failed, format!("simulation stopped: {e}")),
-    };
-    let ocp = colloc::ocp::Ocp::new(&problem);
-    let mut sol = Solution::new("simulate", status, message.clone());
-    sol.objective = solution::objective_on_nodes(&ocp, &traj.time, &traj.states, &traj.controls);
-    sol.time = traj.time;
-    sol.states = traj.states;
-    sol.controls = traj.controls;
-    sol.solve_time_s = started.elapsed().as_secs_f64();
+            Err((t, e)) => (t, Status::Failed, format!("simulation stopped: {e}")),
+        };
+    let secs = started.elapsed().as_secs_f64();
+    let sol = solution::simulated(
+        &problem.ocp,
+        &traj,
+        status,
+        message.clone(),
+        secs,
+        &problem.name,
+    );
     println!("{message} in {:.3} s", sol.solve_time_s);
-    if let Err(e) = write(&problem, &sol, &out, &inputs) {
+    if let Err(e) = write(&sol, &out, &inputs) {
         eprintln!("error: {e}");
         return ExitCode::from(1);
     }
@@ -228,90 +250,67 @@ fn cmd_simulate(
     ExitCode::SUCCESS
 }
 
-fn cmd_run(
-    path: &Path,
-    solver: Option<String>,
-    scheme: Option<String>,
-    nodes: Option<usize>,
-    out: Option<PathBuf>,
-    ipopt: &[String],
-    quiet: bool,
-) -> ExitCode {
-    let problem = match Problem::load(path) {
-        Ok(p) => p,
-        Err(e) => return bad_input(path, &e.to_string()),
-    };
-    let mut settings = RunSettings::from_problem(&problem);
-    if let Some(s) = solver {
-        if !["ipopt", "static", "cg"].contains(&s.as_str()) {
-            eprintln!("error: --solver: unknown solver `{s}`; expected one of: ipopt, static, cg");
-            return ExitCode::from(2);
-        }
-        settings.solver = s;
+/// The problem file's settings with the flags applied.
+fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, String> {
+    let mut settings = RunSettings::from_problem(problem);
+    if let Some(s) = &flags.solver {
+        settings.solver.backend = s
+            .parse::<BackendKind>()
+            .map_err(|e| format!("--solver: {e}"))?;
     }
-    if let Some(s) = scheme {
-        match Scheme::parse(&s) {
-            Some(sc) => settings.scheme = sc,
-            None => {
-                eprintln!("error: --scheme: unknown scheme `{s}`; expected trapezoidal or hermite-simpson");
-                return ExitCode::from(2);
-            }
-        }
+    if let Some(s) = &flags.scheme {
+        settings.solver.collocation.scheme =
+            s.parse::<Scheme>().map_err(|e| format!("--scheme: {e}"))?;
     }
-    if let Some(n) = nodes {
+    if let Some(n) = flags.nodes {
         if n < 3 {
-            eprintln!("error: --nodes: expected at least 3 nodes, got {n}");
-            return ExitCode::from(2);
+            return Err(format!("--nodes: expected at least 3 nodes, got {n}"));
         }
-        settings.nodes = n;
+        settings.grid = settings.grid.with_nodes(n);
     }
-    for kv in ipopt {
+    for kv in &flags.ipopt {
         let Some((k, v)) = kv.split_once('=') else {
-            eprintln!("error: --ipopt: expected NAME=VALUE, got `{kv}`");
-            return ExitCode::from(2);
+            return Err(format!("--ipopt: expected NAME=VALUE, got `{kv}`"));
         };
         let value = match v.parse::<f64>() {
             Ok(n) => colloc_ipopt::OptionValue::from_number(k, n),
             Err(_) => colloc_ipopt::OptionValue::Str(v.to_string()),
         };
-        settings.ipopt_overrides.push((k.to_string(), value));
+        settings.set_ipopt(k, value);
     }
-    if quiet {
-        settings
-            .ipopt_overrides
-            .push(("print_level".into(), colloc_ipopt::OptionValue::Int(0)));
+    if flags.quiet {
+        settings.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
     }
-    let tag = if settings.solver == "ipopt" {
-        format!("{}-{}", settings.solver, settings.scheme.name())
-    } else {
-        settings.solver.clone()
+    Ok(settings)
+}
+
+fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
+    let problem = match Problem::load(path) {
+        Ok(p) => p,
+        Err(e) => return bad_input(path, &e.to_string()),
     };
-    let out = out.unwrap_or_else(|| default_out(path, &tag));
-    if let Err(e) = writers::check_output_dir(&out, &[path]) {
-        eprintln!("error: {e}");
-        return ExitCode::from(2);
-    }
-    let mut sol = match run(&problem, &settings) {
+    let settings = match run_settings(&problem, flags) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(e) => return usage(e),
     };
-    if sol.static_result.is_none() && !sol.states.is_empty() {
-        let f = colloc::report::findings(&problem, &sol);
-        sol.extra.insert("findings".into(), f);
+    let out = out.unwrap_or_else(|| default_out(path, &settings.tag()));
+    if let Err(e) = writers::check_output_dir(&out, &[path]) {
+        return usage(e);
     }
+    let outcome = match run(&problem, &settings, &mut Silent) {
+        Ok(o) => o,
+        Err(e) => return usage(e),
+    };
+    let sol = solution(&problem, &outcome);
     println!("{}", sol.message);
-    if sol.static_result.is_some() {
-        println!("{:.3} s", sol.solve_time_s);
-    } else {
-        println!(
-        "objective {:.6} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); {:.3} s",
-        sol.objective.total, sol.objective.tracking, sol.objective.terminal, sol.objective.energy, sol.objective.stimulation_rate, sol.solve_time_s
-    );
+    match &outcome.objective {
+        None => println!("{:.3} s", sol.solve_time_s),
+        Some(o) => println!(
+            "objective {:.6} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); {:.3} s",
+            o.total, o.tracking, o.terminal, o.energy, o.stimulation_rate, sol.solve_time_s
+        ),
     }
-    if let Err(e) = write(&problem, &sol, &out, &[path]) {
+    if let Err(e) = write(&sol, &out, &[path]) {
         eprintln!("error: {e}");
         return ExitCode::from(1);
     }

@@ -2,9 +2,48 @@
 //! histories, on the problem's grid (classical Runge-Kutta, substeps per
 //! grid interval).
 
-use crate::model::muscle::{isometric_force, tendon_force};
+use serde::{Deserialize, Serialize};
+
 use crate::model::{Model, NodeEval};
-use crate::problem::Problem;
+use crate::ocp::Trajectory;
+
+/// Forward simulation settings (the problem file's `simulation`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSettings {
+    /// Classical Runge-Kutta steps per grid interval.
+    pub substeps: usize,
+    /// Initial calcium for `simulate` when the initial state leaves it free
+    /// (the CE length then starts where SE and CE forces balance).
+    pub calcium: f64,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        SimulationSettings {
+            substeps: 8,
+            calcium: 0.01,
+        }
+    }
+}
+
+/// A stimulation CSV that cannot be used: the line and column, and what
+/// was expected.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct StimulationCsvError(pub String);
+
+/// A simulation that stopped: when, and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimulationError {
+    #[error("at t = {t:.4} s: {source}")]
+    Model {
+        t: f64,
+        source: crate::model::system::EvalError,
+    },
+    #[error("the state stopped being finite at t = {t:.4} s")]
+    NotFinite { t: f64 },
+}
 
 /// Stimulation histories: per muscle, a piecewise-linear function of time.
 #[derive(Debug, Clone)]
@@ -48,7 +87,11 @@ impl Stimulation {
     /// per muscle (by name), in any order. Blank lines and lines starting
     /// with `#` are skipped. Times must be finite and strictly increasing,
     /// stimulations within [0, 1]. Errors name the line and the column.
-    pub fn from_csv(text: &str, muscles: &[String]) -> Result<Stimulation, String> {
+    pub fn from_csv(text: &str, muscles: &[String]) -> Result<Stimulation, StimulationCsvError> {
+        Self::parse_csv(text, muscles).map_err(StimulationCsvError)
+    }
+
+    fn parse_csv(text: &str, muscles: &[String]) -> Result<Stimulation, String> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let field = |s: &str| -> String {
             let t = s.trim();
@@ -158,7 +201,7 @@ impl Stimulation {
 
     /// Checks that a table covers [t0, tf] (a constant always does). Outside
     /// its times, [`Stimulation::at`] holds the first or last row.
-    pub fn covers(&self, t0: f64, tf: f64) -> Result<(), String> {
+    pub fn covers(&self, t0: f64, tf: f64) -> Result<(), StimulationCsvError> {
         match self {
             Stimulation::Constant(_) => Ok(()),
             Stimulation::Table { time, .. } => {
@@ -166,72 +209,13 @@ impl Stimulation {
                 // Allow rounding in the last digits of a written grid.
                 let tol = 1e-9 * (1.0 + tf.abs().max(t0.abs()));
                 if a > t0 + tol || b < tf - tol {
-                    Err(format!("the stimulation CSV covers [{a}, {b}] s; expected it to cover the grid [{t0}, {tf}] s"))
+                    Err(StimulationCsvError(format!("the stimulation CSV covers [{a}, {b}] s; expected it to cover the grid [{t0}, {tf}] s")))
                 } else {
                     Ok(())
                 }
             }
         }
     }
-}
-
-/// CE length at which SE and CE forces balance (eps' = 0) for muscle k at
-/// muscle-tendon length `length` and calcium g: the isometric equilibrium.
-pub fn equilibrium_ce_length(model: &Model, k: usize, length: f64, calcium: f64) -> f64 {
-    let m = &model.muscles[k].params;
-    let s = &model.smoothing;
-    // F_SE - F_I decreases in eps (SE shortens as the CE lengthens).
-    let res = |e: f64| tendon_force(m, s, length, e).0 - isometric_force(m, calcium, e).0;
-    let (mut lo, mut hi) = (0.3f64, 2.0f64);
-    if res(lo) < 0.0 {
-        return lo;
-    }
-    if res(hi) > 0.0 {
-        return hi;
-    }
-    for _ in 0..100 {
-        let mid = 0.5 * (lo + hi);
-        if res(mid) > 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
-/// Initial state at t0: angles and velocities from the reference; calcium
-/// and CE length from the initial state, else `calcium` and the isometric
-/// equilibrium.
-pub fn initial_state(problem: &Problem, calcium: f64) -> Vec<f64> {
-    let model = &problem.model;
-    let l = model.layout();
-    let t0 = problem.file.grid.t0_s;
-    let mut x = vec![0.0; l.num_states()];
-    for j in 0..l.joints {
-        let (a, v, _) = problem.reference_at(j, t0);
-        x[l.angle(j)] = a;
-        x[l.velocity(j)] = v;
-    }
-    let kin = model.linkage.kinematics(&x[..l.joints]);
-    let init = &problem.file.initial_state;
-    for k in 0..l.muscles {
-        let g = init.calcium.as_ref().map(|v| v[k]).unwrap_or(calcium);
-        x[l.calcium(k)] = g;
-        x[l.ce_length(k)] = match &init.ce_length_norm {
-            Some(v) => v[k],
-            None => equilibrium_ce_length(model, k, model.muscles[k].path.evaluate(&kin).length, g),
-        };
-    }
-    x
-}
-
-/// Result of a simulation: states and controls at the grid nodes.
-#[derive(Debug, Clone)]
-pub struct Trajectory {
-    pub time: Vec<f64>,
-    pub states: Vec<Vec<f64>>,
-    pub controls: Vec<Vec<f64>>,
 }
 
 /// Integrates from `x0` over `time` with `substeps` RK4 steps per interval.
@@ -242,7 +226,7 @@ pub fn simulate(
     x0: &[f64],
     stim: &Stimulation,
     substeps: usize,
-) -> Result<Trajectory, (Trajectory, String)> {
+) -> Result<Trajectory, (Trajectory, SimulationError)> {
     let l = model.layout();
     let nx = l.num_states();
     let mut ev = NodeEval::<f64>::new(model);
@@ -260,11 +244,11 @@ pub fn simulate(
     let mut k3 = vec![0.0; nx];
     let mut k4 = vec![0.0; nx];
     let mut xt = vec![0.0; nx];
-    let mut f = |t: f64, x: &[f64], k: &mut [f64], u: &mut [f64]| -> Result<(), String> {
+    let mut f = |t: f64, x: &[f64], k: &mut [f64], u: &mut [f64]| -> Result<(), SimulationError> {
         stim.at(t, u);
         model
             .eval(x, u, t, false, &mut ev)
-            .map_err(|e| format!("at t = {t:.4} s: {e}"))?;
+            .map_err(|source| SimulationError::Model { t, source })?;
         k.copy_from_slice(&ev.f);
         Ok(())
     };
@@ -272,7 +256,7 @@ pub fn simulate(
         let h = (w[1] - w[0]) / substeps as f64;
         for s in 0..substeps {
             let t = w[0] + s as f64 * h;
-            let step = (|| -> Result<(), String> {
+            let step = (|| -> Result<(), SimulationError> {
                 f(t, &x, &mut k1, &mut u)?;
                 for i in 0..nx {
                     xt[i] = x[i] + 0.5 * h * k1[i];
@@ -295,10 +279,7 @@ pub fn simulate(
                 return Err((out, e));
             }
             if x.iter().any(|v| !v.is_finite()) {
-                return Err((
-                    out,
-                    format!("the state stopped being finite at t = {:.4} s", t + h),
-                ));
+                return Err((out, SimulationError::NotFinite { t: t + h }));
             }
         }
         out.time.push(w[1]);

@@ -3,25 +3,26 @@
 
 mod common;
 
-use colloc::run::{run, RunSettings};
-use colloc::solution::Status;
+use colloc::backend::{Silent, Status};
+use colloc::run::{run, solution, RunSettings};
 use colloc::transcription::Scheme;
 use colloc_ipopt::OptionValue;
 
 fn solve(scheme: Scheme) -> (colloc::problem::Problem, colloc::solution::Solution) {
     let p = common::flagship();
     let mut s = RunSettings::from_problem(&p);
-    s.scheme = scheme;
-    s.ipopt_overrides
-        .push(("print_level".into(), OptionValue::Int(0)));
-    let sol = run(&p, &s).expect("the run starts");
+    s.solver.collocation.scheme = scheme;
+    s.set_ipopt("print_level", OptionValue::Int(0));
+    let outcome = run(&p, &s, &mut Silent).expect("the run starts");
+    let sol = solution(&p, &outcome);
     (p, sol)
 }
 
 #[test]
 fn flagship_converges_and_tracks_with_both_schemes() {
     for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
-        let (p, mut sol) = solve(scheme);
+        let (_, sol) = solve(scheme);
+        let doc = serde_json::to_value(&sol).expect("the solution serializes");
         assert_eq!(
             sol.status,
             Status::Solved,
@@ -29,7 +30,7 @@ fn flagship_converges_and_tracks_with_both_schemes() {
             scheme.name(),
             sol.message
         );
-        let ip = &sol.extra["ipopt"];
+        let ip = &doc["ipopt"];
         assert_eq!(ip["status"], "Solve_Succeeded");
         assert!(
             ip["max_defect"].as_f64().unwrap() < 1e-8,
@@ -37,9 +38,7 @@ fn flagship_converges_and_tracks_with_both_schemes() {
             scheme.name(),
             ip["max_defect"]
         );
-        let f = colloc::report::findings(&p, &sol);
-        sol.extra.insert("findings".into(), f.clone());
-        let doc = colloc::solution::to_json(&p, &sol);
+        let f = doc["findings"].clone();
         for joint in ["hip", "knee", "ankle"] {
             let rms = doc["tracking_rms_deg"][joint].as_f64().unwrap();
             assert!(
@@ -56,7 +55,7 @@ fn flagship_converges_and_tracks_with_both_schemes() {
             scheme.name(),
             sol.iterations,
             sol.solve_time_s,
-            sol.objective.total
+            sol.objective.total.unwrap()
         );
     }
 }

@@ -11,7 +11,7 @@ use rand::Rng;
 const POINTS: usize = 1000;
 
 fn implicit_model() -> Model {
-    let mut m = common::flagship().model;
+    let mut m = common::flagship().ocp.model;
     m.ce_dynamics = CeDynamics::Implicit;
     m
 }
@@ -92,7 +92,7 @@ fn implicit_form_jacobians_match_finite_differences() {
 /// the two forms describe the same muscle.
 #[test]
 fn implicit_residual_vanishes_on_the_explicit_solution() {
-    let mut explicit = common::flagship().model;
+    let mut explicit = common::flagship().ocp.model;
     explicit.ce_dynamics = CeDynamics::Explicit;
     let implicit = implicit_model();
     let l = implicit.layout();

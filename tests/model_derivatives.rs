@@ -4,7 +4,6 @@
 mod common;
 
 use colloc::model::{HessianEvaluator, NodeEval};
-use colloc::ocp::Ocp;
 
 const POINTS: usize = 1000;
 const TOL: f64 = 1e-6;
@@ -12,7 +11,7 @@ const TOL: f64 = 1e-6;
 #[test]
 fn state_equation_jacobian_matches_finite_differences() {
     let p = common::flagship();
-    let model = &p.model;
+    let model = &p.ocp.model;
     let l = model.layout();
     let nx = l.num_states();
     let structure = model.jacobian_structure();
@@ -50,7 +49,7 @@ fn state_equation_jacobian_matches_finite_differences() {
 #[test]
 fn energy_rate_gradient_matches_finite_differences() {
     let p = common::flagship();
-    let model = &p.model;
+    let model = &p.ocp.model;
     let l = model.layout();
     let nx = l.num_states();
     let nz = l.num_z();
@@ -86,8 +85,8 @@ fn energy_rate_gradient_matches_finite_differences() {
 fn objective_integrand_gradient_matches_finite_differences() {
     // The integrand of eq. (1): z' H z + G E, as the transcription assembles it.
     let p = common::flagship();
-    let ocp = Ocp::new(&p);
-    let model = &p.model;
+    let ocp = &p.ocp;
+    let model = &p.ocp.model;
     let l = model.layout();
     let nx = l.num_states();
     let nz = l.num_z();
@@ -97,9 +96,9 @@ fn objective_integrand_gradient_matches_finite_differences() {
     let mut worst: f64 = 0.0;
     let mut xr = vec![0.0; nx];
     let integrand = |z: &[f64], t: f64, ev: &mut NodeEval<f64>, xr: &mut [f64]| -> f64 {
-        ocp.reference(t, xr);
+        ocp.reference.state_at(t, xr);
         model.eval(&z[..nx], &z[nx..], t, false, ev).unwrap();
-        ocp.tracking(&z[..nx], xr, 0.0, None) + ocp.weights.energy * ev.energy
+        ocp.weights.tracking(&z[..nx], xr, 0.0, None) + ocp.weights.energy * ev.energy
     };
     for _ in 0..POINTS {
         let (x, u, t) = common::random_point(model, &mut rng);
@@ -110,8 +109,8 @@ fn objective_integrand_gradient_matches_finite_differences() {
             .iter()
             .map(|g| g * ocp.weights.energy)
             .collect();
-        ocp.reference(t, &mut xr);
-        ocp.tracking(&x, &xr, 1.0, Some(&mut grad[..nx]));
+        ocp.reference.state_at(t, &mut xr);
+        ocp.weights.tracking(&x, &xr, 1.0, Some(&mut grad[..nx]));
         let mut fd_ev = NodeEval::<f64>::new(model);
         let mut xr2 = vec![0.0; nx];
         let (err, _) = common::compare_jacobian(
@@ -133,7 +132,7 @@ fn objective_integrand_gradient_matches_finite_differences() {
 #[test]
 fn a_deliberately_wrong_derivative_fails_the_check() {
     let p = common::flagship();
-    let model = &p.model;
+    let model = &p.ocp.model;
     let l = model.layout();
     let nx = l.num_states();
     let structure = model.jacobian_structure();
@@ -202,7 +201,7 @@ fn a_deliberately_wrong_derivative_fails_the_check() {
 #[test]
 fn exact_hessian_matches_finite_differences_of_the_exact_jacobian() {
     let p = common::flagship();
-    let model = &p.model;
+    let model = &p.ocp.model;
     let l = model.layout();
     let nx = l.num_states();
     let nz = l.num_z();
@@ -311,7 +310,7 @@ fn optimized_hessian_equals_the_full_dual_pass_per_direction() {
     use rand::Rng;
     let p = common::flagship();
     for implicit in [false, true] {
-        let model = with_ce_dynamics(&p.model, implicit);
+        let model = with_ce_dynamics(&p.ocp.model, implicit);
         let mut hess = HessianEvaluator::new(&model);
         let len = hess.structure.len();
         let mut rng = common::rng(if implicit { 22 } else { 21 });
@@ -358,7 +357,7 @@ fn optimized_hessian_equals_the_full_dual_pass_per_direction() {
 fn hessian_timing() {
     let p = common::flagship();
     for implicit in [false, true] {
-        let model = with_ce_dynamics(&p.model, implicit);
+        let model = with_ce_dynamics(&p.ocp.model, implicit);
         let mut rng = common::rng(7);
         let pts: Vec<_> = (0..101)
             .map(|_| {

@@ -4,21 +4,21 @@ mod common;
 
 use colloc::model::muscle::{ce_velocity, isometric_force, tendon_force};
 use colloc::model::{Model, NodeEval};
-use colloc::simulate::{initial_state, simulate, Stimulation};
+use colloc::simulate::{simulate, Stimulation};
 
 /// Free swing of the linkage: muscles off, damping zero, hip fixed. Total
 /// mechanical energy (kinetic, gravitational, passive elastic) is conserved.
 #[test]
 fn free_swing_conserves_mechanical_energy() {
     let p = common::flagship();
-    let mut model: Model = p.model.clone();
+    let mut model: Model = p.ocp.model.clone();
     model.muscles.clear();
     model.linkage.hip.amplitude = 0.0;
     for j in &mut model.joints {
         j.damping = 0.0;
     }
     let l = model.layout();
-    let x0 = initial_state(&p, 0.0)[..2 * l.joints].to_vec();
+    let x0 = p.ocp.initial_state(0.0)[..2 * l.joints].to_vec();
     let energy = |x: &[f64]| -> (f64, f64) {
         let q = &x[..l.joints];
         let qd = &x[l.joints..];
@@ -54,11 +54,11 @@ fn free_swing_conserves_mechanical_energy() {
 #[test]
 fn inverse_dynamics_returns_the_driving_moments() {
     let p = common::flagship();
-    let model = &p.model;
+    let model = &p.ocp.model;
     let l = model.layout();
-    let x0 = initial_state(&p, 0.05);
-    let traj =
-        simulate(model, &p.grid(), &x0, &Stimulation::Constant(0.05), 8).expect("simulation runs");
+    let x0 = p.ocp.initial_state(0.05);
+    let traj = simulate(model, &p.grid_times(), &x0, &Stimulation::Constant(0.05), 8)
+        .expect("simulation runs");
     let mut ev = NodeEval::<f64>::new(model);
     let mut worst: f64 = 0.0;
     for (i, x) in traj.states.iter().enumerate() {
@@ -80,7 +80,7 @@ fn inverse_dynamics_returns_the_driving_moments() {
 #[test]
 fn isometric_muscle_under_full_stimulation_settles_at_p() {
     let p = common::flagship();
-    let model = &p.model;
+    let model = &p.ocp.model;
     for mus in &model.muscles {
         let m = &mus.params;
         let s = &model.smoothing;
@@ -116,7 +116,7 @@ fn isometric_muscle_under_full_stimulation_settles_at_p() {
 #[test]
 fn moment_arms_equal_minus_dl_dq() {
     let p = common::flagship();
-    let model = &p.model;
+    let model = &p.ocp.model;
     let l = model.layout();
     let mut rng = common::rng(7);
     for _ in 0..200 {

@@ -49,11 +49,11 @@ const SLACK_AT_NEUTRAL: [&str; 2] = ["vasti", "gluteus_maximus"];
 #[test]
 fn flagship_has_the_papers_structure() {
     let p = load("davy_audu_1987.json");
-    assert_eq!(p.model.linkage.num_joints(), 3);
+    assert_eq!(p.ocp.model.linkage.num_joints(), 3);
     assert_eq!(p.joint_names(), vec!["hip", "knee", "ankle"]);
     assert_eq!(p.muscle_names(), PAPER_ORDER.to_vec());
     assert_eq!(p.file.grid.nodes, 101);
-    assert_eq!(p.grid().len(), 101);
+    assert_eq!(p.grid_times().len(), 101);
     assert!((p.file.grid.tf_s - 0.45).abs() < 1e-12 && p.file.grid.t0_s == 0.0);
     // The reference extends beyond the grid on both sides (end velocities).
     let t = &p.file.reference.time_s;
@@ -71,9 +71,16 @@ fn flagship_has_the_papers_structure() {
         "toe-off hip {hip0}, knee {knee0}"
     );
     // Winter's masses for 80 kg.
-    let m: Vec<f64> = p.model.linkage.segments.iter().map(|s| s.mass).collect();
+    let m: Vec<f64> = p
+        .ocp
+        .model
+        .linkage
+        .segments
+        .iter()
+        .map(|s| s.mass)
+        .collect();
     assert!((m[0] - 8.0).abs() < 1e-9 && (m[1] - 3.72).abs() < 1e-9 && (m[2] - 1.16).abs() < 1e-9);
-    for (k, mm) in p.model.muscles.iter().enumerate() {
+    for (k, mm) in p.ocp.model.muscles.iter().enumerate() {
         let q = &mm.params;
         // b12 = 0.33 b11 / (1 + b13): the C1 join of the branches.
         let b12 = 0.33 * q.shortening_rate / (1.0 + q.hill_a);
@@ -89,7 +96,7 @@ fn flagship_has_the_papers_structure() {
 #[test]
 fn neutral_pose_tendons_and_moment_arms() {
     let p = load("davy_audu_1987.json");
-    let kin = p.model.linkage.kinematics(&[0.0f64; 3]);
+    let kin = p.ocp.model.linkage.kinematics(&[0.0f64; 3]);
     println!(
         "\nneutral pose (q = 0), scaled planar model vs unscaled 3-D OpenSim (moment arms in mm)"
     );
@@ -108,7 +115,7 @@ fn neutral_pose_tendons_and_moment_arms() {
         "os_ank"
     );
     let mut failures = Vec::new();
-    for (k, mm) in p.model.muscles.iter().enumerate() {
+    for (k, mm) in p.ocp.model.muscles.iter().enumerate() {
         let name = &mm.params.name;
         let st = mm.path.evaluate(&kin);
         let (lce0, lsr) = (mm.params.optimal_ce_length, mm.params.tendon_slack_length);
@@ -177,11 +184,11 @@ fn tendons_can_take_up_slack_during_swing() {
     println!(
         "\nswing (0..0.45 s): eps = (L_MTU - L_SR) / L_CE0 at which the tendon takes up slack"
     );
-    for mm in &p.model.muscles {
+    for mm in &p.ocp.model.muscles {
         let (mut emin, mut emax) = (f64::INFINITY, f64::NEG_INFINITY);
-        for t in p.grid() {
+        for t in p.grid_times() {
             let q: Vec<f64> = (0..3).map(|j| p.reference_at(j, t).0).collect();
-            let kin = p.model.linkage.kinematics(&q);
+            let kin = p.ocp.model.linkage.kinematics(&q);
             let l = mm.path.evaluate(&kin).length;
             let e = (l - mm.params.tendon_slack_length) / mm.params.optimal_ce_length;
             emin = emin.min(e);
@@ -200,28 +207,28 @@ fn tendons_can_take_up_slack_during_swing() {
 fn knee_small_is_the_flagships_knee() {
     let s = load("knee_small.json");
     let f = load("davy_audu_1987.json");
-    assert_eq!(s.model.linkage.num_joints(), 1);
+    assert_eq!(s.ocp.model.linkage.num_joints(), 1);
     assert_eq!(s.joint_names(), vec!["knee"]);
     assert_eq!(s.muscle_names(), vec!["biceps_femoris_sh", "vasti"]);
     assert_eq!(s.file.grid.nodes, 21);
-    assert_eq!(s.model.linkage.hip.amplitude, 0.0);
+    assert_eq!(s.ocp.model.linkage.hip.amplitude, 0.0);
     // The lumped segment: shank + foot.
-    let seg = &s.model.linkage.segments[0];
-    let fs = &f.model.linkage.segments;
+    let seg = &s.ocp.model.linkage.segments[0];
+    let fs = &f.ocp.model.linkage.segments;
     assert!((seg.mass - fs[1].mass - fs[2].mass).abs() < 1e-9);
     // The thigh is vertical: the knee-to-hip line, rotated by the tilt, points up.
     let d = fs[0].distal_joint;
-    let tilt = s.model.linkage.pelvis_tilt;
+    let tilt = s.ocp.model.linkage.pelvis_tilt;
     let x = tilt.cos() * (-d[0]) - tilt.sin() * (-d[1]);
     assert!(x.abs() < 1e-6, "thigh not vertical: {x}");
     // Same muscle lengths and knee moment arms as the flagship's at the same knee angle.
     for &knee in &[0.05f64, -0.3, -0.7, -1.2] {
-        let ks = s.model.linkage.kinematics(&[knee]);
-        let kf = f.model.linkage.kinematics(&[0.0, knee, 0.0]);
+        let ks = s.ocp.model.linkage.kinematics(&[knee]);
+        let kf = f.ocp.model.linkage.kinematics(&[0.0, knee, 0.0]);
         for (k, name) in s.muscle_names().iter().enumerate() {
             let kf_idx = f.muscle_names().iter().position(|n| n == name).unwrap();
-            let a = s.model.muscles[k].path.evaluate(&ks);
-            let b = f.model.muscles[kf_idx].path.evaluate(&kf);
+            let a = s.ocp.model.muscles[k].path.evaluate(&ks);
+            let b = f.ocp.model.muscles[kf_idx].path.evaluate(&kf);
             assert!(
                 (a.length - b.length).abs() < 2e-6,
                 "{name} at knee {knee}: {} vs {}",
@@ -234,7 +241,7 @@ fn knee_small_is_the_flagships_knee() {
             );
         }
         // Vasti extend (positive moment arm: knee angle negative in flexion), the short head flexes.
-        let arms = s.model.moment_arms(&[knee]);
+        let arms = s.ocp.model.moment_arms(&[knee]);
         let v = s.muscle_names().iter().position(|n| n == "vasti").unwrap();
         let b = s
             .muscle_names()

@@ -11,21 +11,27 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
 
+use colloc::backend::static_opt::force_sharing::{ForceSharing, SharingStatus, JOINTS};
+use colloc::backend::static_opt::nerd::DcNormalisation;
+use colloc::backend::static_opt::{self, StaticError};
+use colloc::backend::{Outcome, Status};
 use colloc::problem::Problem;
-use colloc::solution::{self, Solution, Status};
-use colloc::static_opt::force_sharing::{ForceSharing, SharingStatus, JOINTS};
-use colloc::static_opt::nerd::DcNormalisation;
-use colloc::static_opt::run_static;
+use colloc::solution;
 
-fn run(problem: &Problem) -> (Solution, Value) {
+fn run_static(problem: &Problem) -> Result<Outcome, StaticError> {
+    static_opt::solve(&problem.ocp, &problem.grid, &problem.solver.static_opt)
+}
+
+fn run(problem: &Problem) -> (Outcome, Value) {
     let sol = run_static(problem).expect("static back-end runs");
-    let doc = solution::to_json(problem, &sol);
+    let doc = serde_json::to_value(solution::from_outcome(&problem.ocp, &sol, &problem.name))
+        .expect("the solution serializes");
     (sol, doc)
 }
 
-fn with_static(f: impl FnOnce(&mut colloc::problem::schema::StaticSpec)) -> Problem {
+fn with_static(f: impl FnOnce(&mut colloc::backend::static_opt::StaticSettings)) -> Problem {
     let mut p = common::flagship();
-    f(&mut p.file.solver.static_opt);
+    f(&mut p.solver.static_opt);
     p
 }
 
@@ -62,12 +68,12 @@ fn solves_every_instant_quickly() {
     let wall = started.elapsed().as_secs_f64();
     eprintln!(
         "static pipeline on the flagship: {wall:.4} s wall ({} nodes, solve_time_s {:.4})",
-        sol.time.len(),
+        sol.static_result().unwrap().time.len(),
         sol.solve_time_s
     );
     assert_eq!(sol.status, Status::Solved, "{}", sol.message);
-    assert_eq!(sol.time.len(), 101);
-    let st = sol.static_result.as_ref().expect("static result");
+    let st = sol.static_result().expect("static result");
+    assert_eq!(st.time.len(), 101);
     assert_eq!(st.solved.len(), 101);
     assert!(
         st.solved.iter().all(|&b| b),
@@ -144,15 +150,15 @@ fn solution_json_has_the_static_keys() {
 fn forces_are_nonnegative_and_plausible() {
     let p = common::flagship();
     let (sol, _) = run(&p);
-    let st = sol.static_result.unwrap();
-    let mut peak = vec![0.0f64; p.model.muscles.len()];
+    let st = sol.static_result().unwrap().clone();
+    let mut peak = vec![0.0f64; p.ocp.model.muscles.len()];
     for f in &st.forces {
         for (k, &x) in f.iter().enumerate() {
             assert!(x.is_finite() && x >= 0.0, "force {x} of muscle {k}");
             peak[k] = peak[k].max(x);
         }
     }
-    for (k, m) in p.model.muscles.iter().enumerate() {
+    for (k, m) in p.ocp.model.muscles.iter().enumerate() {
         // Swing needs far less than the maximum isometric force.
         assert!(
             peak[k] < 0.5 * m.params.max_isometric_force,
@@ -182,7 +188,7 @@ fn forces_are_nonnegative_and_plausible() {
 fn muscle_moments_reproduce_inverse_dynamics() {
     let p = common::flagship();
     assert!(
-        !p.file.solver.static_opt.subtract_passive,
+        !p.solver.static_opt.subtract_passive,
         "the flagship follows the paper"
     );
     let (_, doc) = run(&p);
@@ -210,7 +216,7 @@ fn muscle_moments_reproduce_inverse_dynamics() {
         let qi: Vec<f64> = (0..joints.len()).map(|j| q[j][i]).collect();
         let qdi: Vec<f64> = (0..joints.len()).map(|j| qd[j][i]).collect();
         let qddi: Vec<f64> = (0..joints.len()).map(|j| qdd[j][i]).collect();
-        let tau = p.model.inverse_dynamics(&qi, &qdi, &qddi, time[i]);
+        let tau = p.ocp.model.inverse_dynamics(&qi, &qdi, &qddi, time[i]);
         let scale = tau[..joints.len()]
             .iter()
             .fold(0.0f64, |m, x| m.max(x.abs()))
@@ -283,6 +289,7 @@ fn forces_are_the_crowninshield_brand_optimum() {
     let muscles = p.muscle_names();
     let time = series(&doc, &["time"]);
     let areas: Vec<f64> = p
+        .ocp
         .model
         .muscles
         .iter()
@@ -321,7 +328,7 @@ fn forces_are_the_crowninshield_brand_optimum() {
             .collect();
         let fmax = f.iter().fold(0.0f64, |a, &x| a.max(x));
         if i % 10 == 0 {
-            let tau = p.model.inverse_dynamics(&qi, &qdi, &qddi, time[i]);
+            let tau = p.ocp.model.inverse_dynamics(&qi, &qdi, &qddi, time[i]);
             let direct = sharing.solve(&arms, [tau[0], tau[1], tau[2]]).unwrap();
             assert_eq!(direct.status, SharingStatus::Solved);
             for k in 0..f.len() {
@@ -378,7 +385,7 @@ fn results_depend_on_the_filter_passband() {
         let (sol, doc) = run(&p);
         assert_eq!(sol.status, Status::Solved, "B = {b}: {}", sol.message);
         assert_eq!(doc["static"]["filter"]["passband"], b);
-        let forces = sol.static_result.unwrap().forces;
+        let forces = sol.static_result().unwrap().forces.clone();
         let dev: Vec<(f64, f64)> = p.joint_names().iter().map(|j| deviation(&doc, j)).collect();
         for (r, m) in &dev {
             assert!(r.is_finite() && *r > 0.0 && m >= r);
@@ -400,7 +407,11 @@ fn results_depend_on_the_filter_passband() {
                     .enumerate()
                     .map(|(i, f)| (i, f[k]))
                     .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
-                format!("{} {f:.0} N @ {:.3} s", muscles[k], sol.time[i])
+                format!(
+                    "{} {f:.0} N @ {:.3} s",
+                    muscles[k],
+                    sol.static_result().unwrap().time[i]
+                )
             })
             .collect();
         eprintln!("         peaks: {}", peaks.join(", "));
@@ -455,7 +466,7 @@ fn cubic_normalisation_reintegrates_better_at_the_papers_passband() {
         "linear {lin:?} cubic {cub:?}"
     );
     assert_eq!(
-        common::flagship().file.solver.static_opt.nerd_normalisation,
+        common::flagship().solver.static_opt.nerd_normalisation,
         DcNormalisation::Cubic
     );
 }
@@ -464,6 +475,8 @@ fn cubic_normalisation_reintegrates_better_at_the_papers_passband() {
 #[test]
 fn bad_filter_settings_are_errors() {
     let p = with_static(|s| s.nerd_passband = 1.5);
-    let e = run_static(&p).expect_err("a passband beyond Nyquist is refused");
+    let e = run_static(&p)
+        .expect_err("a passband beyond Nyquist is refused")
+        .to_string();
     assert!(e.contains("solver.static"), "{e}");
 }

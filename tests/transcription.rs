@@ -17,11 +17,11 @@
 
 mod common;
 
+use colloc::backend::{BackendKind, Silent, Status};
 use colloc::model::system::CeDynamics;
-use colloc::ocp::Ocp;
+use colloc::ocp::{Grid, Ocp};
 use colloc::problem::Problem;
 use colloc::run::{run, RunSettings};
-use colloc::solution::Status;
 use colloc::transcription::{Scheme, Transcription};
 use colloc_ipopt::OptionValue;
 use colloc_nlp::Nlp;
@@ -63,16 +63,17 @@ fn cases() -> Vec<Case> {
 }
 
 fn transcription<'a>(
-    ocp: &'a Ocp<'a>,
+    problem: &'a Problem,
     scheme: Scheme,
     nodes: usize,
     ce: CeDynamics,
 ) -> Transcription<'a> {
+    let ocp: &Ocp = &problem.ocp;
     Transcription::new(
         ocp,
         scheme,
-        nodes,
-        ocp.problem.file.solver.start_stimulation,
+        &Grid::new(ocp.t0, ocp.tf, nodes),
+        problem.solver.collocation.start_stimulation,
         ce,
     )
 }
@@ -254,13 +255,12 @@ fn check_hessian<N: Nlp>(
 #[test]
 fn constraint_jacobian_and_gradient_match_finite_differences() {
     for case in cases() {
-        let ocp = Ocp::new(&case.problem);
         for (si, (scheme, ce)) in SCHEMES
             .into_iter()
             .flat_map(|s| CE_FORMS.map(|c| (s, c)))
             .enumerate()
         {
-            let mut nlp = transcription(&ocp, scheme, case.nodes, ce);
+            let mut nlp = transcription(&case.problem, scheme, case.nodes, ce);
             let mut rng = common::rng(10 + si as u64);
             let (mut worst_jac, mut worst_grad) = (0.0f64, 0.0f64);
             for _ in 0..case.points {
@@ -315,13 +315,12 @@ fn constraint_jacobian_and_gradient_match_finite_differences() {
 #[test]
 fn hessian_of_the_lagrangian_matches_finite_differences() {
     for case in cases() {
-        let ocp = Ocp::new(&case.problem);
         for (si, (scheme, ce)) in SCHEMES
             .into_iter()
             .flat_map(|s| CE_FORMS.map(|c| (s, c)))
             .enumerate()
         {
-            let mut nlp = transcription(&ocp, scheme, case.nodes, ce);
+            let mut nlp = transcription(&case.problem, scheme, case.nodes, ce);
             let m = nlp.num_constraints();
             let mut rng = common::rng(20 + si as u64);
             let mut worst = 0.0f64;
@@ -487,9 +486,8 @@ fn largest_unique_off_diagonal(structure: &[(usize, usize)], values: &[f64]) -> 
 #[test]
 fn a_spoiled_derivative_fails_the_checks() {
     let p = common::small();
-    let ocp = Ocp::new(&p);
     for ce in CE_FORMS {
-        let mut nlp = transcription(&ocp, Scheme::HermiteSimpson, p.file.grid.nodes, ce);
+        let mut nlp = transcription(&p, Scheme::HermiteSimpson, p.file.grid.nodes, ce);
         let mut rng = common::rng(30);
         let x = perturbed_start(&nlp, &mut rng);
         let m = nlp.num_constraints();
@@ -550,17 +548,19 @@ fn a_spoiled_derivative_fails_the_checks() {
 /// The small problem's settings, with the given scheme and no Ipopt output.
 fn quiet_settings(problem: &Problem, scheme: Scheme) -> RunSettings {
     let mut s = RunSettings::from_problem(problem);
-    s.solver = "ipopt".into();
-    s.scheme = scheme;
-    s.ipopt_overrides
-        .push(("print_level".into(), OptionValue::Int(0)));
+    s.solver.backend = BackendKind::Ipopt;
+    s.solver.collocation.scheme = scheme;
+    s.set_ipopt("print_level", OptionValue::Int(0));
     s
 }
 
 #[test]
 fn small_problem_solves_with_ipopt_for_both_schemes() {
     let p = common::small();
-    let tol = colloc::run::ipopt_options(&p, &[])
+    let tol = p
+        .solver
+        .collocation
+        .ipopt_options()
         .effective()
         .get("tol")
         .map(|v| match v {
@@ -571,17 +571,17 @@ fn small_problem_solves_with_ipopt_for_both_schemes() {
         .unwrap();
     let mut failures = Vec::new();
     for scheme in SCHEMES {
-        let sol = run(&p, &quiet_settings(&p, scheme)).expect("the run starts");
-        let ip = &sol.extra["ipopt"];
-        let max_defect = ip["max_defect"].as_f64().unwrap();
-        let inf_du = ip["final_inf_du"].as_f64().unwrap();
-        let inf_pr = ip["final_inf_pr"].as_f64().unwrap();
+        let sol = run(&p, &quiet_settings(&p, scheme), &mut Silent).expect("the run starts");
+        let ip = sol.ipopt().expect("an Ipopt report");
+        let max_defect = ip.max_defect;
+        let inf_du = ip.final_inf_du;
+        let inf_pr = ip.final_inf_pr;
         println!(
             "knee_small {}: {} after {} iterations, objective {:.9}, max defect {max_defect:.2e}, Ipopt's inf_pr {inf_pr:.2e}, KKT residual (final inf_du) {inf_du:.2e} (tol {tol:e})",
             scheme.name(),
-            ip["status"],
+            ip.status,
             sol.iterations,
-            sol.objective.total
+            sol.objective.unwrap().total
         );
         assert_eq!(
             sol.status,
@@ -616,8 +616,10 @@ fn small_problem_solves_with_ipopt_for_both_schemes() {
 fn two_solves_are_bit_identical() {
     let p = common::small();
     for scheme in SCHEMES {
-        let a = run(&p, &quiet_settings(&p, scheme)).expect("the run starts");
-        let b = run(&p, &quiet_settings(&p, scheme)).expect("the run starts");
+        let a = run(&p, &quiet_settings(&p, scheme), &mut Silent).expect("the run starts");
+        let b = run(&p, &quiet_settings(&p, scheme), &mut Silent).expect("the run starts");
+        let (ta, tb) = (a.trajectory().unwrap(), b.trajectory().unwrap());
+        let (oa, ob) = (a.objective.unwrap(), b.objective.unwrap());
         assert_eq!(a.status, Status::Solved, "{}: {}", scheme.name(), a.message);
         assert_eq!(
             a.iterations,
@@ -626,15 +628,15 @@ fn two_solves_are_bit_identical() {
             scheme.name()
         );
         assert_eq!(
-            a.objective.total.to_bits(),
-            b.objective.total.to_bits(),
+            oa.total.to_bits(),
+            ob.total.to_bits(),
             "{}: objectives differ: {:e} vs {:e}",
             scheme.name(),
-            a.objective.total,
-            b.objective.total
+            oa.total,
+            ob.total
         );
-        assert_eq!(a.states.len(), b.states.len());
-        for (i, (sa, sb)) in a.states.iter().zip(&b.states).enumerate() {
+        assert_eq!(ta.states.len(), tb.states.len());
+        for (i, (sa, sb)) in ta.states.iter().zip(&tb.states).enumerate() {
             let ba: Vec<u64> = sa.iter().map(|v| v.to_bits()).collect();
             let bb: Vec<u64> = sb.iter().map(|v| v.to_bits()).collect();
             assert_eq!(
@@ -644,7 +646,7 @@ fn two_solves_are_bit_identical() {
                 scheme.name()
             );
         }
-        for (i, (ua, ub)) in a.controls.iter().zip(&b.controls).enumerate() {
+        for (i, (ua, ub)) in ta.controls.iter().zip(&tb.controls).enumerate() {
             let ba: Vec<u64> = ua.iter().map(|v| v.to_bits()).collect();
             let bb: Vec<u64> = ub.iter().map(|v| v.to_bits()).collect();
             assert_eq!(ba, bb, "{}: controls at node {i} differ", scheme.name());
@@ -652,7 +654,7 @@ fn two_solves_are_bit_identical() {
         println!(
             "knee_small {}: two solves identical bit for bit (objective {:e}, {} iterations)",
             scheme.name(),
-            a.objective.total,
+            oa.total,
             a.iterations
         );
     }

@@ -24,8 +24,20 @@ pub struct EnergyTerms<T> {
     pub net_slope: T,
 }
 
+crate::choice::choice_enum! {
+    /// How the problem file asks the energy rate to count S + W (its
+    /// `objective.lengthening_energy`); with the width of the positive part
+    /// it gives a [`Lengthening`].
+    pub enum LengtheningEnergy ("value", "`positive-part` or `signed`") {
+        /// A smooth max(S + W, 0): no credit for negative work.
+        PositivePart = "positive-part",
+        /// The paper's formula as printed.
+        Signed = "signed",
+    }
+}
+
 /// How the energy rate counts S + W, which is negative while a muscle
-/// lengthens (MODEL.md section 6).
+/// lengthens (docs/model.md section 6).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Lengthening {
     /// As the paper: negative work and shortening heat reduce E.

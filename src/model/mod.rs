@@ -2,6 +2,7 @@
 //! energy. It knows nothing of grids, transcriptions or solvers.
 
 pub mod energy;
+pub mod equilibrium;
 pub mod geometry;
 pub mod linkage;
 pub mod muscle;

@@ -6,6 +6,14 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::backend::shooting::ShootingSettings;
+use crate::backend::static_opt::StaticSettings;
+use crate::backend::BackendKind;
+use crate::model::energy::LengtheningEnergy;
+use crate::model::system::CeDynamics;
+use crate::simulate::SimulationSettings;
+use crate::transcription::{NlpScaling, Scheme};
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemFile {
@@ -31,7 +39,7 @@ pub struct ProblemFile {
     pub bounds: BoundsSpec,
     pub solver: SolverSpec,
     #[serde(default)]
-    pub simulation: SimulationSpec,
+    pub simulation: SimulationSettings,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -200,8 +208,8 @@ pub struct GridSpec {
     pub nodes: usize,
 }
 
-fn default_lengthening() -> String {
-    "positive-part".into()
+fn default_lengthening() -> LengtheningEnergy {
+    LengtheningEnergy::PositivePart
 }
 fn default_positive_width() -> f64 {
     1.0
@@ -245,7 +253,7 @@ pub struct ObjectiveSpec {
     /// lengthens: `positive-part` (default: a smooth max(S + W, 0), no credit
     /// for negative work) or `signed` (the paper's formula as printed).
     #[serde(default = "default_lengthening")]
-    pub lengthening_energy: String,
+    pub lengthening_energy: LengtheningEnergy,
     /// Width of that smooth positive part, W.
     #[serde(default = "default_positive_width")]
     pub positive_part_width_W: f64,
@@ -276,14 +284,16 @@ impl Default for BoundsSpec {
     }
 }
 
+/// The `solver` section: which back-end, and the settings of every
+/// back-end (so `--solver` can swap the back-end over one file).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSpec {
     /// `ipopt`, `static` or `cg`.
-    pub name: String,
+    pub name: BackendKind,
     /// `trapezoidal` or `hermite-simpson`.
     #[serde(default = "default_scheme")]
-    pub scheme: String,
+    pub scheme: Scheme,
     /// Ipopt options, by name (strings and numbers).
     #[serde(default)]
     pub ipopt: BTreeMap<String, serde_json::Value>,
@@ -294,94 +304,27 @@ pub struct SolverSpec {
     /// variable and the force-velocity relation a path constraint) or
     /// `explicit` (eps' = v(F_SE/F_I) as printed).
     #[serde(default = "default_muscle_dynamics")]
-    pub muscle_dynamics: String,
+    pub muscle_dynamics: CeDynamics,
     /// NLP scaling: `solver` (default: the solver's own, Ipopt's
     /// gradient-based) or `nominal` (variables and defects divided by
     /// nominal state magnitudes).
     #[serde(default = "default_nlp_scaling")]
-    pub nlp_scaling: String,
+    pub nlp_scaling: NlpScaling,
     #[serde(default, rename = "static")]
-    pub static_opt: StaticSpec,
+    pub static_opt: StaticSettings,
     #[serde(default)]
-    pub cg: CgSpec,
+    pub cg: ShootingSettings,
 }
 
-fn default_scheme() -> String {
-    "trapezoidal".into()
+fn default_scheme() -> Scheme {
+    Scheme::Trapezoidal
 }
-fn default_nlp_scaling() -> String {
-    "solver".into()
+fn default_nlp_scaling() -> NlpScaling {
+    NlpScaling::Solver
 }
-fn default_muscle_dynamics() -> String {
-    "implicit".into()
+fn default_muscle_dynamics() -> CeDynamics {
+    CeDynamics::Implicit
 }
 fn default_start_stimulation() -> f64 {
     0.02
-}
-
-/// Static optimization settings (MODEL.md section 7).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StaticSpec {
-    pub nerd_half_length: usize,
-    pub nerd_passband: f64,
-    pub nerd_ripple: f64,
-    /// Exponent of the stress criterion (3: Crowninshield-Brand; 2: squares).
-    pub exponent: f64,
-    /// Subtract the passive joint moments before sharing (the paper does not).
-    pub subtract_passive: bool,
-    /// DC normalisation of the NERD coefficients: `cubic` (default, the more
-    /// accurate on the flagship's re-integration check), `linear` or `raw`.
-    #[serde(default = "crate::static_opt::default_normalisation")]
-    pub nerd_normalisation: crate::static_opt::nerd::DcNormalisation,
-}
-
-impl Default for StaticSpec {
-    fn default() -> Self {
-        StaticSpec {
-            nerd_half_length: 30,
-            nerd_passband: 0.08,
-            nerd_ripple: 0.01,
-            exponent: 3.0,
-            subtract_passive: false,
-            nerd_normalisation: crate::static_opt::default_normalisation(),
-        }
-    }
-}
-
-/// Conjugate-gradient shooting settings (the paper's method).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CgSpec {
-    pub max_iter: usize,
-    pub tol: f64,
-}
-
-impl Default for CgSpec {
-    fn default() -> Self {
-        CgSpec {
-            max_iter: 200,
-            tol: 1e-6,
-        }
-    }
-}
-
-/// Forward simulation settings.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimulationSpec {
-    /// Classical Runge-Kutta steps per grid interval.
-    pub substeps: usize,
-    /// Initial calcium for `simulate` when the initial state leaves it free
-    /// (the CE length then starts where SE and CE forces balance).
-    pub calcium: f64,
-}
-
-impl Default for SimulationSpec {
-    fn default() -> Self {
-        SimulationSpec {
-            substeps: 8,
-            calcium: 0.01,
-        }
-    }
 }

@@ -20,12 +20,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use serde_json::Value;
+use colloc_ipopt::OptionValue;
 
-use crate::model::NodeEval;
+use crate::backend::collocation::IpoptReport;
+use crate::backend::{BackendKind, Silent, Status};
 use crate::problem::Problem;
-use crate::run::{run, RunSettings};
-use crate::solution::{ObjectiveParts, Solution, Status};
+use crate::run::{run, solution, RunSettings};
+use crate::solution::{Objective, Solution};
 use crate::transcription::Scheme;
 
 /// Arguments of `colloc bench`.
@@ -66,35 +67,36 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
     let problem =
         Problem::load(&args.problem).map_err(|e| format!("{}: {e}", args.problem.display()))?;
     let mut settings = RunSettings::from_problem(&problem);
-    settings.solver = args.solver.clone().unwrap_or_else(|| "ipopt".into());
-    if !["ipopt", "static"].contains(&settings.solver.as_str()) {
-        return Err(format!(
-            "--solver: cannot benchmark solver `{}`; expected ipopt or static",
-            settings.solver
-        ));
-    }
+    settings.solver.backend = match args.solver.as_deref() {
+        None => BackendKind::Ipopt,
+        Some(s) => match s.parse::<BackendKind>() {
+            Ok(k @ (BackendKind::Ipopt | BackendKind::Static)) => k,
+            _ => {
+                return Err(format!(
+                    "--solver: cannot benchmark solver `{s}`; expected ipopt or static"
+                ))
+            }
+        },
+    };
     if let Some(s) = &args.scheme {
-        settings.scheme = Scheme::parse(s).ok_or_else(|| {
-            format!("--scheme: unknown scheme `{s}`; expected trapezoidal or hermite-simpson")
-        })?;
+        settings.solver.collocation.scheme =
+            s.parse::<Scheme>().map_err(|e| format!("--scheme: {e}"))?;
     }
     if let Some(n) = args.nodes {
         if n < 3 {
             return Err(format!("--nodes: expected at least 3 nodes, got {n}"));
         }
-        settings.nodes = n;
+        settings.grid = settings.grid.with_nodes(n);
     }
-    if settings.solver == "static" {
-        if args.mesh.is_some() || args.nodes.is_some() || args.scheme.is_some() {
-            return Err("--mesh, --nodes and --scheme apply to the ipopt solver only (static works on the problem's grid)".into());
-        }
+    if settings.backend() == BackendKind::Static
+        && (args.mesh.is_some() || args.nodes.is_some() || args.scheme.is_some())
+    {
+        return Err("--mesh, --nodes and --scheme apply to the ipopt solver only (static works on the problem's grid)".into());
     }
     if args.repeats == 0 {
         return Err("--repeats: expected at least 1".into());
     }
-    settings
-        .ipopt_overrides
-        .push(("print_level".into(), colloc_ipopt::OptionValue::Int(0)));
+    settings.set_ipopt("print_level", OptionValue::Int(0));
     print_machine();
     match &args.mesh {
         Some(mesh) => {
@@ -135,8 +137,9 @@ fn print_machine() {
 /// One solve, timed from outside (transcription set-up included).
 fn solve(problem: &Problem, settings: &RunSettings) -> Result<(Solution, f64), String> {
     let started = Instant::now();
-    let sol = run(problem, settings).map_err(|e| e.to_string())?;
-    Ok((sol, started.elapsed().as_secs_f64()))
+    let outcome = run(problem, settings, &mut Silent).map_err(|e| e.to_string())?;
+    let wall = started.elapsed().as_secs_f64();
+    Ok((solution(problem, &outcome), wall))
 }
 
 fn sorted(mut v: Vec<f64>) -> Vec<f64> {
@@ -164,14 +167,6 @@ fn min_max(v: &[f64]) -> (f64, f64) {
     )
 }
 
-fn num(v: &Value, path: &[&str]) -> f64 {
-    let mut v = v;
-    for p in path {
-        v = &v[*p];
-    }
-    v.as_f64().unwrap_or(f64::NAN)
-}
-
 fn ms(s: f64) -> String {
     let m = 1e3 * s;
     if m < 10.0 {
@@ -191,16 +186,16 @@ const EVALUATIONS: [&str; 5] = [
 
 /// Timing mode.
 fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<bool, String> {
-    let what = if settings.solver == "ipopt" {
+    let what = if settings.backend() == BackendKind::Ipopt {
         format!(
             "ipopt, {}, {} nodes",
-            settings.scheme.name(),
-            settings.nodes
+            settings.solver.collocation.scheme.name(),
+            settings.grid.nodes
         )
     } else {
-        format!("static, {} nodes", problem.file.grid.nodes)
+        format!("static, {} nodes", problem.grid.nodes)
     };
-    println!("problem {} ({what}), {repeats} solves", problem.file.name);
+    println!("problem {} ({what}), {repeats} solves", problem.name);
     let mut walls = Vec::new();
     let mut sols = Vec::new();
     for r in 0..repeats {
@@ -234,72 +229,24 @@ fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<b
     } else {
         format!("{iterations:?} (differ between solves)")
     };
-    if settings.solver == "ipopt" {
-        let ip: Vec<&Value> = sols.iter().map(|s| &s.extra["ipopt"]).collect();
-        let solve_t: Vec<f64> = sols.iter().map(|s| s.solve_time_s).collect();
-        println!(
-            "Ipopt solve time: median {}; iterations {iters}; status {} ({})",
-            ms(median(&solve_t)),
-            statuses.join(", "),
-            ip[0]["status"].as_str().unwrap_or("?")
-        );
-        println!(
-            "NLP: {} variables, {} constraints, {} Jacobian and {} Hessian nonzeros",
-            ip[0]["num_variables"],
-            ip[0]["num_constraints"],
-            ip[0]["jacobian_nonzeros"],
-            ip[0]["hessian_nonzeros"]
-        );
-        println!("our evaluations (median over solves; share of Ipopt's solve time):");
-        for kind in EVALUATIONS {
-            let t: Vec<f64> = ip
-                .iter()
-                .map(|v| num(v, &["evaluation_time_s", kind]))
-                .collect();
-            let share: Vec<f64> = ip
-                .iter()
-                .zip(&solve_t)
-                .map(|(v, s)| num(v, &["evaluation_time_s", kind]) / s)
-                .collect();
-            let calls = ip[0]["evaluation_calls"][kind].as_u64().unwrap_or(0);
-            println!(
-                "  {kind:<12} {:>10}  {:>5.1} %  ({calls} calls)",
-                ms(median(&t)),
-                100.0 * median(&share)
-            );
-        }
-        let total: Vec<f64> = ip
+    if settings.backend() == BackendKind::Ipopt {
+        let ip: Vec<&IpoptReport> = sols
             .iter()
-            .map(|v| num(v, &["evaluation_time_s", "total"]))
-            .collect();
-        let share: Vec<f64> = ip.iter().map(|v| num(v, &["evaluation_share"])).collect();
-        println!(
-            "  {:<12} {:>10}  {:>5.1} %  (the rest is Ipopt and MUMPS)",
-            "total",
-            ms(median(&total)),
-            100.0 * median(&share)
-        );
-        let s = &sols[0];
-        println!(
-            "objective {:.9} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); final inf_pr {:.2e}, inf_du {:.2e}, max defect {:.2e}",
-            s.objective.total,
-            s.objective.tracking,
-            s.objective.terminal,
-            s.objective.energy,
-            s.objective.stimulation_rate,
-            num(ip[0], &["final_inf_pr"]),
-            num(ip[0], &["final_inf_du"]),
-            num(ip[0], &["max_defect"])
-        );
+            .map(|s| s.ipopt.as_ref().ok_or("an Ipopt solve without its report"))
+            .collect::<Result<_, _>>()?;
+        print_ipopt_timing(&sols, &ip, &iters, &statuses);
     } else {
-        let per: Vec<f64> = sols
-            .iter()
-            .map(|s| num(&s.extra["static"], &["time_per_instant_s", "median"]))
-            .collect();
-        let worst: Vec<f64> = sols
-            .iter()
-            .map(|s| num(&s.extra["static"], &["time_per_instant_s", "max"]))
-            .collect();
+        let stat = |s: &Solution, max: bool| {
+            s.static_opt.as_ref().map_or(f64::NAN, |r| {
+                if max {
+                    r.time_per_instant_s.max
+                } else {
+                    r.time_per_instant_s.median
+                }
+            })
+        };
+        let per: Vec<f64> = sols.iter().map(|s| stat(s, false)).collect();
+        let worst: Vec<f64> = sols.iter().map(|s| stat(s, true)).collect();
         println!(
             "time per instant: median {:.3} ms (median over solves of each solve's median), slowest instant {:.3} ms; {} instants; iterations {iters}; status {}",
             1e3 * median(&per),
@@ -311,35 +258,73 @@ fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<b
     Ok(sols.iter().all(|s| s.status == Status::Solved))
 }
 
-/// Peak muscle force (F_SE + F_PE + F_DE) of each muscle over the nodes, N.
-fn peak_forces(problem: &Problem, sol: &Solution) -> Vec<f64> {
-    let model = &problem.model;
-    let mut ev = NodeEval::<f64>::new(model);
-    let mut peak = vec![f64::NAN; model.muscles.len()];
-    for i in 0..sol.time.len() {
-        if model
-            .eval(
-                &sol.states[i],
-                &sol.controls[i],
-                sol.time[i],
-                false,
-                &mut ev,
-            )
-            .is_err()
-        {
-            continue;
-        }
-        for (k, p) in peak.iter_mut().enumerate() {
-            let f = ev.muscles[k].force;
-            if p.is_nan() || f > *p {
-                *p = f;
-            }
-        }
+/// Ipopt's solve time, the NLP's size and each evaluation's time and share.
+fn print_ipopt_timing(sols: &[Solution], ip: &[&IpoptReport], iters: &str, statuses: &[String]) {
+    let solve_t: Vec<f64> = sols.iter().map(|s| s.solve_time_s).collect();
+    println!(
+        "Ipopt solve time: median {}; iterations {iters}; status {} ({})",
+        ms(median(&solve_t)),
+        statuses.join(", "),
+        ip[0].status
+    );
+    println!(
+        "NLP: {} variables, {} constraints, {} Jacobian and {} Hessian nonzeros",
+        ip[0].num_variables, ip[0].num_constraints, ip[0].jacobian_nonzeros, ip[0].hessian_nonzeros
+    );
+    println!("our evaluations (median over solves; share of Ipopt's solve time):");
+    for kind in EVALUATIONS {
+        let t: Vec<f64> = ip.iter().map(|v| v.evaluation_time_s.get(kind)).collect();
+        let share: Vec<f64> = ip
+            .iter()
+            .zip(&solve_t)
+            .map(|(v, s)| v.evaluation_time_s.get(kind) / s)
+            .collect();
+        let c = &ip[0].evaluation_calls;
+        let calls = match kind {
+            "objective" => c.objective,
+            "gradient" => c.gradient,
+            "constraints" => c.constraints,
+            "jacobian" => c.jacobian,
+            _ => c.hessian,
+        };
+        println!(
+            "  {kind:<12} {:>10}  {:>5.1} %  ({calls} calls)",
+            ms(median(&t)),
+            100.0 * median(&share)
+        );
     }
-    peak
+    let total: Vec<f64> = ip.iter().map(|v| v.evaluation_time_s.total).collect();
+    let share: Vec<f64> = ip.iter().map(|v| v.evaluation_share).collect();
+    println!(
+        "  {:<12} {:>10}  {:>5.1} %  (the rest is Ipopt and MUMPS)",
+        "total",
+        ms(median(&total)),
+        100.0 * median(&share)
+    );
+    let o = &sols[0].objective;
+    let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    println!(
+        "objective {:.9} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); final inf_pr {:.2e}, inf_du {:.2e}, max defect {:.2e}",
+        v(o.total),
+        v(o.tracking),
+        v(o.terminal),
+        v(o.energy),
+        v(o.stimulation_rate),
+        ip[0].final_inf_pr,
+        ip[0].final_inf_du,
+        ip[0].max_defect
+    );
 }
 
-fn parts(o: &ObjectiveParts) -> [f64; 5] {
+/// Peak muscle force (F_SE + F_PE + F_DE) of each muscle over the nodes, N.
+fn peak_forces(sol: &Solution) -> Vec<f64> {
+    sol.muscles
+        .values()
+        .map(|m| m.force.iter().cloned().fold(f64::NAN, f64::max))
+        .collect()
+}
+
+fn parts(o: &Objective) -> [f64; 5] {
     [
         o.total,
         o.tracking,
@@ -347,6 +332,7 @@ fn parts(o: &ObjectiveParts) -> [f64; 5] {
         o.energy,
         o.stimulation_rate,
     ]
+    .map(|x| x.unwrap_or(f64::NAN))
 }
 
 /// Mesh mode.
@@ -357,23 +343,28 @@ fn mesh_convergence(
 ) -> Result<bool, String> {
     println!(
         "problem {} (ipopt, {}), mesh convergence over {mesh:?} nodes",
-        problem.file.name,
-        settings.scheme.name()
+        problem.name,
+        settings.solver.collocation.scheme.name()
     );
-    let muscles = problem.muscle_names();
+    let muscles = problem.ocp.muscle_names();
     let mut rows: Vec<(usize, Solution, f64, Vec<f64>)> = Vec::new();
     let mut ok = true;
     for &n in mesh {
         let mut s = settings.clone();
-        s.nodes = n;
+        s.grid = s.grid.with_nodes(n);
         let (sol, wall) = solve(problem, &s)?;
         if sol.status != Status::Solved {
             eprintln!("{n} nodes: {}: {}", sol.status.as_str(), sol.message);
             ok = false;
         }
-        let peaks = peak_forces(problem, &sol);
+        let peaks = peak_forces(&sol);
         rows.push((n, sol, wall, peaks));
     }
+    print_mesh_table(&rows, &muscles);
+    Ok(ok)
+}
+
+fn print_mesh_table(rows: &[(usize, Solution, f64, Vec<f64>)], muscles: &[String]) {
     let names = ["total", "tracking", "terminal", "energy", "stim_rate"];
     println!();
     print!(
@@ -384,7 +375,7 @@ fn mesh_convergence(
         print!(" {n:>12}");
     }
     println!();
-    for (n, sol, wall, _) in &rows {
+    for (n, sol, wall, _) in rows.iter() {
         print!(
             "{n:>6} {:>11} {:>6} {:>9}",
             sol.status.as_str(),
@@ -398,13 +389,13 @@ fn mesh_convergence(
     }
     println!();
     print!("{:<20}", "peak force (N)");
-    for (n, ..) in &rows {
+    for (n, ..) in rows.iter() {
         print!(" {:>10}", format!("{n} nodes"));
     }
     println!();
     for (k, name) in muscles.iter().enumerate() {
         print!("{name:<20}");
-        for (.., peaks) in &rows {
+        for (.., peaks) in rows.iter() {
             print!(" {:>10.1}", peaks[k]);
         }
         println!();
@@ -449,7 +440,6 @@ fn mesh_convergence(
             println!("peak force change {}->{} (N): {}", a.0, b.0, d.join(", "));
         }
     }
-    Ok(ok)
 }
 
 #[cfg(test)]

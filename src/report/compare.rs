@@ -22,6 +22,8 @@ use std::process::ExitCode;
 
 use serde_json::Value;
 
+use crate::solution::Solution;
+
 /// The paper's muscle order (SOLUTION-FORMAT.md); other names follow,
 /// alphabetically.
 const MUSCLE_ORDER: &[&str] = &[
@@ -102,43 +104,23 @@ fn order(names: Vec<String>, preferred: &[&str]) -> Vec<String> {
     out
 }
 
-fn number_series(
-    file: &Path,
-    key: &str,
-    v: Option<&Value>,
-    len: Option<usize>,
-) -> Result<Vec<f64>, CompareError> {
-    let v = v.ok_or_else(|| CompareError::new(file, Some(key), "missing"))?;
-    let arr = v.as_array().ok_or_else(|| {
-        CompareError::new(
-            file,
-            Some(key),
-            format!("expected an array of numbers, got {}", kind(v)),
-        )
-    })?;
-    let mut out = Vec::with_capacity(arr.len());
-    for (i, x) in arr.iter().enumerate() {
-        match x.as_f64() {
-            Some(n) if n.is_finite() => out.push(n),
-            _ => {
-                return Err(CompareError::new(
-                    file,
-                    Some(&format!("{key}[{i}]")),
-                    format!("expected a finite number, got {}", kind(x)),
-                ))
+/// The JSON path of a serde_path_to_error path (`muscles.vasti.force[3]`).
+fn json_path(p: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in p.iter() {
+        match seg {
+            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push_str(key);
             }
+            Segment::Unknown => break,
         }
     }
-    if let Some(n) = len {
-        if out.len() != n {
-            return Err(CompareError::new(
-                file,
-                Some(key),
-                format!("has {} values but `time` has {n}", out.len()),
-            ));
-        }
-    }
-    Ok(out)
+    out
 }
 
 fn kind(v: &Value) -> &'static str {
@@ -152,23 +134,8 @@ fn kind(v: &Value) -> &'static str {
     }
 }
 
-fn object<'a>(
-    file: &Path,
-    key: &str,
-    v: Option<&'a Value>,
-) -> Result<&'a serde_json::Map<String, Value>, CompareError> {
-    let v = v.ok_or_else(|| CompareError::new(file, Some(key), "missing"))?;
-    v.as_object().ok_or_else(|| {
-        CompareError::new(
-            file,
-            Some(key),
-            format!("expected an object, got {}", kind(v)),
-        )
-    })
-}
-
-/// Reads the keys the comparison needs from a `solution.json`.
-pub fn load(path: &Path) -> Result<SolutionData, CompareError> {
+/// Reads a `solution.json` as the typed [`Solution`]; errors name the key.
+pub fn read_solution(path: &Path) -> Result<Solution, CompareError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CompareError::new(path, None, format!("cannot read: {e}")))?;
     let doc: Value = serde_json::from_str(&text)
@@ -180,13 +147,49 @@ pub fn load(path: &Path) -> Result<SolutionData, CompareError> {
             format!("expected a solution.json object, got {}", kind(&doc)),
         ));
     }
-    let string = |key: &str| {
-        doc.get(key)
-            .and_then(Value::as_str)
-            .unwrap_or("?")
-            .to_string()
-    };
-    let time = number_series(path, "time", doc.get("time"), None)?;
+    serde_path_to_error::deserialize(doc).map_err(|e| {
+        let mut key = json_path(e.path());
+        let msg = e.into_inner().to_string();
+        let message = match msg
+            .strip_prefix("missing field `")
+            .and_then(|r| r.strip_suffix('`'))
+        {
+            Some(field) => {
+                if !key.is_empty() {
+                    key.push('.');
+                }
+                key.push_str(field);
+                "missing".to_string()
+            }
+            None => msg,
+        };
+        CompareError::new(path, (!key.is_empty()).then_some(key.as_str()), message)
+    })
+}
+
+/// A series that must have one value per node.
+fn per_node(file: &Path, key: &str, v: &[f64], n: usize) -> Result<Vec<f64>, CompareError> {
+    if v.len() != n {
+        return Err(CompareError::new(
+            file,
+            Some(key),
+            format!("has {} values but `time` has {n}", v.len()),
+        ));
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(CompareError::new(
+            file,
+            Some(&format!("{key}[{i}]")),
+            "expected a finite number, got null",
+        ));
+    }
+    Ok(v.to_vec())
+}
+
+/// Reads the keys the comparison needs from a `solution.json`.
+pub fn load(path: &Path) -> Result<SolutionData, CompareError> {
+    let sol = read_solution(path)?;
+    let time = sol.time.clone();
     if time.len() < 2 {
         return Err(CompareError::new(
             path,
@@ -205,45 +208,45 @@ pub fn load(path: &Path) -> Result<SolutionData, CompareError> {
             ),
         ));
     }
-    let n = Some(time.len());
-    let muscles = object(path, "muscles", doc.get("muscles"))?;
-    if muscles.is_empty() {
+    let n = time.len();
+    if sol.muscles.is_empty() {
         return Err(CompareError::new(path, Some("muscles"), "no muscles"));
     }
     let mut forces = Vec::new();
-    for name in order(muscles.keys().cloned().collect(), MUSCLE_ORDER) {
-        let key = format!("muscles.{name}");
-        let m = object(path, &key, muscles.get(&name))?;
+    for name in order(sol.muscles.keys().cloned().collect(), MUSCLE_ORDER) {
+        let key = format!("muscles.{name}.force");
         forces.push((
             name.clone(),
-            number_series(path, &format!("{key}.force"), m.get("force"), n)?,
+            per_node(path, &key, &sol.muscles[&name].force, n)?,
         ));
     }
-    let jm = object(path, "joint_moments", doc.get("joint_moments"))?;
-    if jm.is_empty() {
+    if sol.joint_moments.is_empty() {
         return Err(CompareError::new(path, Some("joint_moments"), "no joints"));
     }
     let mut muscle_moments = Vec::new();
-    for name in order(jm.keys().cloned().collect(), JOINT_ORDER) {
-        let key = format!("joint_moments.{name}");
-        let j = object(path, &key, jm.get(&name))?;
-        muscle_moments.push((
-            name.clone(),
-            number_series(path, &format!("{key}.muscle"), j.get("muscle"), n)?,
-        ));
+    for name in order(sol.joint_moments.keys().cloned().collect(), JOINT_ORDER) {
+        let key = format!("joint_moments.{name}.muscle");
+        let m = per_node(path, &key, &sol.joint_moments[&name].muscle, n)?;
+        muscle_moments.push((name.clone(), m));
     }
-    let mut tracking_rms_deg = Vec::new();
-    if let Some(t) = doc.get("tracking_rms_deg").and_then(Value::as_object) {
-        for (name, _) in &muscle_moments {
-            if let Some(x) = t.get(name).and_then(Value::as_f64) {
-                tracking_rms_deg.push((name.clone(), x));
-            }
-        }
-    }
+    let tracking_rms_deg = muscle_moments
+        .iter()
+        .filter_map(|(name, _)| {
+            sol.tracking_rms_deg
+                .get(name)
+                .copied()
+                .flatten()
+                .map(|x| (name.clone(), x))
+        })
+        .collect();
     Ok(SolutionData {
         path: path.to_path_buf(),
-        solver: string("solver"),
-        status: string("status"),
+        solver: if sol.solver.is_empty() {
+            "?".into()
+        } else {
+            sol.solver.clone()
+        },
+        status: sol.status.as_str().to_string(),
         time,
         forces,
         muscle_moments,
@@ -613,20 +616,13 @@ fn num(x: f64) -> String {
     }
 }
 
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
-}
-
 /// Loads, compares and prints; writes the CSV if `out` is given. Returns the
 /// comparison, or the error and the exit status (2 bad input, 1 the CSV
 /// could not be written).
 pub fn run(a: &Path, b: &Path, out: Option<&Path>) -> Result<Comparison, (u8, String)> {
     if let Some(o) = out {
         for input in [a, b] {
-            if same_file(o, input) {
+            if crate::output::same_file(o, input) {
                 return Err((
                     2,
                     format!(

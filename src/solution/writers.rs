@@ -5,7 +5,8 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use serde_json::Value;
+use super::{EnergyRate, Solution};
+use crate::output::{check_output_dir as check_dir, OutputError};
 
 /// Files a run writes into its output directory.
 pub const OUTPUT_FILES: &[&str] = &[
@@ -20,231 +21,190 @@ pub const OUTPUT_FILES: &[&str] = &[
 
 /// Refuses an output directory where writing would replace one of the
 /// user's inputs.
-pub fn check_output_dir(out: &Path, inputs: &[&Path]) -> Result<(), String> {
-    if out.exists() && !out.is_dir() {
-        return Err(format!(
-            "--out {}: expected a directory, it is a file",
-            out.display()
-        ));
+pub fn check_output_dir(out: &Path, inputs: &[&Path]) -> Result<(), OutputError> {
+    check_dir(out, OUTPUT_FILES, inputs)
+}
+
+fn fmt_num(v: Option<&f64>) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.10e}"),
+        _ => "nan".into(),
     }
-    for name in OUTPUT_FILES {
-        let target = out.join(name);
-        for input in inputs {
-            if same_file(&target, input) {
-                return Err(format!(
-                    "refusing to write {}: it is an input of this run; choose another --out directory",
-                    target.display()
-                ));
-            }
+}
+
+/// A table: a header and columns of equal length (shorter ones padded with nan).
+struct Table<'a> {
+    header: Vec<String>,
+    cols: Vec<&'a [f64]>,
+}
+
+impl<'a> Table<'a> {
+    fn new(time: &'a [f64], time_label: &str) -> Self {
+        Table {
+            header: vec![time_label.to_string()],
+            cols: vec![time],
         }
     }
-    Ok(())
-}
 
-/// Whether two paths name the same file: the same (device, inode) on Unix,
-/// so hard and symbolic links are caught too.
-fn same_file(a: &Path, b: &Path) -> bool {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        match (fs::metadata(a), fs::metadata(b)) {
-            (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
-            _ => false,
+    fn push(&mut self, label: String, col: &'a [f64]) {
+        self.header.push(label);
+        self.cols.push(col);
+    }
+
+    fn write(&self, f: &mut impl Write, sep: &str) -> std::io::Result<()> {
+        writeln!(f, "{}", self.header.join(sep))?;
+        let n = self.cols[0].len();
+        for i in 0..n {
+            let row: Vec<String> = self.cols.iter().map(|c| fmt_num(c.get(i))).collect();
+            writeln!(f, "{}", row.join(sep))?;
         }
+        Ok(())
     }
-    #[cfg(not(unix))]
-    {
-        match (fs::canonicalize(a), fs::canonicalize(b)) {
-            (Ok(x), Ok(y)) => x == y,
-            _ => false,
-        }
-    }
-}
 
-fn series<'a>(doc: &'a Value, path: &[&str]) -> Option<&'a Vec<Value>> {
-    let mut v = doc;
-    for p in path {
-        v = v.get(*p)?;
-    }
-    v.as_array()
-}
-
-fn write_csv(path: &Path, header: &[String], cols: &[&Vec<Value>]) -> std::io::Result<()> {
-    let mut f = std::io::BufWriter::new(fs::File::create(path)?);
-    writeln!(f, "{}", header.join(","))?;
-    let n = cols.first().map(|c| c.len()).unwrap_or(0);
-    for i in 0..n {
-        let row: Vec<String> = cols.iter().map(|c| fmt_num(c.get(i))).collect();
-        writeln!(f, "{}", row.join(","))?;
-    }
-    f.flush()
-}
-
-fn fmt_num(v: Option<&Value>) -> String {
-    match v.and_then(|x| x.as_f64()) {
-        Some(x) => format!("{x:.10e}"),
-        None => "nan".into(),
+    fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+        let mut f = std::io::BufWriter::new(fs::File::create(path)?);
+        self.write(&mut f, ",")?;
+        f.flush()
     }
 }
 
-fn keys(v: Option<&Value>) -> Vec<String> {
-    v.and_then(|x| x.as_object())
-        .map(|m| m.keys().cloned().collect())
-        .unwrap_or_default()
-}
-
-/// Writes every output file of a solution document into `out`, returning
-/// the paths written.
-pub fn write_all(
-    doc: &Value,
-    out: &Path,
-    joints: &[String],
-    muscles: &[String],
-) -> std::io::Result<Vec<PathBuf>> {
+/// Writes every output file of `sol` into `out`, returning the paths written.
+pub fn write_all(sol: &Solution, out: &Path) -> std::io::Result<Vec<PathBuf>> {
     fs::create_dir_all(out)?;
     let mut written = Vec::new();
     let p = out.join("solution.json");
-    fs::write(&p, serde_json::to_string_pretty(doc).unwrap_or_default())?;
+    fs::write(&p, serde_json::to_string_pretty(sol).unwrap_or_default())?;
     written.push(p);
-    let empty = Vec::new();
-    let time = series(doc, &["time"]).unwrap_or(&empty);
+    let time = &sol.time[..];
+    let empty: Vec<f64> = Vec::new();
 
     // angles.csv: angle, reference and velocity per joint, degrees.
-    let mut header = vec!["time_s".to_string()];
-    let mut cols: Vec<&Vec<Value>> = vec![time];
-    let deg = |v: &Vec<Value>| -> Vec<Value> {
-        v.iter()
-            .map(|x| Value::from(x.as_f64().unwrap_or(f64::NAN).to_degrees()))
-            .collect()
+    let deg = |v: Option<&Vec<f64>>| -> Vec<f64> {
+        v.unwrap_or(&empty).iter().map(|x| x.to_degrees()).collect()
     };
-    let mut owned: Vec<Vec<Value>> = Vec::new();
-    for j in joints {
-        for (key, label) in [
-            ("angles", "deg"),
-            ("reference", "ref_deg"),
-            ("velocities", "vel_deg_per_s"),
-        ] {
-            owned.push(deg(series(doc, &[key, j]).unwrap_or(&empty)));
-            header.push(format!("{j}_{label}"));
-        }
+    let mut owned: Vec<(String, Vec<f64>)> = Vec::new();
+    for j in sol.joint_names() {
+        owned.push((format!("{j}_deg"), deg(sol.angles.get(&j))));
+        owned.push((format!("{j}_ref_deg"), deg(sol.reference.get(&j))));
+        owned.push((format!("{j}_vel_deg_per_s"), deg(sol.velocities.get(&j))));
     }
-    cols.extend(owned.iter());
-    let p = out.join("angles.csv");
-    write_csv(&p, &header, &cols)?;
-    written.push(p);
+    let mut t = Table::new(time, "time_s");
+    for (label, col) in &owned {
+        t.push(label.clone(), col);
+    }
+    written.push(write_table(&t, out, "angles.csv")?);
 
-    // controls.csv
-    if doc.get("controls").map(|c| c.is_object()).unwrap_or(false) {
-        let mut header = vec!["time_s".to_string()];
-        let mut cols: Vec<&Vec<Value>> = vec![time];
-        for m in muscles {
-            header.push(m.clone());
-            cols.push(series(doc, &["controls", m]).unwrap_or(&empty));
+    if let Some(controls) = &sol.controls {
+        let mut t = Table::new(time, "time_s");
+        for (m, s) in controls {
+            t.push(m.clone(), s);
         }
-        let p = out.join("controls.csv");
-        write_csv(&p, &header, &cols)?;
-        written.push(p);
+        written.push(write_table(&t, out, "controls.csv")?);
     }
 
     // muscle_forces.csv: every per-node series of each muscle.
-    let mut header = vec!["time_s".to_string()];
-    let mut cols: Vec<&Vec<Value>> = vec![time];
-    for m in muscles {
-        let mv = doc.get("muscles").and_then(|x| x.get(m));
-        for key in keys(mv) {
-            if let Some(s) = series(doc, &["muscles", m, &key]) {
-                header.push(format!("{m}_{key}"));
-                cols.push(s);
-            }
+    let mut t = Table::new(time, "time_s");
+    for (m, ms) in &sol.muscles {
+        for (key, s) in muscle_columns(ms) {
+            t.push(format!("{m}_{key}"), s);
         }
-        for j in keys(mv.and_then(|x| x.get("moment_arm"))) {
-            if let Some(s) = series(doc, &["muscles", m, "moment_arm", &j]) {
-                header.push(format!("{m}_moment_arm_{j}"));
-                cols.push(s);
-            }
+        for (j, s) in &ms.moment_arm {
+            t.push(format!("{m}_moment_arm_{j}"), s);
         }
     }
-    let p = out.join("muscle_forces.csv");
-    write_csv(&p, &header, &cols)?;
-    written.push(p);
+    written.push(write_table(&t, out, "muscle_forces.csv")?);
 
-    // joint_moments.csv
-    let mut header = vec!["time_s".to_string()];
-    let mut cols: Vec<&Vec<Value>> = vec![time];
-    for j in joints {
-        for part in ["muscle", "passive", "total"] {
-            header.push(format!("{j}_{part}"));
-            cols.push(series(doc, &["joint_moments", j, part]).unwrap_or(&empty));
-        }
+    let mut t = Table::new(time, "time_s");
+    for (j, jm) in &sol.joint_moments {
+        t.push(format!("{j}_muscle"), &jm.muscle);
+        t.push(format!("{j}_passive"), &jm.passive);
+        t.push(format!("{j}_total"), &jm.total);
     }
-    let p = out.join("joint_moments.csv");
-    write_csv(&p, &header, &cols)?;
-    written.push(p);
+    written.push(write_table(&t, out, "joint_moments.csv")?);
 
-    // energy_rate.csv
-    if doc
-        .get("energy_rate")
-        .map(|c| c.is_object())
-        .unwrap_or(false)
-    {
-        let mut header = vec!["time_s".to_string()];
-        let mut cols: Vec<&Vec<Value>> = vec![time];
-        for part in [
-            "total",
-            "activation",
-            "maintenance",
-            "shortening",
-            "work",
-            "dissipation",
-        ] {
-            header.push(part.into());
-            cols.push(series(doc, &["energy_rate", part]).unwrap_or(&empty));
+    if let Some(er) = &sol.energy_rate {
+        let mut t = Table::new(time, "time_s");
+        for (name, s) in EnergyRate::NAMES.iter().zip(er.series()) {
+            t.push(name.to_string(), s);
         }
-        let p = out.join("energy_rate.csv");
-        write_csv(&p, &header, &cols)?;
-        written.push(p);
+        written.push(write_table(&t, out, "energy_rate.csv")?);
     }
 
-    // states.sto: OpenSim Storage, version 1, tab separated, radians.
-    let mut labels = vec!["time".to_string()];
-    let mut cols: Vec<&Vec<Value>> = vec![time];
-    for j in joints {
-        labels.push(format!("/jointset/{j}/{j}_angle/value"));
-        cols.push(series(doc, &["angles", j]).unwrap_or(&empty));
-        labels.push(format!("/jointset/{j}/{j}_angle/speed"));
-        cols.push(series(doc, &["velocities", j]).unwrap_or(&empty));
-    }
-    for m in muscles {
-        for (key, label) in [
-            ("calcium", "activation"),
-            ("ce_length_norm", "normalized_fiber_length"),
-        ] {
-            if let Some(s) = series(doc, &["muscles", m, key]) {
-                labels.push(format!("/forceset/{m}/{label}"));
-                cols.push(s);
-            }
+    written.push(write_states(sol, out)?);
+    Ok(written)
+}
+
+fn write_table(t: &Table, out: &Path, name: &str) -> std::io::Result<PathBuf> {
+    let p = out.join(name);
+    t.write_csv(&p)?;
+    Ok(p)
+}
+
+/// A muscle's per-node series by name (absent ones left out).
+fn muscle_columns(ms: &super::MuscleSeries) -> Vec<(&'static str, &[f64])> {
+    let opt = [
+        ("active_state", &ms.active_state),
+        ("calcium", &ms.calcium),
+        ("ce_length_norm", &ms.ce_length_norm),
+        ("ce_velocity", &ms.ce_velocity),
+        ("damper_force", &ms.damper_force),
+        ("energy_rate", &ms.energy_rate),
+    ];
+    let mut cols: Vec<(&'static str, &[f64])> = opt
+        .iter()
+        .filter_map(|(k, v)| v.as_deref().map(|s| (*k, s)))
+        .collect();
+    cols.push(("force", &ms.force));
+    for (k, v) in [
+        ("isometric_force", &ms.isometric_force),
+        ("parallel_force", &ms.parallel_force),
+        ("tendon_force", &ms.tendon_force),
+    ] {
+        if let Some(s) = v {
+            cols.push((k, s));
         }
     }
-    for m in muscles {
-        if let Some(s) = series(doc, &["controls", m]) {
-            labels.push(format!("/forceset/{m}"));
-            cols.push(s);
+    cols.push(("length", &ms.length));
+    cols.push(("velocity", &ms.velocity));
+    cols
+}
+
+/// states.sto: OpenSim Storage, version 1, tab separated, radians.
+fn write_states(sol: &Solution, out: &Path) -> std::io::Result<PathBuf> {
+    let empty: Vec<f64> = Vec::new();
+    let mut t = Table::new(&sol.time, "time");
+    for j in sol.joint_names() {
+        t.push(
+            format!("/jointset/{j}/{j}_angle/value"),
+            sol.angles.get(&j).unwrap_or(&empty),
+        );
+        t.push(
+            format!("/jointset/{j}/{j}_angle/speed"),
+            sol.velocities.get(&j).unwrap_or(&empty),
+        );
+    }
+    for (m, ms) in &sol.muscles {
+        if let Some(s) = &ms.calcium {
+            t.push(format!("/forceset/{m}/activation"), s);
+        }
+        if let Some(s) = &ms.ce_length_norm {
+            t.push(format!("/forceset/{m}/normalized_fiber_length"), s);
+        }
+    }
+    if let Some(controls) = &sol.controls {
+        for (m, s) in controls {
+            t.push(format!("/forceset/{m}"), s);
         }
     }
     let p = out.join("states.sto");
     let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
     writeln!(f, "colloc_states")?;
     writeln!(f, "version=1")?;
-    writeln!(f, "nRows={}", time.len())?;
-    writeln!(f, "nColumns={}", labels.len())?;
+    writeln!(f, "nRows={}", sol.time.len())?;
+    writeln!(f, "nColumns={}", t.header.len())?;
     writeln!(f, "inDegrees=no")?;
     writeln!(f, "endheader")?;
-    writeln!(f, "{}", labels.join("\t"))?;
-    for i in 0..time.len() {
-        let row: Vec<String> = cols.iter().map(|c| fmt_num(c.get(i))).collect();
-        writeln!(f, "{}", row.join("\t"))?;
-    }
+    t.write(&mut f, "\t")?;
     f.flush()?;
-    written.push(p);
-    Ok(written)
+    Ok(p)
 }

@@ -1,4 +1,56 @@
-//! Natural cubic splines, for the reference trajectories.
+//! The reference trajectories x_d(t) of eq. (1): the measured joint angles,
+//! one natural cubic spline per joint, with their velocities and
+//! accelerations.
+
+/// The measured joint angles as smooth functions of time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    /// One spline per joint, angles in rad.
+    splines: Vec<CubicSpline>,
+    /// First and last time of the measured table, s (the splines are
+    /// meaningful inside it; NERD pads the grid with samples up to it).
+    table_range: (f64, f64),
+}
+
+impl Reference {
+    /// Splines through `angles_rad[j]` at `time` (at least 2 strictly
+    /// increasing times, checked by the caller).
+    pub fn new(time: &[f64], angles_rad: &[Vec<f64>]) -> Self {
+        Reference {
+            splines: angles_rad
+                .iter()
+                .map(|a| CubicSpline::new(time, a))
+                .collect(),
+            table_range: (time[0], time[time.len() - 1]),
+        }
+    }
+
+    /// Number of joints.
+    pub fn joints(&self) -> usize {
+        self.splines.len()
+    }
+
+    /// Angle, velocity and acceleration of joint j at t (rad, rad/s, rad/s^2).
+    pub fn at(&self, j: usize, t: f64) -> (f64, f64, f64) {
+        self.splines[j].eval(t)
+    }
+
+    /// Reference angles and velocities at t, written into the first 2n
+    /// entries of `x_ref` (the state's layout: angles, then velocities).
+    pub fn state_at(&self, t: f64, x_ref: &mut [f64]) {
+        let n = self.splines.len();
+        for j in 0..n {
+            let (a, v, _) = self.splines[j].eval(t);
+            x_ref[j] = a;
+            x_ref[n + j] = v;
+        }
+    }
+
+    /// First and last time of the measured table, s.
+    pub fn table_range(&self) -> (f64, f64) {
+        self.table_range
+    }
+}
 
 /// A natural cubic spline through (t_i, y_i), t strictly increasing.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,0 +1,202 @@
+//! Direct collocation solved by Ipopt: the transcription's NLP
+//! ([`crate::transcription`]) handed to the Ipopt wrapper (`colloc-ipopt`).
+
+mod report;
+mod settings;
+
+use std::time::Instant;
+
+use colloc_ipopt::{IpoptSolution, OptionValue, Options};
+use colloc_nlp::Nlp;
+use serde_json::{json, Value};
+
+use super::{
+    BackendError, BackendKind, IterationRecord, Observer, Outcome, Produced, Report, Status,
+};
+use crate::ocp::{Grid, Ocp};
+use crate::transcription::Transcription;
+pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation};
+pub use settings::CollocationSettings;
+
+/// Transcribes `ocp` on `grid` and solves the NLP with Ipopt.
+pub fn solve(
+    ocp: &Ocp,
+    grid: &Grid,
+    settings: &CollocationSettings,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, BackendError> {
+    if grid.nodes < 3 {
+        return Err(BackendError::TooFewNodes(grid.nodes));
+    }
+    let started = Instant::now();
+    let mut nlp = Transcription::new(
+        ocp,
+        settings.scheme,
+        grid,
+        settings.start_stimulation,
+        settings.muscle_dynamics,
+    );
+    nlp.scaling = settings.nlp_scaling;
+    let options = settings.ipopt_options();
+    let mut watch = |it: &colloc_nlp::Iterate| {
+        observer.iteration(BackendKind::Ipopt, &IterationRecord::from(it))
+    };
+    let res = colloc_ipopt::solve_with_observer(&mut nlp, &options, &mut watch)
+        .map_err(|e| BackendError::Ipopt(e.to_string()))?;
+    let wall = started.elapsed().as_secs_f64();
+    let x = res.x.clone();
+    let parts = nlp.objective_parts(&x).unwrap_or_default();
+    let report = ipopt_report(&mut nlp, &res, &options, wall);
+    let status = if res.status.is_success() {
+        Status::Solved
+    } else if res.status.name() == "User_Requested_Stop" && res.callback_panic.is_none() {
+        Status::Interrupted
+    } else {
+        Status::Failed
+    };
+    Ok(Outcome {
+        backend: BackendKind::Ipopt,
+        status,
+        message: message(&res, nlp.failed_evaluations),
+        scheme: Some(settings.scheme),
+        produced: Produced::Trajectory(nlp.node_trajectory(&x)),
+        objective: Some(parts),
+        iterations: res.iterations,
+        solve_time_s: res.solve_time_s,
+        history: res.history.iter().map(IterationRecord::from).collect(),
+        report: Report::Ipopt(Box::new(report)),
+    })
+}
+
+/// The run's one-line summary.
+fn message(res: &IpoptSolution, failed_evaluations: usize) -> String {
+    let mut message = format!(
+        "Ipopt {} (status {}) after {} iterations; primal infeasibility {:.3e}, dual infeasibility {:.3e}",
+        res.status.name(),
+        res.status.code(),
+        res.iterations,
+        res.final_inf_pr,
+        res.final_inf_du
+    );
+    if let Some(p) = &res.callback_panic {
+        message.push_str(&format!("; an evaluation panicked: {p}"));
+    }
+    if failed_evaluations > 0 {
+        message.push_str(&format!(
+            "; {failed_evaluations} evaluations failed (non-finite values)"
+        ));
+    }
+    message
+}
+
+/// Ipopt's statistics, the NLP's size and the KKT residuals at the returned point.
+fn ipopt_report(
+    nlp: &mut Transcription,
+    res: &IpoptSolution,
+    options: &Options,
+    wall: f64,
+) -> IpoptReport {
+    let max_defect = nlp.max_defect(&res.x);
+    let (stationarity, complementarity) =
+        kkt_residuals(nlp, &res.x, &res.lambda, &res.z_lower, &res.z_upper);
+    let et = res.eval_times;
+    let options: serde_json::Map<String, Value> = options
+        .effective()
+        .iter()
+        .map(|(k, v)| {
+            let v = match v {
+                OptionValue::Str(s) => json!(s),
+                OptionValue::Num(n) => json!(n),
+                OptionValue::Int(i) => json!(i),
+            };
+            (k.to_string(), v)
+        })
+        .collect();
+    IpoptReport {
+        status: res.status.name().to_string(),
+        status_code: res.status.code(),
+        final_inf_pr: res.final_inf_pr,
+        final_inf_du: res.final_inf_du,
+        kkt: KktResiduals {
+            stationarity,
+            complementarity,
+            primal: max_defect,
+            note: "unscaled, at the returned point: max |grad f + J' lambda - z_L + z_U| over free variables; max |z (x - bound)|".into(),
+        },
+        max_defect,
+        max_defect_note: "largest |constraint| at the returned point: collocation defects and, in the implicit form, the force-velocity residuals (divided by P)".into(),
+        num_variables: nlp.num_variables(),
+        num_constraints: nlp.num_constraints(),
+        jacobian_nonzeros: nlp.jacobian_structure().len(),
+        hessian_nonzeros: nlp.hessian_structure().len(),
+        wall_time_s: wall,
+        evaluation_time_s: EvaluationTimes {
+            each: PerEvaluation {
+                objective: et.objective_s,
+                gradient: et.gradient_s,
+                constraints: et.constraints_s,
+                jacobian: et.jacobian_s,
+                hessian: et.hessian_s,
+            },
+            total: et.total_s(),
+        },
+        evaluation_calls: PerEvaluation {
+            objective: et.objective_calls,
+            gradient: et.gradient_calls,
+            constraints: et.constraints_calls,
+            jacobian: et.jacobian_calls,
+            hessian: et.hessian_calls,
+        },
+        evaluation_share: if res.solve_time_s > 0.0 {
+            et.total_s() / res.solve_time_s
+        } else {
+            0.0
+        },
+        options,
+    }
+}
+
+/// Unscaled KKT residuals at x with Ipopt's multipliers: stationarity of
+/// the Lagrangian over the free variables, and complementarity of the bounds.
+fn kkt_residuals<P: Nlp>(
+    nlp: &mut P,
+    x: &[f64],
+    lambda: &[f64],
+    zl: &[f64],
+    zu: &[f64],
+) -> (f64, f64) {
+    let n = nlp.num_variables();
+    let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
+    nlp.variable_bounds(&mut lo, &mut hi);
+    let mut grad = vec![0.0; n];
+    if !nlp.gradient(x, &mut grad)
+        || lambda.len() != nlp.num_constraints()
+        || zl.len() != n
+        || zu.len() != n
+    {
+        return (f64::NAN, f64::NAN);
+    }
+    let structure = nlp.jacobian_structure().to_vec();
+    let mut jac = vec![0.0; structure.len()];
+    if !nlp.jacobian_values(x, &mut jac) {
+        return (f64::NAN, f64::NAN);
+    }
+    for (k, &(r, c)) in structure.iter().enumerate() {
+        grad[c] += jac[k] * lambda[r];
+    }
+    let mut stat: f64 = 0.0;
+    let mut comp: f64 = 0.0;
+    for i in 0..n {
+        if lo[i] == hi[i] {
+            continue; // fixed: a parameter, not a variable
+        }
+        stat = stat.max((grad[i] - zl[i] + zu[i]).abs());
+        if lo[i].is_finite() {
+            comp = comp.max((zl[i] * (x[i] - lo[i])).abs());
+        }
+        if hi[i].is_finite() {
+            comp = comp.max((zu[i] * (hi[i] - x[i])).abs());
+        }
+    }
+    (stat, comp)
+}

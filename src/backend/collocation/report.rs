@@ -1,0 +1,72 @@
+//! What the collocation back-end reports beside the solution: Ipopt's
+//! status and statistics, the NLP's size, the time in each of colloc's
+//! evaluations, the KKT residuals at the returned point, and the options.
+
+use serde::{Deserialize, Serialize};
+
+/// Unscaled KKT residuals at the returned point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KktResiduals {
+    pub stationarity: f64,
+    pub complementarity: f64,
+    pub primal: f64,
+    pub note: String,
+}
+
+/// Seconds (or calls) per evaluation callback.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PerEvaluation<T> {
+    pub objective: T,
+    pub gradient: T,
+    pub constraints: T,
+    pub jacobian: T,
+    pub hessian: T,
+}
+
+/// [`PerEvaluation`] seconds with their total.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct EvaluationTimes {
+    #[serde(flatten)]
+    pub each: PerEvaluation<f64>,
+    pub total: f64,
+}
+
+impl EvaluationTimes {
+    /// Seconds of the evaluation named `kind` (`objective`, ..., `total`).
+    pub fn get(&self, kind: &str) -> f64 {
+        match kind {
+            "objective" => self.each.objective,
+            "gradient" => self.each.gradient,
+            "constraints" => self.each.constraints,
+            "jacobian" => self.each.jacobian,
+            "hessian" => self.each.hessian,
+            _ => self.total,
+        }
+    }
+}
+
+/// The `ipopt` section of `solution.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IpoptReport {
+    /// Ipopt's status name, e.g. `Solve_Succeeded`.
+    pub status: String,
+    pub status_code: i32,
+    pub final_inf_pr: f64,
+    pub final_inf_du: f64,
+    pub kkt: KktResiduals,
+    pub max_defect: f64,
+    pub max_defect_note: String,
+    pub num_variables: usize,
+    pub num_constraints: usize,
+    pub jacobian_nonzeros: usize,
+    pub hessian_nonzeros: usize,
+    /// The whole run: transcription set-up, Ipopt, and scoring.
+    pub wall_time_s: f64,
+    pub evaluation_time_s: EvaluationTimes,
+    pub evaluation_calls: PerEvaluation<usize>,
+    /// Share of Ipopt's solve time spent in colloc's evaluations.
+    pub evaluation_share: f64,
+    /// The options Ipopt ran with (wrapper defaults, colloc's, the file's,
+    /// the command line's).
+    pub options: serde_json::Map<String, serde_json::Value>,
+}

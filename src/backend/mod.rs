@@ -1,0 +1,194 @@
+//! The back-ends: siblings behind one entry point, [`solve`], each taking
+//! the same continuous problem ([`Ocp`]) on the same [`Grid`] and returning
+//! the same [`Outcome`].
+//!
+//! - [`collocation`]: the transcription's NLP solved by Ipopt;
+//! - [`static_opt`]: the NERD filter, inverse dynamics and per-instant force
+//!   sharing (a cone program, `colloc-force-sharing`);
+//! - [`shooting`]: the paper's conjugate-gradient shooting method.
+//!
+//! A new back-end is a module here with its settings type, a variant of
+//! [`BackendKind`] and [`Settings`], and one arm in [`solve`]. Optimizers
+//! that know nothing of muscles live as crates under `solvers/`.
+
+pub mod collocation;
+pub mod observer;
+pub mod shooting;
+pub mod static_opt;
+
+use serde::{Deserialize, Serialize};
+
+use crate::ocp::{Grid, ObjectiveParts, Ocp, Trajectory};
+use crate::transcription::Scheme;
+
+pub use observer::{IterationRecord, Observer, Silent};
+
+crate::choice::choice_enum! {
+    /// Which back-end solves a problem (the problem file's `solver.name`,
+    /// `--solver` on the command line).
+    pub enum BackendKind ("solver", "one of: ipopt, static, cg") {
+        /// Direct collocation solved by Ipopt.
+        Ipopt = "ipopt",
+        /// Static optimization.
+        Static = "static",
+        /// The paper's conjugate-gradient shooting.
+        Cg = "cg",
+    }
+}
+
+/// The problem file's `solver` section, typed: the back-end it names and
+/// the settings of every back-end (a run can swap the back-end).
+#[derive(Debug, Clone)]
+pub struct SolverSettings {
+    pub backend: BackendKind,
+    pub collocation: collocation::CollocationSettings,
+    pub static_opt: static_opt::StaticSettings,
+    pub shooting: shooting::ShootingSettings,
+}
+
+impl SolverSettings {
+    /// The settings of back-end `kind`.
+    pub fn for_backend(&self, kind: BackendKind) -> Settings {
+        match kind {
+            BackendKind::Ipopt => Settings::Collocation(self.collocation.clone()),
+            BackendKind::Static => Settings::Static(self.static_opt.clone()),
+            BackendKind::Cg => Settings::Shooting(self.shooting.clone()),
+        }
+    }
+
+    /// The settings of the back-end the file names.
+    pub fn selected(&self) -> Settings {
+        self.for_backend(self.backend)
+    }
+}
+
+/// The settings of one run: the chosen back-end's own settings.
+#[derive(Debug, Clone)]
+pub enum Settings {
+    Collocation(collocation::CollocationSettings),
+    Static(static_opt::StaticSettings),
+    Shooting(shooting::ShootingSettings),
+}
+
+impl Settings {
+    pub fn kind(&self) -> BackendKind {
+        match self {
+            Settings::Collocation(_) => BackendKind::Ipopt,
+            Settings::Static(_) => BackendKind::Static,
+            Settings::Shooting(_) => BackendKind::Cg,
+        }
+    }
+}
+
+/// How a run ended (a solution file without a status reads as failed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    Solved,
+    #[default]
+    Failed,
+    Interrupted,
+    Simulated,
+}
+
+impl Status {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Status::Solved => "solved",
+            Status::Failed => "failed",
+            Status::Interrupted => "interrupted",
+            Status::Simulated => "simulated",
+        }
+    }
+}
+
+/// What a back-end produced.
+#[derive(Debug, Clone)]
+pub enum Produced {
+    /// States and stimulations on the grid's nodes (collocation, shooting,
+    /// simulation).
+    Trajectory(Trajectory),
+    /// Kinematics, inverse-dynamics moments and forces per node (static).
+    Static(static_opt::StaticResult),
+}
+
+/// What every back-end returns.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub backend: BackendKind,
+    pub status: Status,
+    /// The solver's own status, or why it failed.
+    pub message: String,
+    pub scheme: Option<Scheme>,
+    pub produced: Produced,
+    /// The objective (1) as the back-end scored it; `None` for static
+    /// optimization, which minimises a criterion per instant instead.
+    pub objective: Option<ObjectiveParts>,
+    pub iterations: usize,
+    pub solve_time_s: f64,
+    pub history: Vec<IterationRecord>,
+    pub report: Report,
+}
+
+impl Outcome {
+    /// The collocation back-end's report.
+    pub fn ipopt(&self) -> Option<&collocation::IpoptReport> {
+        match &self.report {
+            Report::Ipopt(r) => Some(r),
+            _ => None,
+        }
+    }
+
+    /// The static back-end's result.
+    pub fn static_result(&self) -> Option<&static_opt::StaticResult> {
+        match &self.produced {
+            Produced::Static(r) => Some(r),
+            Produced::Trajectory(_) => None,
+        }
+    }
+
+    /// The trajectory of a dynamic back-end.
+    pub fn trajectory(&self) -> Option<&Trajectory> {
+        match &self.produced {
+            Produced::Trajectory(t) => Some(t),
+            Produced::Static(_) => None,
+        }
+    }
+}
+
+/// Back-end specific details of a run.
+#[derive(Debug, Clone)]
+pub enum Report {
+    Ipopt(Box<collocation::IpoptReport>),
+    Static(Box<static_opt::StaticReport>),
+    Shooting(Box<shooting::ShootingReport>),
+}
+
+/// A run that could not start (bad settings), as opposed to a back-end
+/// that ran and failed (an [`Outcome`] with status `failed`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BackendError {
+    #[error("--nodes: expected at least 3 nodes, got {0}")]
+    TooFewNodes(usize),
+    #[error("Ipopt did not start: {0}")]
+    Ipopt(String),
+    #[error("{0}")]
+    Static(#[from] static_opt::StaticError),
+    #[error("solver `cg` (the paper's conjugate-gradient shooting method) is not available in this version; use `ipopt` or `static`")]
+    ShootingUnavailable,
+}
+
+/// Solves `ocp` on `grid` with the back-end `settings` choose; every
+/// iteration goes to `observer`.
+pub fn solve(
+    ocp: &Ocp,
+    grid: &Grid,
+    settings: &Settings,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, BackendError> {
+    match settings {
+        Settings::Collocation(s) => collocation::solve(ocp, grid, s, observer),
+        Settings::Static(s) => Ok(static_opt::solve(ocp, grid, s)?),
+        Settings::Shooting(s) => shooting::solve(ocp, grid, s, observer),
+    }
+}

@@ -1,0 +1,229 @@
+//! Static optimization, the paper's comparison method (docs/model.md
+//! section 7): NERD-differentiated measured angles, inverse dynamics
+//! (31)-(32) with the model's own linkage, then Crowninshield-Brand force
+//! sharing (34)-(35) at each instant, solved exactly as a cone program.
+
+pub mod force_sharing;
+pub mod kinematics;
+pub mod nerd;
+mod report;
+mod settings;
+
+use std::time::Instant;
+
+use super::{BackendKind, Outcome, Produced, Report, Status};
+use crate::model::Model;
+use crate::ocp::{Grid, Ocp};
+use force_sharing::{ForceSharing, SharingError, SharingStatus, JOINTS};
+pub use kinematics::{
+    end_affected_nodes, reintegration_deviation, smoothed_kinematics, Kinematics,
+};
+use nerd::{NerdError, NerdFilter};
+pub use report::{FailedInstant, FilterReport, StaticReport, TimePerInstant};
+pub use settings::{default_normalisation, StaticSettings};
+
+/// Inverse-dynamics-based result of static optimization, per node.
+#[derive(Debug, Clone, Default)]
+pub struct StaticResult {
+    /// Node times, s.
+    pub time: Vec<f64>,
+    pub angles: Vec<Vec<f64>>,
+    pub velocities: Vec<Vec<f64>>,
+    pub accelerations: Vec<Vec<f64>>,
+    /// Muscle forces [node][muscle], N.
+    pub forces: Vec<Vec<f64>>,
+    /// Inverse-dynamics joint moments [node][joint], N m.
+    pub moments: Vec<Vec<f64>>,
+    /// Whether the force-sharing problem at each node was solved.
+    pub solved: Vec<bool>,
+}
+
+/// Why static optimization could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StaticError {
+    #[error("grid: static optimization needs at least 2 nodes")]
+    TooFewNodes,
+    #[error("solver.static: {0}")]
+    Filter(#[from] NerdError),
+    #[error("solver.static: {0}")]
+    Sharing(#[from] SharingError),
+    #[error("force sharing at t = {t:.4} s: {source}")]
+    Instant { t: f64, source: SharingError },
+}
+
+/// What the per-instant loop gathers besides the result.
+#[derive(Debug, Default)]
+struct Tally {
+    infeasible: Vec<usize>,
+    failed: Vec<(usize, String)>,
+    instant_times: Vec<f64>,
+    criterion: Vec<Option<f64>>,
+    iterations: usize,
+    polished: usize,
+    worst_residual: f64,
+    worst_relative: f64,
+}
+
+/// Static optimization of `ocp`'s reference on `grid`.
+pub fn solve(ocp: &Ocp, grid: &Grid, spec: &StaticSettings) -> Result<Outcome, StaticError> {
+    let started = Instant::now();
+    let filter = spec.design_filter()?;
+    let model = &ocp.model;
+    let time = grid.times();
+    if time.len() < 2 {
+        return Err(StaticError::TooFewNodes);
+    }
+    let dt = time[1] - time[0];
+    let kin = smoothed_kinematics(ocp, grid, &filter)?;
+    let areas: Vec<f64> = model
+        .muscles
+        .iter()
+        .map(|m| m.params.cross_section_area)
+        .collect();
+    let sharing = ForceSharing::new(spec.exponent, areas)?;
+    let (result, tally) = share_forces(model, &time, &kin, &sharing, spec)?;
+    let deviation = reintegration_deviation(&time, &kin);
+    let joints = ocp.joint_names();
+    let all_ok = tally.infeasible.is_empty() && tally.failed.is_empty();
+    let message = message(&time, &result, &tally, &filter, spec, joints, &deviation);
+    let report =
+        report::static_report(&tally, &filter, spec, joints, &deviation, &kin, dt, &result);
+    Ok(Outcome {
+        backend: BackendKind::Static,
+        status: if all_ok {
+            Status::Solved
+        } else {
+            Status::Failed
+        },
+        message,
+        scheme: None,
+        produced: Produced::Static(result),
+        objective: None,
+        iterations: tally.iterations,
+        solve_time_s: started.elapsed().as_secs_f64(),
+        history: Vec::new(),
+        report: Report::Static(Box::new(report)),
+    })
+}
+
+/// Inverse dynamics and force sharing at every node.
+fn share_forces(
+    model: &Model,
+    time: &[f64],
+    kin: &Kinematics,
+    sharing: &ForceSharing,
+    spec: &StaticSettings,
+) -> Result<(StaticResult, Tally), StaticError> {
+    let nj = model.linkage.num_joints();
+    let mut result = StaticResult {
+        time: time.to_vec(),
+        ..StaticResult::default()
+    };
+    let mut tally = Tally {
+        criterion: Vec::with_capacity(time.len()),
+        ..Tally::default()
+    };
+    for (i, &t) in time.iter().enumerate() {
+        let (q, qd, qdd) = (&kin.angles[i], &kin.velocities[i], &kin.accelerations[i]);
+        let tau = model.inverse_dynamics(q, qd, qdd, t);
+        let mut target = [0.0; JOINTS];
+        for j in 0..nj {
+            target[j] = tau[j];
+            if spec.subtract_passive {
+                let pj = &model.joints[j];
+                target[j] -= pj.elastic_moment(q[j]).0 + pj.damping_moment(qd[j]);
+            }
+        }
+        let arms: Vec<[f64; JOINTS]> = model
+            .moment_arms(q)
+            .into_iter()
+            .map(|r| {
+                let mut a = [0.0; JOINTS];
+                a[..nj].copy_from_slice(&r[..nj]);
+                a
+            })
+            .collect();
+        let s = sharing
+            .solve(&arms, target)
+            .map_err(|source| StaticError::Instant { t, source })?;
+        tally.instant_times.push(s.solve_time_s);
+        tally.iterations += s.iterations as usize;
+        tally.polished += s.polished as usize;
+        let ok = s.status == SharingStatus::Solved;
+        match &s.status {
+            SharingStatus::Solved => {
+                tally.worst_residual = tally.worst_residual.max(s.moment_residual);
+                let scale = target.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                if scale > 0.0 {
+                    tally.worst_relative = tally.worst_relative.max(s.moment_residual / scale);
+                }
+            }
+            SharingStatus::Infeasible => tally.infeasible.push(i),
+            SharingStatus::Failed(name) => tally.failed.push((i, name.clone())),
+        }
+        tally.criterion.push(if ok && s.objective.is_finite() {
+            Some(s.objective)
+        } else {
+            None
+        });
+        result.angles.push(q.clone());
+        result.velocities.push(qd.clone());
+        result.accelerations.push(qdd.clone());
+        result.forces.push(
+            s.forces
+                .iter()
+                .map(|f| if f.is_finite() { *f } else { 0.0 })
+                .collect(),
+        );
+        result.moments.push(tau[..nj].to_vec());
+        result.solved.push(ok);
+    }
+    Ok((result, tally))
+}
+
+/// The run's summary: instants solved, residual, filter, re-integration
+/// deviation, and where the sharing failed.
+fn message(
+    time: &[f64],
+    result: &StaticResult,
+    tally: &Tally,
+    filter: &NerdFilter,
+    spec: &StaticSettings,
+    joints: &[String],
+    deviation: &[(f64, f64)],
+) -> String {
+    let mut message = format!(
+        "static optimization: {} of {} instants solved by Clarabel; largest moment residual {:.2e} N m",
+        result.solved.iter().filter(|&&b| b).count(),
+        time.len(),
+        tally.worst_residual
+    );
+    message.push_str(&format!(
+        "; NERD N = {}, B = {}, delta = {} ({} normalisation), re-integration deviation RMS/max (deg): {}",
+        filter.half_length(),
+        filter.passband(),
+        spec.nerd_ripple,
+        filter.normalisation().name(),
+        joints
+            .iter()
+            .zip(deviation)
+            .map(|(n, (r, m))| format!("{n} {r:.2}/{m:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    if !tally.infeasible.is_empty() {
+        message.push_str(&format!(
+            "; the moments cannot be produced by the muscles (f >= 0) at {} instants, first at t = {:.4} s (forces set to 0 there)",
+            tally.infeasible.len(),
+            time[tally.infeasible[0]]
+        ));
+    }
+    if let Some((i, name)) = tally.failed.first() {
+        message.push_str(&format!(
+            "; Clarabel failed at {} instants, first at t = {:.4} s ({name})",
+            tally.failed.len(),
+            time[*i]
+        ));
+    }
+    message
+}

@@ -1,0 +1,257 @@
+//! What one evaluation of the model computes and keeps: every muscle's
+//! state, the values and Jacobians of f and E, and the intermediate results
+//! the partial passes of the Hessian reuse.
+
+use super::super::energy::EnergyTerms;
+use super::super::geometry::PathState;
+use super::super::linkage::{Kinematics, LinkTerms, MAX_JOINTS};
+use super::super::real::{c, Real};
+use super::Model;
+
+/// Everything computed for one muscle at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct MuscleState<T> {
+    pub path: PathState<T>,
+    /// L', m/s.
+    pub length_velocity: T,
+    /// dL'/dq_j.
+    pub dlength_velocity_dq: [T; MAX_JOINTS],
+    pub active_state: T,
+    /// dq/dg.
+    pub dactive_dg: T,
+    pub length_tension: T,
+    /// dk/deps.
+    pub dlength_tension_de: T,
+    pub isometric_force: T,
+    pub disometric_dg: T,
+    pub disometric_de: T,
+    pub tendon_force: T,
+    pub dtendon_dl: T,
+    pub dtendon_de: T,
+    pub parallel_force: T,
+    pub dparallel_dl: T,
+    pub damper_force: T,
+    /// F_M = F_SE + F_PE + F_DE.
+    pub force: T,
+    /// eps'.
+    pub ce_velocity: T,
+    pub dcev_dl: T,
+    pub dcev_dg: T,
+    pub dcev_de: T,
+}
+
+impl<T: Copy> MuscleState<T> {
+    /// The same quantities converted one by one (e.g. lifted to dual numbers).
+    pub fn map<U>(&self, f: impl Fn(T) -> U + Copy) -> MuscleState<U> {
+        MuscleState {
+            path: self.path.map(f),
+            length_velocity: f(self.length_velocity),
+            dlength_velocity_dq: self.dlength_velocity_dq.map(f),
+            active_state: f(self.active_state),
+            dactive_dg: f(self.dactive_dg),
+            length_tension: f(self.length_tension),
+            dlength_tension_de: f(self.dlength_tension_de),
+            isometric_force: f(self.isometric_force),
+            disometric_dg: f(self.disometric_dg),
+            disometric_de: f(self.disometric_de),
+            tendon_force: f(self.tendon_force),
+            dtendon_dl: f(self.dtendon_dl),
+            dtendon_de: f(self.dtendon_de),
+            parallel_force: f(self.parallel_force),
+            dparallel_dl: f(self.dparallel_dl),
+            damper_force: f(self.damper_force),
+            force: f(self.force),
+            ce_velocity: f(self.ce_velocity),
+            dcev_dl: f(self.dcev_dl),
+            dcev_dg: f(self.dcev_dg),
+            dcev_de: f(self.dcev_de),
+        }
+    }
+}
+
+/// F_M = F_SE + F_PE + F_DE from a muscle state's parts.
+#[inline]
+pub(super) fn set_muscle_force<T: Real>(ms: &mut MuscleState<T>) {
+    ms.force = ms.tendon_force + ms.parallel_force + ms.damper_force;
+}
+
+/// Where the entries of the Jacobians sit, in the order of
+/// [`Model::jacobian_structure`] and [`Model::path_jacobian_structure`].
+#[derive(Debug, Clone)]
+pub(super) struct JacobianLayout {
+    pub(super) joints: usize,
+    pub(super) muscles: usize,
+    /// Start of muscle k's CE-length row in the Jacobian of f.
+    pub(super) ce_row: Vec<usize>,
+    /// Start of muscle k's entries in the path Jacobian.
+    pub(super) path_row: Vec<usize>,
+}
+
+impl JacobianLayout {
+    pub(super) fn new(model: &Model) -> Self {
+        let l = model.layout();
+        let mut ce_row = Vec::with_capacity(l.muscles);
+        let mut path_row = Vec::with_capacity(l.muscles);
+        let mut p = l.joints + l.joints * (2 * l.joints + l.muscles) + 2 * l.muscles;
+        let mut pp = 0;
+        for k in 0..l.muscles {
+            let crossed = model.crossed_joints(k).count();
+            ce_row.push(p);
+            path_row.push(pp);
+            if l.implicit {
+                p += 1;
+                pp += crossed + 3;
+            } else {
+                p += crossed + 2;
+            }
+        }
+        debug_assert_eq!(p, model.jacobian_structure().len());
+        debug_assert_eq!(pp, model.path_jacobian_structure().len());
+        JacobianLayout {
+            joints: l.joints,
+            muscles: l.muscles,
+            ce_row,
+            path_row,
+        }
+    }
+    /// Row r of omega' (its q, omega and eps columns follow each other).
+    pub(super) fn omega_row(&self, r: usize) -> usize {
+        self.joints + r * (2 * self.joints + self.muscles)
+    }
+    /// Entry (omega'_r, q_j).
+    pub(super) fn omega_q(&self, r: usize, j: usize) -> usize {
+        self.omega_row(r) + j
+    }
+    /// Entry (omega'_r, omega_j).
+    pub(super) fn omega_w(&self, r: usize, j: usize) -> usize {
+        self.omega_row(r) + self.joints + j
+    }
+    /// Entry (omega'_r, eps_k).
+    pub(super) fn omega_e(&self, r: usize, k: usize) -> usize {
+        self.omega_row(r) + 2 * self.joints + k
+    }
+    /// Entries (g'_k, g_k), (g'_k, s_k).
+    pub(super) fn calcium_row(&self, k: usize) -> usize {
+        self.omega_row(self.joints) + 2 * k
+    }
+}
+
+impl<T: Real> MuscleState<T> {
+    /// Every quantity zero, on the given path state.
+    pub fn zeroed(path: PathState<T>) -> Self {
+        let zero = c::<T>(0.0);
+        MuscleState {
+            path,
+            length_velocity: zero,
+            dlength_velocity_dq: [zero; MAX_JOINTS],
+            active_state: zero,
+            dactive_dg: zero,
+            length_tension: zero,
+            dlength_tension_de: zero,
+            isometric_force: zero,
+            disometric_dg: zero,
+            disometric_de: zero,
+            tendon_force: zero,
+            dtendon_dl: zero,
+            dtendon_de: zero,
+            parallel_force: zero,
+            dparallel_dl: zero,
+            damper_force: zero,
+            force: zero,
+            ce_velocity: zero,
+            dcev_dl: zero,
+            dcev_dg: zero,
+            dcev_de: zero,
+        }
+    }
+}
+
+/// Values and derivatives of f and E at one instant.
+#[derive(Debug, Clone)]
+pub struct NodeEval<T> {
+    /// f(x, u, t), length `num_states`.
+    pub f: Vec<T>,
+    /// Jacobian of f in z, in the order of [`Model::jacobian_structure`].
+    pub jac: Vec<T>,
+    /// E(x, u, t), W.
+    pub energy: T,
+    /// dE/dz, dense over z.
+    pub energy_grad: Vec<T>,
+    pub muscles: Vec<MuscleState<T>>,
+    /// Joint moments: from muscles, passive elastic, damping.
+    pub muscle_moment: [T; MAX_JOINTS],
+    pub passive_moment: [T; MAX_JOINTS],
+    pub damping_moment: [T; MAX_JOINTS],
+    /// Per-muscle energy terms.
+    pub energy_terms: Vec<EnergyTerms<T>>,
+    /// Implicit form: force-velocity residuals (F_SE - F_I rho(v)) / P.
+    pub path: Vec<T>,
+    /// Their Jacobian in z, in the order of [`Model::path_jacobian_structure`].
+    pub path_jac: Vec<T>,
+    // Intermediate results, kept for the partial passes of the Hessian.
+    pub(super) kin: Kinematics<T>,
+    pub(super) terms: LinkTerms<T>,
+    /// Cholesky factor of the mass matrix.
+    pub(super) chol: [[T; MAX_JOINTS]; MAX_JOINTS],
+    /// Total joint moments tau and q''.
+    pub(super) tau: [T; MAX_JOINTS],
+    pub(super) qdd: [T; MAX_JOINTS],
+    pub(super) dtau_dq: [[T; MAX_JOINTS]; MAX_JOINTS],
+    pub(super) dtau_dw: [[T; MAX_JOINTS]; MAX_JOINTS],
+    pub(super) offsets: JacobianLayout,
+}
+
+impl<T: Real> NodeEval<T> {
+    pub fn new(model: &Model) -> Self {
+        let lay = model.layout();
+        let zero = c::<T>(0.0);
+        let ms = MuscleState::zeroed(PathState {
+            length: zero,
+            dlength: [zero; MAX_JOINTS],
+            d2length: [[zero; MAX_JOINTS]; MAX_JOINTS],
+        });
+        let zeros = [zero; MAX_JOINTS];
+        let kin = model.linkage.kinematics(&zeros[..lay.joints]);
+        let terms = model.linkage.terms(&kin, &zeros[..lay.joints], 0.0);
+        NodeEval {
+            f: vec![zero; lay.num_states()],
+            jac: vec![zero; model.jacobian_structure().len()],
+            energy: zero,
+            energy_grad: vec![zero; lay.num_z()],
+            muscles: vec![ms; lay.muscles],
+            muscle_moment: [zero; MAX_JOINTS],
+            passive_moment: [zero; MAX_JOINTS],
+            damping_moment: [zero; MAX_JOINTS],
+            energy_terms: vec![EnergyTerms::zero(); lay.muscles],
+            path: vec![zero; if lay.implicit { lay.muscles } else { 0 }],
+            path_jac: vec![zero; model.path_jacobian_structure().len()],
+            kin,
+            terms,
+            chol: [[zero; MAX_JOINTS]; MAX_JOINTS],
+            tau: [zero; MAX_JOINTS],
+            qdd: [zero; MAX_JOINTS],
+            dtau_dq: [[zero; MAX_JOINTS]; MAX_JOINTS],
+            dtau_dw: [[zero; MAX_JOINTS]; MAX_JOINTS],
+            offsets: JacobianLayout::new(model),
+        }
+    }
+}
+
+impl<T: Copy> NodeEval<T> {
+    /// Sets what [`Model::eval_velocity_direction`] and
+    /// [`Model::eval_muscle_direction`] read from their base evaluation —
+    /// kinematics, linkage terms and mass-matrix factor, muscle states and
+    /// energy terms — from `src`, converted one by one (e.g. a dual-number
+    /// evaluation with its derivative parts dropped).
+    pub fn set_base_from<S: Copy>(&mut self, src: &NodeEval<S>, f: impl Fn(S) -> T + Copy) {
+        self.kin = src.kin.map(f);
+        self.terms = src.terms.map(f);
+        self.chol = src.chol.map(|r| r.map(f));
+        for (d, s) in self.muscles.iter_mut().zip(&src.muscles) {
+            *d = s.map(f);
+        }
+        for (d, s) in self.energy_terms.iter_mut().zip(&src.energy_terms) {
+            *d = s.map(f);
+        }
+    }
+}

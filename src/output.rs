@@ -1,0 +1,51 @@
+//! Where outputs go: refusing a target that is one of the user's inputs.
+
+use std::fs;
+use std::path::Path;
+
+/// Whether two paths name the same file: the same (device, inode) on Unix,
+/// so hard and symbolic links are caught too; the same canonical path
+/// elsewhere. False if either does not exist.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (fs::metadata(a), fs::metadata(b)) {
+            (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        match (fs::canonicalize(a), fs::canonicalize(b)) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => false,
+        }
+    }
+}
+
+/// An output directory that cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum OutputError {
+    #[error("--out {0}: expected a directory, it is a file")]
+    NotADirectory(String),
+    #[error("refusing to write {0}: it is an input of this run; choose another --out directory")]
+    WouldOverwriteInput(String),
+}
+
+/// Refuses an output directory where writing `files` would replace one of
+/// the user's `inputs`.
+pub fn check_output_dir(out: &Path, files: &[&str], inputs: &[&Path]) -> Result<(), OutputError> {
+    if out.exists() && !out.is_dir() {
+        return Err(OutputError::NotADirectory(out.display().to_string()));
+    }
+    for name in files {
+        let target = out.join(name);
+        if inputs.iter().any(|input| same_file(&target, input)) {
+            return Err(OutputError::WouldOverwriteInput(
+                target.display().to_string(),
+            ));
+        }
+    }
+    Ok(())
+}

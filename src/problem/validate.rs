@@ -1,0 +1,220 @@
+//! The rest of a problem file, checked and turned into the continuous
+//! problem's weights, bounds and initial state, and the typed settings of
+//! the back-ends and of `simulate`.
+
+use colloc_ipopt::OptionValue;
+use serde_json::Value;
+
+use crate::backend::collocation::CollocationSettings;
+use crate::backend::SolverSettings;
+use crate::choice::SettingError;
+use crate::ocp::{Bounds, InitialState, Weights};
+use crate::simulate::SimulationSettings;
+
+use super::checks::{err, nonnegative};
+use super::{ProblemError, ProblemFile, MAX_SUBSTEPS};
+
+/// The objective's weights (one per joint where per joint).
+pub(super) fn weights(file: &ProblemFile, nj: usize) -> Result<Weights, ProblemError> {
+    let o = &file.objective;
+    let check = |path: &str, w: &Option<Vec<f64>>| -> Result<Vec<f64>, ProblemError> {
+        match w {
+            Some(w) => {
+                if w.len() != nj {
+                    return Err(err(
+                        path,
+                        format!("expected {nj} weights (one per joint), got {}", w.len()),
+                    ));
+                }
+                for (i, v) in w.iter().enumerate() {
+                    nonnegative(&format!("{path}[{i}]"), *v, "weight")?;
+                }
+                Ok(w.clone())
+            }
+            None => Ok(vec![0.0; nj]),
+        }
+    };
+    let angle = check("objective.angle_weight", &Some(o.angle_weight.clone()))?;
+    let velocity = check("objective.velocity_weight", &o.velocity_weight)?;
+    let terminal_angle = check("objective.terminal_angle_weight", &o.terminal_angle_weight)?;
+    let terminal_velocity = check(
+        "objective.terminal_velocity_weight",
+        &o.terminal_velocity_weight,
+    )?;
+    Ok(Weights {
+        angle,
+        velocity,
+        terminal_angle,
+        terminal_velocity,
+        energy: nonnegative("objective.energy_weight", o.energy_weight, "weight")?,
+        stimulation_rate: nonnegative(
+            "objective.stimulation_rate_weight",
+            o.stimulation_rate_weight,
+            "weight",
+        )?,
+    })
+}
+
+/// The bounds, each [lower, upper] with lower < upper, in their physical domains.
+pub(super) fn bounds(file: &ProblemFile) -> Result<Bounds, ProblemError> {
+    let b = &file.bounds;
+    for (name, v) in [
+        ("calcium", b.calcium),
+        ("ce_length_norm", b.ce_length_norm),
+        ("stimulation", b.stimulation),
+        ("velocity_rad_per_s", b.velocity_rad_per_s),
+    ] {
+        if !(v[0].is_finite() && v[1].is_finite() && v[0] < v[1]) {
+            return Err(err(
+                format!("bounds.{name}"),
+                format!(
+                    "expected [lower, upper] with lower < upper, got [{}, {}]",
+                    v[0], v[1]
+                ),
+            ));
+        }
+    }
+    if b.stimulation[0] < 0.0 || b.stimulation[1] > 1.0 {
+        return Err(err(
+            "bounds.stimulation",
+            format!(
+                "expected bounds within [0, 1], got [{}, {}]",
+                b.stimulation[0], b.stimulation[1]
+            ),
+        ));
+    }
+    if b.ce_length_norm[0] <= 0.0 {
+        return Err(err(
+            "bounds.ce_length_norm",
+            format!(
+                "expected a positive lower bound on the normalized CE length, got {}",
+                b.ce_length_norm[0]
+            ),
+        ));
+    }
+    Ok(Bounds {
+        calcium: b.calcium,
+        ce_length_norm: b.ce_length_norm,
+        stimulation: b.stimulation,
+        velocity: b.velocity_rad_per_s,
+    })
+}
+
+/// The muscles' initial state, within the bounds.
+pub(super) fn initial_state(
+    file: &ProblemFile,
+    nm: usize,
+    bounds: &Bounds,
+) -> Result<InitialState, ProblemError> {
+    let init = &file.initial_state;
+    for (name, v, lim) in [
+        ("calcium", &init.calcium, bounds.calcium),
+        (
+            "ce_length_norm",
+            &init.ce_length_norm,
+            bounds.ce_length_norm,
+        ),
+    ] {
+        if let Some(v) = v {
+            if v.len() != nm {
+                return Err(err(
+                    format!("initial_state.{name}"),
+                    format!("expected {nm} values (one per muscle), got {}", v.len()),
+                ));
+            }
+            for (i, x) in v.iter().enumerate() {
+                if !(x.is_finite() && *x >= lim[0] && *x <= lim[1]) {
+                    return Err(err(
+                        format!("initial_state.{name}[{i}]"),
+                        format!(
+                            "expected a value within bounds.{name} [{}, {}], got {x}",
+                            lim[0], lim[1]
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(InitialState {
+        calcium: init.calcium.clone(),
+        ce_length_norm: init.ce_length_norm.clone(),
+    })
+}
+
+/// A back-end section's range error at its JSON path.
+fn in_section(section: &str, e: SettingError) -> ProblemError {
+    err(format!("{section}.{}", e.field), e.message)
+}
+
+/// The `solver` section: the chosen back-end and every back-end's settings.
+pub(super) fn solver(file: &ProblemFile, bounds: &Bounds) -> Result<SolverSettings, ProblemError> {
+    let s = &file.solver;
+    let mut ipopt = Vec::new();
+    for (k, v) in &s.ipopt {
+        let value = match v {
+            Value::String(text) => OptionValue::Str(text.clone()),
+            Value::Number(n) => OptionValue::from_number(k, n.as_f64().unwrap_or(f64::NAN)),
+            _ => {
+                return Err(err(
+                    format!("solver.ipopt.{k}"),
+                    format!("expected a string or a number, got {v}"),
+                ))
+            }
+        };
+        ipopt.push((k.clone(), value));
+    }
+    if !(s.start_stimulation >= bounds.stimulation[0]
+        && s.start_stimulation <= bounds.stimulation[1])
+    {
+        return Err(err(
+            "solver.start_stimulation",
+            format!(
+                "expected a value within bounds.stimulation, got {}",
+                s.start_stimulation
+            ),
+        ));
+    }
+    s.static_opt
+        .validate()
+        .map_err(|e| in_section("solver.static", e))?;
+    s.cg.validate().map_err(|e| in_section("solver.cg", e))?;
+    Ok(SolverSettings {
+        backend: s.name,
+        collocation: CollocationSettings {
+            scheme: s.scheme,
+            muscle_dynamics: s.muscle_dynamics,
+            nlp_scaling: s.nlp_scaling,
+            start_stimulation: s.start_stimulation,
+            ipopt,
+        },
+        static_opt: s.static_opt.clone(),
+        shooting: s.cg.clone(),
+    })
+}
+
+/// The `simulation` section.
+pub(super) fn simulation(
+    file: &ProblemFile,
+    bounds: &Bounds,
+) -> Result<SimulationSettings, ProblemError> {
+    let sim = &file.simulation;
+    if sim.substeps == 0 || sim.substeps > MAX_SUBSTEPS {
+        return Err(err(
+            "simulation.substeps",
+            format!(
+                "expected 1 to {MAX_SUBSTEPS} substeps, got {}",
+                sim.substeps
+            ),
+        ));
+    }
+    if !(sim.calcium >= bounds.calcium[0] && sim.calcium <= bounds.calcium[1]) {
+        return Err(err(
+            "simulation.calcium",
+            format!(
+                "expected a value within bounds.calcium, got {}",
+                sim.calcium
+            ),
+        ));
+    }
+    Ok(sim.clone())
+}

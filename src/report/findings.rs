@@ -1,0 +1,377 @@
+//! Findings: the paper's qualitative claims (docs/model.md section 10), each
+//! computed from a dynamic solution so a run says how far it agrees.
+
+use serde::{Deserialize, Serialize};
+
+use crate::solution::{Named, Solution};
+
+/// A stimulation above this counts as active.
+pub const ACTIVE: f64 = 0.05;
+
+fn rms(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+fn argmax(v: &[f64]) -> usize {
+    v.iter()
+        .enumerate()
+        .fold(0, |b, (i, x)| if *x > v[b] { i } else { b })
+}
+
+/// Mean over the nodes `window` of the negative part of a muscle's moment
+/// contribution (its extensor share at the hip, flexor share at the knee).
+fn flexing_share(contribution: &[f64], window: &[usize]) -> f64 {
+    mean(
+        &window
+            .iter()
+            .map(|&i| contribution[i].min(0.0))
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// The shift tau in [-0.1, 0.15] s that best correlates the stimulation
+/// s(t) with the force F(t + tau) (positive: the force follows), on the
+/// solution's nodes; 0 when either is constant.
+pub fn lag_by_correlation(time: &[f64], s: &[f64], f: &[f64]) -> f64 {
+    let n = time.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let dt = (time[n - 1] - time[0]) / (n - 1) as f64;
+    let centred = |v: &[f64]| -> Vec<f64> {
+        let m = mean(v);
+        v.iter().map(|x| x - m).collect()
+    };
+    let (sc, fc) = (centred(s), centred(f));
+    let lo = -(0.1 / dt).round() as isize;
+    let hi = (0.15 / dt).round() as isize;
+    let mut best = (f64::NEG_INFINITY, 0isize);
+    for k in lo..=hi {
+        let (mut num, mut ss, mut ff) = (0.0, 0.0, 0.0);
+        for i in 0..n as isize {
+            let j = i + k;
+            if j < 0 || j >= n as isize {
+                continue;
+            }
+            num += sc[i as usize] * fc[j as usize];
+            ss += sc[i as usize] * sc[i as usize];
+            ff += fc[j as usize] * fc[j as usize];
+        }
+        if ss > 0.0 && ff > 0.0 {
+            let r = num / (ss * ff).sqrt();
+            if r > best.0 {
+                best = (r, k);
+            }
+        }
+    }
+    best.1 as f64 * dt
+}
+
+/// What one muscle did.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MuscleFindings {
+    pub active_fraction: f64,
+    pub max_stimulation: f64,
+    pub peak_force_N: f64,
+    pub peak_force_time_s: f64,
+    pub peak_stimulation_time_s: f64,
+    pub peak_force_after_peak_stimulation_s: f64,
+    pub force_lags_stimulation_s: f64,
+    pub active_fraction_first_60pct: f64,
+    pub active_fraction_last_40pct: f64,
+}
+
+/// One claim of the paper and whether this solution bears it out.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Claim {
+    pub paper: String,
+    pub holds: Option<bool>,
+    pub measured: String,
+}
+
+/// Tracking error of one joint, overall and split at 20 % of swing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrackingFindings {
+    pub rms_deg: f64,
+    pub rms_first_20pct_deg: f64,
+    pub rms_rest_deg: f64,
+    pub mean_error_first_20pct_deg: f64,
+}
+
+/// The `findings` section of `solution.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Findings {
+    pub active_threshold: f64,
+    pub muscles: Named<MuscleFindings>,
+    pub claims: Vec<Claim>,
+    pub tracking: Named<TrackingFindings>,
+}
+
+/// The series the findings read, from a dynamic solution.
+struct View<'a> {
+    sol: &'a Solution,
+    n: usize,
+    muscles: Vec<String>,
+    joints: Vec<String>,
+    /// contrib[k][j][i]: muscle k's moment at joint j, N m.
+    contrib: Vec<Vec<Vec<f64>>>,
+}
+
+impl<'a> View<'a> {
+    fn new(sol: &'a Solution) -> Self {
+        let n = sol.time.len();
+        let muscles = sol.muscle_names();
+        let joints: Vec<String> = sol.angles.keys().cloned().collect();
+        let contrib = sol
+            .muscles
+            .values()
+            .map(|m| {
+                joints
+                    .iter()
+                    .map(|j| match m.moment_arm.get(j) {
+                        Some(r) => r.iter().zip(&m.force).map(|(r, f)| r * f).collect(),
+                        None => vec![0.0; n],
+                    })
+                    .collect()
+            })
+            .collect();
+        View {
+            sol,
+            n,
+            muscles,
+            joints,
+            contrib,
+        }
+    }
+    fn frac(&self, i: usize) -> f64 {
+        let t = &self.sol.time;
+        (t[i] - t[0]) / (t[self.n - 1] - t[0])
+    }
+    fn window(&self, lo: f64, hi: f64) -> Vec<usize> {
+        (0..self.n)
+            .filter(|&i| self.frac(i) >= lo && self.frac(i) <= hi)
+            .collect()
+    }
+    fn stim(&self, k: usize) -> &[f64] {
+        match &self.sol.controls {
+            Some(c) => &c[k],
+            None => &[],
+        }
+    }
+    fn idx(&self, name: &str) -> Option<usize> {
+        self.muscles.iter().position(|m| m == name)
+    }
+    fn jdx(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|m| m == name)
+    }
+    fn force(&self, k: usize) -> &[f64] {
+        &self.sol.muscles[k].force
+    }
+    fn moment(&self, j: usize) -> &[f64] {
+        &self.sol.joint_moments[j].muscle
+    }
+    fn silent(&self, name: &str) -> Option<bool> {
+        self.idx(name)
+            .map(|k| self.stim(k).iter().all(|&v| v <= ACTIVE))
+    }
+    fn mean_over(&self, v: &[f64], w: &[usize]) -> f64 {
+        mean(&w.iter().map(|&i| v[i]).collect::<Vec<_>>())
+    }
+}
+
+/// Findings of a dynamic solution (one with controls); `None` for others.
+pub fn findings(sol: &Solution) -> Option<Findings> {
+    sol.controls.as_ref()?;
+    if sol.time.len() < 2 {
+        return None;
+    }
+    let v = View::new(sol);
+    let muscles = muscle_findings(&v);
+    let mut claims = Vec::new();
+    silence_and_early_claims(&v, &mut claims);
+    hip_claims(&v, &mut claims);
+    knee_and_ankle_claims(&v, &mut claims);
+    for name in ["iliopsoas", "biceps_femoris_sh"] {
+        if let Some(m) = muscles.get(name) {
+            let lag = m.force_lags_stimulation_s;
+            claims.push(claim(
+                &format!("{name}: stimulation leads force (excitation-contraction lag)"),
+                Some(lag > 0.0),
+                format!("force follows stimulation by {lag:.3} s (shift of best correlation)"),
+            ));
+        }
+    }
+    Some(Findings {
+        active_threshold: ACTIVE,
+        muscles,
+        claims,
+        tracking: tracking(&v),
+    })
+}
+
+fn claim(text: &str, holds: Option<bool>, measured: String) -> Claim {
+    Claim {
+        paper: text.to_string(),
+        holds,
+        measured,
+    }
+}
+
+fn muscle_findings(v: &View) -> Named<MuscleFindings> {
+    let time = &v.sol.time;
+    let n = v.n;
+    let mut out = Named::new();
+    for (k, name) in v.muscles.iter().enumerate() {
+        let s = v.stim(k);
+        let force = v.force(k);
+        let active = s.iter().filter(|&&x| x > ACTIVE).count() as f64 / n as f64;
+        let ip = argmax(force);
+        let is = argmax(s);
+        let active_in = |lo: f64, hi: f64| {
+            let w = v.window(lo, hi);
+            w.iter().filter(|&&i| s[i] > ACTIVE).count() as f64 / w.len().max(1) as f64
+        };
+        out.insert(
+            name.clone(),
+            MuscleFindings {
+                active_fraction: active,
+                max_stimulation: s.iter().cloned().fold(0.0, f64::max),
+                peak_force_N: force[ip],
+                peak_force_time_s: time[ip],
+                peak_stimulation_time_s: time[is],
+                peak_force_after_peak_stimulation_s: time[ip] - time[is],
+                force_lags_stimulation_s: lag_by_correlation(time, s, force),
+                active_fraction_first_60pct: active_in(0.0, 0.6),
+                active_fraction_last_40pct: active_in(0.6, 1.0),
+            },
+        );
+    }
+    out
+}
+
+fn silence_and_early_claims(v: &View, claims: &mut Vec<Claim>) {
+    for name in ["vasti", "gastrocnemius", "soleus"] {
+        if let Some(k) = v.idx(name) {
+            let m = v.stim(k).iter().cloned().fold(0.0, f64::max);
+            claims.push(claim(
+                &format!("{name} silent throughout swing"),
+                v.silent(name),
+                format!("max stimulation {m:.3}"),
+            ));
+        }
+    }
+    for name in ["iliopsoas", "rectus_femoris"] {
+        if let Some(k) = v.idx(name) {
+            let s = v.stim(k);
+            let early = v.window(0.0, 0.6);
+            let late = v.window(0.6, 1.0);
+            let e = v.mean_over(s, &early);
+            let lt = v.mean_over(s, &late);
+            claims.push(claim(
+                &format!("{name} active in the first 50-60 % of swing"),
+                Some(early.iter().any(|&i| s[i] > ACTIVE) && e > lt),
+                format!("mean stimulation first 60 %: {e:.3}, last 40 %: {lt:.3}"),
+            ));
+        }
+    }
+}
+
+fn hip_claims(v: &View, claims: &mut Vec<Claim>) {
+    let Some(h) = v.jdx("hip") else { return };
+    let early = v.window(0.0, 0.4);
+    let late = v.window(0.75, 1.0);
+    let e = v.mean_over(v.moment(h), &early);
+    let lt = v.mean_over(v.moment(h), &late);
+    claims.push(claim(
+        "early hip flexor muscle moment",
+        Some(e > 0.0),
+        format!("mean hip muscle moment first 40 %: {e:.2} N m (flexion positive)"),
+    ));
+    claims.push(claim(
+        "late hip extensor muscle moment (braking before heel strike)",
+        Some(lt < 0.0),
+        format!("mean hip muscle moment last 25 %: {lt:.2} N m"),
+    ));
+    let ext: f64 = ["gluteus_maximus", "hamstrings"]
+        .iter()
+        .filter_map(|m| v.idx(m))
+        .map(|k| flexing_share(&v.contrib[k][h], &late))
+        .sum();
+    let all: f64 = (0..v.muscles.len())
+        .map(|k| flexing_share(&v.contrib[k][h], &late))
+        .sum();
+    if all < 0.0 {
+        claims.push(claim(
+            "gluteus maximus and hamstrings give the late hip extensor moment",
+            Some(ext / all > 0.5),
+            format!(
+                "their share of the extensor moment in the last 25 %: {:.0} %",
+                100.0 * ext / all
+            ),
+        ));
+    }
+}
+
+fn knee_and_ankle_claims(v: &View, claims: &mut Vec<Claim>) {
+    if let Some(kn) = v.jdx("knee") {
+        let late = v.window(0.75, 1.0);
+        let flex: f64 = ["hamstrings", "biceps_femoris_sh"]
+            .iter()
+            .filter_map(|m| v.idx(m))
+            .map(|k| flexing_share(&v.contrib[k][kn], &late))
+            .sum();
+        let lt = v.mean_over(v.moment(kn), &late);
+        claims.push(claim(
+            "late knee flexor moment from hamstrings and short head of biceps",
+            Some(lt < 0.0 && flex < 0.0),
+            format!("mean knee muscle moment last 25 %: {lt:.2} N m (flexion negative); hamstrings + biceps sh: {flex:.2} N m"),
+        ));
+    }
+    if let Some(ta) = v.idx("tibialis_anterior") {
+        let others_silent = ["gastrocnemius", "soleus"]
+            .iter()
+            .all(|m| v.silent(m).unwrap_or(true));
+        let ta_active = v.stim(ta).iter().any(|&x| x > ACTIVE);
+        claims.push(claim(
+            "at the ankle only tibialis anterior is active",
+            Some(ta_active && others_silent),
+            format!("tibialis anterior active: {ta_active}, gastrocnemius and soleus silent: {others_silent}"),
+        ));
+    }
+}
+
+/// Tracking, overall and split at 20 % of swing.
+fn tracking(v: &View) -> Named<TrackingFindings> {
+    let early = v.window(0.0, 0.2);
+    let rest: Vec<usize> = (0..v.n).filter(|&i| v.frac(i) > 0.2).collect();
+    let mut out = Named::new();
+    for name in &v.joints {
+        let (Some(a), Some(r)) = (v.sol.angles.get(name), v.sol.reference.get(name)) else {
+            continue;
+        };
+        let err: Vec<f64> = a.iter().zip(r).map(|(x, y)| (x - y).to_degrees()).collect();
+        let pick = |w: &[usize]| w.iter().map(|&i| err[i]).collect::<Vec<_>>();
+        out.insert(
+            name.clone(),
+            TrackingFindings {
+                rms_deg: rms(&err),
+                rms_first_20pct_deg: rms(&pick(&early)),
+                rms_rest_deg: rms(&pick(&rest)),
+                mean_error_first_20pct_deg: mean(&pick(&early)),
+            },
+        );
+    }
+    out
+}

@@ -1,0 +1,247 @@
+//! A [`Solution`] from what a back-end (or a simulation) produced: the
+//! trajectory or the static result, with every derived series computed from
+//! the model along it ([`crate::ocp::evaluate_along`]).
+
+use super::{EnergyRate, JointMoments, MuscleSeries, Named, Objective, Solution};
+use crate::backend::static_opt::StaticResult;
+use crate::backend::{Outcome, Produced, Report};
+use crate::ocp::{Ocp, Trajectory};
+
+fn rms_deg(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().max(1) as f64;
+    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n)
+        .sqrt()
+        .to_degrees()
+}
+
+fn named<T>(names: &[String], values: impl IntoIterator<Item = T>) -> Named<T> {
+    names.iter().cloned().zip(values).collect()
+}
+
+/// The solution of a back-end's outcome on `ocp` (the problem named `problem`).
+pub fn from_outcome(ocp: &Ocp, outcome: &Outcome, problem: &str) -> Solution {
+    let mut sol = Solution {
+        status: outcome.status,
+        message: outcome.message.clone(),
+        solver: outcome.backend.name().to_string(),
+        scheme: outcome.scheme.map(|s| s.name().to_string()),
+        problem: Some(problem.to_string()),
+        objective: Objective::from(outcome.objective),
+        iterations: outcome.iterations,
+        solve_time_s: outcome.solve_time_s,
+        history: outcome.history.clone(),
+        ..Solution::default()
+    };
+    match &outcome.produced {
+        Produced::Trajectory(t) => fill_dynamic(&mut sol, ocp, t),
+        Produced::Static(r) => fill_static(&mut sol, ocp, r),
+    }
+    match &outcome.report {
+        Report::Ipopt(r) => sol.ipopt = Some((**r).clone()),
+        Report::Static(r) => sol.static_opt = Some((**r).clone()),
+        Report::Shooting(r) => sol.cg = Some((**r).clone()),
+    }
+    sol
+}
+
+/// The solution of a forward simulation, scored by the trapezoidal rule.
+pub fn simulated(
+    ocp: &Ocp,
+    traj: &Trajectory,
+    status: crate::backend::Status,
+    message: String,
+    solve_time_s: f64,
+    problem: &str,
+) -> Solution {
+    let mut sol = Solution {
+        status,
+        message,
+        solver: "simulate".into(),
+        problem: Some(problem.to_string()),
+        objective: Objective::from(Some(ocp.objective_on_nodes(traj))),
+        solve_time_s,
+        ..Solution::default()
+    };
+    fill_dynamic(&mut sol, ocp, traj);
+    sol
+}
+
+/// Time, angles, velocities, the reference and the tracking error.
+fn fill_kinematics(
+    sol: &mut Solution,
+    ocp: &Ocp,
+    time: &[f64],
+    angles: &[Vec<f64>],
+    velocities: &[Vec<f64>],
+) {
+    let joints = ocp.joint_names();
+    let nj = joints.len();
+    let mut reference = vec![vec![0.0; time.len()]; nj];
+    let mut xr = vec![0.0; ocp.model.layout().num_states()];
+    for (i, &t) in time.iter().enumerate() {
+        ocp.reference.state_at(t, &mut xr);
+        for j in 0..nj {
+            reference[j][i] = xr[j];
+        }
+    }
+    sol.nodes = time.len();
+    sol.time = time.to_vec();
+    sol.tracking_rms_deg = named(
+        joints,
+        (0..nj).map(|j| Some(rms_deg(&angles[j], &reference[j]))),
+    );
+    sol.angles = named(joints, angles.iter().cloned());
+    sol.velocities = named(joints, velocities.iter().cloned());
+    sol.reference = named(joints, reference);
+}
+
+/// Moment arms of muscle k at the joints it crosses, from per-joint series.
+fn crossed_arms(ocp: &Ocp, k: usize, arms: &[Vec<f64>]) -> Named<Vec<f64>> {
+    ocp.joint_names()
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| ocp.model.muscles[k].path.crosses(j))
+        .map(|(j, name)| (name.clone(), arms[j].clone()))
+        .collect()
+}
+
+fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
+    let model = &ocp.model;
+    let l = model.layout();
+    let n = traj.len();
+    let angles: Vec<Vec<f64>> = (0..l.joints)
+        .map(|j| traj.state_series(l.angle(j)))
+        .collect();
+    let velocities: Vec<Vec<f64>> = (0..l.joints)
+        .map(|j| traj.state_series(l.velocity(j)))
+        .collect();
+    fill_kinematics(sol, ocp, &traj.time, &angles, &velocities);
+    let evals = ocp.evaluate(traj);
+    let zeros = || vec![0.0; n];
+    let mut muscles: Vec<MuscleSeries> = (0..l.muscles)
+        .map(|k| MuscleSeries {
+            calcium: Some(traj.state_series(l.calcium(k))),
+            ce_length_norm: Some(traj.state_series(l.ce_length(k))),
+            active_state: Some(zeros()),
+            force: zeros(),
+            tendon_force: Some(zeros()),
+            parallel_force: Some(zeros()),
+            damper_force: Some(zeros()),
+            isometric_force: Some(zeros()),
+            ce_velocity: Some(zeros()),
+            length: zeros(),
+            velocity: zeros(),
+            moment_arm: Named::new(),
+            energy_rate: Some(zeros()),
+        })
+        .collect();
+    let mut arms = vec![vec![zeros(); l.joints]; l.muscles];
+    let mut moments = vec![
+        JointMoments {
+            muscle: zeros(),
+            passive: zeros(),
+            total: zeros()
+        };
+        l.joints
+    ];
+    let mut energy = EnergyRate {
+        total: zeros(),
+        activation: zeros(),
+        maintenance: zeros(),
+        shortening: zeros(),
+        work: zeros(),
+        dissipation: zeros(),
+    };
+    for (i, q) in evals.iter().enumerate() {
+        let Some(q) = q else { continue };
+        for (k, ms) in q.muscles.iter().enumerate() {
+            let m = &mut muscles[k];
+            let set = |v: &mut Option<Vec<f64>>, x: f64| v.as_mut().unwrap()[i] = x;
+            set(&mut m.active_state, ms.active_state);
+            m.force[i] = ms.force;
+            set(&mut m.tendon_force, ms.tendon_force);
+            set(&mut m.parallel_force, ms.parallel_force);
+            set(&mut m.damper_force, ms.damper_force);
+            m.length[i] = ms.path.length;
+            m.velocity[i] = ms.length_velocity;
+            set(&mut m.isometric_force, ms.isometric_force);
+            set(&mut m.ce_velocity, ms.ce_velocity);
+            for j in 0..l.joints {
+                arms[k][j][i] = ms.path.moment_arm(j);
+            }
+            let e = &q.energy_terms[k];
+            energy.activation[i] += e.activation;
+            energy.maintenance[i] += e.maintenance;
+            energy.shortening[i] += e.shortening;
+            energy.work[i] += e.work;
+            energy.dissipation[i] += e.dissipation;
+            energy.total[i] += e.total();
+            set(&mut m.energy_rate, e.total());
+        }
+        for (j, jm) in moments.iter_mut().enumerate() {
+            jm.muscle[i] = q.muscle_moment[j];
+            jm.passive[i] = q.passive_moment[j] + q.damping_moment[j];
+            jm.total[i] = jm.muscle[i] + jm.passive[i];
+        }
+    }
+    for (k, m) in muscles.iter_mut().enumerate() {
+        m.moment_arm = crossed_arms(ocp, k, &arms[k]);
+    }
+    let names = ocp.muscle_names();
+    sol.controls = Some(named(
+        &names,
+        (0..l.muscles).map(|k| traj.control_series(k)),
+    ));
+    sol.muscles = named(&names, muscles);
+    sol.joint_moments = named(ocp.joint_names(), moments);
+    sol.energy_rate = Some(energy);
+}
+
+fn fill_static(sol: &mut Solution, ocp: &Ocp, st: &StaticResult) {
+    let model = &ocp.model;
+    let l = model.layout();
+    let n = st.angles.len();
+    let col = |rows: &[Vec<f64>], j: usize| -> Vec<f64> { rows.iter().map(|r| r[j]).collect() };
+    let angles: Vec<Vec<f64>> = (0..l.joints).map(|j| col(&st.angles, j)).collect();
+    let velocities: Vec<Vec<f64>> = (0..l.joints).map(|j| col(&st.velocities, j)).collect();
+    fill_kinematics(sol, ocp, &st.time, &angles, &velocities);
+    let mut arms = vec![vec![vec![0.0; n]; l.joints]; l.muscles];
+    let mut lengths = vec![vec![0.0; n]; l.muscles];
+    let mut vel = vec![vec![0.0; n]; l.muscles];
+    let mut moments = vec![
+        JointMoments {
+            muscle: vec![0.0; n],
+            passive: vec![0.0; n],
+            total: vec![0.0; n]
+        };
+        l.joints
+    ];
+    for i in 0..n {
+        let kin = model.linkage.kinematics(&st.angles[i]);
+        for k in 0..l.muscles {
+            let p = model.muscles[k].path.evaluate(&kin);
+            lengths[k][i] = p.length;
+            vel[k][i] = p.velocity(&st.velocities[i], l.joints);
+            for j in 0..l.joints {
+                arms[k][j][i] = p.moment_arm(j);
+                moments[j].muscle[i] += p.moment_arm(j) * st.forces[i][k];
+            }
+        }
+        for (j, jm) in moments.iter_mut().enumerate() {
+            let pj = &model.joints[j];
+            jm.passive[i] =
+                pj.elastic_moment(st.angles[i][j]).0 + pj.damping_moment(st.velocities[i][j]);
+            jm.total[i] = st.moments[i][j];
+        }
+    }
+    let muscles = (0..l.muscles).map(|k| MuscleSeries {
+        force: col(&st.forces, k),
+        length: lengths[k].clone(),
+        velocity: vel[k].clone(),
+        moment_arm: crossed_arms(ocp, k, &arms[k]),
+        ..MuscleSeries::default()
+    });
+    sol.muscles = named(&ocp.muscle_names(), muscles);
+    sol.joint_moments = named(ocp.joint_names(), moments);
+    sol.static_solved = Some(st.solved.clone());
+}

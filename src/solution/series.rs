@@ -1,0 +1,42 @@
+//! Series of numbers in `solution.json`: JSON has no NaN, so a value that
+//! could not be computed is written as null and read back as NaN.
+
+pub(super) mod nullable {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    fn from_nullable(v: Vec<Option<f64>>) -> Vec<f64> {
+        v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect()
+    }
+
+    fn to_nullable(v: &[f64]) -> Vec<Option<f64>> {
+        v.iter()
+            .map(|x| if x.is_finite() { Some(*x) } else { None })
+            .collect()
+    }
+
+    /// A `Vec<f64>` whose non-finite values are null.
+    pub mod vec {
+        use super::*;
+
+        pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+            to_nullable(v).serialize(s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+            Vec::<Option<f64>>::deserialize(d).map(from_nullable)
+        }
+    }
+
+    /// An optional `Vec<f64>` whose non-finite values are null.
+    pub mod option {
+        use super::*;
+
+        pub fn serialize<S: Serializer>(v: &Option<Vec<f64>>, s: S) -> Result<S::Ok, S::Error> {
+            v.as_deref().map(to_nullable).serialize(s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<f64>>, D::Error> {
+            Option::<Vec<Option<f64>>>::deserialize(d).map(|v| v.map(from_nullable))
+        }
+    }
+}
