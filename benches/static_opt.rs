@@ -10,9 +10,10 @@ use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
+use colloc::model::linkage::MAX_JOINTS as JOINTS;
 use colloc::problem::Problem;
-use colloc::static_opt::force_sharing::{ForceSharing, JOINTS};
 use colloc::static_opt::{design_filter, run_static, smoothed_kinematics};
+use colloc_force_sharing::{Matrix, Settings, Solver, WeightedPNorm};
 
 fn flagship() -> Problem {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/davy_audu_1987.json");
@@ -52,11 +53,18 @@ fn bench(c: &mut Criterion) {
         .iter()
         .map(|m| m.params.cross_section_area)
         .collect();
-    let sharing = ForceSharing::new(spec.exponent, areas).unwrap();
+    let sharing = Solver::new(
+        WeightedPNorm::new(spec.exponent, areas).unwrap(),
+        Settings::default(),
+    )
+    .unwrap();
     c.bench_function("force_sharing_one_instant", |b| {
         b.iter(|| {
             sharing
-                .solve(black_box(&arms), black_box([tau[0], tau[1], tau[2]]))
+                .solve(
+                    black_box(&Matrix::from_columns(&arms)),
+                    black_box(&[tau[0], tau[1], tau[2]]),
+                )
                 .unwrap()
         })
     });

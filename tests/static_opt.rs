@@ -11,11 +11,12 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
 
+use colloc::model::linkage::MAX_JOINTS as JOINTS;
 use colloc::problem::Problem;
 use colloc::solution::{self, Solution, Status};
-use colloc::static_opt::force_sharing::{ForceSharing, SharingStatus, JOINTS};
 use colloc::static_opt::nerd::DcNormalisation;
 use colloc::static_opt::run_static;
+use colloc_force_sharing::{Matrix, Settings, Solver, Status as SharingStatus, WeightedPNorm};
 
 fn run(problem: &Problem) -> (Solution, Value) {
     let sol = run_static(problem).expect("static back-end runs");
@@ -288,7 +289,11 @@ fn forces_are_the_crowninshield_brand_optimum() {
         .iter()
         .map(|m| m.params.cross_section_area)
         .collect();
-    let sharing = ForceSharing::new(3.0, areas.clone()).unwrap();
+    let sharing = Solver::new(
+        WeightedPNorm::new(3.0, areas.clone()).unwrap(),
+        Settings::default(),
+    )
+    .unwrap();
     let mut checked_kkt = 0;
     for i in 0..time.len() {
         let qi: Vec<f64> = joints
@@ -322,14 +327,16 @@ fn forces_are_the_crowninshield_brand_optimum() {
         let fmax = f.iter().fold(0.0f64, |a, &x| a.max(x));
         if i % 10 == 0 {
             let tau = p.model.inverse_dynamics(&qi, &qdi, &qddi, time[i]);
-            let direct = sharing.solve(&arms, [tau[0], tau[1], tau[2]]).unwrap();
+            let direct = sharing
+                .solve(&Matrix::from_columns(&arms), &[tau[0], tau[1], tau[2]])
+                .unwrap();
             assert_eq!(direct.status, SharingStatus::Solved);
             for k in 0..f.len() {
                 assert!(
-                    (direct.forces[k] - f[k]).abs() <= 1e-6 * fmax.max(1.0),
+                    (direct.x[k] - f[k]).abs() <= 1e-6 * fmax.max(1.0),
                     "node {i} {}: {} vs {}",
                     muscles[k],
-                    direct.forces[k],
+                    direct.x[k],
                     f[k]
                 );
             }

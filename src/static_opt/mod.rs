@@ -3,17 +3,17 @@
 //! model's own linkage, then Crowninshield-Brand force sharing (34)-(35) at
 //! each instant, solved exactly as a cone program with Clarabel.
 
-pub mod force_sharing;
 pub mod nerd;
 
 use std::time::Instant;
 
 use serde_json::json;
 
+use crate::model::linkage::MAX_JOINTS;
 use crate::problem::schema::StaticSpec;
 use crate::problem::Problem;
 use crate::solution::{Solution, StaticResult, Status};
-use force_sharing::{ForceSharing, SharingStatus, JOINTS};
+use colloc_force_sharing::{Matrix, Settings, Solver, Status as SharingStatus, WeightedPNorm};
 use nerd::{DcNormalisation, NerdDesign, NerdFilter};
 
 /// Smoothed angles, velocities and accelerations of every joint on the
@@ -156,8 +156,13 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
         .iter()
         .map(|m| m.params.cross_section_area)
         .collect();
-    let sharing =
-        ForceSharing::new(spec.exponent, areas).map_err(|e| format!("solver.static: {e}"))?;
+    let muscles = areas.len();
+    // Force sharing: minimise ||f ./ A||_p subject to R f = T, f >= 0, with
+    // R the joints x muscles moment arms and T the joint moments.
+    let sharing = WeightedPNorm::new(spec.exponent, areas)
+        .and_then(|norm| Solver::new(norm, Settings::default()))
+        .map_err(|e| format!("solver.static: {e}"))?;
+    let mut arms = vec![0.0; nj * muscles]; // R, column-major: one column per muscle
     let mut result = StaticResult::default();
     let mut infeasible = Vec::new();
     let mut failed = Vec::new();
@@ -170,7 +175,7 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
     for (i, &t) in time.iter().enumerate() {
         let (q, qd, qdd) = (&kin.angles[i], &kin.velocities[i], &kin.accelerations[i]);
         let tau = model.inverse_dynamics(q, qd, qdd, t);
-        let mut target = [0.0; JOINTS];
+        let mut target = [0.0; MAX_JOINTS];
         for j in 0..nj {
             target[j] = tau[j];
             if spec.subtract_passive {
@@ -178,17 +183,11 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
                 target[j] -= pj.elastic_moment(q[j]).0 + pj.damping_moment(qd[j]);
             }
         }
-        let arms: Vec<[f64; JOINTS]> = model
-            .moment_arms(q)
-            .into_iter()
-            .map(|r| {
-                let mut a = [0.0; JOINTS];
-                a[..nj].copy_from_slice(&r[..nj]);
-                a
-            })
-            .collect();
-        let s = sharing
-            .solve(&arms, target)
+        for (k, r) in model.moment_arms(q).iter().enumerate() {
+            arms[k * nj..(k + 1) * nj].copy_from_slice(&r[..nj]);
+        }
+        let s = Matrix::col_major(nj, muscles, &arms)
+            .and_then(|r| sharing.solve(&r, &target[..nj]))
             .map_err(|e| format!("force sharing at t = {t:.4} s: {e}"))?;
         instant_times.push(s.solve_time_s);
         iterations += s.iterations as usize;
@@ -196,10 +195,10 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
         let ok = s.status == SharingStatus::Solved;
         match &s.status {
             SharingStatus::Solved => {
-                worst_residual = worst_residual.max(s.moment_residual);
+                worst_residual = worst_residual.max(s.equality_residual);
                 let scale = target.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 if scale > 0.0 {
-                    worst_relative = worst_relative.max(s.moment_residual / scale);
+                    worst_relative = worst_relative.max(s.equality_residual / scale);
                 }
             }
             SharingStatus::Infeasible => infeasible.push(i),
@@ -214,8 +213,7 @@ pub fn run_static(problem: &Problem) -> Result<Solution, String> {
         result.velocities.push(qd.clone());
         result.accelerations.push(qdd.clone());
         result.forces.push(
-            s.forces
-                .iter()
+            s.x.iter()
                 .map(|f| if f.is_finite() { *f } else { 0.0 })
                 .collect(),
         );
