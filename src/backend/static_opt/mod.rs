@@ -3,7 +3,6 @@
 //! (31)-(32) with the model's own linkage, then Crowninshield-Brand force
 //! sharing (34)-(35) at each instant, solved exactly as a cone program.
 
-pub mod force_sharing;
 pub mod kinematics;
 pub mod nerd;
 mod report;
@@ -14,7 +13,10 @@ use std::time::Instant;
 use super::{BackendKind, Outcome, Produced, Report, Status};
 use crate::model::Model;
 use crate::ocp::{Grid, Ocp};
-use force_sharing::{ForceSharing, SharingError, SharingStatus, JOINTS};
+use crate::model::linkage::MAX_JOINTS;
+use colloc_force_sharing::{
+    Error as SharingError, Matrix, Settings, Solver, Status as SharingStatus, WeightedPNorm,
+};
 pub use kinematics::{
     end_affected_nodes, reintegration_deviation, smoothed_kinematics, Kinematics,
 };
@@ -80,7 +82,9 @@ pub fn solve(ocp: &Ocp, grid: &Grid, spec: &StaticSettings) -> Result<Outcome, S
         .iter()
         .map(|m| m.params.cross_section_area)
         .collect();
-    let sharing = ForceSharing::new(spec.exponent, areas)?;
+    // Force sharing: minimise ||f ./ A||_p subject to R f = T, f >= 0, with
+    // R the joints x muscles moment arms and T the joint moments.
+    let sharing = Solver::new(WeightedPNorm::new(spec.exponent, areas)?, Settings::default())?;
     let (result, tally) = share_forces(model, &time, &kin, &sharing, spec)?;
     let deviation = reintegration_deviation(&time, &kin);
     let joints = ocp.joint_names();
@@ -111,10 +115,12 @@ fn share_forces(
     model: &Model,
     time: &[f64],
     kin: &Kinematics,
-    sharing: &ForceSharing,
+    sharing: &Solver,
     spec: &StaticSettings,
 ) -> Result<(StaticResult, Tally), StaticError> {
     let nj = model.linkage.num_joints();
+    let muscles = model.muscles.len();
+    let mut arms = vec![0.0; nj * muscles]; // R, column-major: one column per muscle
     let mut result = StaticResult {
         time: time.to_vec(),
         ..StaticResult::default()
@@ -126,7 +132,7 @@ fn share_forces(
     for (i, &t) in time.iter().enumerate() {
         let (q, qd, qdd) = (&kin.angles[i], &kin.velocities[i], &kin.accelerations[i]);
         let tau = model.inverse_dynamics(q, qd, qdd, t);
-        let mut target = [0.0; JOINTS];
+        let mut target = [0.0; MAX_JOINTS];
         for j in 0..nj {
             target[j] = tau[j];
             if spec.subtract_passive {
@@ -134,17 +140,11 @@ fn share_forces(
                 target[j] -= pj.elastic_moment(q[j]).0 + pj.damping_moment(qd[j]);
             }
         }
-        let arms: Vec<[f64; JOINTS]> = model
-            .moment_arms(q)
-            .into_iter()
-            .map(|r| {
-                let mut a = [0.0; JOINTS];
-                a[..nj].copy_from_slice(&r[..nj]);
-                a
-            })
-            .collect();
-        let s = sharing
-            .solve(&arms, target)
+        for (k, r) in model.moment_arms(q).iter().enumerate() {
+            arms[k * nj..(k + 1) * nj].copy_from_slice(&r[..nj]);
+        }
+        let s = Matrix::col_major(nj, muscles, &arms)
+            .and_then(|r| sharing.solve(&r, &target[..nj]))
             .map_err(|source| StaticError::Instant { t, source })?;
         tally.instant_times.push(s.solve_time_s);
         tally.iterations += s.iterations as usize;
@@ -152,10 +152,10 @@ fn share_forces(
         let ok = s.status == SharingStatus::Solved;
         match &s.status {
             SharingStatus::Solved => {
-                tally.worst_residual = tally.worst_residual.max(s.moment_residual);
+                tally.worst_residual = tally.worst_residual.max(s.equality_residual);
                 let scale = target.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 if scale > 0.0 {
-                    tally.worst_relative = tally.worst_relative.max(s.moment_residual / scale);
+                    tally.worst_relative = tally.worst_relative.max(s.equality_residual / scale);
                 }
             }
             SharingStatus::Infeasible => tally.infeasible.push(i),
@@ -170,8 +170,7 @@ fn share_forces(
         result.velocities.push(qd.clone());
         result.accelerations.push(qdd.clone());
         result.forces.push(
-            s.forces
-                .iter()
+            s.x.iter()
                 .map(|f| if f.is_finite() { *f } else { 0.0 })
                 .collect(),
         );
