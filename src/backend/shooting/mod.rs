@@ -1,5 +1,9 @@
 //! The paper's method: conjugate-gradient shooting (docs/model.md section 8).
 
+pub mod dynamics;
+pub mod objective;
+pub mod tape;
+
 use serde::{Deserialize, Serialize};
 
 use super::{BackendError, Observer, Outcome};

@@ -11,9 +11,9 @@ mod settings;
 use std::time::Instant;
 
 use super::{BackendKind, Outcome, Produced, Report, Status};
+use crate::model::linkage::MAX_JOINTS;
 use crate::model::Model;
 use crate::ocp::{Grid, Ocp};
-use crate::model::linkage::MAX_JOINTS;
 use colloc_force_sharing::{
     Error as SharingError, Matrix, Settings, Solver, Status as SharingStatus, WeightedPNorm,
 };
@@ -84,7 +84,10 @@ pub fn solve(ocp: &Ocp, grid: &Grid, spec: &StaticSettings) -> Result<Outcome, S
         .collect();
     // Force sharing: minimise ||f ./ A||_p subject to R f = T, f >= 0, with
     // R the joints x muscles moment arms and T the joint moments.
-    let sharing = Solver::new(WeightedPNorm::new(spec.exponent, areas)?, Settings::default())?;
+    let sharing = Solver::new(
+        WeightedPNorm::new(spec.exponent, areas)?,
+        Settings::default(),
+    )?;
     let (result, tally) = share_forces(model, &time, &kin, &sharing, spec)?;
     let deviation = reintegration_deviation(&time, &kin);
     let joints = ocp.joint_names();
