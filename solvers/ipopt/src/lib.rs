@@ -35,6 +35,12 @@ use std::time::Instant;
 use colloc_nlp::{EvalTimes, Iterate, Nlp, Scaling};
 use ipopt_sys as sys;
 
+mod registry;
+pub use registry::{
+    closest_option_name, option_spec, option_specs, Bound, OptionKind, OptionSpec, ValueType,
+    IPOPT_REGISTRY_VERSION,
+};
+
 // ---------------------------------------------------------------------------
 // Options
 // ---------------------------------------------------------------------------
@@ -49,50 +55,9 @@ pub enum OptionValue {
     Int(i32),
 }
 
-/// Ipopt options that take an integer value (Ipopt 3.11 and later).
-pub const INTEGER_OPTIONS: &[&str] = &[
-    "print_level",
-    "file_print_level",
-    "print_frequency_iter",
-    "max_iter",
-    "acceptable_iter",
-    "max_soc",
-    "max_resto_iter",
-    "max_soft_resto_iters",
-    "max_refinement_steps",
-    "min_refinement_steps",
-    "max_filter_resets",
-    "filter_reset_trigger",
-    "accept_after_max_steps",
-    "watchdog_shortened_iter_trigger",
-    "watchdog_trial_iter_max",
-    "quality_function_max_section_steps",
-    "limited_memory_max_history",
-    "limited_memory_max_skipping",
-    "num_linear_variables",
-    "derivative_test_first_index",
-    "mumps_mem_percent",
-    "mumps_permuting_scaling",
-    "mumps_pivot_order",
-    "mumps_scaling",
-    "ma57_pivot_order",
-    "ma57_block_size",
-    "ma57_node_amalgamation",
-    "ma57_small_pivot_flag",
-    "ma27_liw_init_factor",
-    "pardiso_max_iter",
-    "pardiso_iter_coarse_size",
-    "pardiso_iter_max_levels",
-    "pardiso_iter_max_row_fill",
-    "pardiso_max_iterative_refinement_steps",
-    "pardiso_max_droptol_corrections",
-    "wsmp_num_threads",
-    "wsmp_ordering_option",
-    "wsmp_ordering_option2",
-    "wsmp_max_iter",
-    "wsmp_write_matrix_iteration",
-    "soc_method",
-];
+/// Ipopt's integer options (those of the Ipopt the option table was made
+/// from, see [`IPOPT_REGISTRY_VERSION`]), sorted.
+pub const INTEGER_OPTIONS: &[&str] = registry::INTEGER_NAMES;
 
 impl OptionValue {
     /// The value for a number read from, say, JSON: [`OptionValue::Int`] when
