@@ -1,6 +1,9 @@
 //! Real Ipopt solves (Debian's Ipopt 3.11.9 with MUMPS).
 
-use colloc_ipopt::{solve, solve_with_observer, IpoptError, OptionValue, Options, SolveStatus};
+use colloc_ipopt::{
+    solve, solve_with_observer, FileOptionFault, IpoptError, OptionFault, OptionValue, Options,
+    SolveStatus, ValueType,
+};
 use colloc_nlp::{Nlp, Scaling};
 
 /// Hock-Schittkowski problem 71.
@@ -442,4 +445,267 @@ fn bad_structure_is_an_error() {
     }
     let err = solve(&mut Bad(Hs071::default()), &quiet()).unwrap_err();
     assert!(matches!(err, IpoptError::InvalidProblem(_)), "{err}");
+}
+
+// ---------------------------------------------------------------------------
+// Option checking
+// ---------------------------------------------------------------------------
+
+fn option_error(opts: &Options) -> IpoptError {
+    let mut nlp = Hs071::default();
+    let err = solve(&mut nlp, opts).unwrap_err();
+    assert_eq!(nlp.calls, 0, "Ipopt must not have run");
+    // (Compared as text: NaN values are not equal to themselves.)
+    let checked = opts.check().expect_err("check() refuses too");
+    assert_eq!(
+        checked.to_string(),
+        err.to_string(),
+        "check() agrees with solve"
+    );
+    eprintln!("{err}");
+    err
+}
+
+#[test]
+fn unknown_option_name_is_a_name_fault() {
+    let err = option_error(&quiet().with("max_iters", 10));
+    let fault = err.option_fault().unwrap();
+    assert_eq!(
+        fault,
+        OptionFault::UnknownName {
+            suggestion: Some("max_iter")
+        }
+    );
+    assert!(fault.is_name_fault());
+    let msg = err.to_string();
+    assert!(
+        msg.contains("max_iters") && msg.contains("wrong name"),
+        "{msg}"
+    );
+    assert!(msg.contains("did you mean max_iter?"), "{msg}");
+}
+
+#[test]
+fn wrong_option_type_is_a_value_fault() {
+    let err = option_error(&quiet().with("tol", "small"));
+    let fault = err.option_fault().unwrap();
+    assert!(
+        matches!(
+            fault,
+            OptionFault::WrongType {
+                given: ValueType::String,
+                ..
+            }
+        ),
+        "{fault:?}"
+    );
+    assert!(!fault.is_name_fault());
+    let msg = err.to_string();
+    assert!(
+        msg.contains("tol") && msg.contains("\"small\"") && msg.contains("wrong value type"),
+        "{msg}"
+    );
+    assert!(msg.contains("expected a finite real number > 0"), "{msg}");
+    let err = option_error(&quiet().with("max_iter", 2.5));
+    assert!(matches!(
+        err.option_fault(),
+        Some(OptionFault::WrongType {
+            given: ValueType::Number,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn out_of_range_and_non_finite_values_are_refused() {
+    for (name, value, want) in [
+        ("tol", OptionValue::Num(-1.0), "out of range"),
+        ("tol", OptionValue::Num(f64::NAN), "not finite"),
+        ("tol", OptionValue::Num(f64::INFINITY), "not finite"),
+        ("acceptable_tol", OptionValue::Num(0.0), "out of range"),
+        ("print_level", OptionValue::Int(99), "out of range"),
+        ("max_iter", OptionValue::Int(-1), "out of range"),
+        (
+            "mu_strategy",
+            OptionValue::Str("sideways".into()),
+            "not a valid setting",
+        ),
+    ] {
+        let err = option_error(&quiet().with(name, value.clone()));
+        assert!(matches!(&err, IpoptError::RejectedOption { name: n, .. } if n == name));
+        let fault = err.option_fault().unwrap();
+        assert!(!fault.is_name_fault());
+        let msg = err.to_string();
+        assert!(msg.contains(name) && msg.contains(want), "{msg}");
+    }
+    let msg = option_error(&quiet().with("print_level", 99)).to_string();
+    assert!(
+        msg.contains("= 99") && msg.contains("an integer with 0 <= value <= 12"),
+        "{msg}"
+    );
+    let msg = option_error(&quiet().with("mu_strategy", "sideways")).to_string();
+    assert!(msg.contains("one of: monotone, adaptive"), "{msg}");
+    // Within range, of the right type, any case for a setting: accepted.
+    let ok = quiet()
+        .with("tol", 1e-7)
+        .with("print_level", 0)
+        .with("mu_strategy", "ADAPTIVE")
+        .with("resto.tol", 1e-3);
+    assert_eq!(ok.check(), Ok(()));
+    assert!(solve(&mut Hs071::default(), &ok)
+        .unwrap()
+        .status
+        .is_success());
+}
+
+/// A fresh, empty directory under the system's temporary directory.
+fn scratch_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("colloc-ipopt-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn file_options_are_refused_without_an_output_dir() {
+    let dir = scratch_dir("refused");
+    let keep = dir.join("keep.json");
+    std::fs::write(&keep, "{\"precious\": true}").unwrap();
+    let target = keep.to_str().unwrap();
+    let err = option_error(&quiet().with("output_file", target));
+    assert_eq!(
+        err,
+        IpoptError::FileOption {
+            name: "output_file".into(),
+            value: target.into(),
+            fault: FileOptionFault::NoOutputDir,
+        }
+    );
+    assert!(err.to_string().contains("output_file"), "{err}");
+    // Allowed into a directory, but not as a path.
+    for bad in [target, "../keep.json", "sub/ipopt.out", "."] {
+        let err = option_error(&quiet().with("output_file", bad).allow_output_dir(&dir));
+        assert!(
+            matches!(
+                err,
+                IpoptError::FileOption {
+                    fault: FileOptionFault::NotAPlainName,
+                    ..
+                }
+            ),
+            "{bad}: {err}"
+        );
+    }
+    let err = option_error(
+        &quiet()
+            .with("output_file", "x.out")
+            .allow_output_dir(dir.join("missing")),
+    );
+    assert!(matches!(
+        err,
+        IpoptError::FileOption {
+            fault: FileOptionFault::OutputDirMissing { .. },
+            ..
+        }
+    ));
+    let err = option_error(&quiet().with("option_file_name", "ipopt.opt"));
+    assert_eq!(
+        err,
+        IpoptError::FileOption {
+            name: "option_file_name".into(),
+            value: "ipopt.opt".into(),
+            fault: FileOptionFault::OptionsFileRefused,
+        }
+    );
+    let err = option_error(&quiet().with("output_file", 3));
+    assert!(matches!(
+        err.option_fault(),
+        Some(OptionFault::WrongType { .. })
+    ));
+    assert_eq!(
+        std::fs::read_to_string(&keep).unwrap(),
+        "{\"precious\": true}"
+    );
+    // Empty names are Ipopt's "no file": always fine.
+    let none = quiet().with("output_file", "").with("option_file_name", "");
+    assert_eq!(none.check(), Ok(()));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn output_file_is_written_inside_the_allowed_dir() {
+    let dir = scratch_dir("allowed");
+    let opts = quiet()
+        .with("output_file", "Ipopt.Log")
+        .with("file_print_level", 5)
+        .allow_output_dir(&dir);
+    assert_eq!(opts.check(), Ok(()));
+    let sol = solve(&mut Hs071::default(), &opts).unwrap();
+    assert!(sol.status.is_success());
+    let files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(files, vec!["Ipopt.Log".to_string()]);
+    let log = std::fs::read_to_string(dir.join("Ipopt.Log")).unwrap();
+    assert!(log.contains("EXIT: Optimal Solution Found"), "{log}");
+    // A symbolic link in the directory is not followed.
+    #[cfg(unix)]
+    {
+        let outside = dir.join("outside.txt");
+        std::fs::write(&outside, "keep").unwrap();
+        let sub = dir.join("sub");
+        std::fs::create_dir(&sub).unwrap();
+        std::os::unix::fs::symlink(&outside, sub.join("link.out")).unwrap();
+        let err = option_error(
+            &quiet()
+                .with("output_file", "link.out")
+                .allow_output_dir(&sub),
+        );
+        assert!(matches!(
+            err,
+            IpoptError::FileOption {
+                fault: FileOptionFault::NotARegularFile { .. },
+                ..
+            }
+        ));
+        assert_eq!(std::fs::read_to_string(&outside).unwrap(), "keep");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn option_table_agrees_with_the_linked_ipopt() {
+    // Every option's default, given explicitly, passes both the table's
+    // check and Ipopt's own (which refuses by name and range when it
+    // disagrees: the solve would then fail with RefusedByIpopt).
+    use colloc_ipopt::{option_specs, OptionKind};
+    let mut opts = quiet();
+    for s in option_specs() {
+        let skip = [
+            // Output and files, set by the wrapper or the tests.
+            "print_level",
+            "output_file",
+            "option_file_name",
+            "print_options_documentation",
+            "print_options_latex_mode",
+            // Outside its own range in Ipopt 3.11.9 (default 0, range > 0).
+            "neg_curv_test_tol",
+            // Not built in: only MUMPS.
+            "linear_solver",
+        ];
+        if skip.contains(&s.name) {
+            continue;
+        }
+        match s.kind {
+            OptionKind::Number { default, .. } => opts.set(s.name, default),
+            OptionKind::Integer { default, .. } => opts.set(s.name, default),
+            OptionKind::Choice { default, .. } => opts.set(s.name, default),
+            OptionKind::AnyString { .. } => continue,
+        };
+    }
+    assert!(opts.iter().count() > 250);
+    assert_eq!(opts.check(), Ok(()));
+    let sol = solve(&mut Hs071::default(), &opts).unwrap();
+    assert!(sol.status.is_success(), "{}", sol.status);
 }
