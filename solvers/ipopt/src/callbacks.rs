@@ -9,6 +9,7 @@ use colloc_nlp::{EvalTimes, Iterate, Nlp};
 use ipopt_sys as sys;
 
 use crate::problem::ProblemData;
+use crate::start::Start;
 
 /// An observer of iterates: returns false to stop the solve.
 pub(crate) type Observer<'a> = &'a mut (dyn FnMut(&Iterate) -> bool + 'a);
@@ -17,6 +18,8 @@ pub(crate) type Observer<'a> = &'a mut (dyn FnMut(&Iterate) -> bool + 'a);
 pub(crate) struct Ctx<'a, P: ?Sized> {
     pub nlp: &'a mut P,
     pub data: ProblemData,
+    /// The caller's start, for its multipliers (its x is `data.x0`).
+    pub start: Option<&'a Start>,
     pub observer: Option<Observer<'a>>,
     pub started: Instant,
     pub times: EvalTimes,
@@ -31,6 +34,7 @@ impl<'a, P: Nlp + ?Sized> Ctx<'a, P> {
     pub fn new(nlp: &'a mut P, data: ProblemData) -> Self {
         Ctx {
             nlp,
+            start: None,
             observer: None,
             started: Instant::now(),
             times: EvalTimes::default(),
@@ -129,7 +133,7 @@ pub(crate) unsafe extern "C" fn cb_sizes<P: Nlp + ?Sized>(
 }
 
 /// Ipopt asks for the start point and, when `init_z` / `init_lambda` are
-/// set (`cnlp_init_solution`), the start multipliers (zero).
+/// set (a warm start, or `cnlp_init_solution`), the start multipliers.
 ///
 /// # Safety
 /// Called by Ipopt only, with `ud` the `Ctx<P>` given to `cnlp_solve` or
@@ -153,12 +157,18 @@ pub(crate) unsafe extern "C" fn cb_init<P: Nlp + ?Sized>(
         if init_x != 0 {
             slice_mut(x, n).copy_from_slice(&c.data.x0);
         }
+        // Multipliers the start does not give begin at zero.
+        let given = |v: Option<&Vec<f64>>, out: &mut [f64]| match v {
+            Some(v) => out.copy_from_slice(v),
+            None => out.fill(0.0),
+        };
+        let start = c.start;
         if init_z != 0 {
-            slice_mut(z_l, n).fill(0.0);
-            slice_mut(z_u, n).fill(0.0);
+            given(start.and_then(|s| s.z_lower.as_ref()), slice_mut(z_l, n));
+            given(start.and_then(|s| s.z_upper.as_ref()), slice_mut(z_u, n));
         }
         if init_lambda != 0 {
-            slice_mut(lambda, m).fill(0.0);
+            given(start.and_then(|s| s.lambda.as_ref()), slice_mut(lambda, m));
         }
         true
     })

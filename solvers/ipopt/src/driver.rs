@@ -13,30 +13,51 @@ use crate::error::{CreationFault, IpoptError};
 use crate::options::{OptionValue, Options};
 use crate::problem::ProblemData;
 use crate::solution::IpoptSolution;
+use crate::start::Start;
 use crate::status::SolveStatus;
 
 /// MUMPS (and so Ipopt here) is not thread-safe: one solve at a time per process.
 static IPOPT_LOCK: Mutex<()> = Mutex::new(());
 
-/// One Ipopt solve, configured step by step.
+/// One Ipopt solve, configured step by step:
 ///
-/// `options` are applied over [`Options::defaults`]; every option is checked
+/// ```no_run
+/// # fn demo<P: colloc_nlp::Nlp>(nlp: &mut P, previous: &colloc_ipopt::IpoptSolution)
+/// #     -> Result<(), colloc_ipopt::IpoptError> {
+/// use colloc_ipopt::{Options, Solver, Start};
+/// let options = Options::new().with("print_level", 0);
+/// let start = Start::from_solution(previous);
+/// let sol = Solver::new(&options).start(&start).solve(nlp)?;
+/// # Ok(()) }
+/// ```
+///
+/// `options` are applied over [`Options::defaults`] (and, for a start with
+/// multipliers, over [`Start::warm_start_options`]); every option is checked
 /// before Ipopt is touched. If `nlp.scaling()` is `Some`, its factors are
 /// given to Ipopt and `nlp_scaling_method user-scaling` is set unless
 /// `options` set `nlp_scaling_method`. Solves in one process are serialised
 /// by a global lock.
 pub struct Solver<'a> {
     options: &'a Options,
+    start: Option<&'a Start>,
     observer: Option<Observer<'a>>,
 }
 
 impl<'a> Solver<'a> {
-    /// A solve with `options` and no observer.
+    /// A cold solve with `options` and no observer.
     pub fn new(options: &'a Options) -> Self {
         Solver {
             options,
+            start: None,
             observer: None,
         }
+    }
+
+    /// Starts from `start` instead of the NLP's initial point; with
+    /// multipliers, a warm start.
+    pub fn start(mut self, start: &'a Start) -> Self {
+        self.start = Some(start);
+        self
     }
 
     /// Calls `observer` with every iterate; the solve stops (status
@@ -48,14 +69,15 @@ impl<'a> Solver<'a> {
 
     /// Runs Ipopt on `nlp`. Any Ipopt status comes back as `Ok` (check
     /// `status.is_success()`); `Err` means Ipopt never iterated: a refused
-    /// option, an unusable problem, or a failed set-up.
+    /// option, an unusable problem or start, or a failed set-up.
     pub fn solve<P: Nlp + ?Sized>(self, nlp: &mut P) -> Result<IpoptSolution, IpoptError> {
-        let mut opts = checked_options(&self.options.effective())?;
-        let data = ProblemData::gather(nlp)?;
+        let mut opts = checked_options(&self.options.effective_with_start(self.start))?;
+        let data = ProblemData::gather(nlp, self.start)?;
         if data.scaling.is_some() && self.options.get("nlp_scaling_method").is_none() {
             opts.push(("nlp_scaling_method".into(), "user-scaling".into()));
         }
         let mut ctx = Ctx::new(nlp, data);
+        ctx.start = self.start;
         ctx.observer = self.observer.map(|o| o as Observer<'_>);
         let _lock = IPOPT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         run(&mut ctx, &opts)

@@ -33,6 +33,9 @@ pub enum IpoptError {
     /// The NLP's sizes, bounds, structures or scaling are unusable.
     #[error("invalid NLP for Ipopt: {0}")]
     InvalidProblem(ProblemFault),
+    /// The start point or multipliers do not fit the NLP.
+    #[error("invalid start for Ipopt: {0}")]
+    InvalidStart(StartFault),
 }
 
 impl IpoptError {
@@ -180,5 +183,49 @@ pub enum ProblemFault {
         constraints: usize,
         n: usize,
         m: usize,
+    },
+}
+
+/// Which part of a [`crate::Start`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartPart {
+    X,
+    ZLower,
+    ZUpper,
+    Lambda,
+}
+
+impl std::fmt::Display for StartPart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            StartPart::X => "x",
+            StartPart::ZLower => "z_lower",
+            StartPart::ZUpper => "z_upper",
+            StartPart::Lambda => "lambda",
+        })
+    }
+}
+
+/// What is wrong with a [`crate::Start`].
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum StartFault {
+    #[error("{part} has {len} entries, the NLP needs {expected}")]
+    WrongLength {
+        part: StartPart,
+        len: usize,
+        expected: usize,
+    },
+    #[error("{part}[{index}] = {value} is not finite")]
+    NotFinite {
+        part: StartPart,
+        index: usize,
+        value: f64,
+    },
+    /// Bound multipliers are >= 0 in Ipopt's convention (for both bounds).
+    #[error("{part}[{index}] = {value} is negative (bound multipliers are >= 0)")]
+    NegativeMultiplier {
+        part: StartPart,
+        index: usize,
+        value: f64,
     },
 }

@@ -12,7 +12,8 @@
 //! # Ok(()) }
 //! ```
 //!
-//! [`solve`] and [`solve_with_observer`] are shorthands for [`Solver`].
+//! [`solve`] and [`solve_with_observer`] cover a cold solve; [`Solver`] adds
+//! a start point with multipliers (a warm start, [`Start`]).
 //!
 //! What this wrapper takes care of (each a pitfall seen on this machine):
 //!
@@ -42,13 +43,14 @@ mod options;
 mod problem;
 mod registry;
 mod solution;
+mod start;
 mod status;
 
 pub use check::check_option;
 pub use driver::Solver;
 pub use error::{
-    BoundArray, CreationFault, FileOptionFault, IpoptError, OptionFault, ProblemFault,
-    StructureKind,
+    BoundArray, CreationFault, FileOptionFault, IpoptError, OptionFault, ProblemFault, StartFault,
+    StartPart, StructureKind,
 };
 pub use options::{OptionValue, Options, INTEGER_OPTIONS};
 pub use registry::{
@@ -56,6 +58,7 @@ pub use registry::{
     IPOPT_REGISTRY_VERSION,
 };
 pub use solution::IpoptSolution;
+pub use start::Start;
 pub use status::SolveStatus;
 
 /// Solves `nlp` with Ipopt from its own initial point. See [`Solver`].

@@ -5,6 +5,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use crate::registry::{self, OptionKind};
+use crate::start::Start;
 
 /// The value of one Ipopt option. Ipopt options are typed: an integer option
 /// (such as `max_iter`) must be given as [`OptionValue::Int`], a numeric one
@@ -158,12 +159,24 @@ impl Options {
         self.output_dir.as_deref()
     }
 
-    /// The defaults overlaid with these options: what a solve passes to
+    /// The defaults overlaid with these options: what a cold solve passes to
     /// Ipopt (before the `nlp_scaling_method` it adds for an NLP with
     /// scaling, and with `output_file` still a bare name).
     pub fn effective(&self) -> Options {
+        self.effective_with_start(None)
+    }
+
+    /// As [`Options::effective`], for a solve from `start`: when the start
+    /// carries multipliers, [`Start::warm_start_options`] come between the
+    /// defaults and these options (so a caller's own setting wins).
+    pub fn effective_with_start(&self, start: Option<&Start>) -> Options {
         let mut all = Options::defaults();
         all.output_dir.clone_from(&self.output_dir);
+        if start.is_some_and(Start::has_multipliers) {
+            for (name, value) in Start::warm_start_options().iter() {
+                all.set(name, value.clone());
+            }
+        }
         for (name, value) in &self.entries {
             all.set(name, value.clone());
         }

@@ -4,6 +4,7 @@
 use colloc_nlp::{Nlp, Scaling};
 
 use crate::error::{BoundArray, IpoptError, ProblemFault, StructureKind};
+use crate::start::Start;
 
 /// Ipopt's "infinite" bound (beyond `nlp_upper_bound_inf`, 1e19 by default).
 const IPOPT_INF: f64 = 2e19;
@@ -16,7 +17,7 @@ pub(crate) struct ProblemData {
     pub x_hi: Vec<f64>,
     pub g_lo: Vec<f64>,
     pub g_hi: Vec<f64>,
-    /// The NLP's initial point.
+    /// The start point: the caller's, or else the NLP's initial point.
     pub x0: Vec<f64>,
     pub jac: Vec<(i32, i32)>,
     pub hess: Vec<(i32, i32)>,
@@ -73,8 +74,9 @@ fn structure(
 }
 
 impl ProblemData {
-    /// Reads and checks everything Ipopt will ask for.
-    pub fn gather<P: Nlp + ?Sized>(nlp: &P) -> Result<Self, IpoptError> {
+    /// Reads and checks everything Ipopt will ask for. A `start` replaces
+    /// the NLP's initial point (and is checked against the sizes).
+    pub fn gather<P: Nlp + ?Sized>(nlp: &P, start: Option<&Start>) -> Result<Self, IpoptError> {
         let n = nlp.num_variables();
         let m = nlp.num_constraints();
         if n == 0 {
@@ -82,6 +84,9 @@ impl ProblemData {
         }
         to_index(n, "num_variables")?;
         to_index(m, "num_constraints")?;
+        if let Some(s) = start {
+            s.check(n, m).map_err(IpoptError::InvalidStart)?;
+        }
         let (mut x_lo, mut x_hi) = (vec![0.0; n], vec![0.0; n]);
         nlp.variable_bounds(&mut x_lo, &mut x_hi);
         let (mut g_lo, mut g_hi) = (vec![0.0; m], vec![0.0; m]);
@@ -96,8 +101,14 @@ impl ProblemData {
                 *b = ipopt_bound(*b, which, i)?;
             }
         }
-        let mut x0 = vec![0.0; n];
-        nlp.initial_point(&mut x0);
+        let x0 = match start {
+            Some(s) => s.x.clone(),
+            None => {
+                let mut x0 = vec![0.0; n];
+                nlp.initial_point(&mut x0);
+                x0
+            }
+        };
         let jac = structure(nlp.jacobian_structure(), m, n, StructureKind::Jacobian)?;
         let hess = structure(nlp.hessian_structure(), n, n, StructureKind::Hessian)?;
         to_index(jac.len(), "Jacobian nonzeros")?;

@@ -2,7 +2,7 @@
 
 use colloc_ipopt::{
     solve, solve_with_observer, FileOptionFault, IpoptError, OptionFault, OptionValue, Options,
-    SolveStatus, ValueType,
+    SolveStatus, Solver, Start, StartFault, StartPart, ValueType,
 };
 use colloc_nlp::{Nlp, Scaling};
 
@@ -445,6 +445,142 @@ fn bad_structure_is_an_error() {
     }
     let err = solve(&mut Bad(Hs071::default()), &quiet()).unwrap_err();
     assert!(matches!(err, IpoptError::InvalidProblem(_)), "{err}");
+}
+
+// ---------------------------------------------------------------------------
+// Warm start
+// ---------------------------------------------------------------------------
+
+#[test]
+fn warm_start_from_own_solution_takes_few_iterations() {
+    let cold = solve(&mut Hs071::default(), &quiet()).unwrap();
+    assert!(cold.status.is_success());
+    let start = Start::from_solution(&cold);
+    assert!(start.has_multipliers());
+    let mut nlp = Hs071::default();
+    let warm = Solver::new(&quiet()).start(&start).solve(&mut nlp).unwrap();
+    eprintln!(
+        "HS071: cold {} iterations, warm {}",
+        cold.iterations, warm.iterations
+    );
+    assert_hs071_optimum(&warm);
+    // Measured: 2 warm (8 cold) with Start::warm_start_options.
+    assert!(warm.iterations <= 3, "{} iterations", warm.iterations);
+    assert!(warm.iterations < cold.iterations);
+    for (a, b) in warm.lambda.iter().zip(&cold.lambda) {
+        assert!(
+            (a - b).abs() < 1e-5,
+            "{:?} vs {:?}",
+            warm.lambda,
+            cold.lambda
+        );
+    }
+    // The warm-start settings are there, and a caller's own setting wins.
+    let eff = quiet().effective_with_start(Some(&start));
+    assert_eq!(
+        eff.get("warm_start_init_point"),
+        Some(&OptionValue::Str("yes".into()))
+    );
+    assert_eq!(eff.get("mu_init"), Some(&OptionValue::Num(1e-6)));
+    let mine = quiet()
+        .with("mu_init", 0.1)
+        .effective_with_start(Some(&start));
+    assert_eq!(mine.get("mu_init"), Some(&OptionValue::Num(0.1)));
+    assert_eq!(quiet().effective().get("warm_start_init_point"), None);
+    // Without multipliers, Ipopt's ordinary initialisation (no warm start).
+    let primal = Start::primal(cold.x.clone());
+    assert_eq!(
+        quiet()
+            .effective_with_start(Some(&primal))
+            .get("warm_start_init_point"),
+        None
+    );
+    let p = Solver::new(&quiet())
+        .start(&primal)
+        .solve(&mut Hs071::default())
+        .unwrap();
+    assert_hs071_optimum(&p);
+}
+
+#[test]
+fn a_start_that_does_not_fit_is_an_error() {
+    let good = solve(&mut Hs071::default(), &quiet()).unwrap();
+    let cases = [
+        (
+            Start::primal(vec![1.0; 3]),
+            StartFault::WrongLength {
+                part: StartPart::X,
+                len: 3,
+                expected: 4,
+            },
+        ),
+        (
+            Start::from_solution(&good).with_multipliers(vec![0.0; 4], vec![0.0; 4], vec![0.0]),
+            StartFault::WrongLength {
+                part: StartPart::Lambda,
+                len: 1,
+                expected: 2,
+            },
+        ),
+        (
+            Start {
+                z_upper: Some(vec![0.0; 5]),
+                ..Start::primal(good.x.clone())
+            },
+            StartFault::WrongLength {
+                part: StartPart::ZUpper,
+                len: 5,
+                expected: 4,
+            },
+        ),
+        (
+            Start {
+                z_lower: Some(vec![0.0, -1.0, 0.0, 0.0]),
+                ..Start::primal(good.x.clone())
+            },
+            StartFault::NegativeMultiplier {
+                part: StartPart::ZLower,
+                index: 1,
+                value: -1.0,
+            },
+        ),
+    ];
+    for (start, fault) in cases {
+        let mut nlp = Hs071::default();
+        let err = Solver::new(&quiet())
+            .start(&start)
+            .solve(&mut nlp)
+            .unwrap_err();
+        assert_eq!(err, IpoptError::InvalidStart(fault));
+        assert_eq!(nlp.calls, 0, "Ipopt must not have run");
+        eprintln!("{err}");
+    }
+    let mut x = good.x.clone();
+    x[2] = f64::NAN;
+    let err = Solver::new(&quiet())
+        .start(&Start::primal(x))
+        .solve(&mut Hs071::default())
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            IpoptError::InvalidStart(StartFault::NotFinite {
+                part: StartPart::X,
+                index: 2,
+                ..
+            })
+        ),
+        "{err}"
+    );
+    assert_eq!(
+        IpoptError::InvalidStart(StartFault::WrongLength {
+            part: StartPart::X,
+            len: 3,
+            expected: 4
+        })
+        .to_string(),
+        "invalid start for Ipopt: x has 3 entries, the NLP needs 4"
+    );
 }
 
 // ---------------------------------------------------------------------------
