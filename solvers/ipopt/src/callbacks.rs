@@ -3,6 +3,7 @@
 //! (a panic must not unwind into C).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use colloc_nlp::{EvalTimes, Iterate, Nlp};
@@ -21,6 +22,8 @@ pub(crate) struct Ctx<'a, P: ?Sized> {
     /// The caller's start, for its multipliers (its x is `data.x0`).
     pub start: Option<&'a Start>,
     pub observer: Option<Observer<'a>>,
+    /// Set by the caller (from any thread) to stop at the next iteration.
+    pub stop: Option<&'a AtomicBool>,
     pub started: Instant,
     pub times: EvalTimes,
     pub history: Vec<Iterate>,
@@ -36,6 +39,7 @@ impl<'a, P: Nlp + ?Sized> Ctx<'a, P> {
             nlp,
             start: None,
             observer: None,
+            stop: None,
             started: Instant::now(),
             times: EvalTimes::default(),
             history: Vec::new(),
@@ -428,7 +432,7 @@ pub(crate) unsafe extern "C" fn cb_eval_h<P: Nlp + ?Sized>(
 }
 
 /// Ipopt reports an iterate; returning false stops the solve
-/// (`User_Requested_Stop`) when the observer says so.
+/// (`User_Requested_Stop`): when the observer says so, or the stop flag is set.
 ///
 /// # Safety
 /// Called by Ipopt only, with `ud` the `Ctx<P>` given to `cnlp_solve` or
@@ -461,9 +465,12 @@ pub(crate) unsafe extern "C" fn cb_intermediate<P: Nlp + ?Sized>(
             time_s: c.started.elapsed().as_secs_f64(),
         };
         c.history.push(it);
-        match c.observer.as_mut() {
+        let go_on = match c.observer.as_mut() {
             Some(obs) => obs(&it),
             None => true,
-        }
+        };
+        // The flag is read after the observer, so an observer that sets it
+        // stops the solve at this iterate.
+        go_on && !c.stop.is_some_and(|f| f.load(Ordering::SeqCst))
     })
 }

@@ -1,6 +1,7 @@
 //! The solve driver: checks, then one Ipopt run under the process-wide lock.
 
 use std::ffi::{c_void, CString};
+use std::sync::atomic::AtomicBool;
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -24,10 +25,12 @@ static IPOPT_LOCK: Mutex<()> = Mutex::new(());
 /// ```no_run
 /// # fn demo<P: colloc_nlp::Nlp>(nlp: &mut P, previous: &colloc_ipopt::IpoptSolution)
 /// #     -> Result<(), colloc_ipopt::IpoptError> {
+/// use std::sync::atomic::AtomicBool;
 /// use colloc_ipopt::{Options, Solver, Start};
+/// static STOP: AtomicBool = AtomicBool::new(false); // set by a Ctrl-C handler
 /// let options = Options::new().with("print_level", 0);
 /// let start = Start::from_solution(previous);
-/// let sol = Solver::new(&options).start(&start).solve(nlp)?;
+/// let sol = Solver::new(&options).start(&start).stop_flag(&STOP).solve(nlp)?;
 /// # Ok(()) }
 /// ```
 ///
@@ -41,15 +44,17 @@ pub struct Solver<'a> {
     options: &'a Options,
     start: Option<&'a Start>,
     observer: Option<Observer<'a>>,
+    stop: Option<&'a AtomicBool>,
 }
 
 impl<'a> Solver<'a> {
-    /// A cold solve with `options` and no observer.
+    /// A cold solve with `options`, no observer, no stop flag.
     pub fn new(options: &'a Options) -> Self {
         Solver {
             options,
             start: None,
             observer: None,
+            stop: None,
         }
     }
 
@@ -67,6 +72,16 @@ impl<'a> Solver<'a> {
         self
     }
 
+    /// Stops the solve at its next iteration once `flag` is true (it may be
+    /// set from another thread or a signal handler). The status is then
+    /// `User_Requested_Stop` and the solution holds the last iterate, point
+    /// and multipliers. The flag is read after the observer, so an observer
+    /// that sets it stops the solve at the iterate it saw.
+    pub fn stop_flag(mut self, flag: &'a AtomicBool) -> Self {
+        self.stop = Some(flag);
+        self
+    }
+
     /// Runs Ipopt on `nlp`. Any Ipopt status comes back as `Ok` (check
     /// `status.is_success()`); `Err` means Ipopt never iterated: a refused
     /// option, an unusable problem or start, or a failed set-up.
@@ -79,6 +94,7 @@ impl<'a> Solver<'a> {
         let mut ctx = Ctx::new(nlp, data);
         ctx.start = self.start;
         ctx.observer = self.observer.map(|o| o as Observer<'_>);
+        ctx.stop = self.stop;
         let _lock = IPOPT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         run(&mut ctx, &opts)
     }

@@ -13,7 +13,7 @@
 //! ```
 //!
 //! [`solve`] and [`solve_with_observer`] cover a cold solve; [`Solver`] adds
-//! a start point with multipliers (a warm start, [`Start`]).
+//! a start point with multipliers (a warm start, [`Start`]) and a stop flag.
 //!
 //! What this wrapper takes care of (each a pitfall seen on this machine):
 //!

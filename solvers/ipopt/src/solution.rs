@@ -6,6 +6,11 @@ use crate::status::SolveStatus;
 
 /// The outcome of an Ipopt run that got as far as iterating (or trying to).
 /// Also returned for a failed run: check [`SolveStatus::is_success`].
+///
+/// A run stopped on request (the observer returned false, or the stop flag
+/// of [`crate::Solver::stop_flag`] was set) has status `User_Requested_Stop`
+/// and is `finalized`: `x` and the multipliers are the iterate it stopped at,
+/// so it can be kept as an interrupted result or used as a [`crate::Start`].
 #[derive(Debug, Clone)]
 pub struct IpoptSolution {
     pub status: SolveStatus,

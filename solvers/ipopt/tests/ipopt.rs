@@ -1,5 +1,7 @@
 //! Real Ipopt solves (Debian's Ipopt 3.11.9 with MUMPS).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use colloc_ipopt::{
     solve, solve_with_observer, FileOptionFault, IpoptError, OptionFault, OptionValue, Options,
     SolveStatus, Solver, Start, StartFault, StartPart, ValueType,
@@ -581,6 +583,90 @@ fn a_start_that_does_not_fit_is_an_error() {
         .to_string(),
         "invalid start for Ipopt: x has 3 entries, the NLP needs 4"
     );
+}
+
+// ---------------------------------------------------------------------------
+// Stop on request
+// ---------------------------------------------------------------------------
+
+#[test]
+fn stop_flag_stops_at_the_next_iteration_with_the_last_iterate() {
+    let stop = AtomicBool::new(false);
+    let mut seen = Vec::new();
+    let mut obs = |it: &colloc_nlp::Iterate| {
+        seen.push(it.iter);
+        if it.iter == 2 {
+            stop.store(true, Ordering::SeqCst);
+        }
+        true
+    };
+    let mut nlp = Hs071::default();
+    let sol = Solver::new(&quiet())
+        .observer(&mut obs)
+        .stop_flag(&stop)
+        .solve(&mut nlp)
+        .unwrap();
+    assert_eq!(sol.status, SolveStatus::UserRequestedStop);
+    assert_eq!(seen, vec![0, 1, 2]);
+    assert_eq!(sol.iterations, 2);
+    assert!(sol.callback_panic.is_none());
+    assert!(sol.finalized, "Ipopt hands back the iterate it stopped at");
+    assert_eq!(sol.x.len(), 4);
+    assert_eq!(
+        (sol.z_lower.len(), sol.z_upper.len(), sol.lambda.len()),
+        (4, 4, 2)
+    );
+    for v in sol
+        .x
+        .iter()
+        .chain(&sol.z_lower)
+        .chain(&sol.z_upper)
+        .chain(&sol.lambda)
+    {
+        assert!(v.is_finite(), "{sol:?}");
+    }
+    // The last iterate: the one Ipopt reported at iteration 2, which is where
+    // a run with max_iter 2 ends too.
+    let f = nlp.objective(&sol.x).unwrap();
+    assert!(
+        (f - sol.objective).abs() < 1e-12,
+        "{f} vs {}",
+        sol.objective
+    );
+    assert!((sol.history.last().unwrap().objective - sol.objective).abs() < 1e-12);
+    let two = solve(&mut Hs071::default(), &quiet().with("max_iter", 2)).unwrap();
+    assert_eq!(two.iterations, 2);
+    for (a, b) in [
+        (&sol.x, &two.x),
+        (&sol.z_lower, &two.z_lower),
+        (&sol.z_upper, &two.z_upper),
+        (&sol.lambda, &two.lambda),
+    ] {
+        for (u, v) in a.iter().zip(b) {
+            assert!((u - v).abs() <= 1e-12 * (1.0 + v.abs()), "{a:?} vs {b:?}");
+        }
+    }
+    assert!((sol.objective - F_STAR).abs() > 1e-3, "not yet converged");
+}
+
+#[test]
+fn stop_flag_set_before_the_solve_stops_at_iteration_zero() {
+    let stop = AtomicBool::new(true);
+    let sol = Solver::new(&quiet())
+        .stop_flag(&stop)
+        .solve(&mut Hs071::default())
+        .unwrap();
+    assert_eq!(sol.status, SolveStatus::UserRequestedStop);
+    assert_eq!(sol.history.len(), 1);
+    assert_eq!(sol.iterations, 0);
+    assert!(sol.x.iter().all(|v| v.is_finite()));
+    // An unset flag changes nothing.
+    let go = AtomicBool::new(false);
+    let sol = Solver::new(&quiet())
+        .stop_flag(&go)
+        .solve(&mut Hs071::default())
+        .unwrap();
+    assert_hs071_optimum(&sol);
 }
 
 // ---------------------------------------------------------------------------
