@@ -410,3 +410,76 @@ fn two_runs_are_bit_identical() {
         assert_eq!(fingerprint(&runs[0]), fingerprint(&runs[1]));
     }
 }
+
+/// The quadratic, with the evaluations numbered in `undefined` returning
+/// None.
+struct Blackout {
+    inner: Quadratic,
+    undefined: std::ops::RangeInclusive<usize>,
+    count: usize,
+}
+
+impl Problem for Blackout {
+    fn dimension(&self) -> usize {
+        self.inner.dimension()
+    }
+    fn cost_gradient(&mut self, x: &[f64], g: &mut [f64]) -> Option<f64> {
+        self.count += 1;
+        let f = self.inner.cost_gradient(x, g);
+        if self.undefined.contains(&self.count) {
+            None
+        } else {
+            f
+        }
+    }
+}
+
+/// A line search along a conjugate direction that fails is retried along
+/// steepest descent; if that fails too, the run ends.
+#[test]
+fn a_failed_conjugate_line_search_is_retried_along_steepest_descent() {
+    let s = Settings::builder()
+        .max_line_search_evals(3)
+        .max_iter(3)
+        .build()
+        .unwrap();
+    let (q, _) = quadratic_50(1e2);
+    let clean = minimize(
+        &mut Blackout {
+            inner: q,
+            undefined: 0..=0, // evaluations are numbered from 1: none
+            count: 0,
+        },
+        &[0.0; 50],
+        &s,
+    )
+    .unwrap();
+    assert_eq!(
+        clean.history[2].restart, None,
+        "iteration 2 is a conjugate step"
+    );
+    // Black out the whole line search of iteration 2.
+    let e1 = clean.history[1].evaluations;
+    let (q, _) = quadratic_50(1e2);
+    let mut p = Blackout {
+        inner: q,
+        undefined: e1 + 1..=e1 + 3,
+        count: 0,
+    };
+    let r = minimize(&mut p, &[0.0; 50], &s).unwrap();
+    assert_eq!(r.status, Status::IterationLimit);
+    assert_eq!(r.history[2].restart, Some(colloc_cg::Restart::LineSearch));
+    assert!(r.history[2].line_search_evals > 3);
+    assert!(r.history[2].objective < r.history[1].objective);
+    // Black out the retry as well.
+    let (q, _) = quadratic_50(1e2);
+    let mut p = Blackout {
+        inner: q,
+        undefined: e1 + 1..=e1 + 6,
+        count: 0,
+    };
+    let r = minimize(&mut p, &[0.0; 50], &s).unwrap();
+    assert_eq!(r.status, Status::EvaluationFailed);
+    assert_eq!((r.iterations, r.evaluations), (1, e1 + 6));
+    assert_eq!(r.objective, clean.history[1].objective);
+}
