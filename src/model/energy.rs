@@ -25,6 +25,17 @@ pub struct EnergyTerms<T> {
 }
 
 crate::choice::choice_enum! {
+    /// Which length gives a muscle's mass W_m = rho A_m L (25) for the heat
+    /// rates (W/kg of muscle): the optimal fibre length (the tissue that
+    /// produces heat), or the rest length of the muscle as the paper words
+    /// it (fibre and tendon, 1.6 to 7.8 times heavier on the flagship).
+    pub enum MassLength ("value", "`optimal-fibre` or `rest-length`") {
+        OptimalFibre = "optimal-fibre",
+        RestLength = "rest-length",
+    }
+}
+
+crate::choice::choice_enum! {
     /// How the problem file asks the energy rate to count S + W (its
     /// `objective.lengthening_energy`); with the width of the positive part
     /// it gives a [`Lengthening`].

@@ -2,6 +2,48 @@
 
 use super::real::Real;
 
+crate::choice::choice_enum! {
+    /// Which angular velocity the damping (16) of a joint acts on: "the
+    /// angular velocity of the limb" read as the joint's own (relative)
+    /// velocity, or as the distal segment's absolute velocity (the sum of the
+    /// joint velocities from the hip down to that joint).
+    pub enum DampingVelocity ("value", "`joint` or `segment`") {
+        Joint = "joint",
+        Segment = "segment",
+    }
+}
+
+impl DampingVelocity {
+    /// d(velocity damped at joint `l`) / d(velocity of joint `j`): 1 or 0.
+    #[inline]
+    pub fn slope(&self, l: usize, j: usize) -> f64 {
+        let acts = match self {
+            DampingVelocity::Joint => j == l,
+            DampingVelocity::Segment => j <= l,
+        };
+        if acts {
+            1.0
+        } else {
+            0.0
+        }
+    }
+
+    /// The velocity damped at joint `l`, from the joint velocities `qd`.
+    #[inline]
+    pub fn of<T: Real>(&self, qd: &[T], l: usize) -> T {
+        match self {
+            DampingVelocity::Joint => qd[l],
+            DampingVelocity::Segment => {
+                let mut v = qd[0];
+                for w in &qd[1..=l] {
+                    v += *w;
+                }
+                v
+            }
+        }
+    }
+}
+
 /// Constants of one joint's passive moment (Table 2), in the model's angle
 /// convention (see problems/README.md).
 #[derive(Debug, Clone, Copy, PartialEq)]

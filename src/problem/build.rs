@@ -1,7 +1,7 @@
 //! The model from a problem file: linkage, passive joints, muscles, with
 //! every value checked where it is read (errors name its JSON path).
 
-use crate::model::energy::{Lengthening, LengtheningEnergy};
+use crate::model::energy::{Lengthening, LengtheningEnergy, MassLength};
 use crate::model::geometry::{MusclePath, PathPoint};
 use crate::model::linkage::{HipPath, Linkage, Segment, MAX_JOINTS};
 use crate::model::muscle::{MuscleParams, Smoothing};
@@ -54,6 +54,7 @@ pub(super) fn build_model(file: &ProblemFile) -> Result<Model, ProblemError> {
         muscles,
         smoothing,
         ce_dynamics: CeDynamics::Explicit,
+        damping_velocity: file.joint_damping_velocity,
         lengthening,
     })
 }
@@ -308,6 +309,8 @@ fn build_muscle(
             m.damping_N_s_per_m,
             "damping in N s/m",
         )?,
+        // W_m = rho A_m L (25), L the optimal fibre length or, as the
+        // paper words it, the muscle's rest length.
         mass: f(
             "density_kg_per_m3",
             m.density_kg_per_m3,
@@ -316,7 +319,10 @@ fn build_muscle(
             "cross_section_area_m2",
             m.cross_section_area_m2,
             "area in m^2",
-        )? * m.rest_length_m,
+        )? * match file.objective.muscle_mass_length {
+            MassLength::OptimalFibre => m.optimal_ce_length_m,
+            MassLength::RestLength => m.rest_length_m,
+        },
         activation_heat_rate: nonnegative(
             &format!("{p}.activation_heat_W_per_kg"),
             m.activation_heat_W_per_kg,

@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 use crate::backend::shooting::ShootingSettings;
 use crate::backend::static_opt::StaticSettings;
 use crate::backend::BackendKind;
-use crate::model::energy::LengtheningEnergy;
+use crate::model::energy::{LengtheningEnergy, MassLength};
+use crate::model::passive::DampingVelocity;
 use crate::model::system::CeDynamics;
 use crate::simulate::SimulationSettings;
 use crate::transcription::{NlpScaling, Scheme};
@@ -40,6 +41,15 @@ pub struct ProblemFile {
     pub solver: SolverSpec,
     #[serde(default)]
     pub simulation: SimulationSettings,
+    /// The angular velocity the joints' damping (16) acts on: `joint`
+    /// (default, the relative joint velocity) or `segment` (the distal
+    /// segment's absolute velocity).
+    #[serde(default = "default_damping_velocity")]
+    pub joint_damping_velocity: DampingVelocity,
+}
+
+fn default_damping_velocity() -> DampingVelocity {
+    DampingVelocity::Joint
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -208,6 +218,10 @@ pub struct GridSpec {
     pub nodes: usize,
 }
 
+fn default_mass_length() -> MassLength {
+    MassLength::OptimalFibre
+}
+
 fn default_lengthening() -> LengtheningEnergy {
     LengtheningEnergy::PositivePart
 }
@@ -254,6 +268,10 @@ pub struct ObjectiveSpec {
     /// for negative work) or `signed` (the paper's formula as printed).
     #[serde(default = "default_lengthening")]
     pub lengthening_energy: LengtheningEnergy,
+    /// The length in the muscle mass W_m = rho A_m L (25) of the heat
+    /// rates: `optimal-fibre` (default) or `rest-length` (the paper's words).
+    #[serde(default = "default_mass_length")]
+    pub muscle_mass_length: MassLength,
     /// Width of that smooth positive part, W.
     #[serde(default = "default_positive_width")]
     pub positive_part_width_W: f64,

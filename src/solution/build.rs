@@ -227,10 +227,9 @@ fn fill_static(sol: &mut Solution, ocp: &Ocp, st: &StaticResult) {
                 moments[j].muscle[i] += p.moment_arm(j) * st.forces[i][k];
             }
         }
+        let passive = model.passive_moments(&st.angles[i], &st.velocities[i]);
         for (j, jm) in moments.iter_mut().enumerate() {
-            let pj = &model.joints[j];
-            jm.passive[i] =
-                pj.elastic_moment(st.angles[i][j]).0 + pj.damping_moment(st.velocities[i][j]);
+            jm.passive[i] = passive[j].0 + passive[j].1;
             jm.total[i] = st.moments[i][j];
         }
     }

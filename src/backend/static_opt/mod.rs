@@ -136,11 +136,11 @@ fn share_forces(
         let (q, qd, qdd) = (&kin.angles[i], &kin.velocities[i], &kin.accelerations[i]);
         let tau = model.inverse_dynamics(q, qd, qdd, t);
         let mut target = [0.0; MAX_JOINTS];
+        let passive = model.passive_moments(q, qd);
         for j in 0..nj {
             target[j] = tau[j];
             if spec.subtract_passive {
-                let pj = &model.joints[j];
-                target[j] -= pj.elastic_moment(q[j]).0 + pj.damping_moment(qd[j]);
+                target[j] -= passive[j].0 + passive[j].1;
             }
         }
         for (k, r) in model.moment_arms(q).iter().enumerate() {

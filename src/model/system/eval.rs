@@ -16,7 +16,7 @@ impl Model {
         for l in 0..n {
             let pj = &self.joints[l];
             let (mp, dmp) = pj.elastic_moment(q[l]);
-            let md = pj.damping_moment(qd[l]);
+            let md = pj.damping_moment(self.damping_velocity.of(qd, l));
             let mut mm = zero;
             for ms in &out.muscles {
                 mm += ms.path.moment_arm(l) * ms.force;
@@ -49,8 +49,9 @@ impl Model {
         let zero = c::<T>(0.0);
         for l in 0..n {
             for j in 0..n {
-                let mut dw = if j == l {
-                    c(-self.joints[l].damping)
+                let slope = self.damping_velocity.slope(l, j);
+                let mut dw = if slope != 0.0 {
+                    c(-self.joints[l].damping * slope)
                 } else {
                     zero
                 };

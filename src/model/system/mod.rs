@@ -26,9 +26,9 @@ pub use state::{MuscleState, NodeEval};
 
 use super::energy::Lengthening;
 use super::geometry::MusclePath;
-use super::linkage::Linkage;
+use super::linkage::{Linkage, MAX_JOINTS};
 use super::muscle::{MuscleParams, Smoothing};
-use super::passive::PassiveJoint;
+use super::passive::{DampingVelocity, PassiveJoint};
 
 crate::choice::choice_enum! {
     /// How the CE length enters the equations.
@@ -74,6 +74,8 @@ pub struct Model {
     pub lengthening: Lengthening,
     /// Explicit or implicit CE dynamics.
     pub ce_dynamics: CeDynamics,
+    /// The velocity each joint's damping (16) acts on.
+    pub damping_velocity: DampingVelocity,
 }
 
 /// Where each quantity sits in the state x and in z = (x, u).
@@ -142,6 +144,19 @@ impl Model {
     /// Joints crossed by muscle k.
     pub fn crossed_joints(&self, k: usize) -> impl Iterator<Item = usize> + '_ {
         (0..self.linkage.num_joints()).filter(move |&j| self.muscles[k].path.crosses(j))
+    }
+
+    /// Passive joint moments at angles q and velocities qd: the elastic
+    /// moment (15) and the damping (16) of each joint, N m.
+    pub fn passive_moments(&self, q: &[f64], qd: &[f64]) -> [(f64, f64); MAX_JOINTS] {
+        let mut out = [(0.0, 0.0); MAX_JOINTS];
+        for (l, pj) in self.joints.iter().enumerate() {
+            out[l] = (
+                pj.elastic_moment(q[l]).0,
+                pj.damping_moment(self.damping_velocity.of(qd, l)),
+            );
+        }
+        out
     }
 
     /// Muscle names, in order.
