@@ -1,15 +1,19 @@
 #!/usr/bin/env python3
 """Generate the problem files of colloc from the public data.
 
-    python3 tools/make_problems.py [--data /work/shared/data] [--out problems] [--quiet]
+    python3 tools/make_problems.py [--data DIR] [--out DIR] [--quiet]
+
+--data defaults to the repository's data/ and --out to its problems/, both
+found from this script's location (tools/..), not the working directory.
 
 Writes problems/davy_audu_1987.json (the flagship: Davy & Audu 1987, three
-joints, nine muscles) and problems/knee_small.json (one joint, two muscles).
-Standard library only. The data directory is read here, at generation time;
-the Rust program reads only the JSON files this script writes.
+joints, nine muscles), its variant problems/davy_audu_1987_low_knee_damping.json
+and problems/knee_small.json (one joint, two muscles). Standard library only.
+The data directory (data/, its sources in data/SOURCES.md) is read here, at
+generation time; the Rust program reads only the JSON files this script writes.
 
 Every number that goes into the files is computed below from
-  - the paper's Tables 1 and 2 (transcribed in /work/shared/MODEL.md, and
+  - the paper's Tables 1 and 2 (transcribed in docs/model.md sections 5 and 3, and
     repeated in PAPER_* below),
   - OpenSim gait10dof18musc (geometry, path points, fibre and tendon lengths),
   - Winter's anthropometric table (segment lengths, masses, COM, radii of gyration),
@@ -40,7 +44,7 @@ TERMINAL_ANGLE_WEIGHT = 10.0    # B on terminal angle errors, 1/rad^2
 TERMINAL_VELOCITY_WEIGHT = 0.1  # B on terminal velocity errors, s^2/rad^2
 ENERGY_WEIGHT = 1.0e-3          # G, per J of metabolic energy
 STIMULATION_RATE_WEIGHT = 1.0e-4  # weight of int (ds/dt)^2 dt, s
-KNEE_DAMPING = 3.17             # N m s/rad; the paper's value (sensitive, MODEL.md 11)
+KNEE_DAMPING = 3.17             # N m s/rad; the paper's value (sensitive, docs/model.md section 11)
 LOW_KNEE_DAMPING = 0.5          # N m s/rad; the variant file's value
 
 SUBJECT_HEIGHT_M = 1.6
@@ -51,7 +55,7 @@ GRID_T0, GRID_TF, GRID_NODES = 0.0, 0.45, 101
 SMALL_NODES = 21
 REFERENCE_MARGIN_S = 0.15       # reference extends this far beyond [toe-off, toe-off + tf]
 
-# Gait events of subject01's right leg (SOURCES.md: force plate, vertical force > 20 N).
+# Gait events of subject01's right leg (data/SOURCES.md: force plate, vertical force > 20 N).
 TOE_OFF_S = 0.165
 HEEL_STRIKE_S = 0.618
 NEXT_TOE_OFF_S = 1.41
@@ -79,7 +83,7 @@ BOUNDS = {"calcium": [0.0, 1.0], "ce_length_norm": [0.3, 2.0], "stimulation": [0
           "velocity_rad_per_s": [-50.0, 50.0]}
 
 # ---------------------------------------------------------------------------
-# The paper (MODEL.md 3 and 5), muscles in the paper's order k = 1..9.
+# The paper (docs/model.md sections 3 and 5), muscles in the paper's order k = 1..9.
 # ---------------------------------------------------------------------------
 MUSCLES = [  # (our name, OpenSim name)
     ("iliopsoas", "iliopsoas_r"),
@@ -108,7 +112,7 @@ PAPER_C_FILLED = {4: "unreadable in Table 1; 200 as for the other slow muscle, t
 PAPER_K5 = [5.85, 5.4, 8.25, 1.3, 1.6, 6.8, 6.5, 9.1, 5.85]
 PAPER_K5_FILLED = {8: "unreadable in Table 1; 5.85 as for iliopsoas"}
 PAPER_K6 = 15.0
-# Fibre type (fast-twitch %) from the b1/b9/b11 pattern (MODEL.md 5).
+# Fibre type (fast-twitch %) from the b1/b9/b11 pattern (docs/model.md section 5).
 FAST_TWITCH = [50, 50, 70, 50, 30, 70, 30, 30, 50]
 
 PAPER_JOINTS = [  # name, k1, k2, k3, k4, th1, th2, c1 (Table 2, paper's angle conventions)
@@ -117,10 +121,10 @@ PAPER_JOINTS = [  # name, k1, k2, k3, k4, th1, th2, c1 (Table 2, paper's angle c
     ("ankle", 2.0, 5.0, 9.0, 5.0, 0.52, 1.92, 0.943),
 ]
 
-# OpenSim geometry (gait10dof18musc_joints.csv, SOURCES.md caveat for the knee).
+# OpenSim geometry (gait10dof18musc_joints.csv, data/SOURCES.md caveat for the knee).
 HIP_IN_PELVIS = (-0.0707, -0.0661)
 ANKLE_IN_TIBIA = (0.0, -0.43)
-# The knee pin. "caveat": the usual planar simplification of SOURCES.md, a pin
+# The knee pin. "caveat": the usual planar simplification of data/SOURCES.md, a pin
 # at (-0.0045, -0.397) in femur_r with the tibia frame origin on it. "fitted":
 # the pin (a point C of femur_r and c of tibia_r) that best reproduces, in the
 # least-squares sense over the swing's knee range, the motion of OpenSim's
@@ -619,7 +623,7 @@ class Builder:
             b12 = 0.33 * b11 / (1.0 + PAPER_B13[k])
             h = 1.28 * FAST_TWITCH[k] + 25.0
             self.lengths[ours] = dict(L_un=L_un, L_sc=L_sc, ratio=ratio, lce0=lce0, lsr=lsr, lopt=lopt, pen=pen, lts=lts)
-            src = [f"Davy & Audu (1987) Table 1, muscle {k + 1} (MODEL.md 5): b1, b2, b9, b13, k5, k6, c as printed"]
+            src = [f"Davy & Audu (1987) Table 1, muscle {k + 1} (docs/model.md section 5): b1, b2, b9, b13, k5, k6, c as printed"]
             if k in PAPER_C_FILLED:
                 src.append(f"c {PAPER_C_FILLED[k]}")
             if k in PAPER_K5_FILLED:
@@ -629,7 +633,7 @@ class Builder:
                        f"and tendon slack {lts} m, both scaled by L_MTU(q=0) scaled/unscaled = {L_sc:.5f}/{L_un:.5f} = {ratio:.5f} "
                        f"(planar model, this path; as OpenSim's scale tool)")
             src.append(f"shortening rate b11' = b11 b5_paper / L_CE0 = {PAPER_B11[k]} x {PAPER_B5[k]} / {lce0:.5f} (the paper's absolute "
-                       f"maximum shortening speed, MODEL.md 11); lengthening b12 = 0.33 b11' / (1 + b13)")
+                       f"maximum shortening speed, docs/model.md section 11); lengthening b12 = 0.33 b11' / (1 + b13)")
             src.append(f"SE stretch at P = {TENDON_STRAIN_AT_P} L_SR (4.9 % tendon strain); L0 = L_CE0 + L_SR")
             src.append(f"A = P / {SPECIFIC_TENSION_PA / 1e6:g} MPa; heat rates Umberger-like, {FAST_TWITCH[k]} % fast-twitch: "
                        f"h = 1.28 x {FAST_TWITCH[k]} + 25 = {h:.1f} W/kg, f_A = 0.4 h, f_m = 0.6 h")
@@ -670,15 +674,15 @@ class Builder:
             if name == "ankle":
                 j["theta1_rad"] = rnd(th1 - math.pi / 2, 6)
                 j["theta2_rad"] = rnd(th2 - math.pi / 2, 6)
-                j["source"] = ("Davy & Audu (1987) Table 2 (MODEL.md 3): k1 2.0, k2 5.0, k3 9.0, k4 5.0, c1 0.943; the paper's ankle angle is the "
+                j["source"] = ("Davy & Audu (1987) Table 2 (docs/model.md section 3): k1 2.0, k2 5.0, k3 9.0, k4 5.0, c1 0.943; the paper's ankle angle is the "
                                "shank-foot angle, about 90 deg at neutral (range 30..110 deg = plantarflexion 60 .. dorsiflexion 20 deg), so in "
                                "our convention (dorsiflexion positive, 0 at neutral) theta = paper - pi/2: th1 = 0.52 - pi/2, th2 = 1.92 - pi/2")
             elif name == "knee":
-                j["source"] = ("Davy & Audu (1987) Table 2 (MODEL.md 3), knee angle negative in flexion as in the paper and OpenSim. "
-                               f"Damping c1 = {c1} N m s/rad is the paper's; MODEL.md 11: with this value the optimum recruits the vasti "
+                j["source"] = ("Davy & Audu (1987) Table 2 (docs/model.md section 3), knee angle negative in flexion as in the paper and OpenSim. "
+                               f"Damping c1 = {c1} N m s/rad is the paper's; docs/model.md section 11: with this value the optimum recruits the vasti "
                                "to push the knee through its damping, with less the vasti stay silent as in the paper (sensitive; may be tuned)")
             else:
-                j["source"] = "Davy & Audu (1987) Table 2 (MODEL.md 3), hip flexion positive as in the paper and OpenSim"
+                j["source"] = "Davy & Audu (1987) Table 2 (docs/model.md section 3), hip flexion positive as in the paper and OpenSim"
             out.append(j)
         return out
 
@@ -690,9 +694,9 @@ class Builder:
             "terminal_velocity_weight": [TERMINAL_VELOCITY_WEIGHT] * n,
             "energy_weight": ENERGY_WEIGHT,
             "stimulation_rate_weight": STIMULATION_RATE_WEIGHT,
-            "source": ("the paper gives no weights (MODEL.md 2): chosen so tracking dominates (1 deg RMS of error on one joint costs "
+            "source": ("the paper gives no weights (docs/model.md section 2): chosen so tracking dominates (1 deg RMS of error on one joint costs "
                        f"{ANGLE_WEIGHT * math.radians(1) ** 2 * GRID_TF:.3g} over 0.45 s); the small penalty on ds/dt removes the "
-                       "node-to-node control chatter of trapezoidal collocation (MODEL.md 11). Set at the top of tools/make_problems.py"),
+                       "node-to-node control chatter of trapezoidal collocation (docs/model.md section 11). Set at the top of tools/make_problems.py"),
         }
 
     def hip_path(self, amplitude=0.0254):
@@ -702,7 +706,7 @@ class Builder:
             "stride_frequency_hz": rnd(self.stride_frequency, 6),
             "phase_rad": 0.1,
             "source": (f"eq. (18) y = h sin(4 pi f t + b), h = 2.54 cm and b = 0.1 rad from the paper; f = 1/({NEXT_TOE_OFF_S} - {TOE_OFF_S}) s "
-                       "from subject01's successive right toe-offs (SOURCES.md); t = 0 at toe-off. Forward speed: least-squares slope of "
+                       "from subject01's successive right toe-offs (data/SOURCES.md); t = 0 at toe-off. Forward speed: least-squares slope of "
                        "pelvis_tx over the swing window (subject01 walked on a treadmill, so it is near 0); a constant forward speed has "
                        "no inertial effect"),
         }
@@ -719,7 +723,7 @@ class Builder:
     def flagship(self):
         tilt = math.radians(self.tilt_deg)
         notes = [
-            "Reconstruction of Davy & Audu (1987), J. Biomech. 20(2):187-201, swing phase of gait; model as read in MODEL.md. Generated by tools/make_problems.py from /work/shared/data (see SOURCES.md there); do not edit by hand.",
+            "Reconstruction of Davy & Audu (1987), J. Biomech. 20(2):187-201, swing phase of gait; model as read in docs/model.md. Generated by tools/make_problems.py from data/ (see data/SOURCES.md); do not edit by hand.",
             "Conventions: planar, x anterior, y superior, angles counter-clockwise about +z (seen from the right). Joint angles as OpenSim's: hip_flexion_r (flexion positive), knee_angle_r (negative in flexion), ankle_angle_r (dorsiflexion positive). Absolute segment angle = pelvis tilt + cumulative joint angles.",
             f"Geometry: OpenSim gait10dof18musc (right leg). Hip centre {HIP_IN_PELVIS} m in the pelvis frame; pelvis path points are given relative to it, unscaled (pelvis scale 1). Knee: {self.knee_note()} Ankle at {ANKLE_IN_TIBIA} in tibia_r; the foot frame is talus_r (origin at the ankle); calcn_r points are moved by the subtalar weld offset {SUBTALAR_IN_TALUS} (the weld's orientation is zero in this model); z coordinates are dropped.",
             f"Scaling to Winter's segment lengths for a {SUBJECT_HEIGHT_M} m subject: thigh 0.245 H = {self.thigh_len:.4f} m over the hip-to-knee-pin distance {math.hypot(*self.pin_femur):.5f} m (s = {self.s_thigh:.5f}), shank 0.246 H = {self.shank_len:.4f} m over the knee-pin-to-ankle distance {math.hypot(*self.ankle_in_shank):.5f} m (s = {self.s_shank:.5f}); each segment's distal joint and path points are scaled by its factor.",
@@ -730,15 +734,15 @@ class Builder:
             "Moving path points (rect_fem_r-P3, vas_int_r-P4 on the tibia, the patellar ligament insertion as splines of knee angle, read from gait10dof18musc_model.json and evaluated with OpenSim's SimmSpline): "
             + (f"frozen at their spline values for the mean swing knee angle {self.mean_knee_deg:.2f} deg." if MOVING_POINTS == "mean_knee" else
                f"each replaced by a fixed shank point fitted to the 3-D OpenSim knee moment arm over knee {KNEE_FIT_RANGE_DEG[0]}..{KNEE_FIT_RANGE_DEG[1]} deg."),
-            "Muscle constants: Table 1 (MODEL.md 5) b1, b2, b9, b11, b13, c, k5, k6; P = b8 (e^1.53 - 1) rounded to the nearest 10 N; c of muscle 5 (unreadable) = 200 as the slow tibialis anterior, c of muscle 9 (missing) = 275 as the intermediate iliopsoas; k5 of muscle 9 (unreadable) = 5.85.",
+            "Muscle constants: Table 1 (docs/model.md section 5) b1, b2, b9, b11, b13, c, k5, k6; P = b8 (e^1.53 - 1) rounded to the nearest 10 N; c of muscle 5 (unreadable) = 200 as the slow tibialis anterior, c of muscle 9 (missing) = 275 as the intermediate iliopsoas; k5 of muscle 9 (unreadable) = 5.85.",
             "Muscle lengths: the paper's b5 are inconsistent with these public paths (soleus b5 = 0.312 m exceeds its whole muscle-tendon length, 0.29 m), so L_CE0 and L_SR are OpenSim's optimal fibre length x cos(pennation) and tendon slack length, scaled like OpenSim's scale tool by L_MTU(q = 0) scaled / unscaled of the planar path used here.",
-            "Muscle speed: the paper's absolute maximum shortening speed is kept: b11' = b11 b5_paper / L_CE0 (MODEL.md 11: with modern short fibres and the paper's b11 the knee cannot follow), b12 = 0.33 b11' / (1 + b13) (the C1 join of the branches).",
+            "Muscle speed: the paper's absolute maximum shortening speed is kept: b11' = b11 b5_paper / L_CE0 (docs/model.md section 11: with modern short fibres and the paper's b11 the knee cannot follow), b12 = 0.33 b11' / (1 + b13) (the C1 join of the branches).",
             f"SE: stretch at P = {TENDON_STRAIN_AT_P} x L_SR (4.9 % strain at P, the common OpenSim/Millard value); yield ratio {YIELD_FORCE_RATIO}. PE rest length L0 = L_CE0 + L_SR.",
             f"Cross-section A = P / {SPECIFIC_TENSION_PA / 1e6:g} MPa (specific tension). Heat rates Umberger-like from the fibre type the b1/b9/b11 pattern suggests: rectus femoris and vasti 70 % fast-twitch, biceps short head, tibialis anterior and soleus 30 %, the rest 50 %; h = 1.28 FT% + 25 W/kg, f_A = 0.4 h, f_m = 0.6 h; density {MUSCLE_DENSITY:g} kg/m^3.",
-            f"Reference: subject01 walk IK (opensim_subject01_walk_IK_deg.csv, 60 Hz), hip_flexion_r, knee_angle_r, ankle_angle_r (already in our convention), from {REFERENCE_MARGIN_S} s before toe-off ({TOE_OFF_S} s) to {REFERENCE_MARGIN_S} s after the end of the grid, as time since toe-off; the margin gives the spline proper end velocities (MODEL.md 11).",
+            f"Reference: subject01 walk IK (opensim_subject01_walk_IK_deg.csv, 60 Hz), hip_flexion_r, knee_angle_r, ankle_angle_r (already in our convention), from {REFERENCE_MARGIN_S} s before toe-off ({TOE_OFF_S} s) to {REFERENCE_MARGIN_S} s after the end of the grid, as time since toe-off; the margin gives the spline proper end velocities (docs/model.md section 11).",
             f"Grid 0..{GRID_TF} s, {GRID_NODES} nodes: the paper's 0.45 s swing sampled every 0.0045 s. The measured swing is {HEEL_STRIKE_S - TOE_OFF_S:.3f} s, so the grid ends {1000 * (HEEL_STRIKE_S - TOE_OFF_S - GRID_TF):.0f} ms before heel strike.",
-            "Initial muscle state free (calcium and CE length null), MODEL.md 11: an arbitrary small initial calcium already gives forces near 0.1 P.",
-            f"Knee damping {KNEE_DAMPING} N m s/rad (the paper's); the predicted vasti activity is sensitive to it (MODEL.md 11).",
+            "Initial muscle state free (calcium and CE length null), docs/model.md section 11: an arbitrary small initial calcium already gives forces near 0.1 P.",
+            f"Knee damping {KNEE_DAMPING} N m s/rad (the paper's); the predicted vasti activity is sensitive to it (docs/model.md section 11).",
             "Smoothing, bounds: the defaults of src/problem/schema.rs, written out.",
         ]
         f = {
@@ -832,7 +836,7 @@ class Builder:
 
     def knee_note(self):
         if KNEE_PIN == "caveat":
-            return (f"a pin at {self.pin_txt()} m in femur_r, the usual planar simplification (SOURCES.md caveat: OpenSim's knee CustomJoint "
+            return (f"a pin at {self.pin_txt()} m in femur_r, the usual planar simplification (data/SOURCES.md caveat: OpenSim's knee CustomJoint "
                     f"slides the tibia origin with knee angle; this pin is {1e3 * self.pin_error:.1f} mm from it at worst over knee "
                     f"{KNEE_FIT_RANGE_DEG[0]}..{KNEE_FIT_RANGE_DEG[1]} deg, and it overestimates the knee flexors' moment arms in mid-swing, "
                     "see problems/README.md); the tibia frame origin is at the knee.")
@@ -958,7 +962,7 @@ def dumps(obj, indent=0):
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--data", default="/work/shared/data")
+    ap.add_argument("--data", default=os.path.join(here, "..", "data"))
     ap.add_argument("--out", default=os.path.join(here, "..", "problems"))
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args()
@@ -970,7 +974,7 @@ def main():
         sys.exit(f"the 3-D replica does not reproduce the derived geometry file ({b.replica_error * 1e3:.2f} mm): check the frames")
     os.makedirs(args.out, exist_ok=True)
     flagship = b.flagship()
-    # The same problem with less knee damping: MODEL.md 11 measured that the
+    # The same problem with less knee damping: docs/model.md section 11 measured that the
     # paper's 3.17 N m s/rad makes the optimum recruit the vasti; this variant
     # shows the paper's findings' sensitivity to that one value.
     low = json.loads(json.dumps(flagship))
@@ -979,7 +983,7 @@ def main():
         if j["name"] == "knee":
             j["damping_N_m_s_per_rad"] = LOW_KNEE_DAMPING
             j["source"] = (j.get("source", "") + f" Damping lowered from the paper's {KNEE_DAMPING} to "
-                           f"{LOW_KNEE_DAMPING} N m s/rad in this variant (sensitivity, MODEL.md 11).").strip()
+                           f"{LOW_KNEE_DAMPING} N m s/rad in this variant (sensitivity, docs/model.md section 11).").strip()
     low["notes"] = list(low.get("notes", [])) + [
         f"Variant of davy_audu_1987.json with knee damping {LOW_KNEE_DAMPING} N m s/rad instead of the paper's "
         f"{KNEE_DAMPING}: everything else is identical."]
