@@ -26,8 +26,8 @@ const PAPER_ORDER: [&str; 9] = [
 ];
 
 /// Moment arms (hip, knee, ankle), m, at the neutral pose of the unscaled 3-D
-/// OpenSim model: gait10dof18musc_mtu_geometry_derived.csv, pose `neutral`
-/// (copied here: the project does not read the shared data at run time).
+/// OpenSim model: data/gait10dof18musc_mtu_geometry_derived.csv, pose
+/// `neutral` (copied here: colloc does not read data/ at run time).
 const OPENSIM_NEUTRAL_MOMENT_ARMS: [(&str, [f64; 3]); 9] = [
     ("iliopsoas", [0.03853, 0.0, 0.0]),
     ("hamstrings", [-0.05675, -0.02753, 0.0]),

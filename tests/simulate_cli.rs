@@ -1,5 +1,5 @@
 //! `colloc simulate` end to end: the flagship at a constant stimulation
-//! writes every key of /work/shared/SOLUTION-FORMAT.md and well-formed CSV
+//! writes every key of docs/solution-format.md and well-formed CSV
 //! and OpenSim Storage files, quickly and deterministically; a stimulation
 //! CSV equal to a constant gives the constant's result.
 

@@ -1,6 +1,6 @@
 //! `colloc compare A/solution.json B/solution.json [--out table.csv]`: a
 //! side-by-side comparison of two solutions from any back-ends
-//! (SOLUTION-FORMAT.md keys only).
+//! (the required keys of docs/solution-format.md only).
 //!
 //! Per muscle: peak force and its time, impulse (trapezoidal integral of the
 //! force) for A and B, and the RMS difference of the forces; per joint: the
@@ -24,7 +24,7 @@ use serde_json::Value;
 
 use crate::solution::Solution;
 
-/// The paper's muscle order (SOLUTION-FORMAT.md); other names follow,
+/// The paper's muscle order (docs/solution-format.md); other names follow,
 /// alphabetically.
 const MUSCLE_ORDER: &[&str] = &[
     "iliopsoas",

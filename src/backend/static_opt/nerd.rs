@@ -1,6 +1,6 @@
 //! NERD (Nearly Equal Ripple Derivative) low-pass differentiating FIR filter
 //! after Kaiser & Reed (1977), as used by Davy & Audu (1987) to differentiate
-//! measured joint angles twice before inverse dynamics (MODEL.md §7).
+//! measured joint angles twice before inverse dynamics (docs/model.md section 7).
 //!
 //! # Filter
 //!

@@ -49,7 +49,7 @@ fn rms(e: impl Iterator<Item = f64>) -> f64 {
 
 #[test]
 fn kaiser_relations() {
-    // MODEL.md: N = 30, delta = 0.01 gives D of about 0.076.
+    // docs/model.md section 7: N = 30, delta = 0.01 gives D of about 0.076.
     let d = kaiser_transition(30, 0.01);
     assert!((d - 0.13927 * (40.0 - 7.95) / 58.5).abs() < 1e-15);
     assert!((d - 0.0763).abs() < 1e-4, "D = {d}");
