@@ -4,48 +4,22 @@
 //! print one clear line on stderr that names the JSON path (or the flag, or
 //! the CSV line and column) and what was expected.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
+use std::process::Output;
 
 use serde_json::{json, Value};
 
-const BIN: &str = env!("CARGO_BIN_EXE_colloc");
-
-fn manifest(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
+use common::cli::{colloc, text};
+use common::MUSCLES;
 
 fn flagship_text() -> String {
-    std::fs::read_to_string(manifest("problems/davy_audu_1987.json"))
-        .expect("flagship problem file")
+    std::fs::read_to_string(common::flagship_path()).expect("flagship problem file")
 }
 
 fn flagship() -> Value {
     serde_json::from_str(&flagship_text()).expect("flagship is JSON")
-}
-
-const MUSCLES: [&str; 9] = [
-    "iliopsoas",
-    "hamstrings",
-    "rectus_femoris",
-    "gastrocnemius",
-    "biceps_femoris_sh",
-    "vasti",
-    "tibialis_anterior",
-    "soleus",
-    "gluteus_maximus",
-];
-
-fn colloc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run colloc")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
 }
 
 /// Exit code 2, no panic, exactly one line on stderr, starting `error:` and
@@ -580,11 +554,8 @@ fn corpus() -> Vec<(&'static str, Mutation, Vec<&'static str>)> {
 #[test]
 fn the_flagship_itself_is_accepted() {
     let out = colloc(
-        &[
-            "check",
-            manifest("problems/davy_audu_1987.json").to_str().unwrap(),
-        ],
-        &manifest(""),
+        &["check", common::flagship_path().to_str().unwrap()],
+        &common::path(""),
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
 }
@@ -736,7 +707,7 @@ fn unreadable_problem_paths_are_refused() {
 #[test]
 fn bad_flags_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::flagship_path();
     let p = p.to_str().unwrap();
     let out = dir.path().join("out");
     let o = out.to_str().unwrap();
@@ -839,7 +810,7 @@ fn good_rows() -> Vec<Vec<String>> {
 #[test]
 fn bad_stimulation_csvs_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::flagship_path();
     let p = p.to_str().unwrap();
     let out = dir.path().join("out");
     let o = out.to_str().unwrap();
@@ -1019,7 +990,7 @@ fn bad_stimulation_csvs_are_refused() {
 #[test]
 fn a_stimulation_csv_must_cover_the_grid() {
     let dir = tempfile::tempdir().unwrap();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::flagship_path();
     let rows: Vec<Vec<String>> = good_rows().into_iter().take(5).collect(); // 0 .. 0.2 s of 0.45
     let f = dir.path().join("short.csv");
     std::fs::write(&f, stim_csv(&good_header(), &rows)).unwrap();
@@ -1064,7 +1035,7 @@ fn out_is_refused_where_it_would_overwrite_an_input() {
     let ds = d.to_str().unwrap();
     // A problem file named like an output, in the output directory.
     let problem = d.join("solution.json");
-    std::fs::copy(manifest("problems/davy_audu_1987.json"), &problem).unwrap();
+    std::fs::copy(common::flagship_path(), &problem).unwrap();
     let ps = problem.to_str().unwrap();
     assert_refused_overwrite(
         &["simulate", ps, "--stimulation", "0.05", "--out", ds],
@@ -1107,7 +1078,7 @@ fn out_is_refused_where_it_would_overwrite_an_input() {
     // A stimulation CSV named like an output.
     let csv = d.join("controls.csv");
     std::fs::write(&csv, stim_csv(&good_header(), &good_rows())).unwrap();
-    let flagship = manifest("problems/davy_audu_1987.json");
+    let flagship = common::flagship_path();
     assert_refused_overwrite(
         &[
             "simulate",
@@ -1127,7 +1098,7 @@ fn out_is_refused_where_it_would_overwrite_an_input() {
     // An input file that is not named like an output is no obstacle.
     let other = tempfile::tempdir().unwrap();
     let p2 = other.path().join("problem.json");
-    std::fs::copy(manifest("problems/davy_audu_1987.json"), &p2).unwrap();
+    std::fs::copy(common::flagship_path(), &p2).unwrap();
     let before = std::fs::read(&p2).unwrap();
     let r = colloc(
         &[
@@ -1149,7 +1120,7 @@ fn out_is_refused_where_a_hard_link_to_an_input_would_be_overwritten() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let problem = d.join("problem.json");
-    std::fs::copy(manifest("problems/davy_audu_1987.json"), &problem).unwrap();
+    std::fs::copy(common::flagship_path(), &problem).unwrap();
     let out = d.join("out");
     std::fs::create_dir(&out).unwrap();
     std::fs::hard_link(&problem, out.join("solution.json")).unwrap();

@@ -2,35 +2,23 @@
 //! modes print their numbers and exit 0; a failing solve exits 1; bad flags
 //! exit 2.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-const BIN: &str = env!("CARGO_BIN_EXE_colloc");
+use std::path::Path;
+use std::process::Output;
 
-fn small() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/knee_small.json")
-}
+use common::cli::{colloc, stdout_and_stderr as text};
 
-fn bench(problem: &std::path::Path, args: &[&str]) -> Output {
-    Command::new(BIN)
-        .arg("bench")
-        .arg(problem)
-        .args(args)
-        .output()
-        .expect("run colloc")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+/// `colloc bench PROBLEM args...`, from the repository root.
+fn bench(problem: &Path, args: &[&str]) -> Output {
+    let mut all = vec!["bench", problem.to_str().unwrap()];
+    all.extend_from_slice(args);
+    colloc(&all, &common::path(""))
 }
 
 #[test]
 fn timing_mode_prints_times_iterations_and_evaluation_shares() {
-    let o = bench(&small(), &["--repeats", "2"]);
+    let o = bench(&common::small_path(), &["--repeats", "2"]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(0), "{t}");
     for needle in [
@@ -53,7 +41,7 @@ fn timing_mode_prints_times_iterations_and_evaluation_shares() {
 #[test]
 fn mesh_mode_prints_one_row_per_mesh_and_differences() {
     let o = bench(
-        &small(),
+        &common::small_path(),
         &["--mesh", "11,21", "--scheme", "hermite-simpson"],
     );
     let t = text(&o);
@@ -72,7 +60,10 @@ fn mesh_mode_prints_one_row_per_mesh_and_differences() {
 
 #[test]
 fn static_mode_prints_the_time_per_instant() {
-    let o = bench(&small(), &["--solver", "static", "--repeats", "2"]);
+    let o = bench(
+        &common::small_path(),
+        &["--solver", "static", "--repeats", "2"],
+    );
     let t = text(&o);
     assert_eq!(o.status.code(), Some(0), "{t}");
     assert!(t.contains("time per instant: median"), "{t}");
@@ -82,7 +73,7 @@ fn static_mode_prints_the_time_per_instant() {
 fn a_failed_solve_exits_1_and_bad_flags_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let mut doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(small()).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(common::small_path()).unwrap()).unwrap();
     doc["solver"]["ipopt"]["max_iter"] = serde_json::json!(2);
     let failing = dir.path().join("fails.json");
     std::fs::write(&failing, serde_json::to_string(&doc).unwrap()).unwrap();
@@ -97,7 +88,7 @@ fn a_failed_solve_exits_1_and_bad_flags_exit_2() {
         &["--repeats", "0"],
         &["--nodes", "2"],
     ] {
-        let o = bench(&small(), args);
+        let o = bench(&common::small_path(), args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
     }
 }

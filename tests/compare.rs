@@ -5,23 +5,12 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use serde_json::{json, Value};
 
 use colloc::report::compare::{self, GridMatch};
-
-fn colloc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_colloc"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("colloc runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use common::cli::{colloc, read_json, text};
 
 /// Static and simulate outputs of the flagship in a temporary directory.
 struct Outputs {
@@ -31,7 +20,7 @@ struct Outputs {
 impl Outputs {
     fn new() -> Outputs {
         let dir = tempfile::tempdir().unwrap();
-        let problem = common::path("problems/davy_audu_1987.json");
+        let problem = common::flagship_path();
         let problem = problem.to_str().unwrap();
         let st = dir.path().join("static");
         let o = colloc(
@@ -104,10 +93,6 @@ fn csv_rows(t: &str) -> Vec<(String, String, Vec<Option<f64>>)> {
         .collect()
 }
 
-fn load_json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-}
-
 #[test]
 fn real_outputs_through_the_binary() {
     let out = Outputs::new();
@@ -150,7 +135,7 @@ fn real_outputs_through_the_binary() {
         stdout.contains("solver static") && stdout.contains("solver simulate"),
         "{stdout}"
     );
-    let (a, b) = (load_json(&out.st()), load_json(&out.sim()));
+    let (a, b) = (read_json(&out.st()), read_json(&out.sim()));
     let time: Vec<f64> = a["time"]
         .as_array()
         .unwrap()
@@ -241,7 +226,7 @@ fn bad_inputs_exit_2_naming_the_problem() {
     let out = Outputs::new();
     let st = out.st();
     let cwd = out.dir.path();
-    let doc = load_json(&st);
+    let doc = read_json(&st);
 
     let missing = out.path("missing.json");
     assert_bad(

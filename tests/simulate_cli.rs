@@ -3,28 +3,19 @@
 //! and OpenSim Storage files, quickly and deterministically; a stimulation
 //! CSV equal to a constant gives the constant's result.
 
+mod common;
+
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 use std::time::Instant;
 
 use serde_json::Value;
 
-const BIN: &str = env!("CARGO_BIN_EXE_colloc");
+use common::cli::{colloc, read_json};
+use common::MUSCLES;
+
 const NODES: usize = 101;
 const JOINTS: [&str; 3] = ["hip", "knee", "ankle"];
-/// The paper's order.
-const MUSCLES: [&str; 9] = [
-    "iliopsoas",
-    "hamstrings",
-    "rectus_femoris",
-    "gastrocnemius",
-    "biceps_femoris_sh",
-    "vasti",
-    "tibialis_anterior",
-    "soleus",
-    "gluteus_maximus",
-];
 /// The joints each muscle crosses (its `moment_arm` keys).
 const CROSSES: [(&str, &[&str]); 9] = [
     ("iliopsoas", &["hip"]),
@@ -57,22 +48,15 @@ const ENERGY_PARTS: [&str; 6] = [
     "dissipation",
 ];
 
-fn flagship() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("problems/davy_audu_1987.json")
-}
-
-/// Runs `colloc simulate` with `extra` arguments into `out`; returns the
-/// wall-clock time of the process.
+/// Runs `colloc simulate` on the flagship with `extra` arguments into `out`;
+/// returns the wall-clock time of the process.
 fn simulate(extra: &[&str], out: &Path) -> f64 {
+    let flagship = common::flagship_path();
+    let mut args = vec!["simulate", flagship.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    args.extend(["--out", out.to_str().unwrap()]);
     let t = Instant::now();
-    let r = Command::new(BIN)
-        .arg("simulate")
-        .arg(flagship())
-        .args(extra)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .expect("run colloc");
+    let r = colloc(&args, &common::path(""));
     let secs = t.elapsed().as_secs_f64();
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(
@@ -83,11 +67,6 @@ fn simulate(extra: &[&str], out: &Path) -> f64 {
     );
     assert!(!err.contains("panicked"), "{err}");
     secs
-}
-
-fn read_json(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap())
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 #[track_caller]

@@ -1,5 +1,9 @@
 #![allow(dead_code)]
-//! Shared helpers of the integration tests.
+//! Shared helpers of the integration tests (and of the benchmarks, which
+//! include this file): problem files, random model points, a Jacobian
+//! checker, and in [`cli`] running the binary.
+
+pub mod cli;
 
 use std::path::PathBuf;
 
@@ -8,16 +12,40 @@ use colloc::problem::Problem;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// A path inside the repository.
 pub fn path(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
+/// The muscles in the paper's order (k = 1..9).
+pub const MUSCLES: [&str; 9] = [
+    "iliopsoas",
+    "hamstrings",
+    "rectus_femoris",
+    "gastrocnemius",
+    "biceps_femoris_sh",
+    "vasti",
+    "tibialis_anterior",
+    "soleus",
+    "gluteus_maximus",
+];
+
+/// problems/davy_audu_1987.json.
+pub fn flagship_path() -> PathBuf {
+    path("problems/davy_audu_1987.json")
+}
+
+/// problems/knee_small.json.
+pub fn small_path() -> PathBuf {
+    path("problems/knee_small.json")
+}
+
 pub fn flagship() -> Problem {
-    Problem::load(&path("problems/davy_audu_1987.json")).expect("flagship problem loads")
+    Problem::load(&flagship_path()).expect("flagship problem loads")
 }
 
 pub fn small() -> Problem {
-    Problem::load(&path("problems/knee_small.json")).expect("small problem loads")
+    Problem::load(&small_path()).expect("small problem loads")
 }
 
 pub fn rng(seed: u64) -> ChaCha8Rng {
