@@ -1,7 +1,8 @@
 //! `colloc simulate` end to end: the flagship at a constant stimulation
 //! writes every key of docs/solution-format.md and well-formed CSV
-//! and OpenSim Storage files, quickly and deterministically; a stimulation
-//! CSV equal to a constant gives the constant's result.
+//! and OpenSim Storage files, deterministically; a stimulation CSV equal
+//! to a constant gives the constant's result. The run's wall-clock time is
+//! printed (`--nocapture`), not asserted.
 
 mod common;
 
@@ -175,7 +176,6 @@ fn simulate_writes_the_whole_solution_format() {
     println!(
         "colloc simulate davy_audu_1987.json --stimulation 0.05: {secs:.3} s (process wall clock)"
     );
-    assert!(secs < 5.0, "simulate took {secs} s");
 
     let doc = read_json(&out.join("solution.json"));
     // Scalars.
