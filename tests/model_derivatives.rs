@@ -257,51 +257,6 @@ fn exact_hessian_matches_finite_differences_of_the_exact_jacobian() {
     assert!(worst < 1e-5, "worst relative error {worst:e}");
 }
 
-/// A random point as [`common::random_point`], with, in the implicit form,
-/// random CE velocities within +-b11/b13 as the extra controls.
-fn random_point_with_ce_velocities(
-    model: &colloc::model::Model,
-    rng: &mut rand_chacha::ChaCha8Rng,
-) -> (Vec<f64>, Vec<f64>, f64) {
-    use rand::Rng;
-    let l = model.layout();
-    let (x, mut u, t) = common::random_point(model, rng);
-    if l.implicit {
-        for k in 0..l.muscles {
-            let m = &model.muscles[k].params;
-            let vmax = 0.999 * m.shortening_rate / m.hill_a;
-            u.push(rng.random_range(-vmax..vmax));
-        }
-    }
-    assert_eq!(u.len(), l.num_controls());
-    (x, u, t)
-}
-
-/// Random multipliers of f and of the force-velocity residuals.
-fn random_multipliers(
-    model: &colloc::model::Model,
-    rng: &mut rand_chacha::ChaCha8Rng,
-) -> (Vec<f64>, Vec<f64>) {
-    use rand::Rng;
-    let l = model.layout();
-    let nc = if l.implicit { l.muscles } else { 0 };
-    let mu = (0..l.num_states())
-        .map(|_| rng.random_range(-1.0..1.0))
-        .collect();
-    let nu = (0..nc).map(|_| rng.random_range(-1.0..1.0)).collect();
-    (mu, nu)
-}
-
-fn with_ce_dynamics(model: &colloc::model::Model, implicit: bool) -> colloc::model::Model {
-    let mut m = model.clone();
-    m.ce_dynamics = if implicit {
-        colloc::model::system::CeDynamics::Implicit
-    } else {
-        colloc::model::system::CeDynamics::Explicit
-    };
-    m
-}
-
 #[test]
 fn optimized_hessian_equals_the_full_dual_pass_per_direction() {
     // `hessian` re-evaluates, per direction, only what that direction
@@ -310,14 +265,14 @@ fn optimized_hessian_equals_the_full_dual_pass_per_direction() {
     use rand::Rng;
     let p = common::flagship();
     for implicit in [false, true] {
-        let model = with_ce_dynamics(&p.ocp.model, implicit);
+        let model = common::with_ce_dynamics(&p.ocp.model, implicit);
         let mut hess = HessianEvaluator::new(&model);
         let len = hess.structure.len();
         let mut rng = common::rng(if implicit { 22 } else { 21 });
         let mut worst: f64 = 0.0;
         for i in 0..200 {
-            let (x, u, t) = random_point_with_ce_velocities(&model, &mut rng);
-            let (mu, nu) = random_multipliers(&model, &mut rng);
+            let (x, u, t) = common::random_point_with_ce_velocities(&model, &mut rng);
+            let (mu, nu) = common::random_multipliers(&model, &mut rng);
             let sigma = if i % 10 == 0 {
                 0.0
             } else {
@@ -347,47 +302,5 @@ fn optimized_hessian_equals_the_full_dual_pass_per_direction() {
             }
         }
         println!("implicit {implicit}: optimized vs reference Hessian, worst relative difference {worst:.1e}");
-    }
-}
-
-/// Time per Hessian of the flagship's 101 points, optimized and reference
-/// (run with `--ignored --nocapture`).
-#[test]
-#[ignore]
-fn hessian_timing() {
-    let p = common::flagship();
-    for implicit in [false, true] {
-        let model = with_ce_dynamics(&p.ocp.model, implicit);
-        let mut rng = common::rng(7);
-        let pts: Vec<_> = (0..101)
-            .map(|_| {
-                let (x, u, t) = random_point_with_ce_velocities(&model, &mut rng);
-                let (mu, nu) = random_multipliers(&model, &mut rng);
-                (x, u, t, mu, nu)
-            })
-            .collect();
-        let mut hess = HessianEvaluator::new(&model);
-        let mut vals = vec![0.0; hess.structure.len()];
-        for reference in [false, true] {
-            let reps = 30;
-            let start = std::time::Instant::now();
-            for _ in 0..reps {
-                for (x, u, t, mu, nu) in &pts {
-                    if reference {
-                        hess.hessian_reference(&model, x, u, *t, mu, nu, 0.7, &mut vals)
-                            .unwrap();
-                    } else {
-                        hess.hessian(&model, x, u, *t, mu, nu, 0.7, &mut vals)
-                            .unwrap();
-                    }
-                }
-            }
-            let per_call = start.elapsed().as_secs_f64() / reps as f64;
-            println!(
-                "implicit {implicit}, {}: {:.3} ms per 101-point Hessian",
-                if reference { "reference" } else { "optimized" },
-                per_call * 1e3
-            );
-        }
     }
 }

@@ -79,6 +79,46 @@ pub fn random_point(model: &Model, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>,
     (x, u, rng.random_range(0.0..0.45))
 }
 
+/// A random point as [`random_point`], with, in the implicit form,
+/// random CE velocities within +-b11/b13 as the extra controls.
+pub fn random_point_with_ce_velocities(
+    model: &Model,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<f64>, Vec<f64>, f64) {
+    let l = model.layout();
+    let (x, mut u, t) = random_point(model, rng);
+    if l.implicit {
+        for k in 0..l.muscles {
+            let m = &model.muscles[k].params;
+            let vmax = 0.999 * m.shortening_rate / m.hill_a;
+            u.push(rng.random_range(-vmax..vmax));
+        }
+    }
+    assert_eq!(u.len(), l.num_controls());
+    (x, u, t)
+}
+
+/// Random multipliers of f and of the force-velocity residuals.
+pub fn random_multipliers(model: &Model, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+    let l = model.layout();
+    let nc = if l.implicit { l.muscles } else { 0 };
+    let mu = (0..l.num_states())
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let nu = (0..nc).map(|_| rng.random_range(-1.0..1.0)).collect();
+    (mu, nu)
+}
+
+pub fn with_ce_dynamics(model: &Model, implicit: bool) -> colloc::model::Model {
+    let mut m = model.clone();
+    m.ce_dynamics = if implicit {
+        colloc::model::system::CeDynamics::Implicit
+    } else {
+        colloc::model::system::CeDynamics::Explicit
+    };
+    m
+}
+
 /// Compares an exact sparse Jacobian (duplicates summed) with central
 /// differences of `eval`; returns the worst error, measured as
 /// |exact - fd| / max(|exact|, |fd|, floor), the floor ("absolute near
