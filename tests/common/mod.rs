@@ -1,5 +1,9 @@
 #![allow(dead_code)]
-//! Shared helpers of the integration tests.
+//! Shared helpers of the integration tests (and of the benchmarks, which
+//! include this file): problem files, random model points, a Jacobian
+//! checker, and in [`cli`] running the binary.
+
+pub mod cli;
 
 use std::path::PathBuf;
 
@@ -8,16 +12,40 @@ use colloc::problem::Problem;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// A path inside the repository.
 pub fn path(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
+/// The muscles in the paper's order (k = 1..9).
+pub const MUSCLES: [&str; 9] = [
+    "iliopsoas",
+    "hamstrings",
+    "rectus_femoris",
+    "gastrocnemius",
+    "biceps_femoris_sh",
+    "vasti",
+    "tibialis_anterior",
+    "soleus",
+    "gluteus_maximus",
+];
+
+/// problems/davy_audu_1987.json.
+pub fn flagship_path() -> PathBuf {
+    path("problems/davy_audu_1987.json")
+}
+
+/// problems/knee_small.json.
+pub fn small_path() -> PathBuf {
+    path("problems/knee_small.json")
+}
+
 pub fn flagship() -> Problem {
-    Problem::load(&path("problems/davy_audu_1987.json")).expect("flagship problem loads")
+    Problem::load(&flagship_path()).expect("flagship problem loads")
 }
 
 pub fn small() -> Problem {
-    Problem::load(&path("problems/knee_small.json")).expect("small problem loads")
+    Problem::load(&small_path()).expect("small problem loads")
 }
 
 pub fn rng(seed: u64) -> ChaCha8Rng {
@@ -49,6 +77,46 @@ pub fn random_point(model: &Model, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>,
     }
     let u = (0..l.muscles).map(|_| rng.random_range(0.0..1.0)).collect();
     (x, u, rng.random_range(0.0..0.45))
+}
+
+/// A random point as [`random_point`], with, in the implicit form,
+/// random CE velocities within +-b11/b13 as the extra controls.
+pub fn random_point_with_ce_velocities(
+    model: &Model,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<f64>, Vec<f64>, f64) {
+    let l = model.layout();
+    let (x, mut u, t) = random_point(model, rng);
+    if l.implicit {
+        for k in 0..l.muscles {
+            let m = &model.muscles[k].params;
+            let vmax = 0.999 * m.shortening_rate / m.hill_a;
+            u.push(rng.random_range(-vmax..vmax));
+        }
+    }
+    assert_eq!(u.len(), l.num_controls());
+    (x, u, t)
+}
+
+/// Random multipliers of f and of the force-velocity residuals.
+pub fn random_multipliers(model: &Model, rng: &mut ChaCha8Rng) -> (Vec<f64>, Vec<f64>) {
+    let l = model.layout();
+    let nc = if l.implicit { l.muscles } else { 0 };
+    let mu = (0..l.num_states())
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let nu = (0..nc).map(|_| rng.random_range(-1.0..1.0)).collect();
+    (mu, nu)
+}
+
+pub fn with_ce_dynamics(model: &Model, implicit: bool) -> colloc::model::Model {
+    let mut m = model.clone();
+    m.ce_dynamics = if implicit {
+        colloc::model::system::CeDynamics::Implicit
+    } else {
+        colloc::model::system::CeDynamics::Explicit
+    };
+    m
 }
 
 /// Compares an exact sparse Jacobian (duplicates summed) with central
