@@ -250,6 +250,39 @@ fn cmd_simulate(
     ExitCode::SUCCESS
 }
 
+/// One line per iteration of the back-ends that print no log of their own
+/// (Ipopt prints its own table).
+#[derive(Default)]
+struct ProgressTable {
+    header: bool,
+}
+
+impl colloc::backend::Observer for ProgressTable {
+    fn iteration(&mut self, backend: BackendKind, r: &colloc::backend::IterationRecord) -> bool {
+        if backend == BackendKind::Ipopt {
+            return true;
+        }
+        if !self.header {
+            println!(
+                "{:>5} {:>14} {:>11} {:>11} {:>7} {:>9}",
+                "iter", "objective", "|proj grad|", "step", "evals", "seconds"
+            );
+            self.header = true;
+        }
+        println!(
+            "{:>5} {:>14.8e} {:>11.3e} {:>11.3e} {:>7} {:>9.2}{}",
+            r.iter,
+            r.objective,
+            r.inf_du,
+            r.step_norm.unwrap_or(0.0),
+            r.evaluations.unwrap_or(0),
+            r.time_s,
+            if r.restart == Some(true) { "  r" } else { "" }
+        );
+        true
+    }
+}
+
 /// The problem file's settings with the flags applied.
 fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, String> {
     let mut settings = RunSettings::from_problem(problem);
@@ -297,7 +330,13 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
     if let Err(e) = writers::check_output_dir(&out, &[path]) {
         return usage(e);
     }
-    let outcome = match run(&problem, &settings, &mut Silent) {
+    let mut table = ProgressTable::default();
+    let observer: &mut dyn colloc::backend::Observer = if flags.quiet {
+        &mut Silent
+    } else {
+        &mut table
+    };
+    let outcome = match run(&problem, &settings, observer) {
         Ok(o) => o,
         Err(e) => return usage(e),
     };

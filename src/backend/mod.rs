@@ -174,8 +174,10 @@ pub enum BackendError {
     Ipopt(String),
     #[error("{0}")]
     Static(#[from] static_opt::StaticError),
-    #[error("solver `cg` (the paper's conjugate-gradient shooting method) is not available in this version; use `ipopt` or `static`")]
-    ShootingUnavailable,
+    #[error("solver.cg: {0}")]
+    CgSettings(colloc_cg::SettingsError),
+    #[error("conjugate gradients did not start: {0}")]
+    Cg(colloc_cg::CgError),
 }
 
 /// Solves `ocp` on `grid` with the back-end `settings` choose; every
@@ -189,6 +191,6 @@ pub fn solve(
     match settings {
         Settings::Collocation(s) => collocation::solve(ocp, grid, s, observer),
         Settings::Static(s) => Ok(static_opt::solve(ocp, grid, s)?),
-        Settings::Shooting(s) => shooting::solve(ocp, grid, s, observer),
+        Settings::Shooting(s) => shooting::solve(ocp, grid, s, None, observer),
     }
 }

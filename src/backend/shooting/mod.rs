@@ -1,28 +1,64 @@
-//! The paper's method: conjugate-gradient shooting (docs/model.md section 8).
+//! The paper's method (docs/model.md section 8): conjugate-gradient
+//! shooting. The stimulation at each node (linear in between) and the free
+//! initial muscle states are the variables; the state equations are
+//! integrated by Hamming's predictor-corrector ([`tape`]); the objective (1)
+//! is Simpson's rule on the grid ([`objective`]); its exact gradient is the
+//! discrete adjoint of the integration; Fletcher-Reeves conjugate gradients
+//! with projection onto the bounds (`colloc-cg`) improve the controls.
 
 pub mod dynamics;
 pub mod objective;
+mod report;
 pub mod tape;
+
+use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::{BackendError, Observer, Outcome};
+use super::{
+    BackendError, BackendKind, IterationRecord, Observer, Outcome, Produced, Report, Status,
+};
 use crate::choice::SettingError;
-use crate::ocp::{Grid, Ocp};
+use crate::ocp::{Grid, Ocp, Trajectory};
+use objective::ShootingObjective;
+pub use report::ShootingReport;
+pub use tape::Integrator;
 
 /// Conjugate-gradient shooting settings (the problem file's `solver.cg`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ShootingSettings {
+    /// Largest number of conjugate-gradient iterations.
     pub max_iter: usize,
+    /// Converged when the projected gradient's largest component is below this.
     pub tol: f64,
+    /// Converged when the objective falls by less than this (relative) over
+    /// five iterations; 0 disables the test.
+    pub objective_tol: f64,
+    /// Wall-clock limit, s.
+    pub time_limit_s: f64,
+    /// Integration steps per grid interval (the CE dynamics are stiff; see
+    /// problems/README.md for the measurement behind the default).
+    pub substeps: usize,
+    pub integrator: Integrator,
+    /// Constant stimulation of the start; the free initial calcium starts
+    /// there too, the free CE lengths at the isometric equilibrium.
+    pub start_stimulation: f64,
+    /// Steepest-descent restart period (default: the number of variables).
+    pub restart_every: Option<usize>,
 }
 
 impl Default for ShootingSettings {
     fn default() -> Self {
         ShootingSettings {
-            max_iter: 200,
+            max_iter: 3000,
             tol: 1e-6,
+            objective_tol: 1e-10,
+            time_limit_s: 1800.0,
+            substeps: 32,
+            integrator: Integrator::Hamming,
+            start_stimulation: 0.02,
+            restart_every: None,
         }
     }
 }
@@ -31,10 +67,7 @@ impl ShootingSettings {
     /// Checks the ranges; the error names the field.
     pub fn validate(&self) -> Result<(), SettingError> {
         if self.max_iter == 0 {
-            return Err(SettingError::new(
-                "max_iter",
-                "expected at least 1 iteration",
-            ));
+            return Err(SettingError::new("max_iter", "expected at least 1 iteration"));
         }
         if !(self.tol.is_finite() && self.tol > 0.0) {
             return Err(SettingError::new(
@@ -42,20 +75,149 @@ impl ShootingSettings {
                 format!("expected a positive tolerance, got {}", self.tol),
             ));
         }
+        if !(self.objective_tol.is_finite() && self.objective_tol >= 0.0) {
+            return Err(SettingError::new(
+                "objective_tol",
+                format!("expected a non-negative tolerance, got {}", self.objective_tol),
+            ));
+        }
+        if self.time_limit_s.is_nan() || self.time_limit_s <= 0.0 {
+            return Err(SettingError::new(
+                "time_limit_s",
+                format!("expected a positive time in s, got {}", self.time_limit_s),
+            ));
+        }
+        if self.substeps == 0 || self.substeps > 100_000 {
+            return Err(SettingError::new(
+                "substeps",
+                format!("expected 1 to 100000 steps per interval, got {}", self.substeps),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.start_stimulation) {
+            return Err(SettingError::new(
+                "start_stimulation",
+                format!("expected a value in [0, 1], got {}", self.start_stimulation),
+            ));
+        }
+        if self.restart_every == Some(0) {
+            return Err(SettingError::new("restart_every", "expected at least 1 iteration"));
+        }
         Ok(())
+    }
+
+    fn cg_settings(&self) -> Result<colloc_cg::Settings, BackendError> {
+        let mut b = colloc_cg::Settings::builder()
+            .max_iter(self.max_iter)
+            .gradient_tol(self.tol)
+            .gradient_tol_rel(0.0)
+            .objective_tol(self.objective_tol)
+            .time_limit(self.time_limit_s);
+        b = match self.restart_every {
+            Some(n) => b.restart_every(n),
+            None => b.restart_every_dimension(),
+        };
+        b.build().map_err(BackendError::CgSettings)
     }
 }
 
-/// The `cg` section of `solution.json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ShootingReport {}
+/// Where a shooting run starts: node stimulations and the initial state.
+#[derive(Debug, Clone)]
+pub struct ShootingStart {
+    pub controls: Vec<Vec<f64>>,
+    pub initial_state: Vec<f64>,
+}
 
-/// Not available yet: says so.
+/// The cost-and-gradient interface the optimizer sees.
+struct Adapter<'o, 'a>(&'o mut ShootingObjective<'a>);
+
+impl colloc_cg::Problem for Adapter<'_, '_> {
+    fn dimension(&self) -> usize {
+        self.0.dimension()
+    }
+    fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
+        self.0.bounds(lo, hi)
+    }
+    fn cost_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> Option<f64> {
+        self.0.evaluate(x, Some(grad)).map(|p| p.total)
+    }
+}
+
+/// Conjugate-gradient shooting of `ocp` on `grid`, from a constant
+/// stimulation or from `start`.
 pub fn solve(
-    _ocp: &Ocp,
-    _grid: &Grid,
-    _settings: &ShootingSettings,
-    _observer: &mut dyn Observer,
+    ocp: &Ocp,
+    grid: &Grid,
+    settings: &ShootingSettings,
+    start: Option<&ShootingStart>,
+    observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
-    Err(BackendError::ShootingUnavailable)
+    if grid.nodes < 3 {
+        return Err(BackendError::TooFewNodes(grid.nodes));
+    }
+    let started = Instant::now();
+    let cg = settings.cg_settings()?;
+    let mut obj = ShootingObjective::new(
+        ocp,
+        grid.times(),
+        settings.substeps,
+        settings.integrator,
+        settings.start_stimulation,
+    );
+    let p0 = match start {
+        Some(s) => obj.pack(&s.controls, &s.initial_state),
+        None => obj.constant_start(settings.start_stimulation),
+    };
+    let mut watch = |p: &colloc_cg::Progress| observer.iteration(BackendKind::Cg, &record_of(p));
+    let result = colloc_cg::minimize_with_observer(&mut Adapter(&mut obj), &p0, &cg, &mut watch)
+        .map_err(BackendError::Cg)?;
+    let traj = obj.trajectory(&result.x).unwrap_or_else(|_| Trajectory {
+        time: grid.times(),
+        ..Trajectory::default()
+    });
+    let simpson = obj.evaluate(&result.x, None);
+    let trapezoid = (!traj.states.is_empty()).then(|| ocp.objective_on_nodes(&traj));
+    let status = match result.status {
+        s if s.is_converged() => Status::Solved,
+        colloc_cg::Status::StoppedByObserver => Status::Interrupted,
+        _ => Status::Failed,
+    };
+    let message = format!(
+        "conjugate gradients (Fletcher-Reeves): {} after {} iterations, {} objective-and-gradient evaluations; \
+         largest projected gradient {:.3e}; {} with {} steps per interval",
+        result.status,
+        result.iterations,
+        result.evaluations,
+        result.pg_norm,
+        settings.integrator,
+        settings.substeps
+    );
+    let report = report::shooting_report(settings, grid, &result, &obj, simpson, trapezoid);
+    let history = result.history.iter().map(record_of).collect();
+    Ok(Outcome {
+        backend: BackendKind::Cg,
+        status,
+        message,
+        scheme: None,
+        produced: Produced::Trajectory(traj),
+        objective: simpson,
+        iterations: result.iterations,
+        solve_time_s: started.elapsed().as_secs_f64(),
+        history,
+        report: Report::Shooting(Box::new(report)),
+    })
+}
+
+fn record_of(p: &colloc_cg::Progress) -> IterationRecord {
+    IterationRecord {
+        iter: p.iteration,
+        objective: p.objective,
+        inf_pr: 0.0,
+        inf_du: p.pg_norm,
+        time_s: p.seconds,
+        mu: None,
+        step_norm: Some(p.step),
+        alpha_pr: None,
+        evaluations: Some(p.evaluations),
+        restart: Some(p.restarted()),
+    }
 }

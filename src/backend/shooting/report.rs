@@ -1,0 +1,77 @@
+//! The `cg` section of `solution.json`: how the shooting back-end ran.
+
+use serde::{Deserialize, Serialize};
+
+use super::objective::ShootingObjective;
+use super::{Integrator, ShootingSettings};
+use crate::ocp::{Grid, ObjectiveParts};
+
+/// The parts of an objective, or null where it could not be computed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Score {
+    pub total: Option<f64>,
+    pub tracking: Option<f64>,
+    pub terminal: Option<f64>,
+    pub energy: Option<f64>,
+    pub stimulation_rate: Option<f64>,
+}
+
+impl From<Option<ObjectiveParts>> for Score {
+    fn from(p: Option<ObjectiveParts>) -> Self {
+        Score {
+            total: p.map(|p| p.total),
+            tracking: p.map(|p| p.tracking),
+            terminal: p.map(|p| p.terminal),
+            energy: p.map(|p| p.energy),
+            stimulation_rate: p.map(|p| p.stimulation_rate),
+        }
+    }
+}
+
+/// The `cg` section of `solution.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShootingReport {
+    /// The optimizer's own status (`converged (gradient)`, `iteration limit`, ...).
+    pub status: String,
+    pub integrator: Integrator,
+    pub substeps: usize,
+    /// Integration step, s.
+    pub step_s: f64,
+    /// Objective-and-gradient evaluations of the optimizer.
+    pub evaluations: usize,
+    /// Model evaluations (integration and scoring, gradients included).
+    pub model_evaluations: usize,
+    /// Largest component of the projected gradient at the end.
+    pub projected_gradient: f64,
+    /// Number of decision variables: node stimulations and free initial states.
+    pub variables: usize,
+    /// The objective as the shooting method scores it (Simpson's rule).
+    pub objective_simpson: Score,
+    /// The same trajectory scored by the trapezoidal rule on the nodes, as
+    /// trapezoidal collocation scores its objective.
+    pub objective_trapezoid: Score,
+    pub seconds: f64,
+}
+
+pub(super) fn shooting_report(
+    settings: &ShootingSettings,
+    grid: &Grid,
+    result: &colloc_cg::CgSolution,
+    obj: &ShootingObjective,
+    simpson: Option<ObjectiveParts>,
+    trapezoid: Option<ObjectiveParts>,
+) -> ShootingReport {
+    ShootingReport {
+        status: result.status.to_string(),
+        integrator: settings.integrator,
+        substeps: settings.substeps,
+        step_s: grid.step() / settings.substeps as f64,
+        evaluations: result.evaluations,
+        model_evaluations: obj.evaluations,
+        projected_gradient: result.pg_norm,
+        variables: obj.dimension(),
+        objective_simpson: Score::from(simpson),
+        objective_trapezoid: Score::from(trapezoid),
+        seconds: result.seconds,
+    }
+}
