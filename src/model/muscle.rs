@@ -6,7 +6,7 @@
 //! one formula serves the values, the hand-derived Jacobian and (through dual
 //! numbers) the exact second derivatives.
 
-use super::real::{c, smoothstep, softplus, Real};
+use super::real::{c, softplus, Real};
 
 /// Constants of one muscle (Table 1 of the paper, with the problem file's
 /// names), already validated.
@@ -61,11 +61,14 @@ pub struct Smoothing {
     pub tendon_slack: f64,
     /// Softplus width of the PE slack region, m.
     pub parallel_slack: f64,
-    /// Half-width of the blend between shortening and yielding branches,
-    /// in units of the force ratio F_SE/F_I.
+    /// Half-width w of the blend between the shortening and yielding
+    /// branches, in units of the force ratio F_SE/F_I: the branches are
+    /// blended over |eps'| < w b11 / (1 + b13), which the isometric slope
+    /// maps to rho in about [1 - w, 1 + w] (see [`force_velocity_ratio`]).
     pub branch_blend: f64,
-    /// Distance below the yield ratio at which the lengthening branch is
-    /// continued by its C2 continuation (see [`ce_velocity`]).
+    /// Distance below the yield ratio Y at which the yielding branch is
+    /// continued by its C2 continuation to the maximum lengthening speed
+    /// (see [`force_velocity_ratio`]).
     pub yield_margin: f64,
 }
 
@@ -160,124 +163,410 @@ pub fn parallel_force<T: Real>(m: &MuscleParams, s: &Smoothing, length: T) -> (T
     )
 }
 
-/// Normalized CE velocity eps' as a function of rho = F_SE / F_I, the
-/// force-velocity relation (10)/(A8), and d eps'/d rho.
-///
-/// - shortening (rho < 1): eps' = b11 (rho - 1) / (rho + b13) (Hill);
-/// - yielding (rho > 1): eps' = b12 (rho - 1) / (Y - rho), Y = 1.33.
-///
-/// Safeguards (documented in problems/README.md): the yielding branch is
-/// continued beyond rho_c = Y - margin by a C2 continuation that matches its
-/// value, slope and curvature at rho_c and rises to the maximum lengthening
-/// speed b11/b13 (increasing, bounded, no singularity); and the two branches, which
-/// meet with equal slope at rho = 1 only, are blended by a quintic smoothstep
-/// over [1 - w, 1 + w], so eps'(rho) has continuous second derivatives.
+/// Relative distance below the pole V at which [`ce_velocity_bounds`] puts
+/// the implicit NLP's upper bound on the CE velocity: a hundred times
+/// Ipopt's default bound relaxation (1e-8), so that no iterate reaches the
+/// pole, and close enough to admit force ratios of about 1e5 on the shipped
+/// muscles (rho grows like 1 / (V - v)).
+pub const POLE_GAP: f64 = 1e-6;
+
+/// The maximum lengthening speed V = b11/b13 (normalized, 1/s) of the
+/// force-velocity relation: rho(v) tends to infinity as v tends to V. It is
+/// the maximum shortening speed b11/b13 mirrored, the speed at which the
+/// former explicit continuation saturated.
 #[inline]
-pub fn ce_velocity<T: Real>(m: &MuscleParams, s: &Smoothing, rho: T) -> (T, T) {
-    let w = s.branch_blend;
-    if rho.re() <= 1.0 - w {
-        shortening_branch(m, rho)
-    } else if rho.re() >= 1.0 + w {
-        yielding_branch(m, s, rho)
-    } else {
-        let (fs, dfs) = shortening_branch(m, rho);
-        let (fl, dfl) = yielding_branch(m, s, rho);
-        let (b, db) = smoothstep(rho, 1.0 - w, 1.0 + w);
-        let one = c::<T>(1.0);
-        (
-            fs * (one - b) + fl * b,
-            dfs * (one - b) + dfl * b + db * (fl - fs),
-        )
-    }
+pub fn max_lengthening_speed(m: &MuscleParams) -> f64 {
+    m.shortening_rate / m.hill_a
 }
 
-/// The force-velocity relation the other way round, for the implicit CE
-/// formulation: the force ratio rho = F_SE / F_I at which the CE moves at
-/// eps' = v, and d rho / d v. The exact inverse of [`ce_velocity`]'s two
-/// branches,
+/// Bounds on the CE velocity eps' for the implicit NLP, the relation's
+/// admissible range: from the fastest shortening -b11/b13 (rho = 0) to
+/// V (1 - [`POLE_GAP`]), strictly below the pole at V = b11/b13.
+pub fn ce_velocity_bounds(m: &MuscleParams) -> (f64, f64) {
+    let vmax = max_lengthening_speed(m);
+    (-vmax, vmax * (1.0 - POLE_GAP))
+}
+
+/// The force-velocity relation (10)/(A8), the one definition both CE
+/// formulations use: the force ratio rho = F_SE / F_I at which the CE moves
+/// at the normalized velocity eps' = v, and d rho / d v. [`ce_velocity`] is
+/// its exact inverse.
 ///
-/// - shortening (v < 0): rho = (b11 + b13 v) / (b11 - v), 0 at v = -b11/b13;
-/// - yielding (v > 0): rho = (b12 + Y v) / (b12 + v), rising to Y;
+/// - shortening (v < 0, Hill): rho = (b11 + b13 v) / (b11 - v), 0 at the
+///   fastest shortening v = -b11/b13;
+/// - yielding (0 < v <= v_c): rho = (b12 + Y v) / (b12 + v), the paper's
+///   lengthening branch (which alone would only approach Y = 1.33 as
+///   v -> infinity), up to v_c = b12 (rho_c - 1) / (Y - rho_c), where it
+///   reaches rho_c = Y - `smoothing.yield_margin`;
+/// - continuation (v_c < v < V, V = b11/b13 the maximum lengthening speed):
+///   rho = rho_c + x, x >= 0 the root of g(x) = (V - v_c) / (V - v) with
+///   g(x) = 1 + a x (1 + 2 gamma x) / (1 + gamma x). With
+///   a = v1 / (V - v_c) and gamma = a + 1 / (Y - rho_c), v1 the yielding
+///   branch's d eps'/d rho at rho_c, rho has continuous first and second
+///   derivatives at v_c; g's slope rises from a to 2a, so rho rises without
+///   bound as v -> V, like (V - v_c) / (2 a (V - v)).
 ///
-/// blended by a quintic smoothstep over |v| < w b11 / (1 + b13) (w =
-/// `smoothing.branch_blend`, the same band of rho as in [`ce_velocity`]),
-/// so rho(v) is C2. Defined for v > -b11/b13 (the transcription bounds v).
+/// The shortening and yielding branches meet at v = 0 (rho = 1) with equal
+/// slope (when b12 = (Y - 1) b11 / (1 + b13), as in the shipped files) but
+/// different curvature, and are blended by the quintic smoothstep
+/// S(u) = 6u^5 - 15u^4 + 10u^3 over |v| < w_v = w b11 / (1 + b13),
+/// w = `smoothing.branch_blend` (the band the isometric slope maps to rho in
+/// about [1 - w, 1 + w]). So rho(v) is C2 and strictly increasing and maps
+/// [-b11/b13, V) onto [0, infinity). Below -b11/b13 the Hill branch goes on
+/// (rho < 0); at and above V there is no finite rho, and the result is
+/// +infinity. (Requires b12 > w_v, so that the yielding branch's pole at
+/// v = -b12 is outside the blend, and v_c < V.)
 #[inline]
 pub fn force_velocity_ratio<T: Real>(m: &MuscleParams, s: &Smoothing, v: T) -> (T, T) {
-    let w = s.branch_blend * m.shortening_rate / (1.0 + m.hill_a);
-    let short = |v: T| {
-        let den = -v + m.shortening_rate;
-        (
-            (v * m.hill_a + m.shortening_rate) / den,
-            (den * den).recip() * (m.shortening_rate * (1.0 + m.hill_a)),
-        )
-    };
-    let long = |v: T| {
-        let den = v + m.lengthening_rate;
-        let y = m.yield_ratio;
-        (
-            (v * y + m.lengthening_rate) / den,
-            (den * den).recip() * (m.lengthening_rate * (y - 1.0)),
-        )
-    };
-    if v.re() <= -w {
-        short(v)
-    } else if v.re() >= w {
-        long(v)
+    ForceVelocity::new(m, s).ratio(v)
+}
+
+/// Normalized CE velocity eps' as a function of rho = F_SE / F_I, and
+/// d eps' / d rho: the exact inverse of [`force_velocity_ratio`], for the
+/// explicit CE formulation eps' = v(F_SE / F_I).
+///
+/// On the three branches the inverse has a closed form, evaluated in `T`:
+///
+/// - rho <= rho(-w_v): Hill, eps' = b11 (rho - 1) / (rho + b13), -b11/b13 at
+///   rho = 0;
+/// - rho(w_v) <= rho <= rho_c: yielding, eps' = b12 (rho - 1) / (Y - rho);
+/// - rho > rho_c: eps' = V - (V - v_c) / g(rho - rho_c), rising to V.
+///
+/// Inside the blend (rho(-w_v) < rho < rho(w_v)), which has none, a
+/// bracketed Newton iteration on rho(v) = rho in f64, started from the
+/// smoothstep blend of the two branches' inverses, gives v0 (three
+/// evaluations of rho(v) on the shipped muscles), and one more Newton step
+/// taken in `T`, v = v0 + (rho - rho(v0)) / rho'(v0), with d eps'/d rho =
+/// 1 / rho'(v) evaluated in `T`, makes the value exact to rounding and gives
+/// dual numbers the exact derivative and second derivative
+/// (-rho'' / rho'^3). Defined for rho > -b13 (F_SE, F_I >= 0 keep
+/// rho >= 0); rho = +infinity gives V.
+#[inline]
+pub fn ce_velocity<T: Real>(m: &MuscleParams, s: &Smoothing, rho: T) -> (T, T) {
+    let fv = ForceVelocity::new(m, s);
+    let r = rho.re();
+    // Which piece, by cross-multiplied comparisons (no divisions).
+    let (opb, wb) = (1.0 + fv.b13, fv.w * fv.b11);
+    if r.is_nan() || r * (opb + fv.w) <= opb - fv.b13 * fv.w {
+        // r <= rho(-w_v) = (1 + b13 - b13 w) / (1 + b13 + w), or NaN.
+        return fv.short_inverse(rho);
+    }
+    let above_blend = if fv.blend_ends_before_vc() {
+        // r >= rho(w_v), rho(w_v) on the yielding branch.
+        r * (fv.b12 * opb + wb) >= fv.b12 * opb + fv.y * wb
     } else {
-        let (fs, dfs) = short(v);
-        let (fl, dfl) = long(v);
-        let (b, db) = smoothstep(v, -w, w);
-        let one = c::<T>(1.0);
+        r >= fv.long(fv.wv()).0
+    };
+    if above_blend {
+        return if r <= fv.rc {
+            fv.yielding_inverse(rho)
+        } else {
+            fv.continuation().velocity(rho)
+        };
+    }
+    let (v0, r0, d0) = fv.solve_blend(r);
+    let v = (rho - r0) * d0.recip() + v0;
+    let (_, d) = fv.ratio(v);
+    (v, d.recip())
+}
+
+/// Newton iterations of [`ce_velocity`] in the blend at most (each step
+/// either Newton's or, if that leaves the bracket, a bisection).
+const MAX_NEWTON: usize = 60;
+/// Newton stops when its next step is below this fraction of w_v (about 1e-15
+/// in eps' on the shipped muscles, some ten times rounding): v0 is then
+/// converged, the step taken in `T` corrects the value by rounding only, and
+/// the dual part of the value, d rho / rho'(v0), is the derivative at the
+/// returned point to about 1e-14.
+const NEWTON_TOL: f64 = 1e-13;
+
+/// The force-velocity relation's constants for one muscle (no divisions:
+/// each piece computes what it needs).
+#[derive(Debug, Clone, Copy)]
+struct ForceVelocity {
+    b11: f64,
+    b12: f64,
+    b13: f64,
+    y: f64,
+    /// `smoothing.branch_blend`.
+    w: f64,
+    /// rho_c = Y - yield margin, where the continuation starts.
+    rc: f64,
+}
+
+/// Constants of the continuation beyond (v_c, rho_c).
+#[derive(Debug, Clone, Copy)]
+struct Continuation {
+    rc: f64,
+    vc: f64,
+    /// The maximum lengthening speed V.
+    vmax: f64,
+    /// V - v_c.
+    span: f64,
+    a: f64,
+    gamma: f64,
+}
+
+/// Quintic smoothstep S(u) and dS/du on [0, 1].
+#[inline]
+fn quintic<T: Real>(u: T) -> (T, T) {
+    let u2 = u * u;
+    let um = -u + 1.0;
+    (u2 * u * (u * (u * 6.0 - 15.0) + 10.0), u2 * um * um * 30.0)
+}
+
+impl ForceVelocity {
+    #[inline]
+    fn new(m: &MuscleParams, s: &Smoothing) -> Self {
+        ForceVelocity {
+            b11: m.shortening_rate,
+            b12: m.lengthening_rate,
+            b13: m.hill_a,
+            y: m.yield_ratio,
+            w: s.branch_blend,
+            rc: m.yield_ratio - s.yield_margin,
+        }
+    }
+
+    /// Half-width w_v of the blend, in eps'.
+    #[inline]
+    fn wv(&self) -> f64 {
+        self.w * self.b11 / (1.0 + self.b13)
+    }
+
+    /// v_c, the yielding branch's velocity at rho_c.
+    #[cfg(test)]
+    fn vc(&self) -> f64 {
+        self.b12 * (self.rc - 1.0) / (self.y - self.rc)
+    }
+
+    /// Whether w_v <= v_c, so that the blend involves the yielding branch
+    /// only (on all shipped muscles).
+    #[inline]
+    fn blend_ends_before_vc(&self) -> bool {
+        self.w * self.b11 * (self.y - self.rc) <= self.b12 * (self.rc - 1.0) * (1.0 + self.b13)
+    }
+
+    /// Hill's shortening branch rho(v) and its slope.
+    #[inline]
+    fn short<T: Real>(&self, v: T) -> (T, T) {
+        let inv = (-v + self.b11).recip();
         (
-            fs * (one - b) + fl * b,
-            dfs * (one - b) + dfl * b + db * (fl - fs),
+            (v * self.b13 + self.b11) * inv,
+            inv * inv * (self.b11 * (1.0 + self.b13)),
         )
+    }
+
+    /// Its inverse eps'(rho) and slope.
+    #[inline]
+    fn short_inverse<T: Real>(&self, rho: T) -> (T, T) {
+        let inv = (rho + self.b13).recip();
+        (
+            (rho - 1.0) * inv * self.b11,
+            inv * inv * (self.b11 * (1.0 + self.b13)),
+        )
+    }
+
+    /// The paper's yielding branch rho(v) and its slope.
+    #[inline]
+    fn yielding<T: Real>(&self, v: T) -> (T, T) {
+        let inv = (v + self.b12).recip();
+        (
+            (v * self.y + self.b12) * inv,
+            inv * inv * (self.b12 * (self.y - 1.0)),
+        )
+    }
+
+    /// Its inverse eps'(rho) and slope.
+    #[inline]
+    fn yielding_inverse<T: Real>(&self, rho: T) -> (T, T) {
+        let inv = (-rho + self.y).recip();
+        (
+            (rho - 1.0) * inv * self.b12,
+            inv * inv * (self.b12 * (self.y - 1.0)),
+        )
+    }
+
+    /// The lengthening side: yielding up to v_c, continued beyond.
+    #[inline]
+    fn long<T: Real>(&self, v: T) -> (T, T) {
+        // v <= v_c, cross-multiplied.
+        if v.re() * (self.y - self.rc) <= self.b12 * (self.rc - 1.0) {
+            self.yielding(v)
+        } else {
+            self.continuation().ratio(v)
+        }
+    }
+
+    /// rho(v) and d rho / d v (see [`force_velocity_ratio`]).
+    #[inline]
+    fn ratio<T: Real>(&self, v: T) -> (T, T) {
+        // |v| against w_v = w b11 / (1 + b13), cross-multiplied.
+        let (vo, wb) = (v.re() * (1.0 + self.b13), self.w * self.b11);
+        if vo <= -wb {
+            self.short(v)
+        } else if vo >= wb {
+            self.long(v)
+        } else {
+            self.blend(v)
+        }
+    }
+
+    /// rho(v) inside the blend, |v| < w_v: (1 - S) rho_short + S rho_long
+    /// with u = (v + w_v) / (2 w_v), and its slope. One division when the
+    /// blend ends before v_c: 1 / (b11 - v), 1 / (b12 + v) and 1 / (2 w_v)
+    /// from their product.
+    #[inline]
+    fn blend<T: Real>(&self, v: T) -> (T, T) {
+        let opb = 1.0 + self.b13;
+        let two_wb = 2.0 * self.w * self.b11; // 2 w_v (1 + b13)
+        let ds = -v + self.b11;
+        let dl = v + self.b12;
+        let inv = (ds * dl * two_wb).recip();
+        let is = dl * inv * two_wb; // 1 / (b11 - v)
+        let (fs, dfs) = ((v * self.b13 + self.b11) * is, is * is * (self.b11 * opb));
+        let (fl, dfl) = if self.blend_ends_before_vc() {
+            let il = ds * inv * two_wb; // 1 / (b12 + v)
+            (
+                (v * self.y + self.b12) * il,
+                il * il * (self.b12 * (self.y - 1.0)),
+            )
+        } else {
+            self.long(v)
+        };
+        let i2w = ds * dl * inv * opb; // 1 / (2 w_v)
+        let u = (v * opb + self.w * self.b11) * (ds * dl * inv); // (v + w_v) / (2 w_v)
+        let (b, db) = quintic(u);
+        let diff = fl - fs;
+        (fs + diff * b, dfs + (dfl - dfs) * b + db * i2w * diff)
+    }
+
+    /// The CE velocity v0 in the blend at which rho(v0) = r (rho(-w_v) < r <
+    /// rho(w_v)), with rho(v0) and rho'(v0), by Newton's method kept inside
+    /// the shrinking bracket [lo, hi].
+    fn solve_blend(&self, r: f64) -> (f64, f64, f64) {
+        let wv = self.wv();
+        let (mut lo, mut hi) = (-wv, wv);
+        // Start: the two branches' inverses, blended by the smoothstep at
+        // the isometric-slope estimate u = ((r - 1) b11 + w b11) / (2 w b11)
+        // of (v + w_v) / (2 w_v).
+        let mut v = if r < self.rc {
+            let (a, b) = (r + self.b13, -r + self.y);
+            let wb2 = 2.0 * self.w * self.b11;
+            let inv = (a * b * wb2).recip();
+            let vs = (r - 1.0) * self.b11 * b * wb2 * inv;
+            let vl = (r - 1.0) * self.b12 * a * wb2 * inv;
+            let u = ((r - 1.0) * self.b11 + 0.5 * wb2) * a * b * inv;
+            let (s, _) = quintic(u.clamp(0.0, 1.0));
+            vs + (vl - vs) * s
+        } else {
+            0.0
+        };
+        if !(v > lo && v < hi) {
+            v = 0.5 * (lo + hi);
+        }
+        for _ in 0..MAX_NEWTON {
+            let (rv, dv) = self.blend(v);
+            let f = rv - r;
+            let step = f / dv;
+            if step.is_nan() || step.abs() <= NEWTON_TOL * wv || hi - lo <= NEWTON_TOL * wv {
+                return (v, rv, dv);
+            }
+            if f > 0.0 {
+                hi = v;
+            } else {
+                lo = v;
+            }
+            let next = v - step;
+            v = if next > lo && next < hi {
+                next
+            } else {
+                0.5 * (lo + hi)
+            };
+        }
+        let (rv, dv) = self.blend(v);
+        (v, rv, dv)
+    }
+
+    /// The continuation's constants. With d = Y - rho_c, the yielding
+    /// branch's inverse eps'(rho) has at rho_c the value
+    /// v_c = b12 (rho_c - 1) / d, the slope v1 = b12 (Y - 1) / d^2 and the
+    /// curvature v2 = 2 v1 / d; eps' = V - (V - v_c) / g(x) matches them
+    /// when g(0) = 1, g'(0) = a = v1 / (V - v_c) and g''(0) = 2 b with
+    /// b = v2 / (2 (V - v_c)) + a^2 = a (1/d + a), that is
+    /// gamma = b / a = a + 1/d.
+    #[inline]
+    fn continuation(&self) -> Continuation {
+        let id = (self.y - self.rc).recip();
+        let vc = self.b12 * (self.rc - 1.0) * id;
+        let vmax = self.b11 / self.b13;
+        let span = vmax - vc;
+        let a = self.b12 * (self.y - 1.0) * id * id / span;
+        Continuation {
+            rc: self.rc,
+            vc,
+            vmax,
+            span,
+            a,
+            gamma: a + id,
+        }
     }
 }
 
-#[inline]
-fn shortening_branch<T: Real>(m: &MuscleParams, rho: T) -> (T, T) {
-    let den = rho + m.hill_a;
-    let v = (rho - 1.0) / den * m.shortening_rate;
-    let dv = (den * den).recip() * (m.shortening_rate * (1.0 + m.hill_a));
-    (v, dv)
-}
-
-#[inline]
-fn yielding_branch<T: Real>(m: &MuscleParams, s: &Smoothing, rho: T) -> (T, T) {
-    let y = m.yield_ratio;
-    let b12 = m.lengthening_rate;
-    let rc = y - s.yield_margin;
-    if rho.re() < rc {
-        let den = -rho + y;
+impl Continuation {
+    /// eps'(rho) = V - (V - v_c) / g(rho - rho_c) and its slope, rho > rho_c.
+    /// With D = 1 + gamma x and N = D + a x (1 + 2 gamma x), g = N / D and
+    /// d eps'/d rho = (V - v_c) a (2 D^2 - 1) / N^2: one division.
+    #[inline]
+    fn velocity<T: Real>(&self, rho: T) -> (T, T) {
+        let x = rho - self.rc;
+        if x.re() > 1e150 {
+            // V to rounding, slope below 1e-150 (and N^2 would overflow).
+            return (c(self.vmax), c(0.0));
+        }
+        let d = x * self.gamma + 1.0;
+        let n = d + x * (x * (2.0 * self.gamma) + 1.0) * self.a;
+        let ni = n.recip();
+        let q = d * ni; // 1 / g
         (
-            (rho - 1.0) / den * b12,
-            (den * den).recip() * (b12 * (y - 1.0)),
+            -q * self.span + self.vmax,
+            (q * q * 2.0 - ni * ni) * (self.span * self.a),
         )
-    } else {
-        // C2 continuation at rc that saturates at the maximum lengthening
-        // speed V = b11 / b13 (the shortening limit, mirrored):
-        //   v = v0 + (V - v0) (1 - 1 / (1 + a x + b x^2)),  x = rho - rc,
-        // with a, b chosen to match the branch's slope v1 and curvature v2.
-        let d = y - rc;
-        let v0 = b12 * (rc - 1.0) / d;
-        let v1 = b12 * (y - 1.0) / (d * d);
-        let v2 = 2.0 * b12 * (y - 1.0) / (d * d * d);
-        let span = m.shortening_rate / m.hill_a - v0;
-        let a = v1 / span;
-        let b = 0.5 * v2 / span + a * a;
-        let x = rho - rc;
-        let den = x * (x * b + a) + 1.0;
-        let v = (c::<T>(1.0) - den.recip()) * span + v0;
-        let dv = (x * (2.0 * b) + a) / (den * den) * span;
-        (v, dv)
+    }
+
+    /// The inverse rho(v) of [`Continuation::velocity`] and its slope,
+    /// v_c <= v: with s = g - 1 = (v - v_c) / (V - v), y = gamma x and
+    /// kappa = a / gamma, g(x) = 1 + s is the quadratic
+    /// 2 kappa y^2 + (kappa - s) y - s = 0; d rho / d v = (dg / dv) / g'(x),
+    /// dg / dv = (V - v_c) / (V - v)^2, g'(x) = a (2 - 1 / (1 + y)^2).
+    #[inline]
+    fn ratio<T: Real>(&self, v: T) -> (T, T) {
+        if v.re() >= self.vmax {
+            return (c(f64::INFINITY), c(f64::INFINITY));
+        }
+        let gi = (-v + self.vmax).recip();
+        let s = (v - self.vc) * gi;
+        let k = self.a / self.gamma;
+        let disc = (s * (s + 6.0 * k) + k * k).sqrt();
+        // The positive root, without cancellation on either side of s = kappa.
+        let y = if s.re() >= k {
+            (s - k + disc) * (0.25 / k)
+        } else {
+            s * 2.0 / (-s + k + disc)
+        };
+        let y1 = y + 1.0;
+        let y12 = y1 * y1;
+        (
+            y * self.gamma.recip() + self.rc,
+            gi * gi * y12 * self.span / ((y12 * 2.0 - 1.0) * self.a),
+        )
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use num_dual::Dual64;
 
     pub(crate) fn sample() -> MuscleParams {
         MuscleParams {
@@ -373,6 +662,332 @@ mod tests {
         }
         assert!(force_velocity_ratio(&m, &s, -vmax).0.abs() < 1e-12);
         assert!((force_velocity_ratio(&m, &s, 0.0f64).0 - 1.0).abs() < 1e-12);
+    }
+
+    /// The sample muscle and variants across the range the problem file
+    /// allows: narrow and wide blends, small and large yield margins,
+    /// lengthening constants off the shipped b12 = (Y - 1) b11 / (1 + b13),
+    /// other Hill constants.
+    fn variants() -> Vec<(MuscleParams, Smoothing)> {
+        let m = sample();
+        let s = Smoothing::default();
+        let with = |f: &dyn Fn(&mut MuscleParams, &mut Smoothing)| {
+            let (mut m, mut s) = (m.clone(), s);
+            f(&mut m, &mut s);
+            (m, s)
+        };
+        vec![
+            (m.clone(), s),
+            with(&|_, s| s.branch_blend = 0.01),
+            with(&|_, s| s.branch_blend = 0.24),
+            with(&|_, s| s.yield_margin = 0.04),
+            with(&|_, s| s.yield_margin = 0.2),
+            with(&|m, _| m.lengthening_rate *= 0.5),
+            with(&|m, _| m.lengthening_rate *= 2.0),
+            with(&|m, _| {
+                m.hill_a = 0.1;
+                m.lengthening_rate = 0.33 * m.shortening_rate / 1.1;
+            }),
+            with(&|m, _| {
+                m.hill_a = 0.5;
+                m.shortening_rate = 2.0;
+                m.lengthening_rate = 0.33 * 2.0 / 1.5;
+            }),
+            // A blend reaching past v_c (w_v = 0.046 > v_c = 0.039, with
+            // b12 > w_v and rho_c > 1 + w still): the blend then takes in
+            // the continuation.
+            with(&|m, s| {
+                s.branch_blend = 0.1;
+                s.yield_margin = 0.2;
+                m.lengthening_rate = 0.06;
+            }),
+        ]
+    }
+
+    /// CE velocities across the whole admissible range [-b11/b13, V): a
+    /// uniform grid, a dense one through the blend, points on either side
+    /// of every join, and points approaching the pole at V.
+    fn velocities(m: &MuscleParams, s: &Smoothing) -> Vec<f64> {
+        let fv = ForceVelocity::new(m, s);
+        let (wv, vmax) = (fv.wv(), max_lengthening_speed(m));
+        let mut v: Vec<f64> = (0..=4000)
+            .map(|i| -vmax + 2.0 * vmax * i as f64 / 4000.0)
+            .filter(|v| *v < vmax)
+            .collect();
+        v.extend((0..=400).map(|i| -1.2 * wv + 2.4 * wv * i as f64 / 400.0));
+        for join in [-wv, wv, fv.vc(), 0.0] {
+            for d in [1e-12, 1e-9, 1e-6, 1e-3] {
+                v.extend([join - d, join + d]);
+            }
+        }
+        v.extend((1..=14).map(|k| vmax * (1.0 - 10f64.powi(-k))));
+        v
+    }
+
+    /// Force ratios from 0 to 1e6: logarithmic, dense near isometric, and
+    /// on either side of the blend's ends and of rho_c.
+    fn ratios(m: &MuscleParams, s: &Smoothing) -> Vec<f64> {
+        let mut r: Vec<f64> = vec![0.0];
+        r.extend((0..=1800).map(|i| 10f64.powf(-12.0 + 18.0 * i as f64 / 1800.0)));
+        r.extend((0..=2000).map(|i| 0.8 + 0.8 * i as f64 / 2000.0));
+        for e in joins_in_rho(m, s).into_iter().chain([1.0]) {
+            for d in [1e-12, 1e-9, 1e-6, 1e-3] {
+                r.extend([e - d, e + d]);
+            }
+        }
+        r
+    }
+
+    /// The force ratios at the joins: rho(-w_v), rho(w_v), rho_c.
+    fn joins_in_rho(m: &MuscleParams, s: &Smoothing) -> [f64; 3] {
+        let fv = ForceVelocity::new(m, s);
+        [fv.short(-fv.wv()).0, fv.long(fv.wv()).0, fv.rc]
+    }
+
+    /// d2 rho / d v2, exactly, from a dual number.
+    fn d2_ratio(m: &MuscleParams, s: &Smoothing, v: f64) -> f64 {
+        force_velocity_ratio(m, s, Dual64::new(v, 1.0)).1.eps
+    }
+
+    #[test]
+    fn relation_is_strictly_increasing_and_maps_the_range_onto_the_half_line() {
+        for (m, s) in variants() {
+            let vmax = max_lengthening_speed(&m);
+            let mut v = velocities(&m, &s);
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+            let mut prev = (f64::NEG_INFINITY, -1.0);
+            for &v in &v {
+                let (rho, d) = force_velocity_ratio(&m, &s, v);
+                assert!(rho.is_finite() && d > 0.0, "{v}: rho {rho}, slope {d}");
+                assert!(
+                    rho > prev.1 || v - prev.0 < 1e-11,
+                    "rho must increase: rho({}) = {}, rho({v}) = {rho}",
+                    prev.0,
+                    prev.1
+                );
+                prev = (v, rho);
+            }
+            let (r0, _) = force_velocity_ratio(&m, &s, -vmax);
+            assert!(r0.abs() < 1e-15, "rho(-b11/b13) = {r0}");
+            assert!((force_velocity_ratio(&m, &s, 0.0f64).0 - 1.0).abs() < 1e-15);
+            assert!(force_velocity_ratio(&m, &s, vmax * (1.0 - 1e-12)).0 > 1e9);
+            assert_eq!(force_velocity_ratio(&m, &s, vmax).0, f64::INFINITY);
+            // Above rho_c it keeps rising: no saturation at Y any more.
+            assert!(force_velocity_ratio(&m, &s, 0.9 * vmax).0 > m.yield_ratio);
+        }
+    }
+
+    #[test]
+    fn relation_derivatives_match_finite_differences() {
+        for (m, s) in variants() {
+            let vmax = max_lengthening_speed(&m);
+            let fv = ForceVelocity::new(&m, &s);
+            let joins = [-fv.wv(), fv.wv(), fv.vc()];
+            let mut checked = 0;
+            for &v in &velocities(&m, &s) {
+                // Central differences that stay on one side of every join
+                // and away from the pole, with the steps as represented.
+                let h = 1e-6 * (vmax - v).min(1.0);
+                if joins.iter().any(|j| (v - j).abs() < 2.0 * h) || h < 1e-12 * v.abs().max(1.0) {
+                    continue;
+                }
+                let (vp, vm) = (v + h, v - h);
+                let (rho, d) = force_velocity_ratio(&m, &s, v);
+                let fd = (force_velocity_ratio(&m, &s, vp).0 - force_velocity_ratio(&m, &s, vm).0)
+                    / (vp - vm);
+                assert!(
+                    (d - fd).abs() < 1e-6 * d.abs().max(1.0),
+                    "rho' at {v}: {d} vs {fd}"
+                );
+                let d2 = d2_ratio(&m, &s, v);
+                let fd2 = (force_velocity_ratio(&m, &s, vp).1 - force_velocity_ratio(&m, &s, vm).1)
+                    / (vp - vm);
+                let scale = d2.abs().max(d.abs() / (vmax - v).min(1.0)).max(1.0);
+                assert!(
+                    (d2 - fd2).abs() < 1e-5 * scale,
+                    "rho'' at {v}: {d2} vs {fd2}"
+                );
+                // The dual number's value and first derivative are the f64 ones.
+                let dual = force_velocity_ratio(&m, &s, Dual64::new(v, 1.0));
+                assert!((dual.0.re - rho).abs() <= 1e-15 * rho.abs().max(1.0));
+                // (to rounding, which grows like 1 / (V - v) near the pole)
+                let tol = 1e-13 * (v.abs() / (vmax - v)).max(1.0);
+                assert!(
+                    (dual.0.eps - d).abs() <= tol * d,
+                    "{v}: {} vs {d}",
+                    dual.0.eps
+                );
+                checked += 1;
+            }
+            assert!(checked > 4000, "{checked} points checked");
+        }
+    }
+
+    #[test]
+    fn relation_is_c2_at_every_join() {
+        for (m, s) in variants() {
+            let fv = ForceVelocity::new(&m, &s);
+            // Without the blend the second derivative would jump at v = 0 by
+            // the branches' difference in curvature; at each join it changes
+            // by far less than that.
+            let kink =
+                (fv.short(0.0f64).1 * 2.0 / fv.b11 + fv.yielding(0.0f64).1 * 2.0 / fv.b12).abs();
+            for join in [-fv.wv(), fv.wv(), fv.vc()] {
+                let e = 1e-10 * join.abs();
+                let (l, r) = (join - e, join + e);
+                let (rl, dl) = force_velocity_ratio(&m, &s, l);
+                let (rr, dr) = force_velocity_ratio(&m, &s, r);
+                let (d2l, d2r) = (d2_ratio(&m, &s, l), d2_ratio(&m, &s, r));
+                // Over the distance r - l, value and slope change by no more
+                // than their (continuous) derivatives allow.
+                let dist = r - l;
+                assert!(
+                    (rr - rl).abs() <= 1.01 * dist * dl.max(dr) + 1e-15 * rl.abs(),
+                    "value jumps at {join}: {rl} vs {rr}"
+                );
+                assert!(
+                    (dr - dl).abs() <= 1.01 * dist * d2l.abs().max(d2r.abs()) + 1e-14 * dl,
+                    "slope jumps at {join}: {dl} vs {dr}"
+                );
+                assert!(
+                    (d2r - d2l).abs() < 1e-6 * kink.max(d2l.abs()),
+                    "second derivative jumps at {join}: {d2l} vs {d2r} (kink {kink})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn ce_velocity_inverts_the_relation_everywhere() {
+        for (m, s) in variants() {
+            let mut worst_v: f64 = 0.0;
+            for &v in &velocities(&m, &s) {
+                let rho = force_velocity_ratio(&m, &s, v).0;
+                let back = ce_velocity(&m, &s, rho).0;
+                worst_v = worst_v.max((back - v).abs());
+                assert!((back - v).abs() < 1e-12, "v {v} -> rho {rho} -> v {back}");
+            }
+            let mut worst_r: f64 = 0.0;
+            for &rho in &ratios(&m, &s) {
+                let (v, dv) = ce_velocity(&m, &s, rho);
+                let (back, drho) = force_velocity_ratio(&m, &s, v);
+                // rho(v) is only as accurate as v is: v's rounding times the
+                // slope, which grows like rho^2 near the pole.
+                let cond = rho + v.abs() * drho;
+                worst_r = worst_r.max((back - rho).abs() / cond);
+                assert!(
+                    (back - rho).abs() <= 4.0 * f64::EPSILON * cond,
+                    "rho {rho} -> v {v} -> rho {back}"
+                );
+                // The slopes are reciprocal (rho'(v) is as sensitive to v's
+                // rounding as rho is).
+                let tol = 1e-13 + 8.0 * f64::EPSILON * v.abs() * drho / rho.max(1.0);
+                assert!(
+                    (dv * drho - 1.0).abs() < tol,
+                    "slopes at rho {rho}: {dv} {drho}"
+                );
+            }
+            println!(
+                "worst |v(rho(v)) - v| {worst_v:.1e}, |rho(v(rho)) - rho| / (rho + |v| rho') {worst_r:.1e}"
+            );
+            let vmax = max_lengthening_speed(&m);
+            assert!(ce_velocity(&m, &s, 1.0f64).0.abs() < 1e-16);
+            assert!((ce_velocity(&m, &s, 0.0f64).0 + vmax).abs() < 1e-15);
+            assert_eq!(ce_velocity(&m, &s, f64::INFINITY), (vmax, 0.0));
+            let big = ce_velocity(&m, &s, 1e300f64);
+            assert!(big.0 <= vmax && big.0 > vmax * (1.0 - 1e-12) && big.1 >= 0.0);
+            assert!(ce_velocity(&m, &s, f64::NAN).0.is_nan());
+        }
+    }
+
+    #[test]
+    fn ce_velocity_derivatives_are_exact() {
+        for (m, s) in variants() {
+            let mut prev = f64::NEG_INFINITY;
+            let mut rs = ratios(&m, &s);
+            rs.sort_by(f64::total_cmp);
+            rs.dedup();
+            let joins = joins_in_rho(&m, &s);
+            let mut worst: f64 = 0.0;
+            for &rho in &rs {
+                let (v, dv) = ce_velocity(&m, &s, rho);
+                assert!(v > prev, "eps' must increase with rho at {rho}");
+                prev = v;
+                let h = 1e-6 * rho.max(1e-3);
+                if joins.iter().any(|j| (rho - j).abs() < 2.0 * h) {
+                    continue;
+                }
+                let fd =
+                    (ce_velocity(&m, &s, rho + h).0 - ce_velocity(&m, &s, rho - h).0) / (2.0 * h);
+                assert!(
+                    (dv - fd).abs() < 1e-6 * dv.max(1e-3 / rho.max(1.0)),
+                    "slope at {rho}: {dv} vs {fd}"
+                );
+                // Dual numbers: the value's derivative is the slope, the
+                // slope's derivative the second derivative, -rho''/rho'^3.
+                let (dvd, dsd) = ce_velocity(&m, &s, Dual64::new(rho, 1.0));
+                assert!((dvd.re - v).abs() <= 1e-15 * v.abs().max(1.0));
+                worst = worst.max((dvd.eps - dv).abs() / dv);
+                assert!(
+                    (dvd.eps - dv).abs() <= 1e-12 * dv,
+                    "{rho}: {} vs {dv}",
+                    dvd.eps
+                );
+                let (_, r1) = force_velocity_ratio(&m, &s, v);
+                let exact = -d2_ratio(&m, &s, v) / (r1 * r1 * r1);
+                assert!(
+                    (dsd.eps - exact).abs() <= 1e-9 * exact.abs().max(dv),
+                    "{rho}: {} vs {exact}",
+                    dsd.eps
+                );
+                let fd2 =
+                    (ce_velocity(&m, &s, rho + h).1 - ce_velocity(&m, &s, rho - h).1) / (2.0 * h);
+                assert!(
+                    (dsd.eps - fd2).abs() < 1e-5 * dsd.eps.abs().max(dv / rho.max(1e-3)),
+                    "second derivative at {rho}: {} vs {fd2}",
+                    dsd.eps
+                );
+            }
+            println!("dual slope vs f64 slope: worst relative difference {worst:.1e}");
+        }
+    }
+
+    #[test]
+    fn ce_velocity_is_c2_at_every_join() {
+        for (m, s) in variants() {
+            for join in joins_in_rho(&m, &s) {
+                let e = 1e-10 * join;
+                let (l, r) = (join - e, join + e);
+                let (vl, dl) = ce_velocity(&m, &s, l);
+                let (vr, dr) = ce_velocity(&m, &s, r);
+                let d2l = ce_velocity(&m, &s, Dual64::new(l, 1.0)).1.eps;
+                let d2r = ce_velocity(&m, &s, Dual64::new(r, 1.0)).1.eps;
+                let dist = r - l;
+                assert!((vr - vl).abs() <= 1.01 * dist * dl.max(dr) + 1e-15);
+                assert!((dr - dl).abs() <= 1.01 * dist * d2l.abs().max(d2r.abs()) + 1e-14 * dl);
+                assert!(
+                    (d2r - d2l).abs() < 1e-6 * d2l.abs().max(dl),
+                    "second derivative jumps at rho {join}: {d2l} vs {d2r}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn nlp_bounds_are_the_relation_s_range_inside_the_pole() {
+        for (m, s) in variants() {
+            let vmax = max_lengthening_speed(&m);
+            let (lo, hi) = ce_velocity_bounds(&m);
+            assert_eq!(lo, -vmax);
+            assert!(force_velocity_ratio(&m, &s, lo).0.abs() < 1e-15);
+            // Far more than Ipopt's bound relaxation (1e-8 of the bound)
+            // inside the pole, where rho is large but finite.
+            assert!(vmax - hi > 1e-7 * vmax, "{} below the pole", vmax - hi);
+            let r = force_velocity_ratio(&m, &s, hi).0;
+            assert!(r > 5e3 && r < 1e7, "rho at the bound {r}");
+            assert!((ce_velocity(&m, &s, r).0 - hi).abs() < 1e-12);
+        }
     }
 
     #[test]

@@ -248,12 +248,13 @@ impl<'a> Transcription<'a> {
             x_lo[o + nx..o + nx + nm].copy_from_slice(&b.u_lo);
             x_hi[o + nx..o + nx + nm].copy_from_slice(&b.u_hi);
             if layout.implicit {
-                // CE velocity within the force-velocity relation's range.
+                // CE velocity within the force-velocity relation's range,
+                // strictly below its pole.
                 for k in 0..nm {
-                    let m = &model.muscles[k].params;
-                    let vmax = m.shortening_rate / m.hill_a;
-                    x_lo[o + layout.ce_velocity(k)] = -vmax;
-                    x_hi[o + layout.ce_velocity(k)] = vmax;
+                    let (lo, hi) =
+                        crate::model::muscle::ce_velocity_bounds(&model.muscles[k].params);
+                    x_lo[o + layout.ce_velocity(k)] = lo;
+                    x_hi[o + layout.ce_velocity(k)] = hi;
                 }
             }
             // Start: reference kinematics, low constant stimulation, muscles
