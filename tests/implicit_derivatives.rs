@@ -141,3 +141,69 @@ fn implicit_residual_vanishes_on_the_explicit_solution() {
         "only {checked} muscle states were in the comparable range"
     );
 }
+
+/// With one force-velocity relation the two forms are one muscle everywhere,
+/// the blend near isometric and the continuation past the yield ratio
+/// included: at the CE velocity the explicit form computes, the implicit
+/// residual vanishes to rounding, and for every flagship muscle
+/// `ce_velocity` inverts `force_velocity_ratio` across the NLP's whole range.
+#[test]
+fn explicit_and_implicit_forms_agree_everywhere() {
+    use colloc::model::muscle::{ce_velocity, ce_velocity_bounds, force_velocity_ratio};
+    let mut explicit = common::flagship().model;
+    explicit.ce_dynamics = CeDynamics::Explicit;
+    let implicit = implicit_model();
+    let l = implicit.layout();
+    let s = explicit.smoothing;
+    let mut ee = NodeEval::<f64>::new(&explicit);
+    let mut ei = NodeEval::<f64>::new(&implicit);
+    let mut rng = common::rng(13);
+    let (mut blend, mut continued) = (0, 0);
+    for _ in 0..POINTS {
+        let (x, u, t) = common::random_point(&explicit, &mut rng);
+        explicit.eval(&x, &u, t, false, &mut ee).unwrap();
+        let mut ui = u.clone();
+        ui.extend(ee.muscles.iter().map(|ms| ms.ce_velocity));
+        implicit.eval(&x, &ui, t, false, &mut ei).unwrap();
+        for k in 0..l.muscles {
+            let ms = &ee.muscles[k];
+            let m = &explicit.muscles[k].params;
+            let rho = ms.tendon_force / ms.isometric_force;
+            let v = ms.ce_velocity;
+            if (rho - 1.0).abs() < s.branch_blend {
+                blend += 1;
+            }
+            if rho > m.yield_ratio - s.yield_margin {
+                continued += 1;
+            }
+            // F_I rho(v) carries v's rounding times F_I |v| rho'(v).
+            let (_, drho) = force_velocity_ratio(m, &s, v);
+            let scale = ms.tendon_force + v.abs() * drho * ms.isometric_force;
+            let tol = 1e-13 * scale / m.max_isometric_force + 1e-16;
+            assert!(
+                ei.path[k].abs() < tol,
+                "{}: residual {:e} at rho {rho}, v {v}",
+                m.name,
+                ei.path[k]
+            );
+        }
+        for r in 0..l.num_states() {
+            assert!((ei.f[r] - ee.f[r]).abs() <= 1e-12 * (1.0 + ee.f[r].abs()));
+        }
+    }
+    assert!(
+        blend > 20 && continued > 100,
+        "{blend} points in the blend, {continued} past rho_c"
+    );
+    for mu in &explicit.muscles {
+        let m = &mu.params;
+        let (lo, hi) = ce_velocity_bounds(m);
+        let mut worst: f64 = 0.0;
+        for i in 0..=20000 {
+            let v = lo + (hi - lo) * i as f64 / 20000.0;
+            let rho = force_velocity_ratio(m, &s, v).0;
+            worst = worst.max((ce_velocity(m, &s, rho).0 - v).abs());
+        }
+        assert!(worst < 1e-12, "{}: |v(rho(v)) - v| up to {worst:e}", m.name);
+    }
+}
