@@ -331,11 +331,8 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
         return usage(e);
     }
     let mut table = ProgressTable::default();
-    let observer: &mut dyn colloc::backend::Observer = if flags.quiet {
-        &mut Silent
-    } else {
-        &mut table
-    };
+    let observer: &mut dyn colloc::backend::Observer =
+        if flags.quiet { &mut Silent } else { &mut table };
     let outcome = match run(&problem, &settings, observer) {
         Ok(o) => o,
         Err(e) => return usage(e),

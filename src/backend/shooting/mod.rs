@@ -67,7 +67,10 @@ impl ShootingSettings {
     /// Checks the ranges; the error names the field.
     pub fn validate(&self) -> Result<(), SettingError> {
         if self.max_iter == 0 {
-            return Err(SettingError::new("max_iter", "expected at least 1 iteration"));
+            return Err(SettingError::new(
+                "max_iter",
+                "expected at least 1 iteration",
+            ));
         }
         if !(self.tol.is_finite() && self.tol > 0.0) {
             return Err(SettingError::new(
@@ -78,7 +81,10 @@ impl ShootingSettings {
         if !(self.objective_tol.is_finite() && self.objective_tol >= 0.0) {
             return Err(SettingError::new(
                 "objective_tol",
-                format!("expected a non-negative tolerance, got {}", self.objective_tol),
+                format!(
+                    "expected a non-negative tolerance, got {}",
+                    self.objective_tol
+                ),
             ));
         }
         if self.time_limit_s.is_nan() || self.time_limit_s <= 0.0 {
@@ -90,7 +96,10 @@ impl ShootingSettings {
         if self.substeps == 0 || self.substeps > 100_000 {
             return Err(SettingError::new(
                 "substeps",
-                format!("expected 1 to 100000 steps per interval, got {}", self.substeps),
+                format!(
+                    "expected 1 to 100000 steps per interval, got {}",
+                    self.substeps
+                ),
             ));
         }
         if !(0.0..=1.0).contains(&self.start_stimulation) {
@@ -100,7 +109,10 @@ impl ShootingSettings {
             ));
         }
         if self.restart_every == Some(0) {
-            return Err(SettingError::new("restart_every", "expected at least 1 iteration"));
+            return Err(SettingError::new(
+                "restart_every",
+                "expected at least 1 iteration",
+            ));
         }
         Ok(())
     }
