@@ -264,3 +264,33 @@ fn adjoint_gradient_matches_finite_differences() {
     println!("flagship, first 50 ms, 6 nodes, 100 substeps: worst relative error {e:.2e}");
     assert!(e < 1e-6, "flagship: {e:e}");
 }
+
+/// Conjugate-gradient shooting on knee_small reaches Ipopt's objective
+/// there (both scored by the trapezoidal rule on the nodes, as trapezoidal
+/// collocation scores its objective) within 1 %: in 40 iterations it is
+/// already below (the full run converges at 7.39 in 232 iterations, Ipopt
+/// ends at a worse local optimum, 8.94).
+#[test]
+fn cg_shooting_reaches_ipopt_on_knee_small() {
+    use colloc::backend::{collocation, shooting, Silent, Status};
+    let p = common::small();
+    let mut ipopt = p.solver.collocation.clone();
+    ipopt.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
+    let ip = collocation::solve(&p.ocp, &p.grid, &ipopt, &mut Silent).expect("Ipopt runs");
+    assert_eq!(ip.status, Status::Solved, "{}", ip.message);
+    let j_ipopt = ip.objective.unwrap().total;
+    let settings = shooting::ShootingSettings {
+        max_iter: 40,
+        ..p.solver.shooting.clone()
+    };
+    let cg = shooting::solve(&p.ocp, &p.grid, &settings, None, &mut Silent).expect("CG runs");
+    let traj = cg.trajectory().expect("a trajectory");
+    let j_cg = p.ocp.objective_on_nodes(traj).total;
+    println!(
+        "knee_small: Ipopt {j_ipopt:.6}, CG after {} iterations {j_cg:.6} (trapezoidal), {:.6} (Simpson); {}",
+        cg.iterations,
+        cg.objective.unwrap().total,
+        cg.message
+    );
+    assert!(j_cg <= 1.01 * j_ipopt, "CG {j_cg} vs Ipopt {j_ipopt}");
+}

@@ -142,3 +142,53 @@ impl Dynamics for ModelDynamics {
         }
     }
 }
+
+/// An estimate of the fastest decay rate of the CE dynamics the integration
+/// can meet, 1/s: the largest -d eps'/d eps of any muscle over its
+/// muscle-tendon lengths along the reference (1 cm either side), CE lengths
+/// 0.3 to 2 and calcium from 0 to 0.2 (the CE dynamics are stiffest in an
+/// inactive muscle whose CE yields). Explicit integration is stable only
+/// for steps below a multiple of its inverse.
+pub fn stiffness_bound(ocp: &crate::ocp::Ocp, time: &[f64]) -> f64 {
+    use crate::model::geometry::PathState;
+    use crate::model::linkage::MAX_JOINTS;
+    let mut model = ocp.model.clone();
+    model.ce_dynamics = CeDynamics::Explicit;
+    let l = model.layout();
+    let mut x = vec![0.0; l.num_states()];
+    let (mut lo, mut hi) = (
+        vec![f64::INFINITY; l.muscles],
+        vec![f64::NEG_INFINITY; l.muscles],
+    );
+    for &t in time {
+        ocp.reference.state_at(t, &mut x);
+        let kin = model.linkage.kinematics(&x[..l.joints]);
+        for k in 0..l.muscles {
+            let len = model.muscles[k].path.evaluate(&kin).length;
+            lo[k] = lo[k].min(len);
+            hi[k] = hi[k].max(len);
+        }
+    }
+    let qd = [0.0; MAX_JOINTS];
+    let mut worst = 0.0f64;
+    for k in 0..l.muscles {
+        for a in 0..=20 {
+            let length = lo[k] - 0.01 + (hi[k] - lo[k] + 0.02) * a as f64 / 20.0;
+            let path = PathState {
+                length,
+                dlength: [0.0; MAX_JOINTS],
+                d2length: [[0.0; MAX_JOINTS]; MAX_JOINTS],
+            };
+            for g in [0.0, 1e-4, 1e-3, 1e-2, 0.05, 0.2] {
+                for e in 0..=340 {
+                    let ce = 0.3 + 0.005 * e as f64;
+                    let ms = model.muscle_state_on_path(k, path, &qd[..l.joints], g, ce);
+                    if ms.dcev_de.is_finite() {
+                        worst = worst.max(-ms.dcev_de);
+                    }
+                }
+            }
+        }
+    }
+    worst
+}

@@ -37,9 +37,10 @@ pub struct ShootingSettings {
     pub objective_tol: f64,
     /// Wall-clock limit, s.
     pub time_limit_s: f64,
-    /// Integration steps per grid interval (the CE dynamics are stiff; see
-    /// problems/README.md for the measurement behind the default).
-    pub substeps: usize,
+    /// Integration steps per grid interval; null (the default): enough for
+    /// the integrator to be stable on the stiffest CE dynamics the model
+    /// has ([`dynamics::stiffness_bound`]; see problems/README.md).
+    pub substeps: Option<usize>,
     pub integrator: Integrator,
     /// Constant stimulation of the start; the free initial calcium starts
     /// there too, the free CE lengths at the isometric equilibrium.
@@ -55,7 +56,7 @@ impl Default for ShootingSettings {
             tol: 1e-6,
             objective_tol: 1e-10,
             time_limit_s: 1800.0,
-            substeps: 32,
+            substeps: None,
             integrator: Integrator::Hamming,
             start_stimulation: 0.02,
             restart_every: None,
@@ -93,14 +94,13 @@ impl ShootingSettings {
                 format!("expected a positive time in s, got {}", self.time_limit_s),
             ));
         }
-        if self.substeps == 0 || self.substeps > 100_000 {
-            return Err(SettingError::new(
-                "substeps",
-                format!(
-                    "expected 1 to 100000 steps per interval, got {}",
-                    self.substeps
-                ),
-            ));
+        if let Some(m) = self.substeps {
+            if m == 0 || m > 100_000 {
+                return Err(SettingError::new(
+                    "substeps",
+                    format!("expected 1 to 100000 steps per interval, got {m}"),
+                ));
+            }
         }
         if !(0.0..=1.0).contains(&self.start_stimulation) {
             return Err(SettingError::new(
@@ -130,6 +130,26 @@ impl ShootingSettings {
         };
         b.build().map_err(BackendError::CgSettings)
     }
+}
+
+/// Largest |h lambda| each integrator is run at on the stiffest decay rate:
+/// Hamming's method is stable on the negative real axis to about 0.85,
+/// classical Runge-Kutta to 2.78 (both measured on y' = lambda y); half of
+/// that leaves a margin for the coupling the diagonal bound leaves out.
+fn stable_h_lambda(method: Integrator) -> f64 {
+    match method {
+        Integrator::Hamming => 0.45,
+        Integrator::Rk4 => 1.4,
+    }
+}
+
+/// The substeps of a run: the settings', or enough for stability.
+pub fn substeps(ocp: &Ocp, grid: &Grid, settings: &ShootingSettings) -> usize {
+    settings.substeps.unwrap_or_else(|| {
+        let lambda = dynamics::stiffness_bound(ocp, &grid.times());
+        let m = (grid.step() * lambda / stable_h_lambda(settings.integrator)).ceil();
+        (m as usize).clamp(1, 100_000)
+    })
 }
 
 /// Where a shooting run starts: node stimulations and the initial state.
@@ -168,10 +188,11 @@ pub fn solve(
     }
     let started = Instant::now();
     let cg = settings.cg_settings()?;
+    let substeps = substeps(ocp, grid, settings);
     let mut obj = ShootingObjective::new(
         ocp,
         grid.times(),
-        settings.substeps,
+        substeps,
         settings.integrator,
         settings.start_stimulation,
     );
@@ -201,9 +222,10 @@ pub fn solve(
         result.evaluations,
         result.pg_norm,
         settings.integrator,
-        settings.substeps
+        substeps
     );
-    let report = report::shooting_report(settings, grid, &result, &obj, simpson, trapezoid);
+    let report =
+        report::shooting_report(settings, substeps, grid, &result, &obj, simpson, trapezoid);
     let history = result.history.iter().map(record_of).collect();
     Ok(Outcome {
         backend: BackendKind::Cg,

@@ -55,6 +55,7 @@ pub struct ShootingReport {
 
 pub(super) fn shooting_report(
     settings: &ShootingSettings,
+    substeps: usize,
     grid: &Grid,
     result: &colloc_cg::CgSolution,
     obj: &ShootingObjective,
@@ -64,8 +65,8 @@ pub(super) fn shooting_report(
     ShootingReport {
         status: result.status.to_string(),
         integrator: settings.integrator,
-        substeps: settings.substeps,
-        step_s: grid.step() / settings.substeps as f64,
+        substeps,
+        step_s: grid.step() / substeps as f64,
         evaluations: result.evaluations,
         model_evaluations: obj.evaluations,
         projected_gradient: result.pg_norm,
