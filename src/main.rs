@@ -341,10 +341,17 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
     println!("{}", sol.message);
     match &outcome.objective {
         None => println!("{:.3} s", sol.solve_time_s),
-        Some(o) => println!(
-            "objective {:.6} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); {:.3} s",
-            o.total, o.tracking, o.terminal, o.energy, o.stimulation_rate, sol.solve_time_s
-        ),
+        Some(o) => {
+            let initial = if o.initial_state != 0.0 {
+                format!(", free initial state {:.6}", o.initial_state)
+            } else {
+                String::new()
+            };
+            println!(
+                "objective {:.6} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}{initial}); {:.3} s",
+                o.total, o.tracking, o.terminal, o.energy, o.stimulation_rate, sol.solve_time_s
+            )
+        }
     }
     if let Err(e) = write(&sol, &out, &[path]) {
         eprintln!("error: {e}");

@@ -114,3 +114,98 @@ fn muscle_mass_from_the_fibre_scales_activation_and_maintenance_heat_by_the_leng
         total(&rest)
     );
 }
+
+fn small_with(f: impl FnOnce(&mut serde_json::Value)) -> Problem {
+    let text = std::fs::read_to_string(common::path("problems/knee_small.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    f(&mut v);
+    Problem::from_json(&v.to_string()).expect("the variant loads")
+}
+
+#[test]
+fn a_specified_initial_state_is_met_exactly_at_t0_by_every_back_end() {
+    use colloc::backend::{collocation, shooting, Silent};
+    use colloc::transcription::Scheme;
+    for init in [
+        serde_json::json!({"calcium": 0.05, "ce_length_norm": "equilibrium"}),
+        serde_json::json!({"from_static": true}),
+    ] {
+        let p = small_with(|v| v["initial_state"] = init.clone());
+        let l = p.ocp.model.layout();
+        let g0 = p.ocp.initial.calcium.clone().expect("calcium fixed");
+        let e0 = p
+            .ocp
+            .initial
+            .ce_length_norm
+            .clone()
+            .expect("CE length fixed");
+        let check = |x: &[f64], who: &str| {
+            for k in 0..l.muscles {
+                assert_eq!(
+                    x[l.calcium(k)],
+                    g0[k],
+                    "{who} {init}: calcium of muscle {k}"
+                );
+                assert_eq!(
+                    x[l.ce_length(k)],
+                    e0[k],
+                    "{who} {init}: CE length of muscle {k}"
+                );
+            }
+        };
+        for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
+            let mut s = p.solver.collocation.clone();
+            s.scheme = scheme;
+            s.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
+            let o = collocation::solve(&p.ocp, &p.grid, &s, &mut Silent).unwrap();
+            check(&o.trajectory().unwrap().states[0], scheme.name());
+        }
+        let s = shooting::ShootingSettings {
+            max_iter: 2,
+            ..p.solver.shooting.clone()
+        };
+        let o = shooting::solve(&p.ocp, &p.grid, &s, None, &mut Silent).unwrap();
+        check(&o.trajectory().unwrap().states[0], "cg");
+    }
+}
+
+#[test]
+fn the_state_from_static_optimization_carries_its_forces_at_toe_off() {
+    use colloc::backend::static_opt;
+    use colloc::model::NodeEval;
+    let p = common::flagship();
+    let m = &p.ocp.model;
+    let l = m.layout();
+    let st = static_opt::solve(&p.ocp, &p.grid, &p.solver.static_opt).unwrap();
+    let r = st.static_result().unwrap();
+    let x0 = p.ocp.initial_state(0.0);
+    let mut ev = NodeEval::<f64>::new(m);
+    // The measured (not the filtered) velocities at t0 differ a little from
+    // the static kinematics; evaluate at the static kinematics.
+    let mut x = x0.clone();
+    x[..l.joints].copy_from_slice(&r.angles[0]);
+    x[l.joints..2 * l.joints].copy_from_slice(&r.velocities[0]);
+    m.eval(&x, &vec![0.0; l.muscles], 0.0, false, &mut ev)
+        .unwrap();
+    for k in 0..l.muscles {
+        let (g, target) = (x0[l.calcium(k)], r.forces[0][k]);
+        let ms = &ev.muscles[k];
+        if g > 0.0 && g < 1.0 {
+            // Carries the static force, CE isometric (F_SE = F_I).
+            assert!(
+                (ms.force - target).abs() < 1e-6 * target.max(1.0),
+                "{k}: {} vs {target}",
+                ms.force
+            );
+            assert!((ms.tendon_force - ms.isometric_force).abs() < 1e-6 * target.max(1.0));
+        } else {
+            // No force needed, or more than the CE gives: the bound's equilibrium.
+            let e = m.equilibrium_ce_length(k, ms.path.length, g);
+            assert_eq!(x0[l.ce_length(k)], e.clamp(0.3, 2.0));
+        }
+        println!(
+            "{}: static force {target:.1} N, calcium {g:.4}, force {:.1} N",
+            m.muscles[k].params.name, ms.force
+        );
+    }
+}

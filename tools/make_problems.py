@@ -693,10 +693,11 @@ class Builder:
             "terminal_angle_weight": [TERMINAL_ANGLE_WEIGHT] * n,
             "terminal_velocity_weight": [TERMINAL_VELOCITY_WEIGHT] * n,
             "energy_weight": ENERGY_WEIGHT,
+            "muscle_mass_length": "optimal-fibre",
             "stimulation_rate_weight": STIMULATION_RATE_WEIGHT,
             "source": ("the paper gives no weights (docs/model.md section 2): chosen so tracking dominates (1 deg RMS of error on one joint costs "
                        f"{ANGLE_WEIGHT * math.radians(1) ** 2 * GRID_TF:.3g} over 0.45 s); the small penalty on ds/dt removes the "
-                       "node-to-node control chatter of trapezoidal collocation (docs/model.md section 11). Set at the top of tools/make_problems.py"),
+                       "node-to-node control chatter of trapezoidal collocation (docs/model.md section 11). Muscle mass W_m = rho A_m L_CE0 (optimal fibre length): heat rates are per kilogram of fibre; the paper's 'rest length of the muscle' (fibre and tendon) would make the nine groups 34.8 kg instead of 10.2 kg. Set at the top of tools/make_problems.py"),
         }
 
     def hip_path(self, amplitude=0.0254):
@@ -714,7 +715,8 @@ class Builder:
     def common(self):
         return {
             "smoothing": dict(SMOOTHING),
-            "initial_state": {"calcium": None, "ce_length_norm": None},
+            "initial_state": {"calcium": None, "ce_length_norm": None, "from_static": False, "free_penalty": 1.0},
+            "joint_damping_velocity": "segment",
             "bounds": {k: list(v) for k, v in BOUNDS.items()},
             "solver": json.loads(json.dumps(SOLVER)),
             "simulation": dict(SIMULATION),
@@ -741,8 +743,8 @@ class Builder:
             f"Cross-section A = P / {SPECIFIC_TENSION_PA / 1e6:g} MPa (specific tension). Heat rates Umberger-like from the fibre type the b1/b9/b11 pattern suggests: rectus femoris and vasti 70 % fast-twitch, biceps short head, tibialis anterior and soleus 30 %, the rest 50 %; h = 1.28 FT% + 25 W/kg, f_A = 0.4 h, f_m = 0.6 h; density {MUSCLE_DENSITY:g} kg/m^3.",
             f"Reference: subject01 walk IK (opensim_subject01_walk_IK_deg.csv, 60 Hz), hip_flexion_r, knee_angle_r, ankle_angle_r (already in our convention), from {REFERENCE_MARGIN_S} s before toe-off ({TOE_OFF_S} s) to {REFERENCE_MARGIN_S} s after the end of the grid, as time since toe-off; the margin gives the spline proper end velocities (docs/model.md section 11).",
             f"Grid 0..{GRID_TF} s, {GRID_NODES} nodes: the paper's 0.45 s swing sampled every 0.0045 s. The measured swing is {HEEL_STRIKE_S - TOE_OFF_S:.3f} s, so the grid ends {1000 * (HEEL_STRIKE_S - TOE_OFF_S - GRID_TF):.0f} ms before heel strike.",
-            "Initial muscle state free (calcium and CE length null), docs/model.md section 11: an arbitrary small initial calcium already gives forces near 0.1 P.",
-            f"Knee damping {KNEE_DAMPING} N m s/rad (the paper's); the predicted vasti activity is sensitive to it (docs/model.md section 11).",
+            "Initial muscle state (eq. (5)) specified: the state static optimization's forces at toe-off imply (from_static), each muscle's CE in isometric equilibrium carrying its static force, so the muscles start with the force the initial moments need and nothing is given away (a free initial state lets the optimum start tibialis anterior fully activated at no cost); docs/model.md section 11: an arbitrary small initial calcium already gives forces near 0.1 P.",
+            f"Knee damping {KNEE_DAMPING} N m s/rad (the paper's); the joint damping (16) acts on the distal segment's absolute angular velocity (joint_damping_velocity segment), the paper's 'angular velocity of the limb'; the predicted vasti activity is sensitive to both (docs/model.md section 11).",
             "Smoothing, bounds: the defaults of src/problem/schema.rs, written out.",
         ]
         f = {
@@ -767,6 +769,7 @@ class Builder:
             "objective": self.objective(3),
         }
         f.update(self.common())
+        f["initial_state"]["from_static"] = True
         return order(f)
 
     def knee_small(self):
@@ -933,8 +936,8 @@ def solve_least_squares(rows, rhs):
 
 
 # Key order of the files (readability; the loader does not care).
-KEY_ORDER = ["name", "description", "notes", "gravity_m_per_s2", "linkage", "joints", "muscles", "smoothing",
-             "reference", "grid", "initial_state", "objective", "bounds", "solver", "simulation"]
+KEY_ORDER = ["name", "description", "notes", "gravity_m_per_s2", "linkage", "joints", "joint_damping_velocity", "muscles",
+             "smoothing", "reference", "grid", "initial_state", "objective", "bounds", "solver", "simulation"]
 
 
 def order(f):

@@ -35,12 +35,17 @@ pub struct ObjectiveParts {
     pub terminal: f64,
     pub energy: f64,
     pub stimulation_rate: f64,
+    /// The cost of a free initial muscle state ([`crate::ocp::InitialState::cost`]).
+    pub initial_state: f64,
 }
 
 impl ObjectiveParts {
     /// Sets `total` to the sum of the parts.
     pub fn summed(mut self) -> Self {
         self.total = self.tracking + self.energy + self.terminal + self.stimulation_rate;
+        if self.initial_state != 0.0 {
+            self.total += self.initial_state;
+        }
         self
     }
 }

@@ -94,6 +94,9 @@ impl Ocp {
                     w.stimulation_rate(traj.controls[i][k], traj.controls[i + 1][k], h);
             }
         }
+        if let Some(first) = traj.states.first() {
+            p.initial_state = self.initial.cost(l, first);
+        }
         if let Some(last) = traj.states.last() {
             self.reference.state_at(*time.last().unwrap(), &mut xr);
             p.terminal = w.terminal(last, &xr, None);

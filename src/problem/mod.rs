@@ -5,6 +5,7 @@
 
 mod build;
 mod checks;
+mod initial;
 mod json;
 mod reference;
 pub mod schema;
@@ -100,20 +101,21 @@ impl Problem {
         let grid = reference::build_grid(&file)?;
         let weights = validate::weights(&file, model.linkage.num_joints())?;
         let bounds = validate::bounds(&file)?;
-        let initial = validate::initial_state(&file, model.muscles.len(), &bounds)?;
         let solver = validate::solver(&file, &bounds)?;
         let simulation = validate::simulation(&file, &bounds)?;
+        let mut ocp = Ocp {
+            model,
+            reference,
+            weights,
+            bounds,
+            initial: Default::default(),
+            t0: grid.t0,
+            tf: grid.tf,
+        };
+        ocp.initial = initial::initial_state(&file, &ocp, &grid, &solver.static_opt, &bounds)?;
         Ok(Problem {
             name: file.name.clone(),
-            ocp: Ocp {
-                model,
-                reference,
-                weights,
-                bounds,
-                initial,
-                t0: grid.t0,
-                tf: grid.tf,
-            },
+            ocp,
             grid,
             solver,
             simulation,

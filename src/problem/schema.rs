@@ -233,15 +233,43 @@ fn default_nodes() -> usize {
     101
 }
 
-/// Initial state: angles and velocities from the reference at t0; the
-/// muscle states fixed to given values, or free (null).
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+/// Initial state (eq. (5)): angles and velocities from the reference at
+/// t0; each muscle's calcium and CE length given, derived, or free. See
+/// problems/README.md.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialStateSpec {
+    /// null (free), a number (every muscle) or one number per muscle.
     #[serde(default)]
-    pub calcium: Option<Vec<f64>>,
+    pub calcium: serde_json::Value,
+    /// null (free), `"equilibrium"` (the isometric equilibrium with the SE
+    /// at the initial posture and calcium) or one number per muscle.
     #[serde(default)]
-    pub ce_length_norm: Option<Vec<f64>>,
+    pub ce_length_norm: serde_json::Value,
+    /// The state static optimization's forces at t0 imply: each muscle's CE
+    /// in isometric equilibrium carrying the static force (calcium and
+    /// ce_length_norm must then be null).
+    #[serde(default)]
+    pub from_static: bool,
+    /// Weight of the cost of a free initial calcium, in units of its
+    /// activation heat (see `InitialState::free_calcium_cost`); 0 gives it away.
+    #[serde(default = "default_free_penalty")]
+    pub free_penalty: f64,
+}
+
+fn default_free_penalty() -> f64 {
+    1.0
+}
+
+impl Default for InitialStateSpec {
+    fn default() -> Self {
+        InitialStateSpec {
+            calcium: serde_json::Value::Null,
+            ce_length_norm: serde_json::Value::Null,
+            from_static: false,
+            free_penalty: default_free_penalty(),
+        }
+    }
 }
 
 /// Weights of eq. (1): I = z(tf)' B z(tf) + int z' H z + G E dt, z = x_d - x,

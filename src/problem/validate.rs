@@ -8,7 +8,7 @@ use serde_json::Value;
 use crate::backend::collocation::CollocationSettings;
 use crate::backend::SolverSettings;
 use crate::choice::SettingError;
-use crate::ocp::{Bounds, InitialState, Weights};
+use crate::ocp::{Bounds, Weights};
 use crate::simulate::SimulationSettings;
 
 use super::checks::{err, nonnegative};
@@ -97,47 +97,6 @@ pub(super) fn bounds(file: &ProblemFile) -> Result<Bounds, ProblemError> {
         ce_length_norm: b.ce_length_norm,
         stimulation: b.stimulation,
         velocity: b.velocity_rad_per_s,
-    })
-}
-
-/// The muscles' initial state, within the bounds.
-pub(super) fn initial_state(
-    file: &ProblemFile,
-    nm: usize,
-    bounds: &Bounds,
-) -> Result<InitialState, ProblemError> {
-    let init = &file.initial_state;
-    for (name, v, lim) in [
-        ("calcium", &init.calcium, bounds.calcium),
-        (
-            "ce_length_norm",
-            &init.ce_length_norm,
-            bounds.ce_length_norm,
-        ),
-    ] {
-        if let Some(v) = v {
-            if v.len() != nm {
-                return Err(err(
-                    format!("initial_state.{name}"),
-                    format!("expected {nm} values (one per muscle), got {}", v.len()),
-                ));
-            }
-            for (i, x) in v.iter().enumerate() {
-                if !(x.is_finite() && *x >= lim[0] && *x <= lim[1]) {
-                    return Err(err(
-                        format!("initial_state.{name}[{i}]"),
-                        format!(
-                            "expected a value within bounds.{name} [{}, {}], got {x}",
-                            lim[0], lim[1]
-                        ),
-                    ));
-                }
-            }
-        }
-    }
-    Ok(InitialState {
-        calcium: init.calcium.clone(),
-        ce_length_norm: init.ce_length_norm.clone(),
     })
 }
 

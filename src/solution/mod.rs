@@ -33,6 +33,9 @@ pub struct Objective {
     pub terminal: Option<f64>,
     pub energy: Option<f64>,
     pub stimulation_rate: Option<f64>,
+    /// The cost of a free initial muscle state (0 when it is fixed).
+    #[serde(default)]
+    pub initial_state: Option<f64>,
 }
 
 impl From<Option<ObjectiveParts>> for Objective {
@@ -44,6 +47,7 @@ impl From<Option<ObjectiveParts>> for Objective {
                 terminal: Some(p.terminal),
                 energy: Some(p.energy),
                 stimulation_rate: Some(p.stimulation_rate),
+                initial_state: Some(p.initial_state),
             },
             None => Objective::default(),
         }

@@ -207,6 +207,7 @@ impl<'a> Transcription<'a> {
         }
         let last = self.points.last().unwrap();
         parts.terminal = w.terminal(&x[last.offset..last.offset + nx], &last.x_ref, None);
+        parts.initial_state = self.ocp.initial.cost(self.layout, &x[..nx]);
         if w.stimulation_rate > 0.0 {
             for pair in self.points.windows(2) {
                 let h = pair[1].time - pair[0].time;

@@ -55,6 +55,9 @@ impl Nlp for Transcription<'_> {
         let last = self.points.last().unwrap();
         let o = last.offset;
         w.terminal(&x[o..o + nx], &last.x_ref, Some(&mut grad[o..o + nx]));
+        self.ocp
+            .initial
+            .add_cost_gradient(self.layout, &mut grad[..nx]);
         if w.stimulation_rate > 0.0 {
             for pair in self.points.windows(2) {
                 let h = pair[1].time - pair[0].time;

@@ -256,6 +256,10 @@ impl<'a> ShootingObjective<'a> {
             for k in 0..nm {
                 self.grad_controls[i][k] += wi * w.energy * ev.energy_grad[nx + k];
             }
+            if i == 0 {
+                parts.initial_state = ocp.initial.cost(l, &x);
+                ocp.initial.add_cost_gradient(l, &mut self.seed[0]);
+            }
             if i == n - 1 {
                 parts.terminal = w.terminal(&x, &self.refs[i], Some(&mut self.seed[i]));
             }

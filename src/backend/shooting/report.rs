@@ -14,6 +14,7 @@ pub struct Score {
     pub terminal: Option<f64>,
     pub energy: Option<f64>,
     pub stimulation_rate: Option<f64>,
+    pub initial_state: Option<f64>,
 }
 
 impl From<Option<ObjectiveParts>> for Score {
@@ -24,6 +25,7 @@ impl From<Option<ObjectiveParts>> for Score {
             terminal: p.map(|p| p.terminal),
             energy: p.map(|p| p.energy),
             stimulation_rate: p.map(|p| p.stimulation_rate),
+            initial_state: p.map(|p| p.initial_state),
         }
     }
 }

@@ -1,0 +1,178 @@
+//! The problem file's `initial_state`: each muscle's calcium and CE length
+//! at t0 given, derived (the isometric equilibrium, or the state static
+//! optimization's forces imply), or free at a cost.
+
+use serde_json::Value;
+
+use crate::backend::static_opt::{self, StaticSettings};
+use crate::ocp::{Bounds, Grid, InitialState, Ocp};
+
+use super::checks::err;
+use super::{ProblemError, ProblemFile};
+
+/// One value per muscle from null, a number (all muscles) or an array.
+fn per_muscle(
+    path: &str,
+    v: &Value,
+    nm: usize,
+    lim: [f64; 2],
+    bound: &str,
+) -> Result<Option<Vec<f64>>, ProblemError> {
+    let check = |p: String, x: f64| -> Result<f64, ProblemError> {
+        if x.is_finite() && x >= lim[0] && x <= lim[1] {
+            Ok(x)
+        } else {
+            Err(err(
+                p,
+                format!(
+                    "expected a value within bounds.{bound} [{}, {}], got {x}",
+                    lim[0], lim[1]
+                ),
+            ))
+        }
+    };
+    match v {
+        Value::Null => Ok(None),
+        Value::Number(n) => Ok(Some(vec![
+            check(
+                path.to_string(),
+                n.as_f64().unwrap_or(f64::NAN)
+            )?;
+            nm
+        ])),
+        Value::Array(items) => {
+            if items.len() != nm {
+                return Err(err(
+                    path,
+                    format!("expected {nm} values (one per muscle), got {}", items.len()),
+                ));
+            }
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, x)| match x.as_f64() {
+                    Some(x) => check(format!("{path}[{i}]"), x),
+                    None => Err(err(
+                        format!("{path}[{i}]"),
+                        format!("invalid type: {x}, expected a number"),
+                    )),
+                })
+                .collect::<Result<Vec<_>, _>>()
+                .map(Some)
+        }
+        other => Err(err(
+            path,
+            format!("invalid type: {other}, expected null, a number or an array of {nm} numbers"),
+        )),
+    }
+}
+
+/// The initial state of `ocp` (whose own initial state is not read) as the
+/// file asks; `grid` and `static_settings` for `from_static`.
+pub(super) fn initial_state(
+    file: &ProblemFile,
+    ocp: &Ocp,
+    grid: &Grid,
+    static_settings: &StaticSettings,
+    bounds: &Bounds,
+) -> Result<InitialState, ProblemError> {
+    let init = &file.initial_state;
+    let model = &ocp.model;
+    let l = model.layout();
+    let nm = l.muscles;
+    let mut calcium = per_muscle(
+        "initial_state.calcium",
+        &init.calcium,
+        nm,
+        bounds.calcium,
+        "calcium",
+    )?;
+    let equilibrium = init.ce_length_norm.as_str() == Some("equilibrium");
+    let mut ce_length_norm = if equilibrium {
+        None
+    } else if let Some(s) = init.ce_length_norm.as_str() {
+        return Err(err(
+            "initial_state.ce_length_norm",
+            format!("unknown value `{s}`; expected null, \"equilibrium\" or {nm} numbers"),
+        ));
+    } else {
+        per_muscle(
+            "initial_state.ce_length_norm",
+            &init.ce_length_norm,
+            nm,
+            bounds.ce_length_norm,
+            "ce_length_norm",
+        )?
+    };
+    if !(init.free_penalty.is_finite() && init.free_penalty >= 0.0) {
+        return Err(err(
+            "initial_state.free_penalty",
+            format!("expected a non-negative weight, got {}", init.free_penalty),
+        ));
+    }
+    let mut x = vec![0.0; l.num_states()];
+    ocp.reference.state_at(ocp.t0, &mut x);
+    let kin = model.linkage.kinematics(&x[..l.joints]);
+    let paths: Vec<_> = model
+        .muscles
+        .iter()
+        .map(|m| m.path.evaluate(&kin))
+        .collect();
+    if init.from_static {
+        if calcium.is_some() || !init.ce_length_norm.is_null() {
+            return Err(err(
+                "initial_state.from_static",
+                "expected initial_state.calcium and initial_state.ce_length_norm null with from_static true (static optimization gives both)",
+            ));
+        }
+        let outcome = static_opt::solve(ocp, grid, static_settings).map_err(|e| {
+            err(
+                "initial_state.from_static",
+                format!("static optimization failed: {e}"),
+            )
+        })?;
+        let r = outcome
+            .static_result()
+            .expect("static optimization gives a static result");
+        let (mut g, mut e) = (vec![0.0; nm], vec![0.0; nm]);
+        for k in 0..nm {
+            let lv = paths[k].velocity(&r.velocities[0], l.joints);
+            (g[k], e[k]) = model.isometric_state_carrying(k, paths[k].length, lv, r.forces[0][k]);
+            g[k] = g[k].clamp(bounds.calcium[0], bounds.calcium[1]);
+            e[k] = e[k].clamp(bounds.ce_length_norm[0], bounds.ce_length_norm[1]);
+        }
+        calcium = Some(g);
+        ce_length_norm = Some(e);
+    } else if equilibrium {
+        let Some(g) = &calcium else {
+            return Err(err(
+                "initial_state.ce_length_norm",
+                "\"equilibrium\" needs the calcium it balances: give initial_state.calcium",
+            ));
+        };
+        ce_length_norm = Some(
+            (0..nm)
+                .map(|k| {
+                    model
+                        .equilibrium_ce_length(k, paths[k].length, g[k])
+                        .clamp(bounds.ce_length_norm[0], bounds.ce_length_norm[1])
+                })
+                .collect(),
+        );
+    }
+    let free_calcium_cost = (0..nm)
+        .map(|k| {
+            if calcium.is_some() {
+                return 0.0;
+            }
+            let m = &model.muscles[k].params;
+            init.free_penalty * ocp.weights.energy * m.mass * m.activation_heat_rate
+                / m.excitation_rate
+        })
+        .collect();
+    Ok(InitialState {
+        calcium,
+        ce_length_norm,
+        free_calcium_cost,
+    })
+}
