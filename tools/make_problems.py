@@ -752,6 +752,8 @@ class Builder:
             "description": "Swing phase of gait, Davy & Audu (1987): planar pelvis-thigh-shank-foot, hip path (18), nine muscle groups in the paper's order, OpenSim gait10dof18musc geometry scaled to Winter's 1.6 m / 80 kg subject, subject01's swing as the reference.",
             "notes": notes,
             "gravity_m_per_s2": GRAVITY,
+            "subject": {"mass_kg": SUBJECT_MASS_KG, "height_m": SUBJECT_HEIGHT_M,
+                        "source": "the paper's subject (1.6 m, 80 kg) whose segments Winter's ratios give"},
             "linkage": {
                 "pelvis_tilt_rad": rnd(tilt, 6),
                 "hip_path": self.hip_path(),
@@ -936,7 +938,7 @@ def solve_least_squares(rows, rhs):
 
 
 # Key order of the files (readability; the loader does not care).
-KEY_ORDER = ["name", "description", "notes", "gravity_m_per_s2", "linkage", "joints", "joint_damping_velocity", "muscles",
+KEY_ORDER = ["name", "description", "notes", "gravity_m_per_s2", "subject", "linkage", "joints", "joint_damping_velocity", "muscles",
              "smoothing", "reference", "grid", "initial_state", "objective", "bounds", "solver", "simulation"]
 
 

@@ -114,7 +114,7 @@ fn child(shape: Shape, key: &str) -> Child {
         (
             Shape::Problem,
             "smoothing" | "reference" | "grid" | "initial_state" | "objective" | "bounds"
-            | "simulation",
+            | "subject" | "simulation",
         ) => Child::Object(Shape::Leaf),
         (Shape::Problem, "joints") => Child::ListOf(Shape::Leaf),
         (Shape::Problem, "muscles") => Child::ListOf(Shape::Muscle),

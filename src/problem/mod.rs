@@ -52,6 +52,8 @@ pub struct Problem {
     pub solver: SolverSettings,
     /// Settings of `colloc simulate`.
     pub simulation: SimulationSettings,
+    /// The subject's body mass, kg (for energies per kilogram).
+    pub body_mass_kg: Option<f64>,
     /// The file as parsed (read only inside this module, and by tests).
     pub file: ProblemFile,
 }
@@ -103,6 +105,10 @@ impl Problem {
         let bounds = validate::bounds(&file)?;
         let solver = validate::solver(&file, &bounds)?;
         let simulation = validate::simulation(&file, &bounds)?;
+        if let Some(s) = &file.subject {
+            checks::positive("subject.mass_kg", s.mass_kg, "body mass in kg")?;
+            checks::positive("subject.height_m", s.height_m, "height in m")?;
+        }
         let mut ocp = Ocp {
             model,
             reference,
@@ -119,6 +125,7 @@ impl Problem {
             grid,
             solver,
             simulation,
+            body_mass_kg: file.subject.as_ref().map(|s| s.mass_kg),
             file,
         })
     }

@@ -25,6 +25,9 @@ pub struct ProblemFile {
     #[serde(default)]
     pub notes: Vec<String>,
     pub gravity_m_per_s2: f64,
+    /// The subject the segments' data describe (for energies per kilogram).
+    #[serde(default)]
+    pub subject: Option<SubjectSpec>,
     pub linkage: LinkageSpec,
     /// One per moving segment, proximal first (hip, knee, ankle).
     pub joints: Vec<JointSpec>,
@@ -50,6 +53,16 @@ pub struct ProblemFile {
 
 fn default_damping_velocity() -> DampingVelocity {
     DampingVelocity::Joint
+}
+
+/// The subject: body mass and height.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubjectSpec {
+    pub mass_kg: f64,
+    pub height_m: f64,
+    #[serde(default)]
+    pub source: Option<String>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -110,6 +110,24 @@ pub struct TrackingFindings {
     pub mean_error_first_20pct_deg: f64,
 }
 
+/// A muscle whose total force goes negative (the muscle pushes), and why.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NegativeForce {
+    pub muscle: String,
+    /// The most negative total force, N, and when.
+    pub min_force_N: f64,
+    pub time_s: f64,
+    /// Fraction of the nodes with a total force below -1 N.
+    pub fraction_below_minus_1N: f64,
+    /// Its parts there, N (damper, parallel and series elastic).
+    pub damper_force_N: Option<f64>,
+    pub parallel_force_N: Option<f64>,
+    pub tendon_force_N: Option<f64>,
+    /// Which part makes it negative.
+    pub cause: String,
+}
+
 /// The `findings` section of `solution.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Findings {
@@ -117,6 +135,12 @@ pub struct Findings {
     pub muscles: Named<MuscleFindings>,
     pub claims: Vec<Claim>,
     pub tracking: Named<TrackingFindings>,
+    /// How many of the claims hold.
+    #[serde(default)]
+    pub claims_holding: usize,
+    /// Muscles whose total force goes below -1 N.
+    #[serde(default)]
+    pub negative_forces: Vec<NegativeForce>,
 }
 
 /// The series the findings read, from a dynamic solution.
@@ -191,8 +215,10 @@ impl<'a> View<'a> {
     }
 }
 
-/// Findings of a dynamic solution (one with controls); `None` for others.
-pub fn findings(sol: &Solution) -> Option<Findings> {
+/// Findings of a dynamic solution (one with controls), and of its
+/// comparison with the static solution of the same problem where given;
+/// `None` for solutions without controls.
+pub fn findings(sol: &Solution, statics: Option<&Solution>) -> Option<Findings> {
     sol.controls.as_ref()?;
     if sol.time.len() < 2 {
         return None;
@@ -213,11 +239,17 @@ pub fn findings(sol: &Solution) -> Option<Findings> {
             ));
         }
     }
+    lag_claims(&v, &mut claims);
+    if let Some(st) = statics {
+        static_claims(&v, st, &mut claims);
+    }
     Some(Findings {
         active_threshold: ACTIVE,
         muscles,
+        claims_holding: claims.iter().filter(|c| c.holds == Some(true)).count(),
         claims,
         tracking: tracking(&v),
+        negative_forces: negative_forces(&v),
     })
 }
 
@@ -372,6 +404,158 @@ fn tracking(v: &View) -> Named<TrackingFindings> {
                 mean_error_first_20pct_deg: mean(&pick(&early)),
             },
         );
+    }
+    out
+}
+
+/// The lag of the generated angle behind the reference over the nodes `w`,
+/// s: the least-squares tau of angle(t) = reference(t - tau), to first
+/// order e = -tau x_ref' (e the error, x_ref' the reference's slope by
+/// central differences on the nodes).
+fn tracking_lag(v: &View, joint: &str, w: &[usize]) -> Option<f64> {
+    let a = v.sol.angles.get(joint)?;
+    let r = v.sol.reference.get(joint)?;
+    let t = &v.sol.time;
+    let n = v.n;
+    let (mut num, mut den) = (0.0, 0.0);
+    for &i in w {
+        let (lo, hi) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        let slope = (r[hi] - r[lo]) / (t[hi] - t[lo]);
+        num += (a[i] - r[i]) * slope;
+        den += slope * slope;
+    }
+    (den > 0.0).then(|| -num / den)
+}
+
+/// The paper: "the generated trajectories tend to lag behind the specified
+/// trajectories" at the start, and "this lag also appeared toward the end".
+fn lag_claims(v: &View, claims: &mut Vec<Claim>) {
+    for (text, lo, hi) in [
+        (
+            "early tracking lag (first 20 % of swing): generated angles lag the specified ones",
+            0.0,
+            0.2,
+        ),
+        ("a lag toward the end (last 20 % of swing)", 0.8, 1.0),
+    ] {
+        let w = v.window(lo, hi);
+        let rest: Vec<usize> = (0..v.n).filter(|i| !w.contains(i)).collect();
+        let mut lagging = 0;
+        let mut parts = Vec::new();
+        for j in &v.joints {
+            let Some(tau) = tracking_lag(v, j, &w) else {
+                continue;
+            };
+            let err = |w: &[usize]| -> f64 {
+                let (a, r) = (&v.sol.angles[j], &v.sol.reference[j]);
+                rms(&w
+                    .iter()
+                    .map(|&i| (a[i] - r[i]).to_degrees())
+                    .collect::<Vec<_>>())
+            };
+            let (e, e_rest) = (err(&w), err(&rest));
+            if tau > 0.0 && e > e_rest {
+                lagging += 1;
+            }
+            parts.push(format!(
+                "{j} lag {:.1} ms, RMS {e:.2} vs {e_rest:.2} deg elsewhere",
+                1e3 * tau
+            ));
+        }
+        claims.push(claim(
+            text,
+            Some(2 * lagging > v.joints.len()),
+            format!(
+                "{} of {} joints lag with a larger error there: {}",
+                lagging,
+                v.joints.len(),
+                parts.join("; ")
+            ),
+        ));
+    }
+}
+
+/// Node-to-node changes of a force larger than 10 % of its peak: the
+/// "sharp discontinuities" a force history without memory shows.
+fn jumps(f: &[f64]) -> usize {
+    let peak = f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if peak <= 0.0 {
+        return 0;
+    }
+    f.windows(2)
+        .filter(|w| (w[1] - w[0]).abs() > 0.1 * peak)
+        .count()
+}
+
+/// The comparisons with static optimization on the same problem: "muscle
+/// forces predicted by the dynamic optimization algorithm are generally
+/// larger", and static forces show "sharp discontinuities" (no memory).
+fn static_claims(v: &View, st: &Solution, claims: &mut Vec<Claim>) {
+    let mut larger = 0;
+    let mut compared = 0;
+    let (mut jumps_d, mut jumps_s) = (0, 0);
+    for (name, m) in &v.sol.muscles {
+        let Some(s) = st.muscles.get(name) else {
+            continue;
+        };
+        let peak = |f: &[f64]| f.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        compared += 1;
+        if peak(&m.force) > peak(&s.force) {
+            larger += 1;
+        }
+        jumps_d += jumps(&m.force);
+        jumps_s += jumps(&s.force);
+    }
+    claims.push(claim(
+        "dynamic muscle forces generally larger than static ones",
+        Some(2 * larger > compared),
+        format!("peak dynamic force above the static peak for {larger} of {compared} muscles"),
+    ));
+    claims.push(claim(
+        "static forces show sharp discontinuities (no memory), dynamic ones do not",
+        Some(jumps_s > 2 * jumps_d),
+        format!(
+            "node-to-node changes above 10 % of the muscle's peak, all muscles: static {jumps_s}, dynamic {jumps_d}"
+        ),
+    ));
+}
+
+/// Muscles whose total force goes below -1 N, with the part that makes it so.
+fn negative_forces(v: &View) -> Vec<NegativeForce> {
+    let mut out = Vec::new();
+    for (name, m) in &v.sol.muscles {
+        let Some(i) = (0..v.n).min_by(|&a, &b| m.force[a].total_cmp(&m.force[b])) else {
+            continue;
+        };
+        if m.force[i] >= -1.0 {
+            continue;
+        }
+        let at = |s: &Option<Vec<f64>>| s.as_ref().map(|s| s[i]);
+        let (d, p, t) = (
+            at(&m.damper_force),
+            at(&m.parallel_force),
+            at(&m.tendon_force),
+        );
+        let slack = t.is_some_and(|t| d.is_some_and(|d| t.abs() < 0.1 * d.abs()));
+        let cause = if d.is_some_and(|d| d < 0.0) && slack {
+            "the damper (F_DE = c L' < 0) while the muscle shortens with a slack tendon".to_string()
+        } else if d.is_some_and(|d| d < 0.0) {
+            "the damper (F_DE = c L' < 0) outweighs the elastic parts while the muscle shortens"
+                .to_string()
+        } else {
+            "not the damper: an elastic part below zero".to_string()
+        };
+        out.push(NegativeForce {
+            muscle: name.clone(),
+            min_force_N: m.force[i],
+            time_s: v.sol.time[i],
+            fraction_below_minus_1N: m.force.iter().filter(|&&f| f < -1.0).count() as f64
+                / v.n as f64,
+            damper_force_N: d,
+            parallel_force_N: p,
+            tendon_force_N: t,
+            cause,
+        });
     }
     out
 }

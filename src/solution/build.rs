@@ -195,6 +195,7 @@ fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
     sol.muscles = named(&names, muscles);
     sol.joint_moments = named(ocp.joint_names(), moments);
     sol.energy_rate = Some(energy);
+    sol.energy = Some(super::energy::energy_account(ocp, traj, &evals, None));
 }
 
 fn fill_static(sol: &mut Solution, ocp: &Ocp, st: &StaticResult) {

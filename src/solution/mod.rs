@@ -5,6 +5,7 @@
 //! (or null).
 
 mod build;
+pub mod energy;
 mod series;
 pub mod writers;
 
@@ -217,6 +218,10 @@ pub struct Solution {
     pub joint_moments: Named<JointMoments>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub energy_rate: Option<EnergyRate>,
+    /// The metabolic energy over the swing, per term and muscle, and the
+    /// joint dampers' dissipation beside it (dynamic solutions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy: Option<energy::EnergyAccount>,
     #[serde(default)]
     pub history: Vec<IterationRecord>,
     /// Static optimization: whether each instant's sharing was solved.
