@@ -18,6 +18,8 @@ pub struct RunSettings {
     /// Every back-end's settings, and the one to run.
     pub solver: SolverSettings,
     pub grid: Grid,
+    /// A previous solution to start from (`--warm-start`).
+    pub warm_start: Option<Solution>,
 }
 
 impl RunSettings {
@@ -26,6 +28,7 @@ impl RunSettings {
         RunSettings {
             solver: problem.solver.clone(),
             grid: problem.grid,
+            warm_start: None,
         }
     }
 
@@ -59,7 +62,13 @@ pub fn run(
     settings: &RunSettings,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
-    backend::solve(&problem.ocp, &settings.grid, &settings.settings(), observer)
+    backend::solve(
+        &problem.ocp,
+        &settings.grid,
+        &settings.settings(),
+        settings.warm_start.as_ref(),
+        observer,
+    )
 }
 
 /// The solution of an outcome, with the paper's findings for a dynamic one.

@@ -157,7 +157,7 @@ fn a_specified_initial_state_is_met_exactly_at_t0_by_every_back_end() {
             let mut s = p.solver.collocation.clone();
             s.scheme = scheme;
             s.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
-            let o = collocation::solve(&p.ocp, &p.grid, &s, &mut Silent).unwrap();
+            let o = collocation::solve(&p.ocp, &p.grid, &s, None, &mut Silent).unwrap();
             check(&o.trajectory().unwrap().states[0], scheme.name());
         }
         let s = shooting::ShootingSettings {

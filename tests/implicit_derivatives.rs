@@ -150,7 +150,7 @@ fn implicit_residual_vanishes_on_the_explicit_solution() {
 #[test]
 fn explicit_and_implicit_forms_agree_everywhere() {
     use colloc::model::muscle::{ce_velocity, ce_velocity_bounds, force_velocity_ratio};
-    let mut explicit = common::flagship().model;
+    let mut explicit = common::flagship().ocp.model;
     explicit.ce_dynamics = CeDynamics::Explicit;
     let implicit = implicit_model();
     let l = implicit.layout();

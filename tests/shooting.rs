@@ -276,7 +276,7 @@ fn cg_shooting_reaches_ipopt_on_knee_small() {
     let p = common::small();
     let mut ipopt = p.solver.collocation.clone();
     ipopt.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
-    let ip = collocation::solve(&p.ocp, &p.grid, &ipopt, &mut Silent).expect("Ipopt runs");
+    let ip = collocation::solve(&p.ocp, &p.grid, &ipopt, None, &mut Silent).expect("Ipopt runs");
     assert_eq!(ip.status, Status::Solved, "{}", ip.message);
     let j_ipopt = ip.objective.unwrap().total;
     let settings = shooting::ShootingSettings {

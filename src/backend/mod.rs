@@ -180,17 +180,23 @@ pub enum BackendError {
     Cg(colloc_cg::CgError),
 }
 
-/// Solves `ocp` on `grid` with the back-end `settings` choose; every
-/// iteration goes to `observer`.
+/// Solves `ocp` on `grid` with the back-end `settings` choose, from its
+/// own start or warm-started from a previous solution `start` (the dynamic
+/// back-ends; static optimization has no start); every iteration goes to
+/// `observer`.
 pub fn solve(
     ocp: &Ocp,
     grid: &Grid,
     settings: &Settings,
+    start: Option<&crate::solution::Solution>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     match settings {
-        Settings::Collocation(s) => collocation::solve(ocp, grid, s, observer),
+        Settings::Collocation(s) => collocation::solve(ocp, grid, s, start, observer),
         Settings::Static(s) => Ok(static_opt::solve(ocp, grid, s)?),
-        Settings::Shooting(s) => shooting::solve(ocp, grid, s, None, observer),
+        Settings::Shooting(s) => {
+            let start = start.map(|sol| shooting::ShootingStart::from_solution(ocp, grid, sol));
+            shooting::solve(ocp, grid, s, start.as_ref(), observer)
+        }
     }
 }

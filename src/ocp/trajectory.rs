@@ -32,3 +32,14 @@ impl Trajectory {
         self.controls.iter().map(|u| u[k]).collect()
     }
 }
+
+/// Linear interpolation of the series (tb, vb) at t (`tb` increasing, at
+/// least two values); linear extrapolation outside.
+pub fn interpolate(tb: &[f64], vb: &[f64], t: f64) -> f64 {
+    let i = match tb.binary_search_by(|x| x.partial_cmp(&t).unwrap_or(std::cmp::Ordering::Less)) {
+        Ok(i) => return vb[i],
+        Err(i) => i.clamp(1, tb.len() - 1),
+    };
+    let w = (t - tb[i - 1]) / (tb[i] - tb[i - 1]);
+    vb[i - 1] + w * (vb[i] - vb[i - 1])
+}

@@ -314,15 +314,7 @@ pub fn trapezoid(time: &[f64], v: &[f64]) -> f64 {
         .sum()
 }
 
-/// Linear interpolation of (tb, vb) at t, `tb` increasing, `t` inside its range.
-fn interp(tb: &[f64], vb: &[f64], t: f64) -> f64 {
-    let i = match tb.binary_search_by(|x| x.partial_cmp(&t).unwrap_or(std::cmp::Ordering::Less)) {
-        Ok(i) => return vb[i],
-        Err(i) => i.clamp(1, tb.len() - 1),
-    };
-    let w = (t - tb[i - 1]) / (tb[i] - tb[i - 1]);
-    vb[i - 1] + w * (vb[i] - vb[i - 1])
-}
+use crate::ocp::trajectory::interpolate as interp;
 
 fn names(v: &[(String, Vec<f64>)]) -> Vec<&str> {
     let mut n: Vec<&str> = v.iter().map(|(s, _)| s.as_str()).collect();

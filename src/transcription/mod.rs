@@ -236,6 +236,46 @@ impl<'a> Transcription<'a> {
         traj
     }
 
+    /// Number of defect blocks (each of the state's length).
+    pub fn defect_count(&self) -> usize {
+        self.defects.len()
+    }
+
+    /// Mean time of each defect block's points, and its kind: 0 for a
+    /// trapezoidal or a Hermite-Simpson interpolation defect, 1 for a
+    /// Simpson defect.
+    pub fn defect_times_and_kinds(&self) -> (Vec<f64>, Vec<u8>) {
+        self.defects
+            .iter()
+            .enumerate()
+            .map(|(d, def)| {
+                let t = def
+                    .f_terms
+                    .iter()
+                    .map(|&(p, _)| self.points[p].time)
+                    .sum::<f64>()
+                    / def.f_terms.len() as f64;
+                let kind = match self.scheme {
+                    Scheme::Trapezoidal => 0,
+                    Scheme::HermiteSimpson => (d % 2) as u8,
+                };
+                (t, kind)
+            })
+            .unzip()
+    }
+
+    /// The NLP's own start point into `x`.
+    pub fn initial_point_into(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.start);
+    }
+
+    /// Moves every variable of `x` into its bounds.
+    pub fn clamp_into_bounds(&self, x: &mut [f64]) {
+        for (i, v) in x.iter_mut().enumerate() {
+            *v = v.clamp(self.x_lo[i], self.x_hi[i]);
+        }
+    }
+
     /// Largest absolute constraint value at x (scaled by nothing).
     pub fn max_defect(&mut self, x: &[f64]) -> f64 {
         let mut g = vec![0.0; colloc_nlp::Nlp::num_constraints(self)];

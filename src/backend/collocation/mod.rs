@@ -3,6 +3,7 @@
 
 mod report;
 mod settings;
+mod warm;
 
 use std::time::Instant;
 
@@ -14,15 +15,19 @@ use super::{
     BackendError, BackendKind, IterationRecord, Observer, Outcome, Produced, Report, Status,
 };
 use crate::ocp::{Grid, Ocp};
+use crate::solution::Solution;
 use crate::transcription::Transcription;
 pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation};
 pub use settings::CollocationSettings;
+pub use warm::NlpPoint;
 
-/// Transcribes `ocp` on `grid` and solves the NLP with Ipopt.
+/// Transcribes `ocp` on `grid` and solves the NLP with Ipopt, from the
+/// transcription's own start or warm-started from a previous solution.
 pub fn solve(
     ocp: &Ocp,
     grid: &Grid,
     settings: &CollocationSettings,
+    start: Option<&Solution>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     if grid.nodes < 3 {
@@ -38,15 +43,36 @@ pub fn solve(
     );
     nlp.scaling = settings.nlp_scaling;
     let options = settings.ipopt_options();
+    let warm = start.map(|s| nlp.warm_start(s));
     let mut watch = |it: &colloc_nlp::Iterate| {
         observer.iteration(BackendKind::Ipopt, &IterationRecord::from(it))
     };
-    let res = colloc_ipopt::solve_with_observer(&mut nlp, &options, &mut watch)
+    let mut solver = colloc_ipopt::Solver::new(&options).observer(&mut watch);
+    if let Some(w) = &warm {
+        solver = solver.start(w);
+    }
+    let res = solver
+        .solve(&mut nlp)
         .map_err(|e| BackendError::Ipopt(e.to_string()))?;
     let wall = started.elapsed().as_secs_f64();
     let x = res.x.clone();
     let parts = nlp.objective_parts(&x).unwrap_or_default();
-    let report = ipopt_report(&mut nlp, &res, &options, wall);
+    let mut report = ipopt_report(
+        &mut nlp,
+        &res,
+        &options.effective_with_start(warm.as_ref()),
+        wall,
+    );
+    if res.finalized {
+        report.point = Some(nlp.nlp_point(&res.x, &res.lambda, &res.z_lower, &res.z_upper));
+    }
+    report.warm_start = warm.as_ref().map(|w| {
+        if w.has_multipliers() {
+            "primal and multipliers".to_string()
+        } else {
+            "primal".to_string()
+        }
+    });
     let status = if res.status.is_success() {
         Status::Solved
     } else if res.status.name() == "User_Requested_Stop" && res.callback_panic.is_none() {
@@ -101,7 +127,6 @@ fn ipopt_report(
         kkt_residuals(nlp, &res.x, &res.lambda, &res.z_lower, &res.z_upper);
     let et = res.eval_times;
     let options: serde_json::Map<String, Value> = options
-        .effective()
         .iter()
         .map(|(k, v)| {
             let v = match v {
@@ -153,6 +178,8 @@ fn ipopt_report(
             0.0
         },
         options,
+        warm_start: None,
+        point: None,
     }
 }
 

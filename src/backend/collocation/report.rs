@@ -67,6 +67,13 @@ pub struct IpoptReport {
     /// Share of Ipopt's solve time spent in colloc's evaluations.
     pub evaluation_share: f64,
     /// The options Ipopt ran with (wrapper defaults, colloc's, the file's,
-    /// the command line's).
+    /// the command line's, a warm start's).
     pub options: serde_json::Map<String, serde_json::Value>,
+    /// How the run was started from a previous solution, if it was:
+    /// `primal` or `primal and multipliers`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start: Option<String>,
+    /// The NLP's final point and multipliers, for warm starts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point: Option<super::NlpPoint>,
 }
