@@ -1,4 +1,9 @@
-//! Where outputs go: refusing a target that is one of the user's inputs.
+//! Where outputs go: refusing a target that is one of the user's inputs,
+//! and putting a run's output directory in place as a whole ([`staged`]).
+
+mod staged;
+
+pub use staged::{test_delay, OutputTarget};
 
 use std::fs;
 use std::path::Path;
@@ -31,6 +36,18 @@ pub enum OutputError {
     NotADirectory(String),
     #[error("refusing to write {0}: it is an input of this run; choose another --out directory")]
     WouldOverwriteInput(String),
+    #[error("--out {dir}: {reason}")]
+    Unusable { dir: String, reason: String },
+    #[error("--out {0}: another colloc run is writing to this directory (it holds its lock); wait for it to finish or choose another --out directory")]
+    Busy(String),
+    #[error(
+        "cannot put the outputs in place in {dir}: {reason}; the new outputs are in {staging}"
+    )]
+    Commit {
+        dir: String,
+        reason: String,
+        staging: String,
+    },
 }
 
 /// Refuses an output directory where writing `files` would replace one of

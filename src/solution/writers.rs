@@ -64,16 +64,30 @@ impl<'a> Table<'a> {
     fn write_csv(&self, path: &Path) -> std::io::Result<()> {
         let mut f = std::io::BufWriter::new(fs::File::create(path)?);
         self.write(&mut f, ",")?;
-        f.flush()
+        finish(f)
     }
 }
 
+/// Flushes a written file to the disk (a run's outputs are renamed into
+/// place only once every byte is there, see [`crate::output::OutputTarget`]).
+fn finish(f: std::io::BufWriter<fs::File>) -> std::io::Result<()> {
+    let f = f.into_inner().map_err(|e| e.into_error())?;
+    f.sync_all()?;
+    crate::output::test_delay();
+    Ok(())
+}
+
 /// Writes every output file of `sol` into `out`, returning the paths written.
+/// A run writes into its staging directory ([`crate::output::OutputTarget`]),
+/// which is put in place as a whole afterwards.
 pub fn write_all(sol: &Solution, out: &Path) -> std::io::Result<Vec<PathBuf>> {
     fs::create_dir_all(out)?;
     let mut written = Vec::new();
     let p = out.join("solution.json");
-    fs::write(&p, serde_json::to_string_pretty(sol).unwrap_or_default())?;
+    let json = serde_json::to_string_pretty(sol).map_err(std::io::Error::other)?;
+    let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
+    f.write_all(json.as_bytes())?;
+    finish(f)?;
     written.push(p);
     let time = &sol.time[..];
     let empty: Vec<f64> = Vec::new();
@@ -205,6 +219,6 @@ fn write_states(sol: &Solution, out: &Path) -> std::io::Result<PathBuf> {
     writeln!(f, "inDegrees=no")?;
     writeln!(f, "endheader")?;
     t.write(&mut f, "\t")?;
-    f.flush()?;
+    finish(f)?;
     Ok(p)
 }
