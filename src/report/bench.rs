@@ -56,7 +56,7 @@ pub fn main(args: &BenchArgs) -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(msg) => {
-            eprintln!("error: {msg}");
+            crate::errln!("error: {msg}");
             ExitCode::from(2)
         }
     }
@@ -83,9 +83,7 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
             s.parse::<Scheme>().map_err(|e| format!("--scheme: {e}"))?;
     }
     if let Some(n) = args.nodes {
-        if n < 3 {
-            return Err(format!("--nodes: expected at least 3 nodes, got {n}"));
-        }
+        crate::problem::check_nodes(n).map_err(|e| format!("--nodes: {e}"))?;
         settings.grid = settings.grid.with_nodes(n);
     }
     if settings.backend() == BackendKind::Static
@@ -103,8 +101,8 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
             if mesh.is_empty() {
                 return Err("--mesh: expected node counts, e.g. 51,101,201".into());
             }
-            if let Some(&n) = mesh.iter().find(|&&n| n < 3) {
-                return Err(format!("--mesh: expected at least 3 nodes, got {n}"));
+            for &n in mesh {
+                crate::problem::check_nodes(n).map_err(|e| format!("--mesh: {e}"))?;
             }
             mesh_convergence(&problem, &settings, mesh)
         }
@@ -131,7 +129,7 @@ fn print_machine() {
     } else {
         "release"
     };
-    println!("machine: nproc {nproc}, CPU {cpu}; build profile {profile}");
+    crate::outln!("machine: nproc {nproc}, CPU {cpu}; build profile {profile}");
 }
 
 /// One solve, timed from outside (transcription set-up included).
@@ -195,13 +193,13 @@ fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<b
     } else {
         format!("static, {} nodes", problem.grid.nodes)
     };
-    println!("problem {} ({what}), {repeats} solves", problem.name);
+    crate::outln!("problem {} ({what}), {repeats} solves", problem.name);
     let mut walls = Vec::new();
     let mut sols = Vec::new();
     for r in 0..repeats {
         let (sol, wall) = solve(problem, settings)?;
         if sol.status != Status::Solved {
-            eprintln!(
+            crate::errln!(
                 "solve {} of {repeats}: {}: {}",
                 r + 1,
                 sol.status.as_str(),
@@ -212,7 +210,7 @@ fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<b
         sols.push(sol);
     }
     let (lo, hi) = min_max(&walls);
-    println!(
+    crate::outln!(
         "wall time: median {}, min {}, max {}",
         ms(median(&walls)),
         ms(lo),
@@ -247,7 +245,7 @@ fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<b
         };
         let per: Vec<f64> = sols.iter().map(|s| stat(s, false)).collect();
         let worst: Vec<f64> = sols.iter().map(|s| stat(s, true)).collect();
-        println!(
+        crate::outln!(
             "time per instant: median {:.3} ms (median over solves of each solve's median), slowest instant {:.3} ms; {} instants; iterations {iters}; status {}",
             1e3 * median(&per),
             1e3 * min_max(&worst).1,
@@ -261,17 +259,20 @@ fn timing(problem: &Problem, settings: &RunSettings, repeats: usize) -> Result<b
 /// Ipopt's solve time, the NLP's size and each evaluation's time and share.
 fn print_ipopt_timing(sols: &[Solution], ip: &[&IpoptReport], iters: &str, statuses: &[String]) {
     let solve_t: Vec<f64> = sols.iter().map(|s| s.solve_time_s).collect();
-    println!(
+    crate::outln!(
         "Ipopt solve time: median {}; iterations {iters}; status {} ({})",
         ms(median(&solve_t)),
         statuses.join(", "),
         ip[0].status
     );
-    println!(
+    crate::outln!(
         "NLP: {} variables, {} constraints, {} Jacobian and {} Hessian nonzeros",
-        ip[0].num_variables, ip[0].num_constraints, ip[0].jacobian_nonzeros, ip[0].hessian_nonzeros
+        ip[0].num_variables,
+        ip[0].num_constraints,
+        ip[0].jacobian_nonzeros,
+        ip[0].hessian_nonzeros
     );
-    println!("our evaluations (median over solves; share of Ipopt's solve time):");
+    crate::outln!("our evaluations (median over solves; share of Ipopt's solve time):");
     for kind in EVALUATIONS {
         let t: Vec<f64> = ip.iter().map(|v| v.evaluation_time_s.get(kind)).collect();
         let share: Vec<f64> = ip
@@ -287,7 +288,7 @@ fn print_ipopt_timing(sols: &[Solution], ip: &[&IpoptReport], iters: &str, statu
             "jacobian" => c.jacobian,
             _ => c.hessian,
         };
-        println!(
+        crate::outln!(
             "  {kind:<12} {:>10}  {:>5.1} %  ({calls} calls)",
             ms(median(&t)),
             100.0 * median(&share)
@@ -295,7 +296,7 @@ fn print_ipopt_timing(sols: &[Solution], ip: &[&IpoptReport], iters: &str, statu
     }
     let total: Vec<f64> = ip.iter().map(|v| v.evaluation_time_s.total).collect();
     let share: Vec<f64> = ip.iter().map(|v| v.evaluation_share).collect();
-    println!(
+    crate::outln!(
         "  {:<12} {:>10}  {:>5.1} %  (the rest is Ipopt and MUMPS)",
         "total",
         ms(median(&total)),
@@ -303,7 +304,7 @@ fn print_ipopt_timing(sols: &[Solution], ip: &[&IpoptReport], iters: &str, statu
     );
     let o = &sols[0].objective;
     let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
-    println!(
+    crate::outln!(
         "objective {:.9} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); final inf_pr {:.2e}, inf_du {:.2e}, max defect {:.2e}",
         v(o.total),
         v(o.tracking),
@@ -341,7 +342,7 @@ fn mesh_convergence(
     settings: &RunSettings,
     mesh: &[usize],
 ) -> Result<bool, String> {
-    println!(
+    crate::outln!(
         "problem {} (ipopt, {}), mesh convergence over {mesh:?} nodes",
         problem.name,
         settings.solver.collocation.scheme.name()
@@ -354,7 +355,7 @@ fn mesh_convergence(
         s.grid = s.grid.with_nodes(n);
         let (sol, wall) = solve(problem, &s)?;
         if sol.status != Status::Solved {
-            eprintln!("{n} nodes: {}: {}", sol.status.as_str(), sol.message);
+            crate::errln!("{n} nodes: {}: {}", sol.status.as_str(), sol.message);
             ok = false;
         }
         let peaks = peak_forces(&sol);
@@ -366,53 +367,56 @@ fn mesh_convergence(
 
 fn print_mesh_table(rows: &[(usize, Solution, f64, Vec<f64>)], muscles: &[String]) {
     let names = ["total", "tracking", "terminal", "energy", "stim_rate"];
-    println!();
-    print!(
+    crate::outln!();
+    crate::out!(
         "{:>6} {:>11} {:>6} {:>9}",
-        "nodes", "status", "iters", "time"
+        "nodes",
+        "status",
+        "iters",
+        "time"
     );
     for n in names {
-        print!(" {n:>12}");
+        crate::out!(" {n:>12}");
     }
-    println!();
+    crate::outln!();
     for (n, sol, wall, _) in rows.iter() {
-        print!(
+        crate::out!(
             "{n:>6} {:>11} {:>6} {:>9}",
             sol.status.as_str(),
             sol.iterations,
             ms(*wall)
         );
         for v in parts(&sol.objective) {
-            print!(" {v:>12.6}");
+            crate::out!(" {v:>12.6}");
         }
-        println!();
+        crate::outln!();
     }
-    println!();
-    print!("{:<20}", "peak force (N)");
+    crate::outln!();
+    crate::out!("{:<20}", "peak force (N)");
     for (n, ..) in rows.iter() {
-        print!(" {:>10}", format!("{n} nodes"));
+        crate::out!(" {:>10}", format!("{n} nodes"));
     }
-    println!();
+    crate::outln!();
     for (k, name) in muscles.iter().enumerate() {
-        print!("{name:<20}");
+        crate::out!("{name:<20}");
         for (.., peaks) in rows.iter() {
-            print!(" {:>10.1}", peaks[k]);
+            crate::out!(" {:>10.1}", peaks[k]);
         }
-        println!();
+        crate::outln!();
     }
     if rows.len() > 1 {
-        println!();
-        println!("differences between consecutive meshes (finer minus coarser):");
-        print!("{:<12}", "meshes");
+        crate::outln!();
+        crate::outln!("differences between consecutive meshes (finer minus coarser):");
+        crate::out!("{:<12}", "meshes");
         for n in names {
-            print!(" {n:>12}");
+            crate::out!(" {n:>12}");
         }
-        println!(" {:>16}", "peak force, max");
+        crate::outln!(" {:>16}", "peak force, max");
         for w in rows.windows(2) {
             let (a, b) = (&w[0], &w[1]);
-            print!("{:<12}", format!("{}->{}", a.0, b.0));
+            crate::out!("{:<12}", format!("{}->{}", a.0, b.0));
             for (x, y) in parts(&a.1.objective).iter().zip(parts(&b.1.objective)) {
-                print!(" {:>12.3e}", y - x);
+                crate::out!(" {:>12.3e}", y - x);
             }
             let (mut worst, mut who) = (0.0f64, 0);
             for k in 0..muscles.len() {
@@ -423,7 +427,7 @@ fn print_mesh_table(rows: &[(usize, Solution, f64, Vec<f64>)], muscles: &[String
                 }
             }
             let rel = worst / b.3[who].abs().max(1.0);
-            println!(
+            crate::outln!(
                 " {:>9.1} N ({:.1} %, {})",
                 worst,
                 100.0 * rel,
@@ -437,7 +441,7 @@ fn print_mesh_table(rows: &[(usize, Solution, f64, Vec<f64>)], muscles: &[String
                 .enumerate()
                 .map(|(k, m)| format!("{m} {:+.1}", b.3[k] - a.3[k]))
                 .collect();
-            println!("peak force change {}->{} (N): {}", a.0, b.0, d.join(", "));
+            crate::outln!("peak force change {}->{} (N): {}", a.0, b.0, d.join(", "));
         }
     }
 }

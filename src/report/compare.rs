@@ -653,7 +653,7 @@ pub fn main(a: &Path, b: &Path, out: Option<&Path>) -> ExitCode {
     match run(a, b, out) {
         Ok(_) => ExitCode::SUCCESS,
         Err((code, msg)) => {
-            eprintln!("error: {msg}");
+            crate::errln!("error: {msg}");
             ExitCode::from(code)
         }
     }
