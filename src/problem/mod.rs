@@ -55,8 +55,62 @@ pub struct Problem {
     pub file: ProblemFile,
 }
 
-/// Largest accepted `grid.nodes` (a guard against typos such as 1e9 nodes).
+/// Largest accepted number of grid nodes, from the file (`grid.nodes`) or
+/// a flag (`--nodes`, `--mesh`): a guard against typos such as 1e9 nodes.
+/// (The collocation back-end also estimates the NLP's memory before it
+/// allocates anything, see [`crate::transcription::NlpSize`].)
 pub const MAX_NODES: usize = 100_000;
+
+/// Largest accepted problem file, bytes (the flagship is about 40 KB): the
+/// size is checked before the file is read.
+pub const MAX_PROBLEM_BYTES: u64 = 16 << 20;
+
+/// The one check of a node count, wherever it comes from; the message
+/// (without the JSON path or flag, which the caller puts in front) says
+/// what is accepted.
+pub fn check_nodes(n: usize) -> Result<usize, String> {
+    if (3..=MAX_NODES).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("expected 3 to {MAX_NODES} nodes, got {n}"))
+    }
+}
+
+/// Reads a text file of at most `limit` bytes (checked before reading it
+/// whole), without a UTF-8 byte-order mark. Errors say what went wrong
+/// (the caller names the file).
+pub fn read_text_limited(path: &Path, limit: u64, what: &str) -> Result<String, String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path).map_err(|e| format!("cannot read the {what}: {e}"))?;
+    let too_big = |n: u64| {
+        format!(
+            "the {what} is too large ({n} bytes); expected at most {limit} bytes ({} MiB)",
+            limit >> 20
+        )
+    };
+    if let Ok(meta) = f.metadata() {
+        if meta.is_file() && meta.len() > limit {
+            return Err(too_big(meta.len()));
+        }
+    }
+    let mut bytes = Vec::new();
+    f.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read the {what}: {e}"))?;
+    if bytes.len() as u64 > limit {
+        return Err(too_big(bytes.len() as u64));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "cannot read the {what}: it is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        )
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(t) => t.to_string(),
+        None => text,
+    })
+}
 
 /// Largest accepted `simulation.substeps`.
 pub const MAX_SUBSTEPS: usize = 100_000;
@@ -65,8 +119,8 @@ impl Problem {
     /// Reads and validates a problem file.
     pub fn load(path: &Path) -> Result<Problem, ProblemError> {
         // The caller names the file; the message says what went wrong.
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| checks::err("", format!("cannot read the problem file: {e}")))?;
+        let text = read_text_limited(path, MAX_PROBLEM_BYTES, "problem file")
+            .map_err(|e| checks::err("", e))?;
         Self::from_json(&text)
     }
 
@@ -74,6 +128,8 @@ impl Problem {
     /// path of the offending value and, for syntax and type errors, the line
     /// and column.
     pub fn from_json(text: &str) -> Result<Problem, ProblemError> {
+        // A UTF-8 byte-order mark (some editors write one) is not JSON.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         if text.trim().is_empty() {
             return Err(checks::err(
                 "",

@@ -4,7 +4,7 @@ use crate::model::Model;
 use crate::ocp::{Grid, Reference};
 
 use super::checks::{err, finite};
-use super::{ProblemError, ProblemFile, MAX_NODES};
+use super::{ProblemError, ProblemFile};
 
 /// One spline per joint through the measured angles (degrees in the file).
 pub(super) fn build_reference(
@@ -86,12 +86,7 @@ pub(super) fn build_grid(file: &ProblemFile) -> Result<Grid, ProblemError> {
             ),
         ));
     }
-    if g.nodes < 3 || g.nodes > MAX_NODES {
-        return Err(err(
-            "grid.nodes",
-            format!("expected 3 to {MAX_NODES} nodes, got {}", g.nodes),
-        ));
-    }
+    super::check_nodes(g.nodes).map_err(|m| err("grid.nodes", m))?;
     if g.t0_s < t[0] || g.tf_s > t[t.len() - 1] {
         return Err(err(
             "reference.time_s",

@@ -194,6 +194,7 @@ impl Default for SmoothingSpec {
 pub struct ReferenceSpec {
     pub time_s: Vec<f64>,
     /// Joint name -> angles, degrees, in the model's convention.
+    #[serde(deserialize_with = "unique_keys::map")]
     pub angles_deg: BTreeMap<String, Vec<f64>>,
     #[serde(default)]
     pub source: Option<String>,
@@ -295,7 +296,7 @@ pub struct SolverSpec {
     #[serde(default = "default_scheme")]
     pub scheme: Scheme,
     /// Ipopt options, by name (strings and numbers).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "unique_keys::map")]
     pub ipopt: BTreeMap<String, serde_json::Value>,
     /// Start stimulation for the NLP (constant).
     #[serde(default = "default_start_stimulation")]
@@ -327,4 +328,42 @@ fn default_muscle_dynamics() -> CeDynamics {
 }
 fn default_start_stimulation() -> f64 {
     0.02
+}
+
+/// Maps of the problem file that refuse a repeated key (serde_json, like
+/// most JSON readers, would keep the last one silently).
+mod unique_keys {
+    use std::collections::BTreeMap;
+    use std::fmt;
+    use std::marker::PhantomData;
+
+    use serde::de::{Deserialize, Deserializer, Error, MapAccess, Visitor};
+
+    pub fn map<'de, D, V>(d: D) -> Result<BTreeMap<String, V>, D::Error>
+    where
+        D: Deserializer<'de>,
+        V: Deserialize<'de>,
+    {
+        struct Unique<V>(PhantomData<V>);
+        impl<'de, V: Deserialize<'de>> Visitor<'de> for Unique<V> {
+            type Value = BTreeMap<String, V>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+                let mut out = BTreeMap::new();
+                while let Some(key) = a.next_key::<String>()? {
+                    if out.contains_key(&key) {
+                        return Err(A::Error::custom(format_args!(
+                            "duplicate key `{key}` (each key may appear once)"
+                        )));
+                    }
+                    let value = a.next_value()?;
+                    out.insert(key, value);
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_map(Unique(PhantomData))
+    }
 }

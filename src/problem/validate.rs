@@ -5,7 +5,7 @@
 use colloc_ipopt::OptionValue;
 use serde_json::Value;
 
-use crate::backend::collocation::CollocationSettings;
+use crate::backend::collocation::{check_ipopt_option, CollocationSettings};
 use crate::backend::SolverSettings;
 use crate::choice::SettingError;
 use crate::ocp::{Bounds, InitialState, Weights};
@@ -73,6 +73,15 @@ pub(super) fn bounds(file: &ProblemFile) -> Result<Bounds, ProblemError> {
                 ),
             ));
         }
+    }
+    if b.calcium[0] < 0.0 || b.calcium[1] > 1.0 {
+        return Err(err(
+            "bounds.calcium",
+            format!(
+                "expected bounds within [0, 1] (calcium is a fraction of its maximum), got [{}, {}]",
+                b.calcium[0], b.calcium[1]
+            ),
+        ));
     }
     if b.stimulation[0] < 0.0 || b.stimulation[1] > 1.0 {
         return Err(err(
@@ -161,6 +170,7 @@ pub(super) fn solver(file: &ProblemFile, bounds: &Bounds) -> Result<SolverSettin
                 ))
             }
         };
+        check_ipopt_option(k, &value).map_err(|m| err(format!("solver.ipopt.{k}"), m))?;
         ipopt.push((k.clone(), value));
     }
     if !(s.start_stimulation >= bounds.stimulation[0]
@@ -186,6 +196,7 @@ pub(super) fn solver(file: &ProblemFile, bounds: &Bounds) -> Result<SolverSettin
             nlp_scaling: s.nlp_scaling,
             start_stimulation: s.start_stimulation,
             ipopt,
+            ipopt_output_dir: None,
         },
         static_opt: s.static_opt.clone(),
         shooting: s.cg.clone(),
