@@ -41,6 +41,7 @@ pub fn from_outcome(ocp: &Ocp, outcome: &Outcome, problem: &str) -> Solution {
         Report::Static(r) => sol.static_opt = Some((**r).clone()),
         Report::Shooting(r) => sol.cg = Some((**r).clone()),
     }
+    sol.refuse_non_finite();
     sol
 }
 
@@ -63,6 +64,7 @@ pub fn simulated(
         ..Solution::default()
     };
     fill_dynamic(&mut sol, ocp, traj);
+    sol.refuse_non_finite();
     sol
 }
 
@@ -105,10 +107,37 @@ fn crossed_arms(ocp: &Ocp, k: usize, arms: &[Vec<f64>]) -> Named<Vec<f64>> {
         .collect()
 }
 
+/// The trajectory with its calcium and stimulations clamped into their
+/// bounds (Ipopt, which colloc asks not to push the returned point back onto
+/// its bounds, returns values up to about 1e-8 outside them), and the largest
+/// shift that made.
+pub fn clamped(ocp: &Ocp, traj: &Trajectory) -> (Trajectory, f64) {
+    let l = ocp.model.layout();
+    let b = &ocp.bounds;
+    let mut t = traj.clone();
+    let mut shift: f64 = 0.0;
+    let mut clamp = |v: &mut f64, lim: [f64; 2]| {
+        if v.is_finite() {
+            let c = v.clamp(lim[0], lim[1]);
+            shift = shift.max((c - *v).abs());
+            *v = c;
+        }
+    };
+    for (x, u) in t.states.iter_mut().zip(t.controls.iter_mut()) {
+        for k in 0..l.muscles {
+            clamp(&mut x[l.calcium(k)], b.calcium);
+            clamp(&mut u[k], b.stimulation);
+        }
+    }
+    (t, shift)
+}
+
 fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
     let model = &ocp.model;
     let l = model.layout();
     let n = traj.len();
+    let (traj, _) = clamped(ocp, traj);
+    let traj = &traj;
     let angles: Vec<Vec<f64>> = (0..l.joints)
         .map(|j| traj.state_series(l.angle(j)))
         .collect();
@@ -153,7 +182,45 @@ fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
         dissipation: zeros(),
     };
     for (i, q) in evals.iter().enumerate() {
-        let Some(q) = q else { continue };
+        let Some(q) = q else {
+            // The model cannot be evaluated here: every derived value is unknown.
+            let nan = f64::NAN;
+            for (k, m) in muscles.iter_mut().enumerate() {
+                for v in [
+                    &mut m.active_state,
+                    &mut m.tendon_force,
+                    &mut m.parallel_force,
+                    &mut m.damper_force,
+                    &mut m.isometric_force,
+                    &mut m.ce_velocity,
+                    &mut m.energy_rate,
+                ] {
+                    v.as_mut().unwrap()[i] = nan;
+                }
+                m.force[i] = nan;
+                m.length[i] = nan;
+                m.velocity[i] = nan;
+                for j in 0..l.joints {
+                    arms[k][j][i] = nan;
+                }
+            }
+            for jm in moments.iter_mut() {
+                jm.muscle[i] = nan;
+                jm.passive[i] = nan;
+                jm.total[i] = nan;
+            }
+            for v in [
+                &mut energy.total,
+                &mut energy.activation,
+                &mut energy.maintenance,
+                &mut energy.shortening,
+                &mut energy.work,
+                &mut energy.dissipation,
+            ] {
+                v[i] = nan;
+            }
+            continue;
+        };
         for (k, ms) in q.muscles.iter().enumerate() {
             let m = &mut muscles[k];
             let set = |v: &mut Option<Vec<f64>>, x: f64| v.as_mut().unwrap()[i] = x;

@@ -18,7 +18,7 @@ use crate::backend::IterationRecord;
 pub use crate::backend::Status;
 pub use crate::ocp::ObjectiveParts;
 use crate::report::findings::Findings;
-pub use build::{from_outcome, simulated};
+pub use build::{clamped, from_outcome, simulated};
 use series::nullable;
 
 /// Per-joint or per-muscle series, in the model's order.
@@ -37,13 +37,15 @@ pub struct Objective {
 
 impl From<Option<ObjectiveParts>> for Objective {
     fn from(p: Option<ObjectiveParts>) -> Self {
+        // A part that could not be computed (not finite) is unknown: null.
+        let known = |v: f64| v.is_finite().then_some(v);
         match p {
             Some(p) => Objective {
-                total: Some(p.total),
-                tracking: Some(p.tracking),
-                terminal: Some(p.terminal),
-                energy: Some(p.energy),
-                stimulation_rate: Some(p.stimulation_rate),
+                total: known(p.total),
+                tracking: known(p.tracking),
+                terminal: known(p.terminal),
+                energy: known(p.energy),
+                stimulation_rate: known(p.stimulation_rate),
             },
             None => Objective::default(),
         }
@@ -230,6 +232,79 @@ pub struct Solution {
 }
 
 impl Solution {
+    /// The first value of a per-node series that is not finite: the series'
+    /// path in `solution.json` (e.g. `muscles.vasti.ce_velocity`) and the
+    /// node.
+    pub fn first_non_finite(&self) -> Option<(String, usize)> {
+        let find = |v: &[f64]| v.iter().position(|x| !x.is_finite());
+        let mut series: Vec<(String, &[f64])> = vec![("time".into(), &self.time[..])];
+        for (group, m) in [
+            ("angles", &self.angles),
+            ("velocities", &self.velocities),
+            ("reference", &self.reference),
+        ] {
+            for (j, v) in m {
+                series.push((format!("{group}.{j}"), v));
+            }
+        }
+        if let Some(c) = &self.controls {
+            for (k, v) in c {
+                series.push((format!("controls.{k}"), v));
+            }
+        }
+        for (k, ms) in &self.muscles {
+            for (key, v) in [
+                ("calcium", &ms.calcium),
+                ("ce_length_norm", &ms.ce_length_norm),
+                ("active_state", &ms.active_state),
+                ("tendon_force", &ms.tendon_force),
+                ("parallel_force", &ms.parallel_force),
+                ("damper_force", &ms.damper_force),
+                ("isometric_force", &ms.isometric_force),
+                ("ce_velocity", &ms.ce_velocity),
+                ("energy_rate", &ms.energy_rate),
+            ] {
+                if let Some(v) = v {
+                    series.push((format!("muscles.{k}.{key}"), v));
+                }
+            }
+            series.push((format!("muscles.{k}.force"), &ms.force));
+            series.push((format!("muscles.{k}.length"), &ms.length));
+            series.push((format!("muscles.{k}.velocity"), &ms.velocity));
+            for (j, v) in &ms.moment_arm {
+                series.push((format!("muscles.{k}.moment_arm.{j}"), v));
+            }
+        }
+        for (j, jm) in &self.joint_moments {
+            series.push((format!("joint_moments.{j}.muscle"), &jm.muscle));
+            series.push((format!("joint_moments.{j}.passive"), &jm.passive));
+            series.push((format!("joint_moments.{j}.total"), &jm.total));
+        }
+        if let Some(er) = &self.energy_rate {
+            for (name, v) in EnergyRate::NAMES.iter().zip(er.series()) {
+                series.push((format!("energy_rate.{name}"), v));
+            }
+        }
+        series
+            .into_iter()
+            .find_map(|(name, v)| find(v).map(|i| (name, i)))
+    }
+
+    /// A solution with a non-finite value in a series is not a success:
+    /// `solved` or `simulated` becomes `failed` and the message names the
+    /// series and the node (other statuses keep theirs and get the note).
+    pub fn refuse_non_finite(&mut self) {
+        if let Some((series, i)) = self.first_non_finite() {
+            let t = self.time.get(i).copied().unwrap_or(f64::NAN);
+            if matches!(self.status, Status::Solved | Status::Simulated) {
+                self.status = Status::Failed;
+            }
+            self.message.push_str(&format!(
+                "; the solution has non-finite values (null in solution.json, nan in the CSVs), the first in {series} at node {i} (t = {t} s)"
+            ));
+        }
+    }
+
     /// Names of the joints, in order.
     pub fn joint_names(&self) -> Vec<String> {
         self.joint_moments.keys().cloned().collect()

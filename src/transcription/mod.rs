@@ -15,7 +15,7 @@ mod nlp;
 pub mod points;
 mod scaling;
 
-use crate::model::system::CeDynamics;
+use crate::model::system::{CeDynamics, EvalError};
 use crate::model::{HessianEvaluator, Layout, Model, NodeEval};
 use crate::ocp::{Grid, ObjectiveParts, Ocp, Trajectory};
 use points::{points_and_defects, Defect, Point};
@@ -68,6 +68,8 @@ pub struct Transcription<'a> {
     x_hi: Vec<f64>,
     start: Vec<f64>,
     pub failed_evaluations: usize,
+    /// The first evaluation that failed, and why.
+    pub first_failure: Option<EvalFailure>,
     /// Who scales the NLP.
     pub scaling: NlpScaling,
 }
@@ -141,6 +143,7 @@ impl<'a> Transcription<'a> {
             x_hi,
             start,
             failed_evaluations: 0,
+            first_failure: None,
             scaling: NlpScaling::Solver,
             model,
         }
@@ -172,24 +175,75 @@ impl<'a> Transcription<'a> {
             return true;
         }
         let nx = self.layout.num_states();
-        for (p, ev) in self.points.iter().zip(self.evals.iter_mut()) {
+        for (i, (p, ev)) in self.points.iter().zip(self.evals.iter_mut()).enumerate() {
             let z = &x[p.offset..p.offset + nx + self.layout.num_controls()];
-            if self
-                .model
-                .eval(&z[..nx], &z[nx..], p.time, jacobians, ev)
-                .is_err()
-            {
+            let cause = match self.model.eval(&z[..nx], &z[nx..], p.time, jacobians, ev) {
+                Err(EvalError::MassMatrix) => {
+                    Some(("the mass matrix is not positive definite".to_string(), None))
+                }
+                Ok(()) => ev
+                    .first_non_finite(&self.model, jacobians)
+                    .map(|nf| (nf.describe(&self.model), nf.muscle)),
+            };
+            if let Some((cause, muscle)) = cause {
                 self.failed_evaluations += 1;
-                return false;
-            }
-            if !ev.energy.is_finite() || ev.f.iter().chain(&ev.path).any(|v| !v.is_finite()) {
-                self.failed_evaluations += 1;
+                if self.first_failure.is_none() {
+                    self.first_failure = Some(EvalFailure::new(
+                        &self.model,
+                        &self.points,
+                        i,
+                        cause,
+                        muscle,
+                        &z[..nx],
+                    ));
+                }
                 return false;
             }
         }
         self.have_values = true;
         self.have_jacobians = jacobians;
         true
+    }
+
+    /// Evaluates every point at x afresh (values and Jacobians) and returns
+    /// the first failure there, if any (`colloc check` at the start point).
+    pub fn diagnose(&mut self, x: &[f64]) -> Option<EvalFailure> {
+        self.last_x.fill(f64::NAN);
+        self.have_values = false;
+        self.have_jacobians = false;
+        let before = self.first_failure.take();
+        let ok = self.ensure(x, true);
+        let found = self.first_failure.take();
+        self.first_failure = before;
+        if ok {
+            None
+        } else {
+            found
+        }
+    }
+
+    /// The NLP's start point.
+    pub fn start_point(&self) -> Vec<f64> {
+        self.start.clone()
+    }
+
+    /// The start point built with every muscle's stimulation and calcium
+    /// at `activation` (clamped into their bounds) and its CE length at the
+    /// isometric equilibrium on the reference: the reference with the
+    /// muscles off or fully on, for `colloc check`.
+    pub fn reference_point(&self, activation: f64) -> Vec<f64> {
+        let b = self.ocp.bounds;
+        let mut x = bounds_and_start(self.ocp, &self.model, &self.points, activation).2;
+        let (nx, nm) = (self.layout.num_states(), self.layout.muscles);
+        for p in &self.points {
+            for k in 0..nm {
+                let g = &mut x[p.offset + self.layout.calcium(k)];
+                *g = g.clamp(b.calcium[0], b.calcium[1]);
+                let s = &mut x[p.offset + nx + k];
+                *s = s.clamp(b.stimulation[0], b.stimulation[1]);
+            }
+        }
+        x
     }
 
     /// Objective parts at x (tracking, terminal, energy, stimulation rate).
@@ -243,6 +297,199 @@ impl<'a> Transcription<'a> {
         }
         g.iter().fold(0.0f64, |a, v| a.max(v.abs()))
     }
+}
+
+/// An evaluation of the model that failed: where, why, and the state there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalFailure {
+    /// Index of the collocation point.
+    pub point: usize,
+    /// `node 12` or `midpoint 3` (between nodes 3 and 4).
+    pub at: String,
+    pub time: f64,
+    /// E.g. `ce_velocity of vasti is NaN`.
+    pub cause: String,
+    /// Calcium, CE length and angles there, in words.
+    pub state: String,
+}
+
+impl EvalFailure {
+    fn new(
+        model: &Model,
+        points: &[Point],
+        i: usize,
+        cause: String,
+        muscle: Option<usize>,
+        x: &[f64],
+    ) -> Self {
+        let l = model.layout();
+        let nodes_before = points[..i].iter().filter(|p| p.is_node).count();
+        let at = if points[i].is_node {
+            format!("node {nodes_before}")
+        } else {
+            format!("midpoint {}", nodes_before - 1)
+        };
+        let list = |idx: &dyn Fn(usize) -> usize, n: usize, names: &[String], deg: bool| {
+            (0..n)
+                .map(|k| {
+                    let v = x[idx(k)];
+                    if deg {
+                        format!("{} {:.4}", names[k], v.to_degrees())
+                    } else {
+                        format!("{} {:.6}", names[k], v)
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let muscles = model.muscle_names();
+        let angles = list(&|j| l.angle(j), l.joints, &model.joint_names, true);
+        let state = match muscle {
+            // The muscle the value belongs to: its own state.
+            Some(k) => format!(
+                "angles (deg): {angles}; {}: calcium {:.6}, CE length {:.6}",
+                muscles[k],
+                x[l.calcium(k)],
+                x[l.ce_length(k)]
+            ),
+            None => format!(
+                "angles (deg): {angles}; calcium: {}; CE length: {}",
+                list(&|k| l.calcium(k), l.muscles, &muscles, false),
+                list(&|k| l.ce_length(k), l.muscles, &muscles, false),
+            ),
+        };
+        EvalFailure {
+            point: i,
+            at,
+            time: points[i].time,
+            cause,
+            state,
+        }
+    }
+}
+
+impl std::fmt::Display for EvalFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "at {} (t = {:.6} s): {} (state there: {})",
+            self.at, self.time, self.cause, self.state
+        )
+    }
+}
+
+/// The sizes of the NLP a transcription builds, computed from the model's
+/// per-point sizes before anything is allocated (see [`NlpSize::check_memory`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NlpSize {
+    pub nodes: usize,
+    pub points: usize,
+    pub variables: usize,
+    pub constraints: usize,
+    pub jacobian_nonzeros: usize,
+    pub hessian_nonzeros: usize,
+    /// Bytes of the transcription's own per-point scratch.
+    pub scratch_bytes: usize,
+}
+
+impl NlpSize {
+    /// The sizes of the NLP of `ocp` on `nodes` nodes with `scheme` and CE
+    /// dynamics `ce`; equal to what [`Transcription::new`] builds.
+    pub fn of(ocp: &Ocp, scheme: Scheme, nodes: usize, ce: CeDynamics) -> NlpSize {
+        let mut model = ocp.model.clone();
+        model.ce_dynamics = ce;
+        let l = model.layout();
+        let (nx, nz, nu) = (l.num_states(), l.num_z(), l.num_controls());
+        let node_jac = model.jacobian_structure().len();
+        let node_path = model.path_jacobian_structure().len();
+        let node_hess = model.hessian_structure().len();
+        let intervals = nodes.saturating_sub(1);
+        // (points, defect blocks, x terms and f terms over all defects)
+        let (points, defects, x_terms, f_terms) = match scheme {
+            Scheme::Trapezoidal => (nodes, intervals, 2 * intervals, 2 * intervals),
+            Scheme::HermiteSimpson => (
+                nodes + intervals,
+                2 * intervals,
+                5 * intervals,
+                5 * intervals,
+            ),
+        };
+        let path_rows = if l.implicit { points * l.muscles } else { 0 };
+        // Per point: one NodeEval (its struct, muscle states, energy terms
+        // and value vectors), the point with its reference state, and the
+        // per-variable vectors (bounds, start, last x, and the structures).
+        let eval = std::mem::size_of::<NodeEval<f64>>()
+            + l.muscles
+                * (std::mem::size_of::<crate::model::system::MuscleState<f64>>()
+                    + std::mem::size_of::<crate::model::energy::EnergyTerms<f64>>()
+                    + 2 * std::mem::size_of::<usize>())
+            + 8 * (nx + node_jac + nz + l.muscles + node_path);
+        let point = std::mem::size_of::<Point>() + 8 * nx;
+        NlpSize {
+            nodes,
+            points,
+            variables: points * nz,
+            constraints: defects * nx + path_rows,
+            jacobian_nonzeros: x_terms * nx + f_terms * node_jac + points * node_path,
+            hessian_nonzeros: points * (node_hess + nu) + points.saturating_sub(1) * nu,
+            scratch_bytes: points * (eval + point),
+        }
+    }
+
+    /// Estimated peak memory of a solve, bytes: the transcription's per-point
+    /// scratch, and a cost per row of the KKT matrix (variables and
+    /// constraints) and per nonzero (Jacobian and Hessian), which covers our
+    /// vectors and sparse structures and Ipopt's and MUMPS's (the factors of
+    /// the banded KKT matrix dominate). The costs are 1.5 times a fit to the
+    /// peak resident size of `colloc run` on the flagship (both schemes, 101
+    /// to 6401 nodes, `max_iter 5`): about 430 bytes per row and 190 per
+    /// nonzero; the hermite-simpson scheme on 6401 nodes peaked at 1.48 GB.
+    pub fn estimated_bytes(&self) -> u64 {
+        let rows = (self.variables + self.constraints) as u64;
+        let nnz = (self.jacobian_nonzeros + self.hessian_nonzeros) as u64;
+        self.scratch_bytes as u64 + MEMORY_PER_ROW * rows + MEMORY_PER_NONZERO * nnz + MEMORY_BASE
+    }
+
+    /// Refuses an NLP whose estimated memory exceeds `limit` bytes, with a
+    /// message that gives the sizes.
+    pub fn check_memory(&self, limit: u64) -> Result<(), String> {
+        let need = self.estimated_bytes();
+        if need <= limit {
+            return Ok(());
+        }
+        let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+        Err(format!(
+            "the NLP on {} nodes ({} points) would need about {:.1} GiB ({} variables, {} constraints, {} Jacobian and {} Hessian nonzeros), more than the {:.1} GiB of memory available; use fewer nodes",
+            self.nodes,
+            self.points,
+            gib(need),
+            self.variables,
+            self.constraints,
+            self.jacobian_nonzeros,
+            self.hessian_nonzeros,
+            gib(limit)
+        ))
+    }
+}
+
+/// Bytes per row of the KKT matrix and per nonzero, and a constant (see
+/// [`NlpSize::estimated_bytes`]).
+const MEMORY_PER_ROW: u64 = 640;
+const MEMORY_PER_NONZERO: u64 = 288;
+const MEMORY_BASE: u64 = 32 << 20;
+
+/// The memory a solve may use: the machine's available memory
+/// (`MemAvailable` in /proc/meminfo) or, where that cannot be read, 8 GiB.
+pub fn memory_limit() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        })
+        .map(|kib| kib * 1024)
+        .unwrap_or(8 << 30)
 }
 
 /// Constraint Jacobian structure, in the order values are written: per

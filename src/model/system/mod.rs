@@ -22,7 +22,7 @@ mod state;
 mod structure;
 
 pub use hessian::HessianEvaluator;
-pub use state::{MuscleState, NodeEval};
+pub use state::{MuscleState, NodeEval, NonFinite, Quantity};
 
 use super::energy::Lengthening;
 use super::geometry::MusclePath;

@@ -255,3 +255,211 @@ impl<T: Copy> NodeEval<T> {
         }
     }
 }
+
+/// A quantity of one evaluation of the model, for naming the first value
+/// that is not finite ([`NodeEval::first_non_finite`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// A muscle's muscle-tendon length L.
+    Length,
+    /// A muscle's moment arm at a joint.
+    MomentArm,
+    /// A muscle's lengthening velocity L'.
+    LengthVelocity,
+    ActiveState,
+    LengthTension,
+    IsometricForce,
+    TendonForce,
+    ParallelForce,
+    DamperForce,
+    /// F_M = F_SE + F_PE + F_DE.
+    Force,
+    CeVelocity,
+    /// The implicit form's force-velocity residual.
+    ForceVelocityResidual,
+    /// A joint's moment from the muscles.
+    MuscleMoment,
+    /// A joint's passive elastic moment (15).
+    PassiveMoment,
+    /// A joint's damping moment (16).
+    DampingMoment,
+    /// A joint's angular acceleration q''.
+    AngularAcceleration,
+    /// A muscle's calcium rate g'.
+    CalciumRate,
+    /// A muscle's energy rate.
+    EnergyRate,
+    /// The energy rate summed over the muscles.
+    TotalEnergyRate,
+    /// Any other state rate.
+    StateRate,
+    /// An entry of the Jacobian of the state equations.
+    Jacobian,
+    /// An entry of the force-velocity residuals' Jacobian.
+    PathJacobian,
+    /// An entry of the energy rate's gradient.
+    EnergyGradient,
+}
+
+impl Quantity {
+    /// The quantity's name as the solution file spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Quantity::Length => "length",
+            Quantity::MomentArm => "moment_arm",
+            Quantity::LengthVelocity => "velocity",
+            Quantity::ActiveState => "active_state",
+            Quantity::LengthTension => "length_tension",
+            Quantity::IsometricForce => "isometric_force",
+            Quantity::TendonForce => "tendon_force",
+            Quantity::ParallelForce => "parallel_force",
+            Quantity::DamperForce => "damper_force",
+            Quantity::Force => "force",
+            Quantity::CeVelocity => "ce_velocity",
+            Quantity::ForceVelocityResidual => "force-velocity residual",
+            Quantity::MuscleMoment => "muscle moment",
+            Quantity::PassiveMoment => "passive moment",
+            Quantity::DampingMoment => "damping moment",
+            Quantity::AngularAcceleration => "angular acceleration",
+            Quantity::CalciumRate => "calcium rate",
+            Quantity::EnergyRate => "energy_rate",
+            Quantity::TotalEnergyRate => "total energy rate",
+            Quantity::StateRate => "a state rate",
+            Quantity::Jacobian => "a derivative of the state equations",
+            Quantity::PathJacobian => "a derivative of the force-velocity residual",
+            Quantity::EnergyGradient => "a derivative of the energy rate",
+        }
+    }
+}
+
+/// The first value of an evaluation that is not finite: which quantity, of
+/// which muscle and/or joint, and the value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NonFinite {
+    pub quantity: Quantity,
+    pub muscle: Option<usize>,
+    pub joint: Option<usize>,
+    pub value: f64,
+}
+
+impl NonFinite {
+    /// E.g. `ce_velocity of vasti is NaN`, `angular acceleration of knee is inf`.
+    pub fn describe(&self, model: &Model) -> String {
+        let mut s = self.quantity.name().to_string();
+        if let Some(k) = self.muscle {
+            s.push_str(&format!(" of {}", model.muscles[k].params.name));
+        }
+        if let Some(j) = self.joint {
+            let word = if self.muscle.is_some() { " at" } else { " of" };
+            s.push_str(&format!("{word} {}", model.joint_names[j]));
+        }
+        format!("{s} is {}", self.value)
+    }
+}
+
+impl NodeEval<f64> {
+    /// The first value of this evaluation (by [`Model::eval`], with or
+    /// without Jacobians) that is not finite, in the order the model
+    /// computes them: each muscle's path, state and forces, the
+    /// force-velocity residuals, the joint moments and accelerations, the
+    /// calcium rates, the energy rates and then (`jacobians`) the
+    /// derivatives. The first one is the cause; the later ones follow from it.
+    pub fn first_non_finite(&self, model: &Model, jacobians: bool) -> Option<NonFinite> {
+        let lay = model.layout();
+        let hit = |quantity, muscle, joint, value: f64| {
+            (!value.is_finite()).then_some(NonFinite {
+                quantity,
+                muscle,
+                joint,
+                value,
+            })
+        };
+        for (k, ms) in self.muscles.iter().enumerate() {
+            let m = Some(k);
+            let found = hit(Quantity::Length, m, None, ms.path.length)
+                .or_else(|| {
+                    (0..lay.joints)
+                        .find_map(|j| hit(Quantity::MomentArm, m, Some(j), ms.path.moment_arm(j)))
+                })
+                .or_else(|| hit(Quantity::LengthVelocity, m, None, ms.length_velocity))
+                .or_else(|| hit(Quantity::ActiveState, m, None, ms.active_state))
+                .or_else(|| hit(Quantity::LengthTension, m, None, ms.length_tension))
+                .or_else(|| hit(Quantity::IsometricForce, m, None, ms.isometric_force))
+                .or_else(|| hit(Quantity::TendonForce, m, None, ms.tendon_force))
+                .or_else(|| hit(Quantity::ParallelForce, m, None, ms.parallel_force))
+                .or_else(|| hit(Quantity::DamperForce, m, None, ms.damper_force))
+                .or_else(|| hit(Quantity::Force, m, None, ms.force))
+                .or_else(|| hit(Quantity::CeVelocity, m, None, ms.ce_velocity));
+            if found.is_some() {
+                return found;
+            }
+        }
+        for (k, v) in self.path.iter().enumerate() {
+            if let Some(f) = hit(Quantity::ForceVelocityResidual, Some(k), None, *v) {
+                return Some(f);
+            }
+        }
+        for j in 0..lay.joints {
+            let found = hit(Quantity::MuscleMoment, None, Some(j), self.muscle_moment[j])
+                .or_else(|| {
+                    hit(
+                        Quantity::PassiveMoment,
+                        None,
+                        Some(j),
+                        self.passive_moment[j],
+                    )
+                })
+                .or_else(|| {
+                    hit(
+                        Quantity::DampingMoment,
+                        None,
+                        Some(j),
+                        self.damping_moment[j],
+                    )
+                });
+            if found.is_some() {
+                return found;
+            }
+        }
+        for j in 0..lay.joints {
+            if let Some(f) = hit(
+                Quantity::AngularAcceleration,
+                None,
+                Some(j),
+                self.f[lay.velocity(j)],
+            ) {
+                return Some(f);
+            }
+        }
+        for k in 0..lay.muscles {
+            if let Some(f) = hit(Quantity::CalciumRate, Some(k), None, self.f[lay.calcium(k)]) {
+                return Some(f);
+            }
+        }
+        for (k, e) in self.energy_terms.iter().enumerate() {
+            if let Some(f) = hit(Quantity::EnergyRate, Some(k), None, e.total()) {
+                return Some(f);
+            }
+        }
+        if let Some(f) = hit(Quantity::TotalEnergyRate, None, None, self.energy) {
+            return Some(f);
+        }
+        // Any other value of f (the angle rates are the velocities, the CE
+        // length rates the CE velocities: both checked above).
+        if let Some(v) = self.f.iter().find(|v| !v.is_finite()) {
+            return hit(Quantity::StateRate, None, None, *v);
+        }
+        if jacobians {
+            for (q, vals) in [
+                (Quantity::Jacobian, &self.jac),
+                (Quantity::PathJacobian, &self.path_jac),
+                (Quantity::EnergyGradient, &self.energy_grad),
+            ] {
+                if let Some(v) = vals.iter().find(|v| !v.is_finite()) {
+                    return hit(q, None, None, *v);
+                }
+            }
+        }
+        None
+    }
+}
