@@ -5,8 +5,11 @@
 //! problem file -> model -> continuous problem ([`ocp`]) -> transcription ->
 //! NLP -> back-end -> [`solution`] -> writers, compare, bench.
 
+mod console;
+
 pub mod backend;
 pub(crate) mod choice;
+pub mod cli;
 pub mod model;
 pub mod ocp;
 pub mod output;

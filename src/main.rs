@@ -5,92 +5,34 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
-use clap::{Parser, Subcommand};
+use clap::Parser;
 
-use colloc::backend::{BackendKind, Silent, Status};
-use colloc::problem::Problem;
-use colloc::run::{run, solution, RunSettings};
+use colloc::backend::{Interruptible, Silent, Status};
+use colloc::cli::{default_out, run_output_files, run_settings, Cli, Command, RunFlags};
+use colloc::output::OutputTarget;
+use colloc::problem::{read_text_limited, Problem};
+use colloc::run::{check_evaluations, run, solution};
 use colloc::simulate::{simulate, Stimulation};
 use colloc::solution::{self, writers, Solution};
-use colloc::transcription::Scheme;
+use colloc::{errln, outln};
 
-#[derive(Parser)]
-#[command(
-    name = "colloc",
-    version,
-    about = "Direct-collocation optimal control of the swing phase of gait (Davy & Audu 1987)"
-)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-/// The flags of `colloc run` that override the problem file.
-#[derive(Debug, Clone, clap::Args)]
-struct RunFlags {
-    /// Back-end: ipopt, static, cg.
-    #[arg(long)]
-    solver: Option<String>,
-    /// Collocation scheme: trapezoidal, hermite-simpson.
-    #[arg(long)]
-    scheme: Option<String>,
-    /// Number of grid nodes.
-    #[arg(long)]
-    nodes: Option<usize>,
-    /// Extra Ipopt option NAME=VALUE (repeatable).
-    #[arg(long = "ipopt", value_name = "NAME=VALUE")]
-    ipopt: Vec<String>,
-    /// Quiet: no Ipopt log.
-    #[arg(long, short)]
-    quiet: bool,
-}
-
-#[derive(Subcommand)]
-enum Command {
-    /// Solve a problem with the back-end its file names (or --solver).
-    Run {
-        problem: PathBuf,
-        #[command(flatten)]
-        flags: RunFlags,
-        /// Output directory (default: colloc-out/<problem>-<solver>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
-    /// Integrate the state equations forward for given stimulation histories.
-    Simulate {
-        problem: PathBuf,
-        /// Constant stimulation of every muscle, in [0, 1].
-        #[arg(long, conflicts_with = "stimulation_csv")]
-        stimulation: Option<f64>,
-        /// CSV with a `time` column and one column per muscle.
-        #[arg(long)]
-        stimulation_csv: Option<PathBuf>,
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
-    /// Check a problem file and print a summary.
-    Check { problem: PathBuf },
-    /// Compare two solution.json files side by side (any back-ends).
-    Compare {
-        a: PathBuf,
-        b: PathBuf,
-        /// Also write the table's rows as CSV to this file.
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
-    /// Time repeated solves (or --mesh N1,N2,...: mesh convergence).
-    Bench(colloc::report::bench::BenchArgs),
-}
+/// Exit status of a run stopped by Ctrl-C (SIGINT) or SIGTERM, after it
+/// wrote its last iterate (128 + SIGINT, as shells report it).
+const INTERRUPTED: u8 = 130;
 
 fn main() -> ExitCode {
-    // Die quietly on a closed pipe (`colloc ... | head`) instead of panicking
-    // in println!, as command-line tools do.
+    // A closed pipe (`colloc run ... | head -1`) must not end a run before
+    // it writes its outputs: ignore SIGPIPE (writes to the pipe then fail
+    // with EPIPE, which every print of the CLI ignores, see colloc::console;
+    // Ipopt's own log just fails to write).
     #[cfg(unix)]
-    // SAFETY: setting a signal's disposition to the default before any
-    // thread starts has no preconditions.
+    // SAFETY: setting a signal's disposition before any thread starts has
+    // no preconditions.
     unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        libc::signal(libc::SIGPIPE, libc::SIG_IGN);
     }
     let cli = Cli::parse();
     match cli.command {
@@ -112,51 +54,47 @@ fn main() -> ExitCode {
 }
 
 fn bad_input(file: &Path, msg: &str) -> ExitCode {
-    eprintln!("error: {}: {msg}", file.display());
+    errln!("error: {}: {msg}", file.display());
     ExitCode::from(2)
 }
 
 fn usage(msg: impl std::fmt::Display) -> ExitCode {
-    eprintln!("error: {msg}");
+    errln!("error: {msg}");
     ExitCode::from(2)
 }
 
-fn default_out(problem: &Path, tag: &str) -> PathBuf {
-    let stem = problem
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "problem".into());
-    PathBuf::from("colloc-out").join(format!("{stem}-{tag}"))
-}
-
 fn cmd_check(path: &Path) -> ExitCode {
-    match Problem::load(path) {
-        Ok(p) => {
-            let l = p.ocp.model.layout();
-            println!(
-                "{}: {} joints ({}), {} muscles ({}), {} nodes over [{}, {}] s, solver {} ({})",
-                path.display(),
-                l.joints,
-                p.ocp.joint_names().join(", "),
-                l.muscles,
-                p.ocp.muscle_names().join(", "),
-                p.grid.nodes,
-                p.grid.t0,
-                p.grid.tf,
-                p.solver.backend,
-                p.solver.collocation.scheme
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => bad_input(path, &e.to_string()),
+    let p = match Problem::load(path) {
+        Ok(p) => p,
+        Err(e) => return bad_input(path, &e.to_string()),
+    };
+    if let Err(e) = check_evaluations(&p) {
+        return bad_input(path, &e);
     }
+    let l = p.ocp.model.layout();
+    outln!(
+        "{}: {} joints ({}), {} muscles ({}), {} nodes over [{}, {}] s, solver {} ({}); the model is finite at the start point and along the reference",
+        path.display(),
+        l.joints,
+        p.ocp.joint_names().join(", "),
+        l.muscles,
+        p.ocp.muscle_names().join(", "),
+        p.grid.nodes,
+        p.grid.t0,
+        p.grid.tf,
+        p.solver.backend,
+        p.solver.collocation.scheme
+    );
+    ExitCode::SUCCESS
 }
 
-fn write(sol: &Solution, out: &Path, inputs: &[&Path]) -> Result<(), String> {
-    writers::check_output_dir(out, inputs).map_err(|e| e.to_string())?;
-    let files = writers::write_all(sol, out)
-        .map_err(|e| format!("cannot write outputs to {}: {e}", out.display()))?;
-    println!("wrote {} files to {}", files.len(), out.display());
+/// Writes the outputs into the target's staging directory and puts it in place.
+fn write(sol: &Solution, target: OutputTarget) -> Result<(), String> {
+    let shown = target.shown().display().to_string();
+    let files = writers::write_all(sol, target.staging())
+        .map_err(|e| format!("cannot write outputs to {shown}: {e}"))?;
+    target.commit().map_err(|e| e.to_string())?;
+    outln!("wrote {} files to {shown}", files.len());
     Ok(())
 }
 
@@ -175,17 +113,19 @@ fn stimulation_of(
             }
             Ok(Stimulation::Constant(s))
         }
-        (None, Some(f)) => std::fs::read_to_string(f)
-            .map_err(|e| e.to_string())
-            .and_then(|t| {
-                Stimulation::from_csv(&t, &problem.ocp.muscle_names()).map_err(|e| e.to_string())
-            })
-            .and_then(|s| {
-                s.covers(problem.grid.t0, problem.grid.tf)
-                    .map(|_| s)
-                    .map_err(|e| e.to_string())
-            })
-            .map_err(|e| bad_input(f, &e)),
+        (None, Some(f)) => {
+            read_text_limited(f, colloc::problem::MAX_PROBLEM_BYTES, "stimulation CSV")
+                .and_then(|t| {
+                    Stimulation::from_csv(&t, &problem.ocp.muscle_names())
+                        .map_err(|e| e.to_string())
+                })
+                .and_then(|s| {
+                    s.covers(problem.grid.t0, problem.grid.tf)
+                        .map(|_| s)
+                        .map_err(|e| e.to_string())
+                })
+                .map_err(|e| bad_input(f, &e))
+        }
         (None, None) => Err(usage("give --stimulation S or --stimulation-csv FILE")),
     }
 }
@@ -209,9 +149,14 @@ fn cmd_simulate(
     if let Some(c) = csv {
         inputs.push(c);
     }
-    if let Err(e) = writers::check_output_dir(&out, &inputs) {
-        return usage(e);
-    }
+    let files: Vec<String> = writers::OUTPUT_FILES
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let target = match OutputTarget::prepare(&out, &files, &inputs) {
+        Ok(t) => t,
+        Err(e) => return usage(e),
+    };
     let started = std::time::Instant::now();
     let sim = &problem.simulation;
     let x0 = problem.ocp.initial_state(sim.calcium);
@@ -238,50 +183,38 @@ fn cmd_simulate(
         secs,
         &problem.name,
     );
-    println!("{message} in {:.3} s", sol.solve_time_s);
-    if let Err(e) = write(&sol, &out, &inputs) {
-        eprintln!("error: {e}");
+    outln!("{} in {:.3} s", sol.message, sol.solve_time_s);
+    if let Err(e) = write(&sol, target) {
+        errln!("error: {e}");
         return ExitCode::from(1);
     }
-    if status == Status::Failed {
-        eprintln!("error: {message}");
+    if sol.status == Status::Failed {
+        errln!("error: {}", sol.message);
         return ExitCode::from(1);
     }
     ExitCode::SUCCESS
 }
 
-/// The problem file's settings with the flags applied.
-fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, String> {
-    let mut settings = RunSettings::from_problem(problem);
-    if let Some(s) = &flags.solver {
-        settings.solver.backend = s
-            .parse::<BackendKind>()
-            .map_err(|e| format!("--solver: {e}"))?;
-    }
-    if let Some(s) = &flags.scheme {
-        settings.solver.collocation.scheme =
-            s.parse::<Scheme>().map_err(|e| format!("--scheme: {e}"))?;
-    }
-    if let Some(n) = flags.nodes {
-        if n < 3 {
-            return Err(format!("--nodes: expected at least 3 nodes, got {n}"));
+/// Ctrl-C (SIGINT) and SIGTERM set the returned flag, which stops the
+/// solver at its next iteration (the run then writes its last iterate,
+/// status `interrupted`); a second one ends the process at once.
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    #[cfg(unix)]
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // The shutdown must be registered first: it acts only once the flag
+        // is set, i.e. on the second signal.
+        let ok = signal_hook::flag::register_conditional_shutdown(
+            sig,
+            i32::from(INTERRUPTED),
+            flag.clone(),
+        )
+        .and_then(|_| signal_hook::flag::register(sig, flag.clone()));
+        if let Err(e) = ok {
+            errln!("warning: Ctrl-C will end the run without writing it: {e}");
         }
-        settings.grid = settings.grid.with_nodes(n);
     }
-    for kv in &flags.ipopt {
-        let Some((k, v)) = kv.split_once('=') else {
-            return Err(format!("--ipopt: expected NAME=VALUE, got `{kv}`"));
-        };
-        let value = match v.parse::<f64>() {
-            Ok(n) => colloc_ipopt::OptionValue::from_number(k, n),
-            Err(_) => colloc_ipopt::OptionValue::Str(v.to_string()),
-        };
-        settings.set_ipopt(k, value);
-    }
-    if flags.quiet {
-        settings.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
-    }
-    Ok(settings)
+    flag
 }
 
 fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
@@ -289,34 +222,58 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
         Ok(p) => p,
         Err(e) => return bad_input(path, &e.to_string()),
     };
-    let settings = match run_settings(&problem, flags) {
+    let mut settings = match run_settings(&problem, flags) {
         Ok(s) => s,
         Err(e) => return usage(e),
     };
     let out = out.unwrap_or_else(|| default_out(path, &settings.tag()));
-    if let Err(e) = writers::check_output_dir(&out, &[path]) {
-        return usage(e);
-    }
-    let outcome = match run(&problem, &settings, &mut Silent) {
+    // Locked, checked and with its staging directory before any solve.
+    let target = match OutputTarget::prepare(&out, &run_output_files(&settings), &[path]) {
+        Ok(t) => t,
+        Err(e) => return usage(e),
+    };
+    settings.solver.collocation.ipopt_output_dir = Some(target.staging().to_path_buf());
+    let flag = interrupt_flag();
+    let outcome = match run(
+        &problem,
+        &settings,
+        &mut Interruptible::new(&mut Silent, flag),
+    ) {
         Ok(o) => o,
         Err(e) => return usage(e),
     };
     let sol = solution(&problem, &outcome);
-    println!("{}", sol.message);
+    outln!("{}", sol.message);
+    let o = sol.objective;
+    let part = |v: Option<f64>| v.map_or("unknown".to_string(), |x| format!("{x:.6}"));
     match &outcome.objective {
-        None => println!("{:.3} s", sol.solve_time_s),
-        Some(o) => println!(
-            "objective {:.6} (tracking {:.6}, terminal {:.6}, energy {:.6}, stimulation rate {:.6}); {:.3} s",
-            o.total, o.tracking, o.terminal, o.energy, o.stimulation_rate, sol.solve_time_s
+        None => outln!("{:.3} s", sol.solve_time_s),
+        Some(_) => outln!(
+            "objective {} (tracking {}, terminal {}, energy {}, stimulation rate {}); {:.3} s",
+            part(o.total),
+            part(o.tracking),
+            part(o.terminal),
+            part(o.energy),
+            part(o.stimulation_rate),
+            sol.solve_time_s
         ),
     }
-    if let Err(e) = write(&sol, &out, &[path]) {
-        eprintln!("error: {e}");
+    if let Err(e) = write(&sol, target) {
+        errln!("error: {e}");
         return ExitCode::from(1);
     }
-    if sol.status != Status::Solved {
-        eprintln!("error: the solve did not succeed: {}", sol.message);
-        return ExitCode::from(1);
+    match sol.status {
+        Status::Solved => ExitCode::SUCCESS,
+        Status::Interrupted => {
+            errln!(
+                "interrupted: the last iterate is written, status `interrupted`: {}",
+                sol.message
+            );
+            ExitCode::from(INTERRUPTED)
+        }
+        _ => {
+            errln!("error: the solve did not succeed: {}", sol.message);
+            ExitCode::from(1)
+        }
     }
-    ExitCode::SUCCESS
 }

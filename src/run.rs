@@ -62,6 +62,57 @@ pub fn run(
     backend::solve(&problem.ocp, &settings.grid, &settings.settings(), observer)
 }
 
+/// `colloc check`'s evaluation of the model: at the collocation NLP's start
+/// point (every collocation point, the problem file's scheme, CE dynamics and
+/// start stimulation), then along the reference with every muscle off and
+/// fully on (stimulation and calcium at their lower, then upper bound). The
+/// first value that is not finite is the error, with where, what and the
+/// state there.
+pub fn check_evaluations(problem: &Problem) -> Result<(), String> {
+    use crate::transcription::{memory_limit, NlpSize, Transcription};
+    let c = &problem.solver.collocation;
+    NlpSize::of(
+        &problem.ocp,
+        c.scheme,
+        problem.grid.nodes,
+        c.muscle_dynamics,
+    )
+    .check_memory(memory_limit())
+    .map_err(|e| format!("grid.nodes: {e}"))?;
+    let mut nlp = Transcription::new(
+        &problem.ocp,
+        c.scheme,
+        &problem.grid,
+        c.start_stimulation,
+        c.muscle_dynamics,
+    );
+    let b = problem.ocp.bounds;
+    let start = nlp.start_point();
+    let cases = [
+        ("at the NLP's start point".to_string(), start),
+        (
+            format!(
+                "along the reference with the muscles off (stimulation {}, calcium {})",
+                b.stimulation[0], b.calcium[0]
+            ),
+            nlp.reference_point(b.stimulation[0].max(b.calcium[0])),
+        ),
+        (
+            format!(
+                "along the reference with the muscles fully on (stimulation {}, calcium {})",
+                b.stimulation[1], b.calcium[1]
+            ),
+            nlp.reference_point(b.stimulation[1].min(b.calcium[1])),
+        ),
+    ];
+    for (what, x) in cases {
+        if let Some(f) = nlp.diagnose(&x) {
+            return Err(format!("the model cannot be evaluated {what}: {f}"));
+        }
+    }
+    Ok(())
+}
+
 /// The solution of an outcome, with the paper's findings for a dynamic one.
 pub fn solution(problem: &Problem, outcome: &Outcome) -> Solution {
     let mut sol = solution::from_outcome(&problem.ocp, outcome, &problem.name);

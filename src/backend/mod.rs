@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::ocp::{Grid, ObjectiveParts, Ocp, Trajectory};
 use crate::transcription::Scheme;
 
-pub use observer::{IterationRecord, Observer, Silent};
+pub use observer::{Interruptible, IterationRecord, Observer, Silent};
 
 crate::choice::choice_enum! {
     /// Which back-end solves a problem (the problem file's `solver.name`,
@@ -172,6 +172,9 @@ pub enum BackendError {
     TooFewNodes(usize),
     #[error("Ipopt did not start: {0}")]
     Ipopt(String),
+    /// The NLP would not fit in memory (estimated before allocating it).
+    #[error("{0}")]
+    TooLarge(String),
     #[error("{0}")]
     Static(#[from] static_opt::StaticError),
     #[error("solver `cg` (the paper's conjugate-gradient shooting method) is not available in this version; use `ipopt` or `static`")]

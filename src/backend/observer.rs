@@ -1,5 +1,8 @@
 //! Progress of any back-end, one record per iteration.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use super::BackendKind;
@@ -55,6 +58,38 @@ pub trait Observer {
     /// Called once per iteration; returning false asks the back-end to stop
     /// (it then returns its last iterate, status `interrupted`).
     fn iteration(&mut self, backend: BackendKind, record: &IterationRecord) -> bool;
+
+    /// A flag that, once set (by a signal handler, another thread), asks the
+    /// back-end to stop at its next iteration, as if [`Observer::iteration`]
+    /// had returned false. A back-end whose solver reads a stop flag itself
+    /// (Ipopt) passes it on; the others only need to call `iteration`.
+    fn stop_flag(&self) -> Option<Arc<AtomicBool>> {
+        None
+    }
+}
+
+/// An observer that also stops the back-end once `flag` is set (Ctrl-C in
+/// `colloc run`): [`Observer::iteration`] returns false from then on.
+pub struct Interruptible<'a> {
+    pub inner: &'a mut dyn Observer,
+    pub flag: Arc<AtomicBool>,
+}
+
+impl<'a> Interruptible<'a> {
+    pub fn new(inner: &'a mut dyn Observer, flag: Arc<AtomicBool>) -> Self {
+        Interruptible { inner, flag }
+    }
+}
+
+impl Observer for Interruptible<'_> {
+    fn iteration(&mut self, backend: BackendKind, record: &IterationRecord) -> bool {
+        let go_on = self.inner.iteration(backend, record);
+        go_on && !self.flag.load(Ordering::SeqCst)
+    }
+
+    fn stop_flag(&self) -> Option<Arc<AtomicBool>> {
+        Some(self.flag.clone())
+    }
 }
 
 /// An observer that watches nothing.

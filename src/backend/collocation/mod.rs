@@ -14,9 +14,9 @@ use super::{
     BackendError, BackendKind, IterationRecord, Observer, Outcome, Produced, Report, Status,
 };
 use crate::ocp::{Grid, Ocp};
-use crate::transcription::Transcription;
+use crate::transcription::{memory_limit, EvalFailure, NlpSize, Transcription};
 pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation};
-pub use settings::CollocationSettings;
+pub use settings::{check_ipopt_option, CollocationSettings};
 
 /// Transcribes `ocp` on `grid` and solves the NLP with Ipopt.
 pub fn solve(
@@ -28,6 +28,10 @@ pub fn solve(
     if grid.nodes < 3 {
         return Err(BackendError::TooFewNodes(grid.nodes));
     }
+    // Before anything of the size of the grid is allocated.
+    NlpSize::of(ocp, settings.scheme, grid.nodes, settings.muscle_dynamics)
+        .check_memory(memory_limit())
+        .map_err(BackendError::TooLarge)?;
     let started = Instant::now();
     let mut nlp = Transcription::new(
         ocp,
@@ -38,14 +42,22 @@ pub fn solve(
     );
     nlp.scaling = settings.nlp_scaling;
     let options = settings.ipopt_options();
+    let stop = observer.stop_flag();
     let mut watch = |it: &colloc_nlp::Iterate| {
         observer.iteration(BackendKind::Ipopt, &IterationRecord::from(it))
     };
-    let res = colloc_ipopt::solve_with_observer(&mut nlp, &options, &mut watch)
+    let mut solver = colloc_ipopt::Solver::new(&options).observer(&mut watch);
+    if let Some(flag) = stop.as_deref() {
+        solver = solver.stop_flag(flag);
+    }
+    let res = solver
+        .solve(&mut nlp)
         .map_err(|e| BackendError::Ipopt(e.to_string()))?;
     let wall = started.elapsed().as_secs_f64();
     let x = res.x.clone();
-    let parts = nlp.objective_parts(&x).unwrap_or_default();
+    // None where the model cannot be evaluated at the returned point: the
+    // solution file then says null, not a perfect-looking 0.
+    let parts = nlp.objective_parts(&x);
     let report = ipopt_report(&mut nlp, &res, &options, wall);
     let status = if res.status.is_success() {
         Status::Solved
@@ -57,10 +69,10 @@ pub fn solve(
     Ok(Outcome {
         backend: BackendKind::Ipopt,
         status,
-        message: message(&res, nlp.failed_evaluations),
+        message: message(&res, nlp.failed_evaluations, nlp.first_failure.as_ref()),
         scheme: Some(settings.scheme),
         produced: Produced::Trajectory(nlp.node_trajectory(&x)),
-        objective: Some(parts),
+        objective: parts,
         iterations: res.iterations,
         solve_time_s: res.solve_time_s,
         history: res.history.iter().map(IterationRecord::from).collect(),
@@ -69,7 +81,7 @@ pub fn solve(
 }
 
 /// The run's one-line summary.
-fn message(res: &IpoptSolution, failed_evaluations: usize) -> String {
+fn message(res: &IpoptSolution, failed_evaluations: usize, first: Option<&EvalFailure>) -> String {
     let mut message = format!(
         "Ipopt {} (status {}) after {} iterations; primal infeasibility {:.3e}, dual infeasibility {:.3e}",
         res.status.name(),
@@ -85,6 +97,9 @@ fn message(res: &IpoptSolution, failed_evaluations: usize) -> String {
         message.push_str(&format!(
             "; {failed_evaluations} evaluations failed (non-finite values)"
         ));
+        if let Some(f) = first {
+            message.push_str(&format!(", the first {f}"));
+        }
     }
     message
 }

@@ -2,7 +2,9 @@
 //! section: `scheme`, `muscle_dynamics`, `nlp_scaling`, `start_stimulation`,
 //! `ipopt`).
 
-use colloc_ipopt::{OptionValue, Options};
+use std::path::PathBuf;
+
+use colloc_ipopt::{OptionKind, OptionValue, Options};
 
 use crate::model::system::CeDynamics;
 use crate::transcription::{NlpScaling, Scheme};
@@ -20,6 +22,9 @@ pub struct CollocationSettings {
     /// Ipopt options over colloc's defaults, in order: the problem file's
     /// (by name), then the command line's.
     pub ipopt: Vec<(String, OptionValue)>,
+    /// Where Ipopt may write its `output_file` (a run's staging output
+    /// directory); `None`: `output_file` is refused.
+    pub ipopt_output_dir: Option<PathBuf>,
 }
 
 impl Default for CollocationSettings {
@@ -30,6 +35,7 @@ impl Default for CollocationSettings {
             nlp_scaling: NlpScaling::Solver,
             start_stimulation: 0.02,
             ipopt: Vec::new(),
+            ipopt_output_dir: None,
         }
     }
 }
@@ -48,11 +54,64 @@ impl CollocationSettings {
         for (k, v) in &self.ipopt {
             o.set(k, v.clone());
         }
-        o
+        match &self.ipopt_output_dir {
+            Some(dir) => o.allow_output_dir(dir),
+            None => o,
+        }
+    }
+
+    /// The file name Ipopt's `output_file` asks for, if any (the last one set).
+    pub fn ipopt_output_file(&self) -> Option<&str> {
+        self.ipopt
+            .iter()
+            .rev()
+            .find_map(|(k, v)| match (k.as_str(), v) {
+                ("output_file", OptionValue::Str(s)) => Some(s.as_str()),
+                _ => None,
+            })
+            .filter(|s| !s.is_empty())
     }
 
     /// Adds an Ipopt option (a later one of the same name wins).
     pub fn set_ipopt(&mut self, name: &str, value: OptionValue) {
         self.ipopt.push((name.to_string(), value));
+    }
+}
+
+/// Checks one Ipopt option as a run would, before anything is solved: its
+/// name, type and range against Ipopt's option table (the wrapper's
+/// [`colloc_ipopt::check_option`]: the message says whether the name or the
+/// value is wrong, and what was expected), and colloc's rules for the
+/// options that name files: `option_file_name` must be "" (no options file
+/// is read), `output_file` a plain file name (written inside the output
+/// directory). The error is the message without the JSON path or flag.
+pub fn check_ipopt_option(name: &str, value: &OptionValue) -> Result<(), String> {
+    let spec = colloc_ipopt::check_option(name, value).map_err(|f| f.to_string())?;
+    match (spec.name, spec.kind, value) {
+        ("linear_solver", _, OptionValue::Str(s)) if !s.eq_ignore_ascii_case("mumps") => Err(
+            format!("wrong value: linear_solver {s} is not available in this Ipopt build; only mumps is"),
+        ),
+        ("option_file_name", _, OptionValue::Str(s)) if !s.is_empty() => Err(
+            "wrong value: expected \"\" (colloc never reads an Ipopt options file; give the options in solver.ipopt or with --ipopt)".into(),
+        ),
+        ("output_file", _, OptionValue::Str(s)) => {
+            let plain = s.is_empty()
+                || (!s.contains(['/', '\\', '\0'])
+                    && s != "."
+                    && s != ".."
+                    && !crate::solution::writers::OUTPUT_FILES.contains(&s.as_str()));
+            if plain {
+                Ok(())
+            } else {
+                Err(format!(
+                    "wrong value: expected a plain file name (no directory part, not . or .., not one of colloc's own output files), got \"{s}\"; Ipopt writes it inside the output directory"
+                ))
+            }
+        }
+        ("option_file_name", _, _) => Ok(()),
+        (other, OptionKind::AnyString { .. }, _) => Err(format!(
+            "wrong name: {other} names a file, and colloc passes no such option to Ipopt"
+        )),
+        _ => Ok(()),
     }
 }
