@@ -136,14 +136,25 @@ impl OutputTarget {
                 });
             }
         }
-        let created = !out.exists();
-        if created {
-            fs::create_dir_all(out).map_err(|e| cannot("cannot create the directory", e))?;
-        }
+        // Created here, or by someone else (a run started at the same time):
+        // only a directory this run created is removed again on a refusal.
+        let created = if out.exists() {
+            false
+        } else {
+            if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+                fs::create_dir_all(parent).map_err(|e| cannot("cannot create the directory", e))?;
+            }
+            match fs::create_dir(out) {
+                Ok(()) => true,
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists && out.is_dir() => false,
+                Err(e) => return Err(cannot("cannot create the directory", e)),
+            }
+        };
         let target = match Self::lock_and_check(out, &shown, files, created) {
             Ok(t) => t,
             Err(e) => {
-                if created {
+                // (Busy: the run holding the lock uses the directory.)
+                if created && !matches!(e, OutputError::Busy(_)) {
                     let _ = fs::remove_dir(out);
                 }
                 return Err(e);

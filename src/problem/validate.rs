@@ -14,6 +14,9 @@ use crate::simulate::SimulationSettings;
 use super::checks::{err, nonnegative};
 use super::{ProblemError, ProblemFile, MAX_SUBSTEPS};
 
+/// Largest number of RK4 steps of `colloc simulate` (about a minute).
+pub const MAX_SIMULATION_STEPS: usize = 10_000_000;
+
 /// The objective's weights (one per joint where per joint).
 pub(super) fn weights(file: &ProblemFile, nj: usize) -> Result<Weights, ProblemError> {
     let o = &file.objective;
@@ -215,6 +218,15 @@ pub(super) fn simulation(
             format!(
                 "expected 1 to {MAX_SUBSTEPS} substeps, got {}",
                 sim.substeps
+            ),
+        ));
+    }
+    let steps = (file.grid.nodes.saturating_sub(1) as u128) * sim.substeps as u128;
+    if steps > MAX_SIMULATION_STEPS as u128 {
+        return Err(err(
+            "simulation.substeps",
+            format!(
+                "expected at most {MAX_SIMULATION_STEPS} RK4 steps in all ((grid.nodes - 1) x substeps), got {steps}"
             ),
         ));
     }
