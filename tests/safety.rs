@@ -765,3 +765,123 @@ fn a_new_result_replaces_the_old_files_and_keeps_the_users() {
         .collect();
     assert!(hidden.is_empty(), "left behind: {hidden:?}");
 }
+
+#[test]
+fn reported_calcium_and_stimulation_lie_within_their_bounds() {
+    use colloc::backend::Silent;
+    use colloc::run::{run, RunSettings};
+    let problem =
+        colloc::problem::Problem::load(&manifest("problems/davy_audu_1987.json")).unwrap();
+    let mut settings = RunSettings::from_problem(&problem);
+    settings.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
+    let outcome = run(&problem, &settings, &mut Silent).unwrap();
+    let traj = outcome.trajectory().unwrap();
+    let (_, shift) = colloc::solution::clamped(&problem.ocp, traj);
+    // How far outside its bounds Ipopt's point is (honor_original_bounds no).
+    let b = problem.ocp.bounds;
+    let l = problem.ocp.model.layout();
+    let mut outside: f64 = 0.0;
+    for (x, u) in traj.states.iter().zip(&traj.controls) {
+        for k in 0..l.muscles {
+            let g = x[l.calcium(k)];
+            outside = outside.max(b.calcium[0] - g).max(g - b.calcium[1]);
+            outside = outside
+                .max(b.stimulation[0] - u[k])
+                .max(u[k] - b.stimulation[1]);
+        }
+    }
+    println!("flagship: calcium and stimulation clamped by at most {shift:.3e}");
+    assert_eq!(shift, outside.max(0.0));
+    assert!(shift < 1e-6, "{shift}");
+    let sol = colloc::run::solution(&problem, &outcome);
+    assert_eq!(sol.status, colloc::backend::Status::Solved);
+    for (m, s) in sol.controls.as_ref().unwrap() {
+        assert!(s.iter().all(|v| (0.0..=1.0).contains(v)), "controls.{m}");
+    }
+    for (m, ms) in &sol.muscles {
+        let g = ms.calcium.as_ref().unwrap();
+        assert!(g.iter().all(|v| (0.0..=1.0).contains(v)), "calcium of {m}");
+    }
+}
+
+#[test]
+fn a_stop_flag_interrupts_the_collocation_solve_through_the_observer() {
+    use colloc::backend::{BackendKind, Interruptible, IterationRecord, Observer, Status};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let problem = colloc::problem::Problem::load(&manifest("problems/knee_small.json")).unwrap();
+    let mut settings = colloc::run::RunSettings::from_problem(&problem);
+    settings.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
+    // The flag set at iteration 3 (as a signal handler would): the solve
+    // stops there, status interrupted, with the last iterate.
+    let flag = Arc::new(AtomicBool::new(false));
+    let f2 = flag.clone();
+    let mut seen = 0;
+    let mut watch = |_: BackendKind, r: &IterationRecord| {
+        seen = r.iter;
+        if r.iter == 3 {
+            f2.store(true, Ordering::SeqCst);
+        }
+        true
+    };
+    let mut obs = Interruptible::new(&mut watch, flag.clone());
+    assert!(obs.stop_flag().is_some());
+    let outcome = colloc::run::run(&problem, &settings, &mut obs).unwrap();
+    assert_eq!(outcome.status, Status::Interrupted, "{}", outcome.message);
+    assert_eq!(outcome.iterations, 3, "{}", outcome.message);
+    assert_eq!(seen, 3);
+    let sol = colloc::run::solution(&problem, &outcome);
+    assert_eq!(sol.status, Status::Interrupted);
+    assert!(sol.objective.total.is_some());
+    // The wrapper alone (the shooting back-end's way): false once set.
+    let mut always = |_: BackendKind, _: &IterationRecord| true;
+    let flag = Arc::new(AtomicBool::new(false));
+    let mut obs = Interruptible::new(&mut always, flag.clone());
+    let r = IterationRecord::default();
+    assert!(obs.iteration(BackendKind::Cg, &r));
+    flag.store(true, Ordering::SeqCst);
+    assert!(!obs.iteration(BackendKind::Cg, &r));
+}
+
+#[test]
+fn the_memory_estimate_uses_the_sizes_the_transcription_builds() {
+    use colloc::model::system::CeDynamics;
+    use colloc::transcription::{NlpSize, Scheme, Transcription};
+    use colloc_nlp::Nlp;
+    let problem =
+        colloc::problem::Problem::load(&manifest("problems/davy_audu_1987.json")).unwrap();
+    for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
+        for ce in [CeDynamics::Implicit, CeDynamics::Explicit] {
+            for nodes in [3, 11, 101] {
+                let size = NlpSize::of(&problem.ocp, scheme, nodes, ce);
+                let grid = problem.grid.with_nodes(nodes);
+                let t = Transcription::new(&problem.ocp, scheme, &grid, 0.02, ce);
+                let what = format!("{scheme:?} {ce:?} {nodes}");
+                assert_eq!(size.points, t.points.len(), "{what}");
+                assert_eq!(size.variables, t.num_variables(), "{what}");
+                assert_eq!(size.constraints, t.num_constraints(), "{what}");
+                assert_eq!(
+                    size.jacobian_nonzeros,
+                    t.jacobian_structure().len(),
+                    "{what}"
+                );
+                assert_eq!(size.hessian_nonzeros, t.hessian_structure().len(), "{what}");
+            }
+        }
+    }
+    // Measured peak resident sizes of `colloc run` (max_iter 5): the
+    // estimate stays above them.
+    for (scheme, nodes, measured_mb) in [
+        (Scheme::Trapezoidal, 101, 26.2),
+        (Scheme::Trapezoidal, 6401, 706.2),
+        (Scheme::HermiteSimpson, 6401, 1511.1),
+    ] {
+        let est = NlpSize::of(&problem.ocp, scheme, nodes, CeDynamics::Implicit).estimated_bytes();
+        let est_mb = est as f64 / 1e6;
+        println!("{scheme:?} {nodes} nodes: estimated {est_mb:.0} MB, measured {measured_mb} MB");
+        assert!(
+            est_mb > measured_mb && est_mb < 3.0 * measured_mb,
+            "{est_mb}"
+        );
+    }
+}
