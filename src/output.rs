@@ -66,3 +66,28 @@ pub fn check_output_dir(out: &Path, files: &[&str], inputs: &[&Path]) -> Result<
     }
     Ok(())
 }
+
+/// Writes `bytes` to `path` through a temporary file beside it (fsynced,
+/// then renamed over `path`): a reader sees the old file or the new one,
+/// never a truncated one.
+pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::other("expected a file name"))?;
+    let tmp = path.with_file_name(format!(
+        ".{}.colloc-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}

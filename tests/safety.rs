@@ -885,3 +885,36 @@ fn the_memory_estimate_uses_the_sizes_the_transcription_builds() {
         );
     }
 }
+
+#[test]
+fn a_second_ctrl_c_ends_the_run_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = manifest("problems/davy_audu_1987.json");
+    let out = d.join("twice");
+    let mut child = Command::new(BIN)
+        .args(["run", p.to_str().unwrap(), "--nodes", "201", "--out"])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    assert!(lines
+        .by_ref()
+        .map_while(Result::ok)
+        .any(|l| iteration_line(&l)));
+    send(&child, libc::SIGINT);
+    send(&child, libc::SIGINT);
+    let rest = std::thread::spawn(move || lines.count());
+    let status = child.wait().unwrap();
+    rest.join().unwrap();
+    assert_eq!(status.code(), Some(130));
+    // Whatever the moment: no result yet, or a complete interrupted one.
+    if out.join("solution.json").exists() {
+        assert_eq!(solution(&out)["status"], "interrupted");
+        assert_eq!(contents(&out).len(), 7);
+    } else {
+        assert!(contents(&out).is_empty());
+    }
+}

@@ -641,7 +641,7 @@ pub fn run(a: &Path, b: &Path, out: Option<&Path>) -> Result<Comparison, (u8, St
     let mut stdout = std::io::stdout().lock();
     let _ = write!(stdout, "{}", c.table());
     if let Some(o) = out {
-        std::fs::write(o, c.csv())
+        crate::output::write_file_atomically(o, c.csv().as_bytes())
             .map_err(|e| (1, format!("{}: cannot write the CSV: {e}", o.display())))?;
         let _ = writeln!(stdout, "\nwrote {}", o.display());
     }
