@@ -131,7 +131,7 @@ fn random_number(rng: &mut ChaCha8Rng) -> Value {
 
 fn random_value(rng: &mut ChaCha8Rng) -> Value {
     match rng.random_range(0..9) {
-        0 | 1 | 2 => random_number(rng),
+        0..=2 => random_number(rng),
         3 => json!(STRINGS.choose(rng).unwrap()),
         4 => Value::Null,
         5 => json!(rng.random_bool(0.5)),

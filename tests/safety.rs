@@ -570,7 +570,8 @@ fn huge_node_counts_are_refused_at_once() {
 fn out_of_domain_bounds_and_repeated_keys_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let cases: Vec<(fn(&mut Value), Vec<&str>)> = vec![
+    type Case = (fn(&mut Value), Vec<&'static str>);
+    let cases: Vec<Case> = vec![
         (
             |v| v["bounds"]["calcium"] = json!([-1, 5]),
             vec!["bounds.calcium", "within [0, 1]", "[-1, 5]"],
