@@ -1,4 +1,9 @@
-//! Where outputs go: refusing a target that is one of the user's inputs.
+//! Where outputs go: refusing a target that is one of the user's inputs,
+//! and putting a run's output directory in place as a whole ([`staged`]).
+
+mod staged;
+
+pub use staged::{test_delay, OutputTarget};
 
 use std::fs;
 use std::path::Path;
@@ -31,6 +36,18 @@ pub enum OutputError {
     NotADirectory(String),
     #[error("refusing to write {0}: it is an input of this run; choose another --out directory")]
     WouldOverwriteInput(String),
+    #[error("--out {dir}: {reason}")]
+    Unusable { dir: String, reason: String },
+    #[error("--out {0}: another colloc run is writing to this directory (it holds its lock); wait for it to finish or choose another --out directory")]
+    Busy(String),
+    #[error(
+        "cannot put the outputs in place in {dir}: {reason}; the new outputs are in {staging}"
+    )]
+    Commit {
+        dir: String,
+        reason: String,
+        staging: String,
+    },
 }
 
 /// Refuses an output directory where writing `files` would replace one of
@@ -48,4 +65,29 @@ pub fn check_output_dir(out: &Path, files: &[&str], inputs: &[&Path]) -> Result<
         }
     }
     Ok(())
+}
+
+/// Writes `bytes` to `path` through a temporary file beside it (fsynced,
+/// then renamed over `path`): a reader sees the old file or the new one,
+/// never a truncated one.
+pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::other("expected a file name"))?;
+    let tmp = path.with_file_name(format!(
+        ".{}.colloc-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
 }

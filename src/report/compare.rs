@@ -633,7 +633,7 @@ pub fn run(a: &Path, b: &Path, out: Option<&Path>) -> Result<Comparison, (u8, St
     let mut stdout = std::io::stdout().lock();
     let _ = write!(stdout, "{}", c.table());
     if let Some(o) = out {
-        std::fs::write(o, c.csv())
+        crate::output::write_file_atomically(o, c.csv().as_bytes())
             .map_err(|e| (1, format!("{}: cannot write the CSV: {e}", o.display())))?;
         let _ = writeln!(stdout, "\nwrote {}", o.display());
     }
@@ -645,7 +645,7 @@ pub fn main(a: &Path, b: &Path, out: Option<&Path>) -> ExitCode {
     match run(a, b, out) {
         Ok(_) => ExitCode::SUCCESS,
         Err((code, msg)) => {
-            eprintln!("error: {msg}");
+            crate::errln!("error: {msg}");
             ExitCode::from(code)
         }
     }
