@@ -83,7 +83,7 @@ fn get<'a>(v: &'a Value, path: &str) -> &'a Value {
 
 /// A series of NODES finite numbers.
 #[track_caller]
-fn series<'a>(v: &'a Value, path: &str) -> Vec<f64> {
+fn series(v: &Value, path: &str) -> Vec<f64> {
     let a = get(v, path)
         .as_array()
         .unwrap_or_else(|| panic!("`{path}` is not an array"));

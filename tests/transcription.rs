@@ -28,6 +28,9 @@ use colloc_nlp::Nlp;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+/// Structure entries a finite-difference check found missing: (row, column, value).
+type Holes = Vec<(usize, usize, f64)>;
+
 const TOL: f64 = 1e-6;
 /// A finite-difference entry above this (relative to its row, see
 /// `compare_jacobian`) where the structure lists nothing is a hole.
@@ -143,7 +146,7 @@ fn perturbed_start(nlp: &Transcription, rng: &mut ChaCha8Rng) -> Vec<f64> {
 fn check_first_derivatives<N: Nlp>(
     nlp: &mut N,
     x: &[f64],
-) -> (f64, Vec<(usize, usize, f64)>, f64, Vec<(usize, usize, f64)>) {
+) -> (f64, Holes, f64, Holes) {
     let n = nlp.num_variables();
     let m = nlp.num_constraints();
     let structure = nlp.jacobian_structure().to_vec();
@@ -595,7 +598,7 @@ fn small_problem_solves_with_ipopt_for_both_schemes() {
             "{}: final inf_du {inf_du:e} not below tol {tol:e}",
             scheme.name()
         );
-        if !(max_defect < 1e-8) {
+        if max_defect.is_nan() || max_defect >= 1e-8 {
             failures.push(format!(
                 "{}: max defect {max_defect:e} at the returned x (Ipopt's own inf_pr {inf_pr:e})",
                 scheme.name()

@@ -120,7 +120,7 @@ impl MusclePath {
 
 #[inline]
 fn point_derivative<T: Real>(kin: &Kinematics<T>, segment: usize, p: V2<T>, j: usize) -> V2<T> {
-    if j + 1 <= segment {
+    if j < segment {
         let o = kin.joint[j];
         // J (P - O) = (-(y), x)
         [-(p[1] - o[1]), p[0] - o[0]]
@@ -138,7 +138,7 @@ fn point_second_derivative<T: Real>(
     k: usize,
 ) -> V2<T> {
     let m = j.max(k);
-    if m + 1 <= segment {
+    if m < segment {
         let o = kin.joint[m];
         [-(p[0] - o[0]), -(p[1] - o[1])]
     } else {

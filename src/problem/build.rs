@@ -172,7 +172,7 @@ fn build_joints(file: &ProblemFile) -> Result<Vec<PassiveJoint>, ProblemError> {
                 format!("joint name `{}` is used twice", j.name),
             ));
         }
-        if !(j.theta1_rad < j.theta2_rad) {
+        if j.theta1_rad.partial_cmp(&j.theta2_rad) != Some(std::cmp::Ordering::Less) {
             return Err(err(
                 format!("{p}.theta2_rad"),
                 format!(

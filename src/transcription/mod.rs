@@ -639,10 +639,8 @@ fn bounds_and_start(
             start[o + nx + k] = start_stimulation;
         }
         if pi == 0 {
-            for j in 0..2 * layout.joints {
-                x_lo[o + j] = p.x_ref[j];
-                x_hi[o + j] = p.x_ref[j];
-            }
+            x_lo[o..o + 2 * layout.joints].copy_from_slice(&p.x_ref[..2 * layout.joints]);
+            x_hi[o..o + 2 * layout.joints].copy_from_slice(&p.x_ref[..2 * layout.joints]);
             for k in 0..layout.muscles {
                 let fixed = [
                     (layout.calcium(k), ocp.initial.fixed_calcium(k)),

@@ -24,7 +24,7 @@ pub fn simpson_weights(n: usize, h: f64) -> Vec<f64> {
         w[1] = 0.5 * h;
         return w;
     }
-    let simpson = if intervals % 2 == 0 {
+    let simpson = if intervals.is_multiple_of(2) {
         intervals
     } else {
         intervals - 3
