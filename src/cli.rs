@@ -119,7 +119,8 @@ pub fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, 
             Ok(n) => colloc_ipopt::OptionValue::from_number(k, n),
             Err(_) => colloc_ipopt::OptionValue::Str(v.to_string()),
         };
-        check_ipopt_option(k, &value).map_err(|e| format!("--ipopt {kv}: {e}"))?;
+        check_ipopt_option(k, &value, crate::solution::writers::OUTPUT_FILES)
+            .map_err(|e| format!("--ipopt {kv}: {e}"))?;
         settings.set_ipopt(k, value);
     }
     if flags.quiet {
@@ -128,7 +129,7 @@ pub fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, 
     if let Some(f) = &flags.warm_start {
         let sol =
             crate::report::compare::read_solution(f).map_err(|e| format!("--warm-start: {e}"))?;
-        settings.warm_start = Some(sol);
+        settings.warm_start = Some(sol.warm_start(&problem.ocp));
     }
     Ok(settings)
 }

@@ -270,7 +270,7 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
         if let Some(f) = &problem.solver.warm_start_file {
             let file = path.parent().unwrap_or(Path::new(".")).join(f);
             match colloc::report::compare::read_solution(&file) {
-                Ok(s) => settings.warm_start = Some(s),
+                Ok(s) => settings.warm_start = Some(s.warm_start(&problem.ocp)),
                 Err(e) => return bad_input(path, &format!("solver.warm_start: {e}")),
             }
             warm_file = Some(file);

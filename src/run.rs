@@ -19,7 +19,7 @@ pub struct RunSettings {
     pub solver: SolverSettings,
     pub grid: Grid,
     /// A previous solution to start from (`--warm-start`).
-    pub warm_start: Option<Solution>,
+    pub warm_start: Option<backend::WarmStart>,
 }
 
 impl RunSettings {

@@ -137,7 +137,13 @@ fn kill_9_during_the_write_leaves_the_complete_old_or_the_complete_new_result() 
     assert_eq!(stim(&old), 0.05);
     assert_eq!(stim(&new), 0.3);
     // With 25 ms between the steps of the write (7 files, then the commit's
-    // steps), kill at random moments over the whole run.
+    // steps), kill at moments spread over the whole run and a little after
+    // (the run's length measured first, so a loaded machine moves the
+    // moments with it), each jittered at random.
+    let started = std::time::Instant::now();
+    let probe = d.join("probe");
+    assert!(run_into(&probe, "0.3", Some(25)).status().unwrap().success());
+    let full = started.elapsed().as_millis() as u64;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let (mut saw_old, mut saw_new) = (0, 0);
     let tries = 16;
@@ -148,7 +154,8 @@ fn kill_9_during_the_write_leaves_the_complete_old_or_the_complete_new_result() 
             std::fs::write(out.join(n), bytes).unwrap();
         }
         let mut child = run_into(&out, "0.3", Some(25)).spawn().unwrap();
-        let wait = rng.random_range(0..400u64);
+        let slot = full * (2 * i as u64 + 1) / (2 * tries as u64 - 4);
+        let wait = slot + rng.random_range(0..full / (2 * tries as u64) + 1);
         std::thread::sleep(Duration::from_millis(wait));
         let _ = child.kill(); // SIGKILL
         let _ = child.wait();

@@ -17,7 +17,7 @@ fn solve(scheme: Scheme, nodes: usize, start: Option<Solution>) -> (usize, f64, 
     s.solver.collocation.scheme = scheme;
     s.set_ipopt("print_level", OptionValue::Int(0));
     s.grid = s.grid.with_nodes(nodes);
-    s.warm_start = start;
+    s.warm_start = start.map(|sol| sol.warm_start(&p.ocp));
     let o = run(&p, &s, &mut Silent).expect("the run starts");
     assert_eq!(o.status, Status::Solved, "{}", o.message);
     let sol = solution(&p, &o);

@@ -65,6 +65,18 @@ impl SolverSettings {
     }
 }
 
+/// Where a dynamic back-end starts when given a previous solution: its node
+/// trajectory (states and stimulations; NaN where the solution did not say)
+/// with the implicit form's CE velocities where known and, from a
+/// collocation run, the NLP's point and multipliers.
+#[derive(Debug, Clone, Default)]
+pub struct WarmStart {
+    pub trajectory: Trajectory,
+    /// CE velocity of each muscle at each node, 1/s.
+    pub ce_velocity: Option<Vec<Vec<f64>>>,
+    pub point: Option<collocation::NlpPoint>,
+}
+
 /// The settings of one run: the chosen back-end's own settings.
 #[derive(Debug, Clone)]
 pub enum Settings {
@@ -194,14 +206,14 @@ pub fn solve(
     ocp: &Ocp,
     grid: &Grid,
     settings: &Settings,
-    start: Option<&crate::solution::Solution>,
+    start: Option<&WarmStart>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     match settings {
         Settings::Collocation(s) => collocation::solve(ocp, grid, s, start, observer),
         Settings::Static(s) => Ok(static_opt::solve(ocp, grid, s)?),
         Settings::Shooting(s) => {
-            let start = start.map(|sol| shooting::ShootingStart::from_solution(ocp, grid, sol));
+            let start = start.map(|w| shooting::ShootingStart::from_warm(ocp, grid, w));
             shooting::solve(ocp, grid, s, start.as_ref(), observer)
         }
     }

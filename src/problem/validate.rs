@@ -132,7 +132,8 @@ pub(super) fn solver(file: &ProblemFile, bounds: &Bounds) -> Result<SolverSettin
                 ))
             }
         };
-        check_ipopt_option(k, &value).map_err(|m| err(format!("solver.ipopt.{k}"), m))?;
+        check_ipopt_option(k, &value, crate::solution::writers::OUTPUT_FILES)
+            .map_err(|m| err(format!("solver.ipopt.{k}"), m.to_string()))?;
         ipopt.push((k.clone(), value));
     }
     if !(s.start_stimulation >= bounds.stimulation[0]

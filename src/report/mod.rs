@@ -5,4 +5,5 @@ pub mod bench;
 pub mod compare;
 pub mod findings;
 
-pub use findings::{findings, lag_by_correlation, Findings};
+pub use crate::solution::findings::Findings;
+pub use findings::{findings, lag_by_correlation};

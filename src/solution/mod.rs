@@ -6,7 +6,9 @@
 
 mod build;
 pub mod energy;
+pub mod findings;
 mod series;
+mod warm;
 pub mod writers;
 
 use indexmap::IndexMap;
@@ -18,7 +20,6 @@ use crate::backend::static_opt::StaticReport;
 use crate::backend::IterationRecord;
 pub use crate::backend::Status;
 pub use crate::ocp::ObjectiveParts;
-use crate::report::findings::Findings;
 pub use build::{clamped, from_outcome, simulated};
 use series::nullable;
 
@@ -231,7 +232,7 @@ pub struct Solution {
     pub static_solved: Option<Vec<bool>>,
     /// The paper's claims, computed from this solution.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub findings: Option<Findings>,
+    pub findings: Option<findings::Findings>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ipopt: Option<IpoptReport>,
     #[serde(default, rename = "static", skip_serializing_if = "Option::is_none")]

@@ -15,10 +15,9 @@ use super::{
     BackendError, BackendKind, IterationRecord, Observer, Outcome, Produced, Report, Status,
 };
 use crate::ocp::{Grid, Ocp};
-use crate::solution::Solution;
 use crate::transcription::{memory_limit, EvalFailure, NlpSize, Transcription};
 pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation};
-pub use settings::{check_ipopt_option, CollocationSettings};
+pub use settings::{check_ipopt_option, CollocationSettings, OptionRefused};
 pub use warm::NlpPoint;
 
 /// Transcribes `ocp` on `grid` and solves the NLP with Ipopt, from the
@@ -27,7 +26,7 @@ pub fn solve(
     ocp: &Ocp,
     grid: &Grid,
     settings: &CollocationSettings,
-    start: Option<&Solution>,
+    start: Option<&super::WarmStart>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     if grid.nodes < 3 {

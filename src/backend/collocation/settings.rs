@@ -84,8 +84,22 @@ impl CollocationSettings {
 /// value is wrong, and what was expected), and colloc's rules for the
 /// options that name files: `option_file_name` must be "" (no options file
 /// is read), `output_file` a plain file name (written inside the output
-/// directory). The error is the message without the JSON path or flag.
-pub fn check_ipopt_option(name: &str, value: &OptionValue) -> Result<(), String> {
+/// directory, not one of the names in `reserved`, the run's own outputs).
+/// The error is the message without the JSON path or flag.
+pub fn check_ipopt_option(
+    name: &str,
+    value: &OptionValue,
+    reserved: &[&str],
+) -> Result<(), OptionRefused> {
+    check(name, value, reserved).map_err(OptionRefused)
+}
+
+/// An Ipopt option colloc refuses: what is wrong (the name or the value).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct OptionRefused(pub String);
+
+fn check(name: &str, value: &OptionValue, reserved: &[&str]) -> Result<(), String> {
     let spec = colloc_ipopt::check_option(name, value).map_err(|f| f.to_string())?;
     match (spec.name, spec.kind, value) {
         ("linear_solver", _, OptionValue::Str(s)) if !s.eq_ignore_ascii_case("mumps") => Err(
@@ -99,7 +113,7 @@ pub fn check_ipopt_option(name: &str, value: &OptionValue) -> Result<(), String>
                 || (!s.contains(['/', '\\', '\0'])
                     && s != "."
                     && s != ".."
-                    && !crate::solution::writers::OUTPUT_FILES.contains(&s.as_str()));
+                    && !reserved.contains(&s.as_str()));
             if plain {
                 Ok(())
             } else {

@@ -13,8 +13,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::backend::WarmStart;
 use crate::ocp::trajectory::interpolate;
-use crate::solution::Solution;
 use crate::transcription::Transcription;
 
 /// The NLP's point and multipliers, per collocation point and defect.
@@ -73,8 +73,8 @@ impl Transcription<'_> {
     /// multipliers when it has them and they fit this NLP's form (same
     /// scheme and CE dynamics), interpolated onto this grid; else its
     /// states and controls (primal only).
-    pub fn warm_start(&self, from: &Solution) -> colloc_ipopt::Start {
-        match from.ipopt.as_ref().and_then(|r| r.point.as_ref()) {
+    pub fn warm_start(&self, from: &WarmStart) -> colloc_ipopt::Start {
+        match from.point.as_ref() {
             Some(p)
                 if p.scheme == self.scheme.name()
                     && p.muscle_dynamics == self.model.ce_dynamics.name() =>
@@ -166,48 +166,33 @@ impl Transcription<'_> {
         colloc_ipopt::Start::primal(x).with_multipliers(zl, zu, lambda)
     }
 
-    /// This NLP's variables from a solution's series (any back-end's
-    /// dynamic solution): states, stimulations and, in the implicit form,
-    /// the CE velocities, interpolated onto the points.
-    fn primal_from_series(&self, from: &Solution) -> Vec<f64> {
+    /// This NLP's variables from a previous solution's node trajectory
+    /// (any back-end's): states, stimulations and, in the implicit form, the
+    /// CE velocities, interpolated onto the points; the NLP's own start
+    /// where the trajectory has no value.
+    fn primal_from_series(&self, from: &WarmStart) -> Vec<f64> {
         let l = self.layout;
         let nz = l.num_z();
-        let tb = &from.time;
+        let tr = &from.trajectory;
         let mut x = vec![0.0; self.points.len() * nz];
         self.initial_point_into(&mut x);
-        if tb.len() < 2 {
+        if tr.len() < 2 {
             return x;
         }
-        let joints = self.model.joint_names.clone();
-        let muscles = self.model.muscle_names();
+        let mut series: Vec<(usize, Vec<f64>)> = (0..l.num_states())
+            .map(|i| (i, tr.state_series(i)))
+            .collect();
+        series.extend((0..l.muscles).map(|k| (l.stimulation(k), tr.control_series(k))));
+        if let (true, Some(v)) = (l.implicit, &from.ce_velocity) {
+            series.extend(
+                (0..l.muscles).map(|k| (l.ce_velocity(k), v.iter().map(|r| r[k]).collect())),
+            );
+        }
         for (pi, p) in self.points.iter().enumerate() {
-            let o = pi * nz;
-            let at = |s: &[f64]| interpolate(tb, s, p.time);
-            for (j, name) in joints.iter().enumerate() {
-                if let Some(a) = from.angles.get(name) {
-                    x[o + l.angle(j)] = at(a);
-                }
-                if let Some(v) = from.velocities.get(name) {
-                    x[o + l.velocity(j)] = at(v);
-                }
-            }
-            for (k, name) in muscles.iter().enumerate() {
-                let Some(m) = from.muscles.get(name) else {
-                    continue;
-                };
-                if let Some(g) = &m.calcium {
-                    x[o + l.calcium(k)] = at(g);
-                }
-                if let Some(e) = &m.ce_length_norm {
-                    x[o + l.ce_length(k)] = at(e);
-                }
-                if let Some(s) = from.controls.as_ref().and_then(|c| c.get(name)) {
-                    x[o + l.stimulation(k)] = at(s);
-                }
-                if l.implicit {
-                    if let Some(v) = &m.ce_velocity {
-                        x[o + l.ce_velocity(k)] = at(v);
-                    }
+            for (i, s) in &series {
+                let v = interpolate(&tr.time, s, p.time);
+                if v.is_finite() {
+                    x[pi * nz + i] = v;
                 }
             }
         }

@@ -162,38 +162,44 @@ pub struct ShootingStart {
 impl ShootingStart {
     /// The node stimulations and initial state of a previous dynamic
     /// solution (any back-end's), interpolated onto `grid`; the problem's
-    /// own values where the solution has none.
-    pub fn from_solution(ocp: &Ocp, grid: &Grid, sol: &crate::solution::Solution) -> Self {
+    /// own values where it has none (or the problem fixes them).
+    pub fn from_warm(ocp: &Ocp, grid: &Grid, w: &super::WarmStart) -> Self {
         use crate::ocp::trajectory::interpolate;
         let l = ocp.model.layout();
         let time = grid.times();
-        let names = ocp.muscle_names();
-        let mut initial_state = ocp.initial_state(0.0);
-        let ok = sol.time.len() >= 2;
+        let tr = &w.trajectory;
+        let ok = tr.len() >= 2;
         let controls = time
             .iter()
             .map(|&t| {
-                names
-                    .iter()
-                    .map(|m| match sol.controls.as_ref().and_then(|c| c.get(m)) {
-                        Some(s) if ok => interpolate(&sol.time, s, t).clamp(0.0, 1.0),
-                        _ => 0.0,
+                (0..l.muscles)
+                    .map(|k| {
+                        let v = if ok {
+                            interpolate(&tr.time, &tr.control_series(k), t)
+                        } else {
+                            f64::NAN
+                        };
+                        if v.is_finite() {
+                            v.clamp(ocp.bounds.stimulation[0], ocp.bounds.stimulation[1])
+                        } else {
+                            0.0
+                        }
                     })
                     .collect()
             })
             .collect();
-        for (k, m) in names.iter().enumerate() {
-            let Some(ms) = sol.muscles.get(m) else {
-                continue;
-            };
-            if ocp.initial.fixed_calcium(k).is_none() {
-                if let Some(g) = ms.calcium.as_ref().filter(|_| ok) {
-                    initial_state[l.calcium(k)] = interpolate(&sol.time, g, time[0]);
-                }
-            }
-            if ocp.initial.fixed_ce_length(k).is_none() {
-                if let Some(e) = ms.ce_length_norm.as_ref().filter(|_| ok) {
-                    initial_state[l.ce_length(k)] = interpolate(&sol.time, e, time[0]);
+        let mut initial_state = ocp.initial_state(0.0);
+        if ok {
+            for k in 0..l.muscles {
+                let free = [
+                    (l.calcium(k), ocp.initial.fixed_calcium(k).is_none()),
+                    (l.ce_length(k), ocp.initial.fixed_ce_length(k).is_none()),
+                ];
+                for (i, is_free) in free {
+                    let v = interpolate(&tr.time, &tr.state_series(i), time[0]);
+                    if is_free && v.is_finite() {
+                        initial_state[i] = v;
+                    }
                 }
             }
         }
