@@ -1,7 +1,8 @@
 //! The extrapolation / regula-falsi line search on the directional
 //! derivative (see the crate documentation, "Line search").
 
-use crate::{evaluate, Problem, Settings};
+use crate::driver::evaluate;
+use crate::{Problem, Settings};
 use std::mem::swap;
 
 /// One line search from `x` along `d`, over the projected path or the
