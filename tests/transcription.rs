@@ -143,10 +143,7 @@ fn perturbed_start(nlp: &Transcription, rng: &mut ChaCha8Rng) -> Vec<f64> {
 
 /// Jacobian and gradient of `nlp` at x against finite differences: (worst
 /// Jacobian error, Jacobian holes, worst gradient error, gradient holes).
-fn check_first_derivatives<N: Nlp>(
-    nlp: &mut N,
-    x: &[f64],
-) -> (f64, Holes, f64, Holes) {
+fn check_first_derivatives<N: Nlp>(nlp: &mut N, x: &[f64]) -> (f64, Holes, f64, Holes) {
     let n = nlp.num_variables();
     let m = nlp.num_constraints();
     let structure = nlp.jacobian_structure().to_vec();
