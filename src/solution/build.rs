@@ -5,7 +5,8 @@
 use super::{EnergyRate, JointMoments, MuscleSeries, Named, Objective, Solution};
 use crate::backend::static_opt::StaticResult;
 use crate::backend::{Outcome, Produced, Report};
-use crate::ocp::{Ocp, Trajectory};
+use crate::model::Layout;
+use crate::ocp::{NodeQuantities, Ocp, Trajectory};
 
 fn rms_deg(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().max(1) as f64;
@@ -132,10 +133,10 @@ pub fn clamped(ocp: &Ocp, traj: &Trajectory) -> (Trajectory, f64) {
     (t, shift)
 }
 
+/// Every derived series of a dynamic solution along its (clamped)
+/// trajectory: kinematics, muscle series, joint moments and energy.
 fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
-    let model = &ocp.model;
-    let l = model.layout();
-    let n = traj.len();
+    let l = ocp.model.layout();
     let (traj, _) = clamped(ocp, traj);
     let traj = &traj;
     let angles: Vec<Vec<f64>> = (0..l.joints)
@@ -146,111 +147,20 @@ fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
         .collect();
     fill_kinematics(sol, ocp, &traj.time, &angles, &velocities);
     let evals = ocp.evaluate(traj);
-    let zeros = || vec![0.0; n];
-    let mut muscles: Vec<MuscleSeries> = (0..l.muscles)
-        .map(|k| MuscleSeries {
-            calcium: Some(traj.state_series(l.calcium(k))),
-            ce_length_norm: Some(traj.state_series(l.ce_length(k))),
-            active_state: Some(zeros()),
-            force: zeros(),
-            tendon_force: Some(zeros()),
-            parallel_force: Some(zeros()),
-            damper_force: Some(zeros()),
-            isometric_force: Some(zeros()),
-            ce_velocity: Some(zeros()),
-            length: zeros(),
-            velocity: zeros(),
-            moment_arm: Named::new(),
-            energy_rate: Some(zeros()),
-        })
-        .collect();
-    let mut arms = vec![vec![zeros(); l.joints]; l.muscles];
-    let mut moments = vec![
-        JointMoments {
-            muscle: zeros(),
-            passive: zeros(),
-            total: zeros()
-        };
-        l.joints
-    ];
-    let mut energy = EnergyRate {
-        total: zeros(),
-        activation: zeros(),
-        maintenance: zeros(),
-        shortening: zeros(),
-        work: zeros(),
-        dissipation: zeros(),
-    };
+    let mut series = NodeSeries::zeroed(l, traj);
     for (i, q) in evals.iter().enumerate() {
-        let Some(q) = q else {
+        match q {
+            Some(q) => series.record(i, q),
             // The model cannot be evaluated here: every derived value is unknown.
-            let nan = f64::NAN;
-            for (k, m) in muscles.iter_mut().enumerate() {
-                for v in [
-                    &mut m.active_state,
-                    &mut m.tendon_force,
-                    &mut m.parallel_force,
-                    &mut m.damper_force,
-                    &mut m.isometric_force,
-                    &mut m.ce_velocity,
-                    &mut m.energy_rate,
-                ] {
-                    v.as_mut().unwrap()[i] = nan;
-                }
-                m.force[i] = nan;
-                m.length[i] = nan;
-                m.velocity[i] = nan;
-                for j in 0..l.joints {
-                    arms[k][j][i] = nan;
-                }
-            }
-            for jm in moments.iter_mut() {
-                jm.muscle[i] = nan;
-                jm.passive[i] = nan;
-                jm.total[i] = nan;
-            }
-            for v in [
-                &mut energy.total,
-                &mut energy.activation,
-                &mut energy.maintenance,
-                &mut energy.shortening,
-                &mut energy.work,
-                &mut energy.dissipation,
-            ] {
-                v[i] = nan;
-            }
-            continue;
-        };
-        for (k, ms) in q.muscles.iter().enumerate() {
-            let m = &mut muscles[k];
-            let set = |v: &mut Option<Vec<f64>>, x: f64| v.as_mut().unwrap()[i] = x;
-            set(&mut m.active_state, ms.active_state);
-            m.force[i] = ms.force;
-            set(&mut m.tendon_force, ms.tendon_force);
-            set(&mut m.parallel_force, ms.parallel_force);
-            set(&mut m.damper_force, ms.damper_force);
-            m.length[i] = ms.path.length;
-            m.velocity[i] = ms.length_velocity;
-            set(&mut m.isometric_force, ms.isometric_force);
-            set(&mut m.ce_velocity, ms.ce_velocity);
-            for j in 0..l.joints {
-                arms[k][j][i] = ms.path.moment_arm(j);
-            }
-            let e = &q.energy_terms[k];
-            energy.activation[i] += e.activation;
-            energy.maintenance[i] += e.maintenance;
-            energy.shortening[i] += e.shortening;
-            energy.work[i] += e.work;
-            energy.dissipation[i] += e.dissipation;
-            energy.total[i] += e.total();
-            set(&mut m.energy_rate, e.total());
-        }
-        for (j, jm) in moments.iter_mut().enumerate() {
-            jm.muscle[i] = q.muscle_moment[j];
-            jm.passive[i] = q.passive_moment[j] + q.damping_moment[j];
-            jm.total[i] = jm.muscle[i] + jm.passive[i];
+            None => series.unknown_at(i),
         }
     }
+    let NodeSeries {
+        mut muscles,
+        arms,
+        moments,
+        energy,
+    } = series;
     for (k, m) in muscles.iter_mut().enumerate() {
         m.moment_arm = crossed_arms(ocp, k, &arms[k]);
     }
@@ -263,6 +173,139 @@ fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
     sol.joint_moments = named(ocp.joint_names(), moments);
     sol.energy_rate = Some(energy);
     sol.energy = Some(super::energy::energy_account(ocp, traj, &evals, None));
+}
+
+/// The series the model gives at each node of a trajectory, filled node by
+/// node: per muscle (with its moment arms at every joint, `arms[k][j]`), per
+/// joint, and the energy rate summed over the muscles.
+struct NodeSeries {
+    muscles: Vec<MuscleSeries>,
+    arms: Vec<Vec<Vec<f64>>>,
+    moments: Vec<JointMoments>,
+    energy: EnergyRate,
+}
+
+impl NodeSeries {
+    /// Zero series over the nodes of `traj`, with the calcium and
+    /// contractile-element lengths of its states.
+    fn zeroed(l: Layout, traj: &Trajectory) -> Self {
+        let n = traj.len();
+        let zeros = || vec![0.0; n];
+        let muscles: Vec<MuscleSeries> = (0..l.muscles)
+            .map(|k| MuscleSeries {
+                calcium: Some(traj.state_series(l.calcium(k))),
+                ce_length_norm: Some(traj.state_series(l.ce_length(k))),
+                active_state: Some(zeros()),
+                force: zeros(),
+                tendon_force: Some(zeros()),
+                parallel_force: Some(zeros()),
+                damper_force: Some(zeros()),
+                isometric_force: Some(zeros()),
+                ce_velocity: Some(zeros()),
+                length: zeros(),
+                velocity: zeros(),
+                moment_arm: Named::new(),
+                energy_rate: Some(zeros()),
+            })
+            .collect();
+        let arms = vec![vec![zeros(); l.joints]; l.muscles];
+        let moments = vec![
+            JointMoments {
+                muscle: zeros(),
+                passive: zeros(),
+                total: zeros()
+            };
+            l.joints
+        ];
+        let energy = EnergyRate {
+            total: zeros(),
+            activation: zeros(),
+            maintenance: zeros(),
+            shortening: zeros(),
+            work: zeros(),
+            dissipation: zeros(),
+        };
+        NodeSeries {
+            muscles,
+            arms,
+            moments,
+            energy,
+        }
+    }
+
+    /// Node `i` from the model's quantities there.
+    fn record(&mut self, i: usize, q: &NodeQuantities) {
+        let energy = &mut self.energy;
+        for (k, ms) in q.muscles.iter().enumerate() {
+            let m = &mut self.muscles[k];
+            let set = |v: &mut Option<Vec<f64>>, x: f64| v.as_mut().unwrap()[i] = x;
+            set(&mut m.active_state, ms.active_state);
+            m.force[i] = ms.force;
+            set(&mut m.tendon_force, ms.tendon_force);
+            set(&mut m.parallel_force, ms.parallel_force);
+            set(&mut m.damper_force, ms.damper_force);
+            m.length[i] = ms.path.length;
+            m.velocity[i] = ms.length_velocity;
+            set(&mut m.isometric_force, ms.isometric_force);
+            set(&mut m.ce_velocity, ms.ce_velocity);
+            for (j, arm) in self.arms[k].iter_mut().enumerate() {
+                arm[i] = ms.path.moment_arm(j);
+            }
+            let e = &q.energy_terms[k];
+            energy.activation[i] += e.activation;
+            energy.maintenance[i] += e.maintenance;
+            energy.shortening[i] += e.shortening;
+            energy.work[i] += e.work;
+            energy.dissipation[i] += e.dissipation;
+            energy.total[i] += e.total();
+            set(&mut m.energy_rate, e.total());
+        }
+        for (j, jm) in self.moments.iter_mut().enumerate() {
+            jm.muscle[i] = q.muscle_moment[j];
+            jm.passive[i] = q.passive_moment[j] + q.damping_moment[j];
+            jm.total[i] = jm.muscle[i] + jm.passive[i];
+        }
+    }
+
+    /// Node `i` where the model cannot be evaluated: every derived value NaN.
+    fn unknown_at(&mut self, i: usize) {
+        let nan = f64::NAN;
+        for (m, arms) in self.muscles.iter_mut().zip(self.arms.iter_mut()) {
+            for v in [
+                &mut m.active_state,
+                &mut m.tendon_force,
+                &mut m.parallel_force,
+                &mut m.damper_force,
+                &mut m.isometric_force,
+                &mut m.ce_velocity,
+                &mut m.energy_rate,
+            ] {
+                v.as_mut().unwrap()[i] = nan;
+            }
+            m.force[i] = nan;
+            m.length[i] = nan;
+            m.velocity[i] = nan;
+            for arm in arms.iter_mut() {
+                arm[i] = nan;
+            }
+        }
+        for jm in self.moments.iter_mut() {
+            jm.muscle[i] = nan;
+            jm.passive[i] = nan;
+            jm.total[i] = nan;
+        }
+        let e = &mut self.energy;
+        for v in [
+            &mut e.total,
+            &mut e.activation,
+            &mut e.maintenance,
+            &mut e.shortening,
+            &mut e.work,
+            &mut e.dissipation,
+        ] {
+            v[i] = nan;
+        }
+    }
 }
 
 fn fill_static(sol: &mut Solution, ocp: &Ocp, st: &StaticResult) {
