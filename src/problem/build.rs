@@ -10,7 +10,7 @@ use crate::model::system::CeDynamics;
 use crate::model::{Model, Muscle};
 
 use super::checks::{check_name, err, finite, nonnegative, positive};
-use super::{ProblemError, ProblemFile};
+use super::{HipPathSpec, ProblemError, ProblemFile, SegmentSpec};
 
 /// Names of the segments a path point may name: `pelvis`, then the linkage's.
 fn segment_index(file: &ProblemFile, name: &str) -> Option<usize> {
@@ -77,55 +77,70 @@ fn build_linkage(file: &ProblemFile) -> Result<Linkage, ProblemError> {
         ));
     }
     finite("linkage.pelvis_tilt_rad", file.linkage.pelvis_tilt_rad)?;
-    let mut segments = Vec::new();
-    for (i, s) in segs.iter().enumerate() {
-        let p = format!("linkage.segments[{i}]");
-        check_name(&format!("{p}.name"), &s.name, "segment")?;
-        if s.name == "pelvis" {
-            return Err(err(
-                format!("{p}.name"),
-                "expected a segment name other than `pelvis` (segment 0, the pelvis, is implicit)",
-            ));
-        }
-        if segs[..i].iter().any(|o| o.name == s.name) {
-            return Err(err(
-                format!("{p}.name"),
-                format!("segment name `{}` is used twice", s.name),
-            ));
-        }
-        positive(&format!("{p}.mass_kg"), s.mass_kg, "mass in kg")?;
-        positive(
-            &format!("{p}.inertia_kg_m2"),
-            s.inertia_kg_m2,
-            "moment of inertia in kg m^2",
-        )?;
-        for (a, v) in s.com_m.iter().enumerate() {
-            finite(&format!("{p}.com_m[{a}]"), *v)?;
-        }
-        let distal = match s.distal_joint_m {
-            Some(d) => {
-                for (a, v) in d.iter().enumerate() {
-                    finite(&format!("{p}.distal_joint_m[{a}]"), *v)?;
-                }
-                d
-            }
-            None if i + 1 < segs.len() => {
-                return Err(err(
-                    format!("{p}.distal_joint_m"),
-                    "expected the distal joint position [x, y] in m (every segment but the last needs one)",
-                ))
-            }
-            None => [0.0, 0.0],
-        };
-        segments.push(Segment {
-            mass: s.mass_kg,
-            com: s.com_m,
-            inertia: s.inertia_kg_m2,
-            distal_joint: distal,
-        });
+    let segments = (0..segs.len())
+        .map(|i| build_segment(segs, i))
+        .collect::<Result<Vec<_>, _>>()?;
+    let hip = build_hip_path(&file.linkage.hip_path)?;
+    Ok(Linkage {
+        segments,
+        pelvis_tilt: file.linkage.pelvis_tilt_rad,
+        gravity: file.gravity_m_per_s2,
+        hip,
+    })
+}
+
+/// Moving segment i: its name checked, its mass, centre of mass, inertia
+/// and distal joint (the last segment may omit it).
+fn build_segment(segs: &[SegmentSpec], i: usize) -> Result<Segment, ProblemError> {
+    let s = &segs[i];
+    let p = format!("linkage.segments[{i}]");
+    check_name(&format!("{p}.name"), &s.name, "segment")?;
+    if s.name == "pelvis" {
+        return Err(err(
+            format!("{p}.name"),
+            "expected a segment name other than `pelvis` (segment 0, the pelvis, is implicit)",
+        ));
     }
-    let hp = &file.linkage.hip_path;
-    let hip = HipPath {
+    if segs[..i].iter().any(|o| o.name == s.name) {
+        return Err(err(
+            format!("{p}.name"),
+            format!("segment name `{}` is used twice", s.name),
+        ));
+    }
+    positive(&format!("{p}.mass_kg"), s.mass_kg, "mass in kg")?;
+    positive(
+        &format!("{p}.inertia_kg_m2"),
+        s.inertia_kg_m2,
+        "moment of inertia in kg m^2",
+    )?;
+    for (a, v) in s.com_m.iter().enumerate() {
+        finite(&format!("{p}.com_m[{a}]"), *v)?;
+    }
+    let distal = match s.distal_joint_m {
+        Some(d) => {
+            for (a, v) in d.iter().enumerate() {
+                finite(&format!("{p}.distal_joint_m[{a}]"), *v)?;
+            }
+            d
+        }
+        None if i + 1 < segs.len() => return Err(err(
+            format!("{p}.distal_joint_m"),
+            "expected the distal joint position [x, y] in m (every segment but the last needs one)",
+        )),
+        None => [0.0, 0.0],
+    };
+    Ok(Segment {
+        mass: s.mass_kg,
+        com: s.com_m,
+        inertia: s.inertia_kg_m2,
+        distal_joint: distal,
+    })
+}
+
+/// The prescribed hip path (18): vertical amplitude, stride frequency,
+/// phase and forward speed.
+fn build_hip_path(hp: &HipPathSpec) -> Result<HipPath, ProblemError> {
+    Ok(HipPath {
         amplitude: finite(
             "linkage.hip_path.vertical_amplitude_m",
             hp.vertical_amplitude_m,
@@ -140,12 +155,6 @@ fn build_linkage(file: &ProblemFile) -> Result<Linkage, ProblemError> {
             "linkage.hip_path.forward_speed_m_per_s",
             hp.forward_speed_m_per_s,
         )?,
-    };
-    Ok(Linkage {
-        segments,
-        pelvis_tilt: file.linkage.pelvis_tilt_rad,
-        gravity: file.gravity_m_per_s2,
-        hip,
     })
 }
 
@@ -239,6 +248,21 @@ fn build_muscle(
     smoothing: &Smoothing,
 ) -> Result<Muscle, ProblemError> {
     let p = format!("muscles[{k}]");
+    check_muscle_name(file, k, &p, m)?;
+    let params = muscle_params(file, &p, m)?;
+    check_yield_ratio(&p, &params, smoothing)?;
+    let path = muscle_path(file, &p, m)?;
+    Ok(Muscle { params, path })
+}
+
+/// Muscle k's name (at JSON path `p`): valid, not a CSV time column's, and
+/// not used by an earlier muscle.
+fn check_muscle_name(
+    file: &ProblemFile,
+    k: usize,
+    p: &str,
+    m: &super::MuscleSpec,
+) -> Result<(), ProblemError> {
     check_name(&format!("{p}.name"), &m.name, "muscle")?;
     if m.name == "time" || m.name == "time_s" {
         return Err(err(
@@ -255,8 +279,17 @@ fn build_muscle(
             format!("muscle name `{}` is used twice", m.name),
         ));
     }
+    Ok(())
+}
+
+/// A muscle's constants (Table 1), each checked at its JSON path under `p`.
+fn muscle_params(
+    file: &ProblemFile,
+    p: &str,
+    m: &super::MuscleSpec,
+) -> Result<MuscleParams, ProblemError> {
     let f = |name: &str, v: f64, what: &str| positive(&format!("{p}.{name}"), v, what);
-    let params = MuscleParams {
+    Ok(MuscleParams {
         name: m.name.clone(),
         active_state_rate: f("active_state_rate", m.active_state_rate, "rate")?,
         length_tension_width: f("length_tension_width", m.length_tension_width, "width")?,
@@ -309,20 +342,7 @@ fn build_muscle(
             m.damping_N_s_per_m,
             "damping in N s/m",
         )?,
-        // W_m = rho A_m L (25), L the optimal fibre length or, as the
-        // paper words it, the muscle's rest length.
-        mass: f(
-            "density_kg_per_m3",
-            m.density_kg_per_m3,
-            "density in kg/m^3",
-        )? * f(
-            "cross_section_area_m2",
-            m.cross_section_area_m2,
-            "area in m^2",
-        )? * match file.objective.muscle_mass_length {
-            MassLength::OptimalFibre => m.optimal_ce_length_m,
-            MassLength::RestLength => m.rest_length_m,
-        },
+        mass: muscle_mass(file, p, m)?,
         activation_heat_rate: nonnegative(
             &format!("{p}.activation_heat_W_per_kg"),
             m.activation_heat_W_per_kg,
@@ -334,7 +354,34 @@ fn build_muscle(
             "heat rate in W/kg",
         )?,
         cross_section_area: m.cross_section_area_m2,
-    };
+    })
+}
+
+/// The muscle mass W_m = rho A_m L (25), L the optimal fibre length or, as
+/// the paper words it, the muscle's rest length (`objective.muscle_mass_length`).
+fn muscle_mass(file: &ProblemFile, p: &str, m: &super::MuscleSpec) -> Result<f64, ProblemError> {
+    let f = |name: &str, v: f64, what: &str| positive(&format!("{p}.{name}"), v, what);
+    Ok(f(
+        "density_kg_per_m3",
+        m.density_kg_per_m3,
+        "density in kg/m^3",
+    )? * f(
+        "cross_section_area_m2",
+        m.cross_section_area_m2,
+        "area in m^2",
+    )? * match file.objective.muscle_mass_length {
+        MassLength::OptimalFibre => m.optimal_ce_length_m,
+        MassLength::RestLength => m.rest_length_m,
+    })
+}
+
+/// The yield ratio leaves room for the smoothing: above 1 + branch blend +
+/// yield margin.
+fn check_yield_ratio(
+    p: &str,
+    params: &MuscleParams,
+    smoothing: &Smoothing,
+) -> Result<(), ProblemError> {
     if params.yield_ratio - smoothing.yield_margin <= 1.0 + smoothing.branch_blend {
         return Err(err(
             format!("{p}.yield_force_ratio"),
@@ -345,8 +392,7 @@ fn build_muscle(
             ),
         ));
     }
-    let path = muscle_path(file, &p, m)?;
-    Ok(Muscle { params, path })
+    Ok(())
 }
 
 /// A muscle's path points (origin, via points, insertion).
