@@ -93,14 +93,6 @@ impl Stimulation {
 
     fn parse_csv(text: &str, muscles: &[String]) -> Result<Stimulation, String> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let field = |s: &str| -> String {
-            let t = s.trim();
-            t.strip_prefix('"')
-                .and_then(|t| t.strip_suffix('"'))
-                .unwrap_or(t)
-                .trim()
-                .to_string()
-        };
         // (line number in the file, line)
         let mut lines = text
             .lines()
@@ -111,85 +103,11 @@ impl Stimulation {
         let (_, header) = lines
             .next()
             .ok_or_else(|| format!("the stimulation CSV is empty; {expected}"))?;
-        let header: Vec<String> = header.split(',').map(field).collect();
-        for (c, h) in header.iter().enumerate() {
-            if h.is_empty() {
-                return Err(format!(
-                    "stimulation CSV header: column {} has no name; {expected}",
-                    c + 1
-                ));
-            }
-            if header[..c].contains(h) {
-                return Err(format!(
-                    "stimulation CSV header: column `{h}` appears twice"
-                ));
-            }
-        }
-        let is_time = |h: &str| h == "time" || h == "time_s";
-        let tcols: Vec<usize> = (0..header.len()).filter(|&c| is_time(&header[c])).collect();
-        let tcol = match tcols.as_slice() {
-            [c] => *c,
-            [] => {
-                return Err(format!(
-                    "the stimulation CSV has no `time` column; {expected}"
-                ))
-            }
-            _ => {
-                return Err(
-                    "the stimulation CSV has both a `time` and a `time_s` column; expected one"
-                        .into(),
-                )
-            }
-        };
-        let mut cols = Vec::new();
-        for m in muscles {
-            cols.push(header.iter().position(|h| h == m).ok_or_else(|| {
-                format!("the stimulation CSV has no column for muscle `{m}`; {expected}")
-            })?);
-        }
-        for h in &header {
-            if !is_time(h) && !muscles.contains(h) {
-                return Err(format!("the stimulation CSV has a column `{h}` that names no muscle of the problem; {expected}"));
-            }
-        }
+        let columns = CsvColumns::from_header(header, muscles, &expected)?;
         let mut time = Vec::new();
         let mut values = vec![Vec::new(); muscles.len()];
         for (row, line) in lines {
-            let f: Vec<String> = line.split(',').map(field).collect();
-            if f.len() != header.len() {
-                return Err(format!(
-                    "stimulation CSV line {row}: expected {} fields (as in the header), got {}",
-                    header.len(),
-                    f.len()
-                ));
-            }
-            let parse = |s: &str, what: &str| -> Result<f64, String> {
-                s.parse::<f64>().map_err(|_| {
-                    format!(
-                        "stimulation CSV line {row}, column `{what}`: expected a number, got `{s}`"
-                    )
-                })
-            };
-            let t = parse(&f[tcol], &header[tcol])?;
-            if !t.is_finite() {
-                return Err(format!(
-                    "stimulation CSV line {row}, column `{}`: expected a finite time in s, got {t}",
-                    header[tcol]
-                ));
-            }
-            if let Some(&last) = time.last() {
-                if t <= last {
-                    return Err(format!("stimulation CSV line {row}, column `{}`: expected strictly increasing times, got {t} after {last}", header[tcol]));
-                }
-            }
-            time.push(t);
-            for (k, &c) in cols.iter().enumerate() {
-                let v = parse(&f[c], &muscles[k])?;
-                if !(0.0..=1.0).contains(&v) {
-                    return Err(format!("stimulation CSV line {row}, column `{}`: expected a stimulation in [0, 1], got {v}", muscles[k]));
-                }
-                values[k].push(v);
-            }
+            columns.read_row(row, line, muscles, &mut time, &mut values)?;
         }
         if time.is_empty() {
             return Err(format!(
@@ -215,6 +133,130 @@ impl Stimulation {
                 }
             }
         }
+    }
+}
+
+/// A CSV field: trimmed, and unquoted if in double quotes.
+fn csv_field(s: &str) -> String {
+    let t = s.trim();
+    t.strip_prefix('"')
+        .and_then(|t| t.strip_suffix('"'))
+        .unwrap_or(t)
+        .trim()
+        .to_string()
+}
+
+/// Whether a header names the time column.
+fn is_time(h: &str) -> bool {
+    h == "time" || h == "time_s"
+}
+
+/// The columns of a stimulation CSV: the header's names, the time column
+/// and each muscle's column (in the problem's muscle order).
+struct CsvColumns {
+    header: Vec<String>,
+    time: usize,
+    muscles: Vec<usize>,
+}
+
+impl CsvColumns {
+    /// The columns of `header`: every column named, once; one time column;
+    /// a column for every muscle and none for anything else (`expected`
+    /// says what header would do).
+    fn from_header(header: &str, muscles: &[String], expected: &str) -> Result<Self, String> {
+        let header: Vec<String> = header.split(',').map(csv_field).collect();
+        for (c, h) in header.iter().enumerate() {
+            if h.is_empty() {
+                return Err(format!(
+                    "stimulation CSV header: column {} has no name; {expected}",
+                    c + 1
+                ));
+            }
+            if header[..c].contains(h) {
+                return Err(format!(
+                    "stimulation CSV header: column `{h}` appears twice"
+                ));
+            }
+        }
+        let tcols: Vec<usize> = (0..header.len()).filter(|&c| is_time(&header[c])).collect();
+        let time = match tcols.as_slice() {
+            [c] => *c,
+            [] => {
+                return Err(format!(
+                    "the stimulation CSV has no `time` column; {expected}"
+                ))
+            }
+            _ => {
+                return Err(
+                    "the stimulation CSV has both a `time` and a `time_s` column; expected one"
+                        .into(),
+                )
+            }
+        };
+        let mut cols = Vec::new();
+        for m in muscles {
+            cols.push(header.iter().position(|h| h == m).ok_or_else(|| {
+                format!("the stimulation CSV has no column for muscle `{m}`; {expected}")
+            })?);
+        }
+        for h in &header {
+            if !is_time(h) && !muscles.contains(h) {
+                return Err(format!("the stimulation CSV has a column `{h}` that names no muscle of the problem; {expected}"));
+            }
+        }
+        Ok(CsvColumns {
+            header,
+            time,
+            muscles: cols,
+        })
+    }
+
+    /// Data line `row` of the file: its time (finite, after the previous
+    /// one) onto `time`, each muscle's stimulation (in [0, 1]) onto
+    /// `values`.
+    fn read_row(
+        &self,
+        row: usize,
+        line: &str,
+        muscles: &[String],
+        time: &mut Vec<f64>,
+        values: &mut [Vec<f64>],
+    ) -> Result<(), String> {
+        let (header, tcol) = (&self.header, self.time);
+        let f: Vec<String> = line.split(',').map(csv_field).collect();
+        if f.len() != header.len() {
+            return Err(format!(
+                "stimulation CSV line {row}: expected {} fields (as in the header), got {}",
+                header.len(),
+                f.len()
+            ));
+        }
+        let parse = |s: &str, what: &str| -> Result<f64, String> {
+            s.parse::<f64>().map_err(|_| {
+                format!("stimulation CSV line {row}, column `{what}`: expected a number, got `{s}`")
+            })
+        };
+        let t = parse(&f[tcol], &header[tcol])?;
+        if !t.is_finite() {
+            return Err(format!(
+                "stimulation CSV line {row}, column `{}`: expected a finite time in s, got {t}",
+                header[tcol]
+            ));
+        }
+        if let Some(&last) = time.last() {
+            if t <= last {
+                return Err(format!("stimulation CSV line {row}, column `{}`: expected strictly increasing times, got {t} after {last}", header[tcol]));
+            }
+        }
+        time.push(t);
+        for (k, &c) in self.muscles.iter().enumerate() {
+            let v = parse(&f[c], &muscles[k])?;
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("stimulation CSV line {row}, column `{}`: expected a stimulation in [0, 1], got {v}", muscles[k]));
+            }
+            values[k].push(v);
+        }
+        Ok(())
     }
 }
 
