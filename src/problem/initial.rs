@@ -5,10 +5,11 @@
 use serde_json::Value;
 
 use crate::backend::static_opt::{self, StaticSettings};
+use crate::model::geometry::PathState;
 use crate::ocp::{Bounds, Grid, InitialState, Ocp};
 
 use super::checks::err;
-use super::{ProblemError, ProblemFile};
+use super::{InitialStateSpec, ProblemError, ProblemFile};
 
 /// One value per muscle from null, a number (all muscles) or an array.
 fn per_muscle(
@@ -78,8 +79,7 @@ pub(super) fn initial_state(
 ) -> Result<InitialState, ProblemError> {
     let init = &file.initial_state;
     let model = &ocp.model;
-    let l = model.layout();
-    let nm = l.muscles;
+    let nm = model.layout().muscles;
     let mut calcium = per_muscle(
         "initial_state.calcium",
         &init.calcium,
@@ -87,37 +87,14 @@ pub(super) fn initial_state(
         bounds.calcium,
         "calcium",
     )?;
-    let equilibrium = init.ce_length_norm.as_str() == Some("equilibrium");
-    let mut ce_length_norm = if equilibrium {
-        None
-    } else if let Some(s) = init.ce_length_norm.as_str() {
-        return Err(err(
-            "initial_state.ce_length_norm",
-            format!("unknown value `{s}`; expected null, \"equilibrium\" or {nm} numbers"),
-        ));
-    } else {
-        per_muscle(
-            "initial_state.ce_length_norm",
-            &init.ce_length_norm,
-            nm,
-            bounds.ce_length_norm,
-            "ce_length_norm",
-        )?
-    };
+    let (equilibrium, mut ce_length_norm) = given_ce_length(init, nm, bounds)?;
     if !(init.free_penalty.is_finite() && init.free_penalty >= 0.0) {
         return Err(err(
             "initial_state.free_penalty",
             format!("expected a non-negative weight, got {}", init.free_penalty),
         ));
     }
-    let mut x = vec![0.0; l.num_states()];
-    ocp.reference.state_at(ocp.t0, &mut x);
-    let kin = model.linkage.kinematics(&x[..l.joints]);
-    let paths: Vec<_> = model
-        .muscles
-        .iter()
-        .map(|m| m.path.evaluate(&kin))
-        .collect();
+    let paths = paths_at_start(ocp);
     if init.from_static {
         if calcium.is_some() || !init.ce_length_norm.is_null() {
             return Err(err(
@@ -125,22 +102,7 @@ pub(super) fn initial_state(
                 "expected initial_state.calcium and initial_state.ce_length_norm null with from_static true (static optimization gives both)",
             ));
         }
-        let outcome = static_opt::solve(ocp, grid, static_settings).map_err(|e| {
-            err(
-                "initial_state.from_static",
-                format!("static optimization failed: {e}"),
-            )
-        })?;
-        let r = outcome
-            .static_result()
-            .expect("static optimization gives a static result");
-        let (mut g, mut e) = (vec![0.0; nm], vec![0.0; nm]);
-        for k in 0..nm {
-            let lv = paths[k].velocity(&r.velocities[0], l.joints);
-            (g[k], e[k]) = model.isometric_state_carrying(k, paths[k].length, lv, r.forces[0][k]);
-            g[k] = g[k].clamp(bounds.calcium[0], bounds.calcium[1]);
-            e[k] = e[k].clamp(bounds.ce_length_norm[0], bounds.ce_length_norm[1]);
-        }
+        let (g, e) = state_from_static(ocp, grid, static_settings, bounds, &paths)?;
         calcium = Some(g);
         ce_length_norm = Some(e);
     } else if equilibrium {
@@ -160,19 +122,99 @@ pub(super) fn initial_state(
                 .collect(),
         );
     }
-    let free_calcium_cost = (0..nm)
-        .map(|k| {
-            if calcium.is_some() {
-                return 0.0;
-            }
-            let m = &model.muscles[k].params;
-            init.free_penalty * ocp.weights.energy * m.mass * m.activation_heat_rate
-                / m.excitation_rate
-        })
-        .collect();
+    let free_calcium_cost = free_calcium_cost(ocp, init.free_penalty, calcium.is_some());
     Ok(InitialState {
         calcium,
         ce_length_norm,
         free_calcium_cost,
     })
+}
+
+/// The file's `initial_state.ce_length_norm`: whether it asks for the
+/// isometric equilibrium (`"equilibrium"`, derived later), else the given
+/// lengths (`None`: free).
+fn given_ce_length(
+    init: &InitialStateSpec,
+    nm: usize,
+    bounds: &Bounds,
+) -> Result<(bool, Option<Vec<f64>>), ProblemError> {
+    let equilibrium = init.ce_length_norm.as_str() == Some("equilibrium");
+    let lengths = if equilibrium {
+        None
+    } else if let Some(s) = init.ce_length_norm.as_str() {
+        return Err(err(
+            "initial_state.ce_length_norm",
+            format!("unknown value `{s}`; expected null, \"equilibrium\" or {nm} numbers"),
+        ));
+    } else {
+        per_muscle(
+            "initial_state.ce_length_norm",
+            &init.ce_length_norm,
+            nm,
+            bounds.ce_length_norm,
+            "ce_length_norm",
+        )?
+    };
+    Ok((equilibrium, lengths))
+}
+
+/// Each muscle's path in the reference's pose at t0.
+fn paths_at_start(ocp: &Ocp) -> Vec<PathState<f64>> {
+    let model = &ocp.model;
+    let l = model.layout();
+    let mut x = vec![0.0; l.num_states()];
+    ocp.reference.state_at(ocp.t0, &mut x);
+    let kin = model.linkage.kinematics(&x[..l.joints]);
+    model
+        .muscles
+        .iter()
+        .map(|m| m.path.evaluate(&kin))
+        .collect()
+}
+
+/// The calcium and CE lengths that carry the forces static optimization
+/// gives at t0 (on the muscle `paths` there), clamped into their bounds.
+fn state_from_static(
+    ocp: &Ocp,
+    grid: &Grid,
+    static_settings: &StaticSettings,
+    bounds: &Bounds,
+    paths: &[PathState<f64>],
+) -> Result<(Vec<f64>, Vec<f64>), ProblemError> {
+    let model = &ocp.model;
+    let l = model.layout();
+    let nm = l.muscles;
+    let outcome = static_opt::solve(ocp, grid, static_settings).map_err(|e| {
+        err(
+            "initial_state.from_static",
+            format!("static optimization failed: {e}"),
+        )
+    })?;
+    let r = outcome
+        .static_result()
+        .expect("static optimization gives a static result");
+    let (mut g, mut e) = (vec![0.0; nm], vec![0.0; nm]);
+    for k in 0..nm {
+        let lv = paths[k].velocity(&r.velocities[0], l.joints);
+        (g[k], e[k]) = model.isometric_state_carrying(k, paths[k].length, lv, r.forces[0][k]);
+        g[k] = g[k].clamp(bounds.calcium[0], bounds.calcium[1]);
+        e[k] = e[k].clamp(bounds.ce_length_norm[0], bounds.ce_length_norm[1]);
+    }
+    Ok((g, e))
+}
+
+/// Each muscle's cost per unit of free initial calcium (0 when the calcium
+/// is given): `penalty G W_m f_A / b9`, the weighted activation heat of
+/// holding that calcium for one excitation time constant (see
+/// `InitialState::free_calcium_cost`).
+fn free_calcium_cost(ocp: &Ocp, free_penalty: f64, calcium_given: bool) -> Vec<f64> {
+    (0..ocp.model.layout().muscles)
+        .map(|k| {
+            if calcium_given {
+                return 0.0;
+            }
+            let m = &ocp.model.muscles[k].params;
+            free_penalty * ocp.weights.energy * m.mass * m.activation_heat_rate / m.excitation_rate
+        })
+        .collect()
 }
