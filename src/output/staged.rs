@@ -298,109 +298,128 @@ impl OutputTarget {
         r
     }
 
+    /// The steps of [`OutputTarget::commit`]: flush the outputs, carry the
+    /// user's files over, lock the new directory, swap it in, remove the old
+    /// result.
     fn commit_inner(&mut self) -> Result<PathBuf, OutputError> {
-        let shown = self.shown.display().to_string();
-        let fail = |what: &str, e: io::Error, staging: &Path| OutputError::Commit {
-            dir: shown.clone(),
-            reason: format!("{what}: {e}"),
-            staging: staging.display().to_string(),
-        };
         let target = self.path();
-        sync_files(&self.staging)
-            .map_err(|e| fail("cannot flush the outputs", e, &self.staging))?;
+        sync_files(&self.staging).map_err(|e| self.commit_error("cannot flush the outputs", e))?;
         test_delay();
         let existed = target.is_dir();
-        let mut carried = Vec::new();
-        if existed {
-            let listed = entries(&target, &self.ours)
-                .map_err(|e| fail("cannot list the directory", e, &self.staging))?;
-            for (name, entry) in listed {
-                let (from, to) = (target.join(&name), self.staging.join(&name));
-                if to.exists() || fs::symlink_metadata(&to).is_ok() {
-                    continue; // a new output of the same name replaces it
-                }
-                match entry {
-                    Entry::Ours => continue,
-                    Entry::File => fs::hard_link(&from, &to).map_err(|e| {
-                        fail(
-                            &format!("cannot carry over {}", from.display()),
-                            e,
-                            &self.staging,
-                        )
-                    })?,
-                    Entry::Symlink(link) => symlink(&link, &to).map_err(|e| {
-                        fail(
-                            &format!("cannot carry over {}", from.display()),
-                            e,
-                            &self.staging,
-                        )
-                    })?,
-                    Entry::Other(what) => {
-                        return Err(fail(
-                            &format!("{} is {what}", from.display()),
-                            io::Error::other("not carried over"),
-                            &self.staging,
-                        ))
-                    }
-                }
-                carried.push(name);
-            }
+        let carried = if existed {
+            let carried = self.carry_over(&target)?;
             copy_mode(&target, &self.staging);
-        }
-        sync_dir(&self.staging).map_err(|e| fail("cannot flush", e, &self.staging))?;
+            carried
+        } else {
+            Vec::new()
+        };
+        sync_dir(&self.staging).map_err(|e| self.commit_error("cannot flush", e))?;
         // Whoever opens the target after the swap must find it locked too.
         let new_lock = File::open(&self.staging)
-            .map_err(|e| fail("cannot open the staging directory", e, &self.staging))?;
+            .map_err(|e| self.commit_error("cannot open the staging directory", e))?;
         let _ = lock_exclusive(&new_lock);
         test_delay();
-        if existed {
-            match exchange(&self.staging, &target) {
-                Ok(()) => {}
-                Err(e) if exchange_unsupported(&e) => {
-                    // No RENAME_EXCHANGE on this system or file system: move
-                    // the old result aside, then the new one in. Between the
-                    // two renames the target is briefly missing; a kill there
-                    // leaves the old result complete under the aside name and
-                    // the new one complete in the staging directory.
-                    let aside = PathBuf::from(format!("{}-old", self.staging.display()));
-                    fs::rename(&target, &aside)
-                        .map_err(|e| fail("cannot move the old result aside", e, &self.staging))?;
-                    if let Err(e) = fs::rename(&self.staging, &target) {
-                        let _ = fs::rename(&aside, &target);
-                        return Err(fail("cannot put the new result in place", e, &self.staging));
-                    }
-                    fs::rename(&aside, &self.staging).ok();
-                }
-                Err(e) => return Err(fail("cannot swap the result into place", e, &self.staging)),
-            }
-        } else {
-            fs::rename(&self.staging, &target)
-                .map_err(|e| fail("cannot put the result in place", e, &self.staging))?;
-        }
+        self.swap_in(&target, existed)?;
         self.committed = true;
         let _ = sync_dir(&self.parent);
         test_delay();
         // The old result now sits at the staging path.
         if existed {
-            let carried_in: Vec<(OsString, PathBuf)> = carried
-                .into_iter()
-                .map(|n| {
-                    let p = target.join(&n);
-                    (n, p)
-                })
-                .collect();
-            if let Err(kept) =
-                remove_known(&self.staging, &self.ours, Leftover::SwappedOut(&carried_in))
-            {
-                crate::errln!(
-                    "warning: the previous contents of {} are kept in {}: {kept}",
-                    self.shown.display(),
-                    self.staging.display()
-                );
-            }
+            self.remove_swapped_out(&target, carried);
         }
         drop(new_lock);
         Ok(target)
+    }
+
+    /// A failed commit step: `what` failed with `e`; the new outputs stay in
+    /// the staging directory.
+    fn commit_error(&self, what: &str, e: io::Error) -> OutputError {
+        OutputError::Commit {
+            dir: self.shown.display().to_string(),
+            reason: format!("{what}: {e}"),
+            staging: self.staging.display().to_string(),
+        }
+    }
+
+    /// Carries the files of the existing `target` that colloc did not write
+    /// into the staging directory (hard links; symbolic links re-created),
+    /// unless a new output has the same name; returns their names.
+    fn carry_over(&self, target: &Path) -> Result<Vec<OsString>, OutputError> {
+        let listed = entries(target, &self.ours)
+            .map_err(|e| self.commit_error("cannot list the directory", e))?;
+        let mut carried = Vec::new();
+        for (name, entry) in listed {
+            let (from, to) = (target.join(&name), self.staging.join(&name));
+            if to.exists() || fs::symlink_metadata(&to).is_ok() {
+                continue; // a new output of the same name replaces it
+            }
+            let cannot = |e| self.commit_error(&format!("cannot carry over {}", from.display()), e);
+            match entry {
+                Entry::Ours => continue,
+                Entry::File => fs::hard_link(&from, &to).map_err(cannot)?,
+                Entry::Symlink(link) => symlink(&link, &to).map_err(cannot)?,
+                Entry::Other(what) => {
+                    return Err(self.commit_error(
+                        &format!("{} is {what}", from.display()),
+                        io::Error::other("not carried over"),
+                    ))
+                }
+            }
+            carried.push(name);
+        }
+        Ok(carried)
+    }
+
+    /// Puts the staging directory in place of `target`: one exchange if the
+    /// target `existed` (two renames where the system cannot exchange),
+    /// else one rename.
+    fn swap_in(&self, target: &Path, existed: bool) -> Result<(), OutputError> {
+        if !existed {
+            return fs::rename(&self.staging, target)
+                .map_err(|e| self.commit_error("cannot put the result in place", e));
+        }
+        match exchange(&self.staging, target) {
+            Ok(()) => Ok(()),
+            Err(e) if exchange_unsupported(&e) => {
+                // No RENAME_EXCHANGE on this system or file system: move
+                // the old result aside, then the new one in. Between the
+                // two renames the target is briefly missing; a kill there
+                // leaves the old result complete under the aside name and
+                // the new one complete in the staging directory.
+                let aside = PathBuf::from(format!("{}-old", self.staging.display()));
+                fs::rename(target, &aside)
+                    .map_err(|e| self.commit_error("cannot move the old result aside", e))?;
+                if let Err(e) = fs::rename(&self.staging, target) {
+                    let _ = fs::rename(&aside, target);
+                    return Err(self.commit_error("cannot put the new result in place", e));
+                }
+                fs::rename(&aside, &self.staging).ok();
+                Ok(())
+            }
+            Err(e) => Err(self.commit_error("cannot swap the result into place", e)),
+        }
+    }
+
+    /// Removes the old result, now at the staging path, if it holds only
+    /// colloc's outputs and the `carried` files (still the same files in
+    /// `target`); else keeps it and warns.
+    fn remove_swapped_out(&self, target: &Path, carried: Vec<OsString>) {
+        let carried_in: Vec<(OsString, PathBuf)> = carried
+            .into_iter()
+            .map(|n| {
+                let p = target.join(&n);
+                (n, p)
+            })
+            .collect();
+        if let Err(kept) =
+            remove_known(&self.staging, &self.ours, Leftover::SwappedOut(&carried_in))
+        {
+            crate::errln!(
+                "warning: the previous contents of {} are kept in {}: {kept}",
+                self.shown.display(),
+                self.staging.display()
+            );
+        }
     }
 
     /// Removes the target if this run created it and it is still empty.
