@@ -14,7 +14,7 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
 use crate::error::Error;
@@ -50,83 +50,20 @@ pub(crate) fn solve(
     settings: &Settings,
 ) -> Result<ConeSolution, Error> {
     let n = weights.len();
-    let mk = sc.rows();
-    let bounded = |i: usize| sc.upper.as_ref().is_some_and(|u| u[i].is_finite());
-    let nb = (0..n).filter(|&i| bounded(i)).count();
-
-    // Rows: kept equalities, Σ r = s, x >= 0, u - x >= 0, then the power
-    // cones (r_i, s, x_i / a_i).
+    let rows = Rows::new(sc, n);
     let nv = 2 * n + 1;
-    let sum_row = mk;
-    let nonneg_row = mk + 1;
-    let bound_row = nonneg_row + n;
-    let cone_row = bound_row + nb;
-    let rows = cone_row + 3 * n;
-    let s_col = 2 * n;
-
-    let mut colptr = Vec::with_capacity(nv + 1);
-    let mut rowval = Vec::with_capacity(n * (mk + 4) + n + 1 + nb);
-    let mut nzval = Vec::with_capacity(rowval.capacity());
-    colptr.push(0);
-    let mut b = vec![0.0; rows];
-    b[..mk].copy_from_slice(&sc.rhs);
-    let mut bound = bound_row;
-    for (i, a) in weights.iter().enumerate() {
-        for (eq, &v) in sc.column(i).iter().enumerate() {
-            if v != 0.0 {
-                rowval.push(eq);
-                nzval.push(v);
-            }
-        }
-        rowval.push(nonneg_row + i);
-        nzval.push(-1.0);
-        if let Some(u) = sc.upper.as_ref().filter(|_| bounded(i)) {
-            rowval.push(bound);
-            nzval.push(1.0);
-            b[bound] = u[i];
-            bound += 1;
-        }
-        rowval.push(cone_row + 3 * i + 2);
-        nzval.push(-sc.weight_scale / a);
-        colptr.push(rowval.len());
-    }
-    for i in 0..n {
-        rowval.push(sum_row);
-        nzval.push(1.0);
-        rowval.push(cone_row + 3 * i);
-        nzval.push(-1.0);
-        colptr.push(rowval.len());
-    }
-    rowval.push(sum_row);
-    nzval.push(-1.0);
-    for i in 0..n {
-        rowval.push(cone_row + 3 * i + 1);
-        nzval.push(-1.0);
-    }
-    colptr.push(rowval.len());
-    let a = CscMatrix::new(rows, nv, colptr, rowval, nzval);
+    let (a, b) = constraints(sc, weights, &rows);
     let p = CscMatrix::zeros((nv, nv));
     let mut q = vec![0.0; nv];
-    q[s_col] = 1.0;
+    q[2 * n] = 1.0;
     let cones = [
-        SupportedConeT::ZeroConeT(mk + 1),
-        SupportedConeT::NonnegativeConeT(n + nb),
+        SupportedConeT::ZeroConeT(rows.equalities + 1),
+        SupportedConeT::NonnegativeConeT(n + rows.bounded),
     ]
     .into_iter()
     .chain((0..n).map(|_| SupportedConeT::PowerConeT(1.0 / exponent)))
     .collect::<Vec<_>>();
-
-    let clarabel_settings = DefaultSettingsBuilder::default()
-        .verbose(settings.verbose)
-        .max_iter(settings.max_iter)
-        .tol_gap_abs(settings.tol_gap)
-        .tol_gap_rel(settings.tol_gap)
-        .tol_feas(settings.tol_feas)
-        .tol_infeas_abs(settings.tol_infeas)
-        .tol_infeas_rel(settings.tol_infeas)
-        .build()
-        .map_err(|e| Error::Solver(e.to_string()))?;
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, clarabel_settings)
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, clarabel_settings(settings)?)
         .map_err(|e| Error::Solver(e.to_string()))?;
     solver.solve();
     let sol = &mut solver.solution;
@@ -141,4 +78,107 @@ pub(crate) fn solve(
         primal: std::mem::take(&mut sol.x),
         dual: std::mem::take(&mut sol.z),
     })
+}
+
+/// Whether variable i has a finite upper bound.
+fn bounded(sc: &Scaled, i: usize) -> bool {
+    sc.upper.as_ref().is_some_and(|u| u[i].is_finite())
+}
+
+/// The blocks of constraint rows: the kept equalities, `Σ r = s`, `x >= 0`,
+/// `u - x >= 0` (one per bounded variable), then the power cones
+/// `(r_i, s, x_i / a_i)`, three rows each.
+struct Rows {
+    /// Kept equalities (rows `0..equalities`).
+    equalities: usize,
+    /// Variables with a finite upper bound.
+    bounded: usize,
+    sum: usize,
+    nonneg: usize,
+    bound: usize,
+    cone: usize,
+    total: usize,
+}
+
+impl Rows {
+    /// The rows of the program over `n` variables.
+    fn new(sc: &Scaled, n: usize) -> Self {
+        let mk = sc.rows();
+        let nb = (0..n).filter(|&i| bounded(sc, i)).count();
+        let nonneg = mk + 1;
+        let bound = nonneg + n;
+        let cone = bound + nb;
+        Rows {
+            equalities: mk,
+            bounded: nb,
+            sum: mk,
+            nonneg,
+            bound,
+            cone,
+            total: cone + 3 * n,
+        }
+    }
+}
+
+/// The constraint matrix `A` (compressed columns: `x`, then `r`, then `s`)
+/// and the right-hand side `b` of `A z + slack = b`, slack in the cones.
+fn constraints(sc: &Scaled, weights: &[f64], rows: &Rows) -> (CscMatrix<f64>, Vec<f64>) {
+    let n = weights.len();
+    let mk = rows.equalities;
+    let nv = 2 * n + 1;
+    let mut colptr = Vec::with_capacity(nv + 1);
+    let mut rowval = Vec::with_capacity(n * (mk + 4) + n + 1 + rows.bounded);
+    let mut nzval = Vec::with_capacity(rowval.capacity());
+    colptr.push(0);
+    let mut b = vec![0.0; rows.total];
+    b[..mk].copy_from_slice(&sc.rhs);
+    let mut bound = rows.bound;
+    for (i, a) in weights.iter().enumerate() {
+        for (eq, &v) in sc.column(i).iter().enumerate() {
+            if v != 0.0 {
+                rowval.push(eq);
+                nzval.push(v);
+            }
+        }
+        rowval.push(rows.nonneg + i);
+        nzval.push(-1.0);
+        if let Some(u) = sc.upper.as_ref().filter(|_| bounded(sc, i)) {
+            rowval.push(bound);
+            nzval.push(1.0);
+            b[bound] = u[i];
+            bound += 1;
+        }
+        rowval.push(rows.cone + 3 * i + 2);
+        nzval.push(-sc.weight_scale / a);
+        colptr.push(rowval.len());
+    }
+    for i in 0..n {
+        rowval.push(rows.sum);
+        nzval.push(1.0);
+        rowval.push(rows.cone + 3 * i);
+        nzval.push(-1.0);
+        colptr.push(rowval.len());
+    }
+    rowval.push(rows.sum);
+    nzval.push(-1.0);
+    for i in 0..n {
+        rowval.push(rows.cone + 3 * i + 1);
+        nzval.push(-1.0);
+    }
+    colptr.push(rowval.len());
+    (CscMatrix::new(rows.total, nv, colptr, rowval, nzval), b)
+}
+
+/// Clarabel's settings from ours.
+fn clarabel_settings(settings: &Settings) -> Result<DefaultSettings<f64>, Error> {
+    DefaultSettingsBuilder::default()
+        .verbose(settings.verbose)
+        .max_iter(settings.max_iter)
+        .tol_gap_abs(settings.tol_gap)
+        .tol_gap_rel(settings.tol_gap)
+        .tol_feas(settings.tol_feas)
+        .tol_infeas_abs(settings.tol_infeas)
+        .tol_infeas_rel(settings.tol_infeas)
+        .build()
+        .map_err(|e| Error::Solver(e.to_string()))
 }
