@@ -6,7 +6,7 @@ use super::super::energy::EnergyTerms;
 use super::super::geometry::PathState;
 use super::super::linkage::{Kinematics, LinkTerms, MAX_JOINTS};
 use super::super::real::{c, Real};
-use super::Model;
+use super::{Layout, Model};
 
 /// Everything computed for one muscle at one instant.
 #[derive(Debug, Clone, Copy)]
@@ -357,6 +357,21 @@ impl NonFinite {
     }
 }
 
+/// `value` as the [`NonFinite`] it is, if it is not finite.
+fn non_finite(
+    quantity: Quantity,
+    muscle: Option<usize>,
+    joint: Option<usize>,
+    value: f64,
+) -> Option<NonFinite> {
+    (!value.is_finite()).then_some(NonFinite {
+        quantity,
+        muscle,
+        joint,
+        value,
+    })
+}
+
 impl NodeEval<f64> {
     /// The first value of this evaluation (by [`Model::eval`], with or
     /// without Jacobians) that is not finite, in the order the model
@@ -366,14 +381,21 @@ impl NodeEval<f64> {
     /// derivatives. The first one is the cause; the later ones follow from it.
     pub fn first_non_finite(&self, model: &Model, jacobians: bool) -> Option<NonFinite> {
         let lay = model.layout();
-        let hit = |quantity, muscle, joint, value: f64| {
-            (!value.is_finite()).then_some(NonFinite {
-                quantity,
-                muscle,
-                joint,
-                value,
+        self.first_non_finite_muscle(lay)
+            .or_else(|| self.first_non_finite_residual())
+            .or_else(|| self.first_non_finite_moment(lay))
+            .or_else(|| self.first_non_finite_rate(lay))
+            .or_else(|| {
+                jacobians
+                    .then(|| self.first_non_finite_derivative())
+                    .flatten()
             })
-        };
+    }
+
+    /// Muscle by muscle: its path (length, moment arms, lengthening
+    /// velocity), state and forces, and CE velocity.
+    fn first_non_finite_muscle(&self, lay: Layout) -> Option<NonFinite> {
+        let hit = non_finite;
         for (k, ms) in self.muscles.iter().enumerate() {
             let m = Some(k);
             let found = hit(Quantity::Length, m, None, ms.path.length)
@@ -394,33 +416,31 @@ impl NodeEval<f64> {
                 return found;
             }
         }
-        for (k, v) in self.path.iter().enumerate() {
-            if let Some(f) = hit(Quantity::ForceVelocityResidual, Some(k), None, *v) {
-                return Some(f);
-            }
-        }
-        for j in 0..lay.joints {
-            let found = hit(Quantity::MuscleMoment, None, Some(j), self.muscle_moment[j])
-                .or_else(|| {
-                    hit(
-                        Quantity::PassiveMoment,
-                        None,
-                        Some(j),
-                        self.passive_moment[j],
-                    )
-                })
-                .or_else(|| {
-                    hit(
-                        Quantity::DampingMoment,
-                        None,
-                        Some(j),
-                        self.damping_moment[j],
-                    )
-                });
-            if found.is_some() {
-                return found;
-            }
-        }
+        None
+    }
+
+    /// The force-velocity residuals (implicit CE dynamics).
+    fn first_non_finite_residual(&self) -> Option<NonFinite> {
+        self.path
+            .iter()
+            .enumerate()
+            .find_map(|(k, v)| non_finite(Quantity::ForceVelocityResidual, Some(k), None, *v))
+    }
+
+    /// Joint by joint: the muscle, passive and damping moments.
+    fn first_non_finite_moment(&self, lay: Layout) -> Option<NonFinite> {
+        (0..lay.joints).find_map(|j| {
+            let at = |q, v| non_finite(q, None, Some(j), v);
+            at(Quantity::MuscleMoment, self.muscle_moment[j])
+                .or_else(|| at(Quantity::PassiveMoment, self.passive_moment[j]))
+                .or_else(|| at(Quantity::DampingMoment, self.damping_moment[j]))
+        })
+    }
+
+    /// The rates: angular accelerations, calcium rates, each muscle's and
+    /// the total energy rate, then any other value of the state rate f.
+    fn first_non_finite_rate(&self, lay: Layout) -> Option<NonFinite> {
+        let hit = non_finite;
         for j in 0..lay.joints {
             if let Some(f) = hit(
                 Quantity::AngularAcceleration,
@@ -449,15 +469,19 @@ impl NodeEval<f64> {
         if let Some(v) = self.f.iter().find(|v| !v.is_finite()) {
             return hit(Quantity::StateRate, None, None, *v);
         }
-        if jacobians {
-            for (q, vals) in [
-                (Quantity::Jacobian, &self.jac),
-                (Quantity::PathJacobian, &self.path_jac),
-                (Quantity::EnergyGradient, &self.energy_grad),
-            ] {
-                if let Some(v) = vals.iter().find(|v| !v.is_finite()) {
-                    return hit(q, None, None, *v);
-                }
+        None
+    }
+
+    /// The derivatives: the Jacobian of f, of the residuals, the energy
+    /// rate's gradient.
+    fn first_non_finite_derivative(&self) -> Option<NonFinite> {
+        for (q, vals) in [
+            (Quantity::Jacobian, &self.jac),
+            (Quantity::PathJacobian, &self.path_jac),
+            (Quantity::EnergyGradient, &self.energy_grad),
+        ] {
+            if let Some(v) = vals.iter().find(|v| !v.is_finite()) {
+                return non_finite(q, None, None, *v);
             }
         }
         None
