@@ -59,6 +59,53 @@ enum Node {
     },
 }
 
+/// The substeps of an integration: `per_interval` equal steps of length
+/// `h` in each of the `intervals` grid intervals from `t0`.
+#[derive(Debug, Clone, Copy)]
+struct Substeps {
+    t0: f64,
+    h: f64,
+    per_interval: usize,
+    intervals: usize,
+}
+
+impl Substeps {
+    /// `substeps` (at least 1) per interval of the uniform grid `time`.
+    fn new(time: &[f64], substeps: usize) -> Self {
+        let m = substeps.max(1);
+        let intervals = time.len() - 1;
+        Substeps {
+            t0: time[0],
+            h: (time[intervals] - time[0]) / (intervals * m) as f64,
+            per_interval: m,
+            intervals,
+        }
+    }
+
+    /// Substeps in all.
+    fn count(&self) -> usize {
+        self.intervals * self.per_interval
+    }
+
+    /// Time of substep `step` + `frac`, and where u sits there.
+    fn at(&self, step: usize, frac: f64) -> (f64, ControlAt) {
+        let m = self.per_interval;
+        let s = step as f64 + frac;
+        let interval = (step / m).min(self.intervals - 1);
+        let weight = (s - (interval * m) as f64) / m as f64;
+        (self.t0 + s * self.h, ControlAt { interval, weight })
+    }
+}
+
+/// What Hamming's method looks back on: the y node of each step so far,
+/// the f node of each (where evaluated), and the predictor and corrector of
+/// the last Hamming step (for the modifier).
+struct History {
+    ys: Vec<usize>,
+    fs: Vec<usize>,
+    pc: Option<(usize, usize)>,
+}
+
 /// A failed integration: the model could not be evaluated, or the state
 /// stopped being finite.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -168,6 +215,39 @@ impl Tape {
         x0: &[f64],
         controls: &[Vec<f64>],
     ) -> Result<(), IntegrationError> {
+        self.start(dynamics, x0);
+        let steps = Substeps::new(time, substeps);
+        let mut history = History {
+            ys: vec![0usize],
+            fs: Vec::new(),
+            pc: None,
+        };
+        for step in 0..steps.count() {
+            let y = *history.ys.last().unwrap();
+            let next = if method == Integrator::Rk4 || step < 3 {
+                let (t, c) = steps.at(step, 0.0);
+                let k1 = self.push_eval(dynamics, y, t, c, controls)?;
+                history.fs.push(k1);
+                self.rk4_step(dynamics, y, k1, step, &steps, controls)?
+            } else {
+                self.hamming_step(dynamics, &mut history, step, &steps, controls)?
+            };
+            if self.value(next).iter().any(|v| !v.is_finite()) {
+                return Err(IntegrationError::NotFinite {
+                    t: steps.at(step + 1, 0.0).0,
+                });
+            }
+            history.ys.push(next);
+            if (step + 1) % steps.per_interval == 0 {
+                self.grid_nodes.push(next);
+            }
+        }
+        Ok(())
+    }
+
+    /// Clears the tape and records the initial state `x0` as node 0 (grid
+    /// node 0).
+    fn start(&mut self, dynamics: &dyn Dynamics, x0: &[f64]) {
         self.nx = dynamics.states();
         self.nu = dynamics.controls();
         self.nodes.clear();
@@ -180,96 +260,26 @@ impl Tape {
         self.nodes.push(Node::Start);
         self.values.extend_from_slice(x0);
         self.grid_nodes.push(0);
-        let m = substeps.max(1);
-        let intervals = time.len() - 1;
-        let h = (time[intervals] - time[0]) / (intervals * m) as f64;
-        let at = |step: usize, frac: f64| -> (f64, ControlAt) {
-            // Time of substep `step` + frac, and where u sits there.
-            let s = step as f64 + frac;
-            let interval = (step / m).min(intervals - 1);
-            let weight = (s - (interval * m) as f64) / m as f64;
-            (time[0] + s * h, ControlAt { interval, weight })
-        };
-        // History for Hamming: y nodes and f nodes per step.
-        let mut ys = vec![0usize];
-        let mut fs: Vec<usize> = Vec::new();
-        let mut pc: Option<(usize, usize)> = None;
-        for step in 0..intervals * m {
-            let y = *ys.last().unwrap();
-            let next = if method == Integrator::Rk4 || step < 3 {
-                let (t, c) = at(step, 0.0);
-                let k1 = self.push_eval(dynamics, y, t, c, controls)?;
-                fs.push(k1);
-                self.rk4_step(dynamics, y, k1, step, h, &at, controls)?
-            } else {
-                if fs.len() == step {
-                    let (t, c) = at(step, 0.0);
-                    fs.push(self.push_eval(dynamics, y, t, c, controls)?);
-                }
-                let n = step;
-                let (fn0, fn1, fn2) = (fs[n], fs[n - 1], fs[n - 2]);
-                let p = self.push_combination(&[
-                    (ys[n - 3], 1.0),
-                    (fn0, 8.0 * h / 3.0),
-                    (fn1, -4.0 * h / 3.0),
-                    (fn2, 8.0 * h / 3.0),
-                ]);
-                let mnode = match pc {
-                    Some((pp, cp)) => self.push_combination(&[
-                        (p, 1.0),
-                        (pp, -112.0 / 121.0),
-                        (cp, 112.0 / 121.0),
-                    ]),
-                    None => p,
-                };
-                let (t, c) = at(step + 1, 0.0);
-                let fm = self.push_eval(dynamics, mnode, t, c, controls)?;
-                let corr = self.push_combination(&[
-                    (ys[n], 9.0 / 8.0),
-                    (ys[n - 2], -1.0 / 8.0),
-                    (fm, 3.0 * h / 8.0),
-                    (fn0, 6.0 * h / 8.0),
-                    (fn1, -3.0 * h / 8.0),
-                ]);
-                pc = Some((p, corr));
-                let y1 = self.push_combination(&[(corr, 1.0 - 9.0 / 121.0), (p, 9.0 / 121.0)]);
-                if step + 1 < intervals * m {
-                    fs.push(self.push_eval(dynamics, y1, t, c, controls)?);
-                }
-                y1
-            };
-            if self.value(next).iter().any(|v| !v.is_finite()) {
-                return Err(IntegrationError::NotFinite {
-                    t: at(step + 1, 0.0).0,
-                });
-            }
-            ys.push(next);
-            if (step + 1) % m == 0 {
-                self.grid_nodes.push(next);
-            }
-        }
-        Ok(())
     }
 
     /// One classical Runge-Kutta step from node `y` (whose f is `k1`).
-    #[allow(clippy::too_many_arguments)]
     fn rk4_step(
         &mut self,
         dynamics: &mut dyn Dynamics,
         y: usize,
         k1: usize,
         step: usize,
-        h: f64,
-        at: &dyn Fn(usize, f64) -> (f64, ControlAt),
+        steps: &Substeps,
         controls: &[Vec<f64>],
     ) -> Result<usize, IntegrationError> {
-        let (tm, cm) = at(step, 0.5);
+        let h = steps.h;
+        let (tm, cm) = steps.at(step, 0.5);
         let z2 = self.push_combination(&[(y, 1.0), (k1, 0.5 * h)]);
         let k2 = self.push_eval(dynamics, z2, tm, cm, controls)?;
         let z3 = self.push_combination(&[(y, 1.0), (k2, 0.5 * h)]);
         let k3 = self.push_eval(dynamics, z3, tm, cm, controls)?;
         let z4 = self.push_combination(&[(y, 1.0), (k3, h)]);
-        let (t1, c1) = at(step + 1, 0.0);
+        let (t1, c1) = steps.at(step + 1, 0.0);
         let k4 = self.push_eval(dynamics, z4, t1, c1, controls)?;
         Ok(self.push_combination(&[
             (y, 1.0),
@@ -278,6 +288,56 @@ impl Tape {
             (k3, h / 3.0),
             (k4, h / 6.0),
         ]))
+    }
+
+    /// One step of Hamming's modified predictor-corrector (see the module
+    /// docs) from the last node of `history`: predictor, modifier (from the
+    /// previous step's predictor and corrector), corrector, final value, and
+    /// its f unless it is the last step.
+    fn hamming_step(
+        &mut self,
+        dynamics: &mut dyn Dynamics,
+        history: &mut History,
+        step: usize,
+        steps: &Substeps,
+        controls: &[Vec<f64>],
+    ) -> Result<usize, IntegrationError> {
+        let h = steps.h;
+        let History { ys, fs, pc } = history;
+        let y = *ys.last().unwrap();
+        if fs.len() == step {
+            let (t, c) = steps.at(step, 0.0);
+            fs.push(self.push_eval(dynamics, y, t, c, controls)?);
+        }
+        let n = step;
+        let (fn0, fn1, fn2) = (fs[n], fs[n - 1], fs[n - 2]);
+        let p = self.push_combination(&[
+            (ys[n - 3], 1.0),
+            (fn0, 8.0 * h / 3.0),
+            (fn1, -4.0 * h / 3.0),
+            (fn2, 8.0 * h / 3.0),
+        ]);
+        let mnode = match *pc {
+            Some((pp, cp)) => {
+                self.push_combination(&[(p, 1.0), (pp, -112.0 / 121.0), (cp, 112.0 / 121.0)])
+            }
+            None => p,
+        };
+        let (t, c) = steps.at(step + 1, 0.0);
+        let fm = self.push_eval(dynamics, mnode, t, c, controls)?;
+        let corr = self.push_combination(&[
+            (ys[n], 9.0 / 8.0),
+            (ys[n - 2], -1.0 / 8.0),
+            (fm, 3.0 * h / 8.0),
+            (fn0, 6.0 * h / 8.0),
+            (fn1, -3.0 * h / 8.0),
+        ]);
+        *pc = Some((p, corr));
+        let y1 = self.push_combination(&[(corr, 1.0 - 9.0 / 121.0), (p, 9.0 / 121.0)]);
+        if step + 1 < steps.count() {
+            fs.push(self.push_eval(dynamics, y1, t, c, controls)?);
+        }
+        Ok(y1)
     }
 
     /// The discrete adjoint: given dJ/dx_i at every grid node (`seed`, one
