@@ -83,16 +83,9 @@ pub fn solve(
             "primal".to_string()
         }
     });
-    let status = if res.status.is_success() {
-        Status::Solved
-    } else if res.status.name() == "User_Requested_Stop" && res.callback_panic.is_none() {
-        Status::Interrupted
-    } else {
-        Status::Failed
-    };
     Ok(Outcome {
         backend: BackendKind::Ipopt,
-        status,
+        status: status_of(&res),
         message: message(&res, nlp.failed_evaluations, nlp.first_failure.as_ref()),
         scheme: Some(settings.scheme),
         produced: Produced::Trajectory(nlp.node_trajectory(&x)),
@@ -102,6 +95,18 @@ pub fn solve(
         history: res.history.iter().map(IterationRecord::from).collect(),
         report: Report::Ipopt(Box::new(report)),
     })
+}
+
+/// The back-end status of Ipopt's answer: solved, interrupted (a stop the
+/// observer asked for, not a panicking callback) or failed.
+fn status_of(res: &IpoptSolution) -> Status {
+    if res.status.is_success() {
+        Status::Solved
+    } else if res.status.name() == "User_Requested_Stop" && res.callback_panic.is_none() {
+        Status::Interrupted
+    } else {
+        Status::Failed
+    }
 }
 
 /// The run's one-line summary.
