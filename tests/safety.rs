@@ -142,7 +142,10 @@ fn kill_9_during_the_write_leaves_the_complete_old_or_the_complete_new_result() 
     // moments with it), each jittered at random.
     let started = std::time::Instant::now();
     let probe = d.join("probe");
-    assert!(run_into(&probe, "0.3", Some(25)).status().unwrap().success());
+    assert!(run_into(&probe, "0.3", Some(25))
+        .status()
+        .unwrap()
+        .success());
     let full = started.elapsed().as_millis() as u64;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let (mut saw_old, mut saw_new) = (0, 0);
