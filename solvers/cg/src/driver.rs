@@ -162,6 +162,7 @@ struct Run<'a, P: ?Sized> {
     /// Search along the projected path (else the straight line).
     path: bool,
     restart_every: usize,
+    restart_on_active_set: bool,
     /// The projected-gradient tolerance, absolute or relative to the start.
     gtol: f64,
 
@@ -244,6 +245,7 @@ impl<'a, P: Problem + ?Sized> Run<'a, P> {
             bounds,
             path: settings.bound_strategy == BoundStrategy::ProjectedPath,
             restart_every: settings.restart_every.unwrap_or(n.max(1)),
+            restart_on_active_set: settings.restart_on_active_set,
             gtol,
             x,
             g,
@@ -436,7 +438,7 @@ impl<'a, P: Problem + ?Sized> Run<'a, P> {
         } else {
             self.since_restart + 1
         };
-        self.reason = if changed {
+        self.reason = if changed && self.restart_on_active_set {
             Some(Restart::ActiveSet)
         } else if self.since_restart >= self.restart_every {
             Some(Restart::Periodic)

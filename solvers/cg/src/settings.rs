@@ -123,6 +123,14 @@ pub struct Settings {
     /// How the box bounds shape the line search. Default
     /// [`BoundStrategy::ProjectedPath`].
     pub bound_strategy: BoundStrategy,
+    /// Restart along the steepest descent whenever the set of variables
+    /// held at a bound changes (the classical rule: a conjugate direction
+    /// built on another face is not conjugate on this one). Default true.
+    /// False keeps the conjugate direction across changes (its components
+    /// that would leave the box are held by the projected path), which on
+    /// problems whose active set churns for many iterations turns the
+    /// method back from steepest descent into conjugate gradients.
+    pub restart_on_active_set: bool,
 }
 
 impl Default for Settings {
@@ -141,6 +149,7 @@ impl Default for Settings {
             initial_step: 1.0,
             max_growth: 4.0,
             bound_strategy: BoundStrategy::ProjectedPath,
+            restart_on_active_set: true,
         }
     }
 }
@@ -303,6 +312,10 @@ impl SettingsBuilder {
     setter!(
         /// See [`Settings::bound_strategy`].
         bound_strategy: BoundStrategy
+    );
+    setter!(
+        /// See [`Settings::restart_on_active_set`].
+        restart_on_active_set: bool
     );
 
     /// See [`Settings::restart_every`]: restart every `period` steps.

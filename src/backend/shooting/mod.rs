@@ -47,6 +47,13 @@ pub struct ShootingSettings {
     pub start_stimulation: f64,
     /// Steepest-descent restart period (default: the number of variables).
     pub restart_every: Option<usize>,
+    /// Restart along the steepest descent whenever the set of stimulations
+    /// held at a bound changes. Off by default: on the flagship most
+    /// muscles sit at zero stimulation somewhere and the set changes at
+    /// almost every iteration (1266 restarts in 1530 iterations), which
+    /// turns conjugate gradients into steepest descent (0.613 after 300
+    /// iterations against 0.401 without these restarts; see README).
+    pub restart_on_active_set: bool,
 }
 
 impl Default for ShootingSettings {
@@ -60,6 +67,7 @@ impl Default for ShootingSettings {
             integrator: Integrator::Hamming,
             start_stimulation: 0.02,
             restart_every: None,
+            restart_on_active_set: false,
         }
     }
 }
@@ -123,7 +131,8 @@ impl ShootingSettings {
             .gradient_tol(self.tol)
             .gradient_tol_rel(0.0)
             .objective_tol(self.objective_tol)
-            .time_limit(self.time_limit_s);
+            .time_limit(self.time_limit_s)
+            .restart_on_active_set(self.restart_on_active_set);
         b = match self.restart_every {
             Some(n) => b.restart_every(n),
             None => b.restart_every_dimension(),
