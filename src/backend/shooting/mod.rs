@@ -33,7 +33,8 @@ pub struct ShootingSettings {
     /// Converged when the projected gradient's largest component is below this.
     pub tol: f64,
     /// Converged when the objective falls by less than this (relative) over
-    /// five iterations; 0 disables the test.
+    /// five iterations; 0 disables the test. The default 1e-5 ends the
+    /// flagship within 0.4 % of what 1800 s reach (README).
     pub objective_tol: f64,
     /// Wall-clock limit, s.
     pub time_limit_s: f64,
@@ -61,7 +62,7 @@ impl Default for ShootingSettings {
         ShootingSettings {
             max_iter: 3000,
             tol: 1e-6,
-            objective_tol: 1e-10,
+            objective_tol: 1e-5,
             time_limit_s: 1800.0,
             substeps: None,
             integrator: Integrator::Hamming,
