@@ -10,6 +10,7 @@ pub(crate) mod choice;
 pub mod model;
 pub mod ocp;
 pub mod output;
+pub mod plot;
 pub mod problem;
 pub mod report;
 pub mod run;

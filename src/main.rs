@@ -56,6 +56,9 @@ enum Command {
         /// Output directory (default: colloc-out/<problem>-<solver>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also draw the four main figures (SVG and PNG) next to the solution.
+        #[arg(long)]
+        plot: bool,
     },
     /// Integrate the state equations forward for given stimulation histories.
     Simulate {
@@ -79,8 +82,10 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Time repeated solves (or --mesh N1,N2,...: mesh convergence).
+    /// Benchmark back-ends x schemes x meshes: a table, CSVs and every run's solution.
     Bench(colloc::report::bench::BenchArgs),
+    /// Draw the paper's figures from solutions, or a bench directory's convergence plots.
+    Plot(colloc::plot::PlotArgs),
 }
 
 fn main() -> ExitCode {
@@ -103,11 +108,13 @@ fn main() -> ExitCode {
         } => cmd_simulate(&problem, stimulation, stimulation_csv.as_deref(), out),
         Command::Compare { a, b, out } => colloc::report::compare::main(&a, &b, out.as_deref()),
         Command::Bench(args) => colloc::report::bench::main(&args),
+        Command::Plot(args) => colloc::plot::main(&args),
         Command::Run {
             problem,
             flags,
             out,
-        } => cmd_run(&problem, &flags, out),
+            plot,
+        } => cmd_run(&problem, &flags, out, plot),
     }
 }
 
@@ -317,7 +324,7 @@ fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, Stri
     Ok(settings)
 }
 
-fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
+fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>, plot: bool) -> ExitCode {
     let problem = match Problem::load(path) {
         Ok(p) => p,
         Err(e) => return bad_input(path, &e.to_string()),
@@ -356,6 +363,15 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
     if let Err(e) = write(&sol, &out, &[path]) {
         eprintln!("error: {e}");
         return ExitCode::from(1);
+    }
+    if plot {
+        match colloc::plot::run_figures(&problem, &sol, &out) {
+            Ok(files) => println!("wrote {} figures to {}", files.len(), out.display()),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        }
     }
     if sol.status != Status::Solved {
         eprintln!("error: the solve did not succeed: {}", sol.message);

@@ -26,7 +26,7 @@ use crate::solution::Solution;
 
 /// The paper's muscle order (docs/solution-format.md); other names follow,
 /// alphabetically.
-const MUSCLE_ORDER: &[&str] = &[
+pub(crate) const MUSCLE_ORDER: &[&str] = &[
     "iliopsoas",
     "hamstrings",
     "rectus_femoris",
@@ -37,7 +37,7 @@ const MUSCLE_ORDER: &[&str] = &[
     "soleus",
     "gluteus_maximus",
 ];
-const JOINT_ORDER: &[&str] = &["hip", "knee", "ankle"];
+pub(crate) const JOINT_ORDER: &[&str] = &["hip", "knee", "ankle"];
 
 /// Relative tolerance for two time grids to count as the same.
 const SAME_GRID_TOL: f64 = 1e-9;
@@ -89,7 +89,7 @@ pub struct SolutionData {
     pub tracking_rms_deg: Vec<(String, f64)>,
 }
 
-fn order(names: Vec<String>, preferred: &[&str]) -> Vec<String> {
+pub(crate) fn order(names: Vec<String>, preferred: &[&str]) -> Vec<String> {
     let mut out: Vec<String> = preferred
         .iter()
         .filter(|p| names.iter().any(|n| n == *p))
@@ -189,6 +189,12 @@ fn per_node(file: &Path, key: &str, v: &[f64], n: usize) -> Result<Vec<f64>, Com
 /// Reads the keys the comparison needs from a `solution.json`.
 pub fn load(path: &Path) -> Result<SolutionData, CompareError> {
     let sol = read_solution(path)?;
+    from_solution(path, &sol)
+}
+
+/// The keys the comparison needs, from a solution in memory; `path` names
+/// it in errors and in the table (`colloc bench` passes its run's id).
+pub fn from_solution(path: &Path, sol: &Solution) -> Result<SolutionData, CompareError> {
     let time = sol.time.clone();
     if time.len() < 2 {
         return Err(CompareError::new(
