@@ -174,10 +174,7 @@ pub fn convergence(history: &Table, title: &str) -> Result<Option<Figure>, PlotE
                     .map(|(&x, &y)| (x, y))
                     .filter(|&(x, y)| y > 0.0 && (xscale == Scale::Linear || x > 0.0))
                     .collect();
-                p.lines.push(Line {
-                    style: series_style(k),
-                    points,
-                });
+                p.lines.push(Line::new(series_style(k), points));
             }
             panels.push(p);
         }
@@ -243,8 +240,8 @@ pub fn mesh(bench: &Table, title: &str) -> Result<Figure, PlotError> {
                     .collect();
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                 Line {
-                    style: series_style(k),
-                    points: pts,
+                    markers: true,
+                    ..Line::new(series_style(k), pts)
                 }
             })
             .collect()

@@ -129,6 +129,18 @@ pub const EVENT: LineStyle = LineStyle {
 pub struct Line {
     pub style: LineStyle,
     pub points: Vec<(f64, f64)>,
+    /// A dot at every point (for few, separate measurements).
+    pub markers: bool,
+}
+
+impl Line {
+    pub fn new(style: LineStyle, points: Vec<(f64, f64)>) -> Self {
+        Line {
+            style,
+            points,
+            markers: false,
+        }
+    }
 }
 
 /// Axis scale.
@@ -559,6 +571,11 @@ where
             })
             .collect();
         draw_data_line(&mut c, &pts, line.style).map_err(e)?;
+        if line.markers {
+            let dot = ShapeStyle::from(line.style.color).filled();
+            c.draw_series(pts.iter().map(|&q| Circle::new(q, 4, dot)))
+                .map_err(e)?;
+        }
     }
     Ok(())
 }

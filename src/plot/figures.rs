@@ -206,21 +206,21 @@ impl Figures {
             panel.min_y_span = 5.0;
             for (k, i) in self.inputs.iter().enumerate() {
                 if let Some(a) = i.sol.angles.get(j) {
-                    panel.lines.push(Line {
-                        style: self.style(k),
-                        points: series(&i.sol.time, a, 180.0 / std::f64::consts::PI),
-                    });
+                    panel.lines.push(Line::new(
+                        self.style(k),
+                        series(&i.sol.time, a, 180.0 / std::f64::consts::PI),
+                    ));
                 }
             }
             if let Some(i) = self.inputs.iter().find(|i| i.sol.reference.contains_key(j)) {
-                panel.lines.push(Line {
-                    style: REFERENCE,
-                    points: series(
+                panel.lines.push(Line::new(
+                    REFERENCE,
+                    series(
                         &i.sol.time,
                         &i.sol.reference[j],
                         180.0 / std::f64::consts::PI,
                     ),
-                });
+                ));
             }
             panels.push(panel);
         }
@@ -268,18 +268,16 @@ impl Figures {
                             }
                         })
                         .collect();
-                    panel.lines.push(Line {
-                        style: self.style(k),
-                        points: series(&i.sol.time, &net, 1.0),
-                    });
+                    panel
+                        .lines
+                        .push(Line::new(self.style(k), series(&i.sol.time, &net, 1.0)));
                 }
             }
             if let Some(id) = &self.inverse_dynamics {
                 if let Some((_, m)) = id.moments.iter().find(|(n, _)| n == j) {
-                    panel.lines.push(Line {
-                        style: REFERENCE,
-                        points: series(&id.time, m, 1.0),
-                    });
+                    panel
+                        .lines
+                        .push(Line::new(REFERENCE, series(&id.time, m, 1.0)));
                 }
             }
             panels.push(panel);
@@ -333,10 +331,9 @@ impl Figures {
             panel.min_y_span = 0.1;
             for (k, i) in self.inputs.iter().enumerate() {
                 if let Some(s) = i.sol.controls.as_ref().and_then(|c| c.get(m)) {
-                    panel.lines.push(Line {
-                        style: self.style(k),
-                        points: series(&i.sol.time, s, 1.0),
-                    });
+                    panel
+                        .lines
+                        .push(Line::new(self.style(k), series(&i.sol.time, s, 1.0)));
                 }
             }
             panels.push(panel);
@@ -363,10 +360,10 @@ impl Figures {
             panel.min_y_span = 10.0;
             for (k, i) in self.inputs.iter().enumerate() {
                 if let Some(ms) = i.sol.muscles.get(m) {
-                    panel.lines.push(Line {
-                        style: self.style(k),
-                        points: series(&i.sol.time, &ms.force, 1.0),
-                    });
+                    panel.lines.push(Line::new(
+                        self.style(k),
+                        series(&i.sol.time, &ms.force, 1.0),
+                    ));
                 }
             }
             panels.push(panel);

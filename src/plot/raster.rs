@@ -5,7 +5,8 @@
 //! This back-end delegates every shape to [`BitMapBackend`] and lays glyphs
 //! out itself with `ab_glyph`: pen advance and kerning as plotters measures
 //! them (so its layout of axes and captions is unchanged), each glyph's
-//! outline drawn at its own pixel bounds, coverage as alpha.
+//! outline drawn at its own pixel bounds, coverage as alpha. Wide lines are
+//! joined round instead of by plotters' unlimited mitres.
 
 use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
 use plotters::backend::BitMapBackend;
@@ -75,12 +76,30 @@ impl<'a> DrawingBackend for Raster<'a> {
         self.inner.draw_rect(upper_left, bottom_right, style, fill)
     }
 
+    /// A wide polyline as one quadrilateral per segment with a round join
+    /// at each inner vertex: plotters joins wide segments by mitres without
+    /// a limit, which turn a sharp spike of a line into a long needle.
     fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
         &mut self,
         path: I,
         style: &S,
     ) -> Result<(), Err<'a>> {
-        self.inner.draw_path(path, style)
+        let w = style.stroke_width();
+        if w <= 1 {
+            return self.inner.draw_path(path, style);
+        }
+        let pts: Vec<BackendCoord> = path.into_iter().collect();
+        for seg in pts.windows(2) {
+            if seg[0] != seg[1] {
+                self.inner.draw_path(seg.iter().copied(), style)?;
+            }
+        }
+        if pts.len() > 2 {
+            for &p in &pts[1..pts.len() - 1] {
+                self.inner.draw_circle(p, w / 2, style, true)?;
+            }
+        }
+        Ok(())
     }
 
     fn draw_circle<S: BackendStyle>(

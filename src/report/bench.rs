@@ -249,8 +249,10 @@ fn sig(x: f64) -> String {
 fn seconds(s: f64) -> String {
     if s < 0.01 {
         format!("{:.2} ms", 1e3 * s)
+    } else if s < 1.0 {
+        format!("{:.1} ms", 1e3 * s)
     } else if s < 10.0 {
-        format!("{s:.3} s")
+        format!("{s:.2} s")
     } else {
         format!("{s:.1} s")
     }
@@ -458,10 +460,11 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
     let _ = writeln!(stdout, "machine: {}", machine());
     let _ = writeln!(
         stdout,
-        "problem {}: {} runs ({} solves each)",
+        "problem {}: {} runs ({} solve{} each)",
         problem.name,
         matrix.len(),
-        args.repeats
+        args.repeats,
+        if args.repeats == 1 { "" } else { "s" }
     );
     drop(stdout);
     let bar = progress_bar(matrix.len() * args.repeats, args.quiet);
@@ -701,7 +704,11 @@ pub fn markdown(
                 _ => "n/a".into(),
             })
             .collect();
-        row.push(track.join(" / "));
+        row.push(if tracks {
+            track.join(" / ")
+        } else {
+            "n/a".into()
+        });
         row.push(match &r.distance {
             Some(d) if d.reference == r.case.id() => "0 (reference)".into(),
             Some(d) => format!("{:.1}", d.overall),
