@@ -417,11 +417,13 @@ fn padded(range: Option<(f64, f64)>, scale: Scale, min_span: f64) -> (f64, f64) 
             };
             let mid = 0.5 * (lo + hi);
             let (mut a, mut b) = (lo.min(mid - 0.5 * span), hi.max(mid + 0.5 * span));
-            // Widening does not take a one-signed range across zero.
-            if lo >= 0.0 && a < 0.0 {
-                (a, b) = (0.0, b - a);
-            } else if hi <= 0.0 && b > 0.0 {
-                (a, b) = (a - b, 0.0);
+            // Widening does not take a one-signed range across zero (a
+            // bound met to a solver's tolerance, -1e-9, counts as met).
+            let tol = 1e-6 * span;
+            if lo >= -tol && a < lo.min(0.0) {
+                (a, b) = (lo.min(0.0), lo.min(0.0) + (b - a));
+            } else if hi <= tol && b > hi.max(0.0) {
+                (a, b) = (hi.max(0.0) - (b - a), hi.max(0.0));
             }
             (a - 0.04 * span, b + 0.04 * span)
         }
@@ -709,6 +711,10 @@ mod tests {
         // A small non-negative series keeps zero at the bottom.
         let (lo, hi) = padded(Some((0.0, 0.01)), Scale::Linear, 0.1);
         assert!((-0.01..0.0).contains(&lo) && hi > 0.1, "{lo} {hi}");
+        let (lo, _) = padded(Some((-1e-9, 0.01)), Scale::Linear, 0.1);
+        assert!((-0.01..0.0).contains(&lo), "{lo}");
+        let (_, hi) = padded(Some((-20.0, 0.0)), Scale::Linear, 100.0);
+        assert!((0.0..5.0).contains(&hi), "{hi}");
         let (lo, hi) = padded(Some((1e-6, 1e-2)), Scale::Log, 0.0);
         assert!(lo < 1e-6 && hi > 1e-2);
     }

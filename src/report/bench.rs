@@ -460,9 +460,10 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
     let _ = writeln!(stdout, "machine: {}", machine());
     let _ = writeln!(
         stdout,
-        "problem {}: {} runs ({} solve{} each)",
+        "problem {}: {} run{} ({} solve{} each)",
         problem.name,
         matrix.len(),
+        if matrix.len() == 1 { "" } else { "s" },
         args.repeats,
         if args.repeats == 1 { "" } else { "s" }
     );
