@@ -37,4 +37,5 @@ if [[ "${CG:-0}" == 1 ]]; then
     "${colloc[@]}" plot "$bench/runs/ipopt-trapezoidal-101" colloc-out/bench-cg/runs/cg-101 \
         --out "$figures/cg"
     "${colloc[@]}" plot colloc-out/bench-cg --out "$figures/cg"
+    rm -f "$figures/cg/mesh.svg" "$figures/cg/mesh.png"  # one mesh: nothing to show
 fi
