@@ -18,6 +18,8 @@ pub struct RunSettings {
     /// Every back-end's settings, and the one to run.
     pub solver: SolverSettings,
     pub grid: Grid,
+    /// A previous solution to start from (`--warm-start`).
+    pub warm_start: Option<backend::WarmStart>,
 }
 
 impl RunSettings {
@@ -26,6 +28,7 @@ impl RunSettings {
         RunSettings {
             solver: problem.solver.clone(),
             grid: problem.grid,
+            warm_start: None,
         }
     }
 
@@ -59,7 +62,64 @@ pub fn run(
     settings: &RunSettings,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
-    backend::solve(&problem.ocp, &settings.grid, &settings.settings(), observer)
+    backend::solve(
+        &problem.ocp,
+        &settings.grid,
+        &settings.settings(),
+        settings.warm_start.as_ref(),
+        observer,
+    )
+}
+
+/// `colloc check`'s evaluation of the model: at the collocation NLP's start
+/// point (every collocation point, the problem file's scheme, CE dynamics and
+/// start stimulation), then along the reference with every muscle off and
+/// fully on (stimulation and calcium at their lower, then upper bound). The
+/// first value that is not finite is the error, with where, what and the
+/// state there.
+pub fn check_evaluations(problem: &Problem) -> Result<(), String> {
+    use crate::transcription::{memory_limit, NlpSize, Transcription};
+    let c = &problem.solver.collocation;
+    NlpSize::of(
+        &problem.ocp,
+        c.scheme,
+        problem.grid.nodes,
+        c.muscle_dynamics,
+    )
+    .check_memory(memory_limit())
+    .map_err(|e| format!("grid.nodes: {e}"))?;
+    let mut nlp = Transcription::new(
+        &problem.ocp,
+        c.scheme,
+        &problem.grid,
+        c.start_stimulation,
+        c.muscle_dynamics,
+    );
+    let b = problem.ocp.bounds;
+    let start = nlp.start_point();
+    let cases = [
+        ("at the NLP's start point".to_string(), start),
+        (
+            format!(
+                "along the reference with the muscles off (stimulation {}, calcium {})",
+                b.stimulation[0], b.calcium[0]
+            ),
+            nlp.reference_point(b.stimulation[0].max(b.calcium[0])),
+        ),
+        (
+            format!(
+                "along the reference with the muscles fully on (stimulation {}, calcium {})",
+                b.stimulation[1], b.calcium[1]
+            ),
+            nlp.reference_point(b.stimulation[1].min(b.calcium[1])),
+        ),
+    ];
+    for (what, x) in cases {
+        if let Some(f) = nlp.diagnose(&x) {
+            return Err(format!("the model cannot be evaluated {what}: {f}"));
+        }
+    }
+    Ok(())
 }
 
 /// The solution of an outcome, with the paper's findings for a dynamic one.

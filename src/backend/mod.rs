@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use crate::ocp::{Grid, ObjectiveParts, Ocp, Trajectory};
 use crate::transcription::Scheme;
 
-pub use observer::{IterationRecord, Observer, Silent};
+pub use observer::{Interruptible, IterationRecord, Observer, Silent};
 
 crate::choice::choice_enum! {
     /// Which back-end solves a problem (the problem file's `solver.name`,
@@ -44,6 +44,9 @@ pub struct SolverSettings {
     pub collocation: collocation::CollocationSettings,
     pub static_opt: static_opt::StaticSettings,
     pub shooting: shooting::ShootingSettings,
+    /// The problem file's `solver.warm_start`: a solution.json to start
+    /// from, relative to the problem file.
+    pub warm_start_file: Option<String>,
 }
 
 impl SolverSettings {
@@ -60,6 +63,18 @@ impl SolverSettings {
     pub fn selected(&self) -> Settings {
         self.for_backend(self.backend)
     }
+}
+
+/// Where a dynamic back-end starts when given a previous solution: its node
+/// trajectory (states and stimulations; NaN where the solution did not say)
+/// with the implicit form's CE velocities where known and, from a
+/// collocation run, the NLP's point and multipliers.
+#[derive(Debug, Clone, Default)]
+pub struct WarmStart {
+    pub trajectory: Trajectory,
+    /// CE velocity of each muscle at each node, 1/s.
+    pub ce_velocity: Option<Vec<Vec<f64>>>,
+    pub point: Option<collocation::NlpPoint>,
 }
 
 /// The settings of one run: the chosen back-end's own settings.
@@ -172,6 +187,9 @@ pub enum BackendError {
     TooFewNodes(usize),
     #[error("Ipopt did not start: {0}")]
     Ipopt(String),
+    /// The NLP would not fit in memory (estimated before allocating it).
+    #[error("{0}")]
+    TooLarge(String),
     #[error("{0}")]
     Static(#[from] static_opt::StaticError),
     #[error("solver.cg: {0}")]
@@ -180,17 +198,23 @@ pub enum BackendError {
     Cg(colloc_cg::CgError),
 }
 
-/// Solves `ocp` on `grid` with the back-end `settings` choose; every
-/// iteration goes to `observer`.
+/// Solves `ocp` on `grid` with the back-end `settings` choose, from its
+/// own start or warm-started from a previous solution `start` (the dynamic
+/// back-ends; static optimization has no start); every iteration goes to
+/// `observer`.
 pub fn solve(
     ocp: &Ocp,
     grid: &Grid,
     settings: &Settings,
+    start: Option<&WarmStart>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     match settings {
-        Settings::Collocation(s) => collocation::solve(ocp, grid, s, observer),
+        Settings::Collocation(s) => collocation::solve(ocp, grid, s, start, observer),
         Settings::Static(s) => Ok(static_opt::solve(ocp, grid, s)?),
-        Settings::Shooting(s) => shooting::solve(ocp, grid, s, None, observer),
+        Settings::Shooting(s) => {
+            let start = start.map(|w| shooting::ShootingStart::from_warm(ocp, grid, w));
+            shooting::solve(ocp, grid, s, start.as_ref(), observer)
+        }
     }
 }

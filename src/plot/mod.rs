@@ -206,21 +206,15 @@ pub fn run_figures(
 pub fn main(args: &PlotArgs) -> ExitCode {
     match plot(&args.inputs, &args.out, &args.label) {
         Ok(files) => {
-            use std::io::Write;
-            let _ = writeln!(
-                std::io::stdout(),
-                "wrote {} figures to {}",
-                files.len(),
-                args.out.display()
-            );
+            crate::outln!("wrote {} figures to {}", files.len(), args.out.display());
             ExitCode::SUCCESS
         }
         Err(e @ PlotError::Input(_)) => {
-            eprintln!("error: {e}");
+            crate::errln!("error: {e}");
             ExitCode::from(2)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            crate::errln!("error: {e}");
             ExitCode::from(1)
         }
     }

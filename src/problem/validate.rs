@@ -5,7 +5,7 @@
 use colloc_ipopt::OptionValue;
 use serde_json::Value;
 
-use crate::backend::collocation::CollocationSettings;
+use crate::backend::collocation::{check_ipopt_option, CollocationSettings};
 use crate::backend::SolverSettings;
 use crate::choice::SettingError;
 use crate::ocp::{Bounds, Weights};
@@ -13,6 +13,9 @@ use crate::simulate::SimulationSettings;
 
 use super::checks::{err, nonnegative};
 use super::{ProblemError, ProblemFile, MAX_SUBSTEPS};
+
+/// Largest number of RK4 steps of `colloc simulate` (about a minute).
+pub const MAX_SIMULATION_STEPS: usize = 10_000_000;
 
 /// The objective's weights (one per joint where per joint).
 pub(super) fn weights(file: &ProblemFile, nj: usize) -> Result<Weights, ProblemError> {
@@ -74,6 +77,15 @@ pub(super) fn bounds(file: &ProblemFile) -> Result<Bounds, ProblemError> {
             ));
         }
     }
+    if b.calcium[0] < 0.0 || b.calcium[1] > 1.0 {
+        return Err(err(
+            "bounds.calcium",
+            format!(
+                "expected bounds within [0, 1] (calcium is a fraction of its maximum), got [{}, {}]",
+                b.calcium[0], b.calcium[1]
+            ),
+        ));
+    }
     if b.stimulation[0] < 0.0 || b.stimulation[1] > 1.0 {
         return Err(err(
             "bounds.stimulation",
@@ -120,6 +132,8 @@ pub(super) fn solver(file: &ProblemFile, bounds: &Bounds) -> Result<SolverSettin
                 ))
             }
         };
+        check_ipopt_option(k, &value, crate::solution::writers::OUTPUT_FILES)
+            .map_err(|m| err(format!("solver.ipopt.{k}"), m.to_string()))?;
         ipopt.push((k.clone(), value));
     }
     if !(s.start_stimulation >= bounds.stimulation[0]
@@ -145,9 +159,11 @@ pub(super) fn solver(file: &ProblemFile, bounds: &Bounds) -> Result<SolverSettin
             nlp_scaling: s.nlp_scaling,
             start_stimulation: s.start_stimulation,
             ipopt,
+            ipopt_output_dir: None,
         },
         static_opt: s.static_opt.clone(),
         shooting: s.cg.clone(),
+        warm_start_file: s.warm_start.clone(),
     })
 }
 
@@ -163,6 +179,15 @@ pub(super) fn simulation(
             format!(
                 "expected 1 to {MAX_SUBSTEPS} substeps, got {}",
                 sim.substeps
+            ),
+        ));
+    }
+    let steps = (file.grid.nodes.saturating_sub(1) as u128) * sim.substeps as u128;
+    if steps > MAX_SIMULATION_STEPS as u128 {
+        return Err(err(
+            "simulation.substeps",
+            format!(
+                "expected at most {MAX_SIMULATION_STEPS} RK4 steps in all ((grid.nodes - 1) x substeps), got {steps}"
             ),
         ));
     }

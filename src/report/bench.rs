@@ -30,7 +30,6 @@
 //! 2 bad input.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -86,7 +85,7 @@ pub fn main(args: &BenchArgs) -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(msg) => {
-            eprintln!("error: {msg}");
+            crate::errln!("error: {msg}");
             ExitCode::from(2)
         }
     }
@@ -441,8 +440,8 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
     } else {
         args.nodes.clone()
     };
-    if let Some(&n) = nodes.iter().find(|&&n| n < 3) {
-        return Err(format!("--nodes: expected at least 3 nodes, got {n}"));
+    for &n in &nodes {
+        crate::problem::check_nodes(n).map_err(|e| format!("--nodes (--mesh): {e}"))?;
     }
     let base = base_settings(&problem, args)?;
     let out = args.out.clone().unwrap_or_else(|| {
@@ -456,10 +455,8 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
     crate::output::check_output_dir(&out, &BENCH_FILES, &[args.problem.as_path()])
         .map_err(|e| e.to_string())?;
     let matrix = cases(&kinds, &schemes, &nodes);
-    let mut stdout = std::io::stdout().lock();
-    let _ = writeln!(stdout, "machine: {}", machine());
-    let _ = writeln!(
-        stdout,
+    crate::outln!("machine: {}", machine());
+    crate::outln!(
         "problem {}: {} run{} ({} solve{} each)",
         problem.name,
         matrix.len(),
@@ -467,7 +464,6 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
         args.repeats,
         if args.repeats == 1 { "" } else { "s" }
     );
-    drop(stdout);
     let bar = progress_bar(matrix.len() * args.repeats, args.quiet);
     let mut results = Vec::new();
     for case in &matrix {
@@ -501,9 +497,7 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
             seconds(median(&walls)),
             walls.len()
         );
-        bar.suspend(|| {
-            let _ = writeln!(std::io::stdout(), "{line}");
-        });
+        bar.suspend(|| crate::outln!("{line}"));
         results.push(RunResult {
             case: *case,
             sol,
@@ -522,9 +516,7 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
         reference.as_deref(),
         args.repeats,
     );
-    let mut stdout = std::io::stdout().lock();
-    let _ = writeln!(stdout, "\n{table}");
-    drop(stdout);
+    crate::outln!("\n{table}");
     let written = write_outputs(
         &out,
         &results,
@@ -533,12 +525,7 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
         &args.problem,
         &problem.name,
     )?;
-    let _ = writeln!(
-        std::io::stdout(),
-        "wrote {} files to {}",
-        written,
-        out.display()
-    );
+    crate::outln!("wrote {} files to {}", written, out.display());
     Ok(results.iter().all(|r| r.sol.status == Status::Solved))
 }
 

@@ -320,15 +320,7 @@ pub fn trapezoid(time: &[f64], v: &[f64]) -> f64 {
         .sum()
 }
 
-/// Linear interpolation of (tb, vb) at t, `tb` increasing, `t` inside its range.
-fn interp(tb: &[f64], vb: &[f64], t: f64) -> f64 {
-    let i = match tb.binary_search_by(|x| x.partial_cmp(&t).unwrap_or(std::cmp::Ordering::Less)) {
-        Ok(i) => return vb[i],
-        Err(i) => i.clamp(1, tb.len() - 1),
-    };
-    let w = (t - tb[i - 1]) / (tb[i] - tb[i - 1]);
-    vb[i - 1] + w * (vb[i] - vb[i - 1])
-}
+use crate::ocp::trajectory::interpolate as interp;
 
 fn names(v: &[(String, Vec<f64>)]) -> Vec<&str> {
     let mut n: Vec<&str> = v.iter().map(|(s, _)| s.as_str()).collect();
@@ -647,7 +639,7 @@ pub fn run(a: &Path, b: &Path, out: Option<&Path>) -> Result<Comparison, (u8, St
     let mut stdout = std::io::stdout().lock();
     let _ = write!(stdout, "{}", c.table());
     if let Some(o) = out {
-        std::fs::write(o, c.csv())
+        crate::output::write_file_atomically(o, c.csv().as_bytes())
             .map_err(|e| (1, format!("{}: cannot write the CSV: {e}", o.display())))?;
         let _ = writeln!(stdout, "\nwrote {}", o.display());
     }
@@ -659,7 +651,7 @@ pub fn main(a: &Path, b: &Path, out: Option<&Path>) -> ExitCode {
     match run(a, b, out) {
         Ok(_) => ExitCode::SUCCESS,
         Err((code, msg)) => {
-            eprintln!("error: {msg}");
+            crate::errln!("error: {msg}");
             ExitCode::from(code)
         }
     }

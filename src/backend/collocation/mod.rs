@@ -3,6 +3,7 @@
 
 mod report;
 mod settings;
+mod warm;
 
 use std::time::Instant;
 
@@ -14,20 +15,27 @@ use super::{
     BackendError, BackendKind, IterationRecord, Observer, Outcome, Produced, Report, Status,
 };
 use crate::ocp::{Grid, Ocp};
-use crate::transcription::Transcription;
+use crate::transcription::{memory_limit, EvalFailure, NlpSize, Transcription};
 pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation};
-pub use settings::CollocationSettings;
+pub use settings::{check_ipopt_option, CollocationSettings, OptionRefused};
+pub use warm::NlpPoint;
 
-/// Transcribes `ocp` on `grid` and solves the NLP with Ipopt.
+/// Transcribes `ocp` on `grid` and solves the NLP with Ipopt, from the
+/// transcription's own start or warm-started from a previous solution.
 pub fn solve(
     ocp: &Ocp,
     grid: &Grid,
     settings: &CollocationSettings,
+    start: Option<&super::WarmStart>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     if grid.nodes < 3 {
         return Err(BackendError::TooFewNodes(grid.nodes));
     }
+    // Before anything of the size of the grid is allocated.
+    NlpSize::of(ocp, settings.scheme, grid.nodes, settings.muscle_dynamics)
+        .check_memory(memory_limit())
+        .map_err(BackendError::TooLarge)?;
     let started = Instant::now();
     let mut nlp = Transcription::new(
         ocp,
@@ -38,29 +46,49 @@ pub fn solve(
     );
     nlp.scaling = settings.nlp_scaling;
     let options = settings.ipopt_options();
+    let warm = start.map(|s| nlp.warm_start(s));
+    let stop = observer.stop_flag();
     let mut watch = |it: &colloc_nlp::Iterate| {
         observer.iteration(BackendKind::Ipopt, &IterationRecord::from(it))
     };
-    let res = colloc_ipopt::solve_with_observer(&mut nlp, &options, &mut watch)
+    let mut solver = colloc_ipopt::Solver::new(&options).observer(&mut watch);
+    if let Some(w) = &warm {
+        solver = solver.start(w);
+    }
+    if let Some(flag) = stop.as_deref() {
+        solver = solver.stop_flag(flag);
+    }
+    let res = solver
+        .solve(&mut nlp)
         .map_err(|e| BackendError::Ipopt(e.to_string()))?;
     let wall = started.elapsed().as_secs_f64();
     let x = res.x.clone();
-    let parts = nlp.objective_parts(&x).unwrap_or_default();
-    let report = ipopt_report(&mut nlp, &res, &options, wall);
-    let status = if res.status.is_success() {
-        Status::Solved
-    } else if res.status.name() == "User_Requested_Stop" && res.callback_panic.is_none() {
-        Status::Interrupted
-    } else {
-        Status::Failed
-    };
+    // None where the model cannot be evaluated at the returned point: the
+    // solution file then says null, not a perfect-looking 0.
+    let parts = nlp.objective_parts(&x);
+    let mut report = ipopt_report(
+        &mut nlp,
+        &res,
+        &options.effective_with_start(warm.as_ref()),
+        wall,
+    );
+    if res.finalized {
+        report.point = Some(nlp.nlp_point(&res.x, &res.lambda, &res.z_lower, &res.z_upper));
+    }
+    report.warm_start = warm.as_ref().map(|w| {
+        if w.has_multipliers() {
+            "primal and multipliers".to_string()
+        } else {
+            "primal".to_string()
+        }
+    });
     Ok(Outcome {
         backend: BackendKind::Ipopt,
-        status,
-        message: message(&res, nlp.failed_evaluations),
+        status: status_of(&res),
+        message: message(&res, nlp.failed_evaluations, nlp.first_failure.as_ref()),
         scheme: Some(settings.scheme),
         produced: Produced::Trajectory(nlp.node_trajectory(&x)),
-        objective: Some(parts),
+        objective: parts,
         iterations: res.iterations,
         solve_time_s: res.solve_time_s,
         history: res.history.iter().map(IterationRecord::from).collect(),
@@ -68,8 +96,20 @@ pub fn solve(
     })
 }
 
+/// The back-end status of Ipopt's answer: solved, interrupted (a stop the
+/// observer asked for, not a panicking callback) or failed.
+fn status_of(res: &IpoptSolution) -> Status {
+    if res.status.is_success() {
+        Status::Solved
+    } else if res.status.name() == "User_Requested_Stop" && res.callback_panic.is_none() {
+        Status::Interrupted
+    } else {
+        Status::Failed
+    }
+}
+
 /// The run's one-line summary.
-fn message(res: &IpoptSolution, failed_evaluations: usize) -> String {
+fn message(res: &IpoptSolution, failed_evaluations: usize, first: Option<&EvalFailure>) -> String {
     let mut message = format!(
         "Ipopt {} (status {}) after {} iterations; primal infeasibility {:.3e}, dual infeasibility {:.3e}",
         res.status.name(),
@@ -85,6 +125,9 @@ fn message(res: &IpoptSolution, failed_evaluations: usize) -> String {
         message.push_str(&format!(
             "; {failed_evaluations} evaluations failed (non-finite values)"
         ));
+        if let Some(f) = first {
+            message.push_str(&format!(", the first {f}"));
+        }
     }
     message
 }
@@ -101,7 +144,6 @@ fn ipopt_report(
         kkt_residuals(nlp, &res.x, &res.lambda, &res.z_lower, &res.z_upper);
     let et = res.eval_times;
     let options: serde_json::Map<String, Value> = options
-        .effective()
         .iter()
         .map(|(k, v)| {
             let v = match v {
@@ -153,6 +195,8 @@ fn ipopt_report(
             0.0
         },
         options,
+        warm_start: None,
+        point: None,
     }
 }
 

@@ -159,6 +159,57 @@ pub struct ShootingStart {
     pub initial_state: Vec<f64>,
 }
 
+impl ShootingStart {
+    /// The node stimulations and initial state of a previous dynamic
+    /// solution (any back-end's), interpolated onto `grid`; the problem's
+    /// own values where it has none (or the problem fixes them).
+    pub fn from_warm(ocp: &Ocp, grid: &Grid, w: &super::WarmStart) -> Self {
+        use crate::ocp::trajectory::interpolate;
+        let l = ocp.model.layout();
+        let time = grid.times();
+        let tr = &w.trajectory;
+        let ok = tr.len() >= 2;
+        let controls = time
+            .iter()
+            .map(|&t| {
+                (0..l.muscles)
+                    .map(|k| {
+                        let v = if ok {
+                            interpolate(&tr.time, &tr.control_series(k), t)
+                        } else {
+                            f64::NAN
+                        };
+                        if v.is_finite() {
+                            v.clamp(ocp.bounds.stimulation[0], ocp.bounds.stimulation[1])
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut initial_state = ocp.initial_state(0.0);
+        if ok {
+            for k in 0..l.muscles {
+                let free = [
+                    (l.calcium(k), ocp.initial.fixed_calcium(k).is_none()),
+                    (l.ce_length(k), ocp.initial.fixed_ce_length(k).is_none()),
+                ];
+                for (i, is_free) in free {
+                    let v = interpolate(&tr.time, &tr.state_series(i), time[0]);
+                    if is_free && v.is_finite() {
+                        initial_state[i] = v;
+                    }
+                }
+            }
+        }
+        ShootingStart {
+            controls,
+            initial_state,
+        }
+    }
+}
+
 /// The cost-and-gradient interface the optimizer sees.
 struct Adapter<'o, 'a>(&'o mut ShootingObjective<'a>);
 

@@ -6,7 +6,7 @@ use super::super::energy::EnergyTerms;
 use super::super::geometry::PathState;
 use super::super::linkage::{Kinematics, LinkTerms, MAX_JOINTS};
 use super::super::real::{c, Real};
-use super::Model;
+use super::{Layout, Model};
 
 /// Everything computed for one muscle at one instant.
 #[derive(Debug, Clone, Copy)]
@@ -253,5 +253,237 @@ impl<T: Copy> NodeEval<T> {
         for (d, s) in self.energy_terms.iter_mut().zip(&src.energy_terms) {
             *d = s.map(f);
         }
+    }
+}
+
+/// A quantity of one evaluation of the model, for naming the first value
+/// that is not finite ([`NodeEval::first_non_finite`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// A muscle's muscle-tendon length L.
+    Length,
+    /// A muscle's moment arm at a joint.
+    MomentArm,
+    /// A muscle's lengthening velocity L'.
+    LengthVelocity,
+    ActiveState,
+    LengthTension,
+    IsometricForce,
+    TendonForce,
+    ParallelForce,
+    DamperForce,
+    /// F_M = F_SE + F_PE + F_DE.
+    Force,
+    CeVelocity,
+    /// The implicit form's force-velocity residual.
+    ForceVelocityResidual,
+    /// A joint's moment from the muscles.
+    MuscleMoment,
+    /// A joint's passive elastic moment (15).
+    PassiveMoment,
+    /// A joint's damping moment (16).
+    DampingMoment,
+    /// A joint's angular acceleration q''.
+    AngularAcceleration,
+    /// A muscle's calcium rate g'.
+    CalciumRate,
+    /// A muscle's energy rate.
+    EnergyRate,
+    /// The energy rate summed over the muscles.
+    TotalEnergyRate,
+    /// Any other state rate.
+    StateRate,
+    /// An entry of the Jacobian of the state equations.
+    Jacobian,
+    /// An entry of the force-velocity residuals' Jacobian.
+    PathJacobian,
+    /// An entry of the energy rate's gradient.
+    EnergyGradient,
+}
+
+impl Quantity {
+    /// The quantity's name as the solution file spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Quantity::Length => "length",
+            Quantity::MomentArm => "moment_arm",
+            Quantity::LengthVelocity => "velocity",
+            Quantity::ActiveState => "active_state",
+            Quantity::LengthTension => "length_tension",
+            Quantity::IsometricForce => "isometric_force",
+            Quantity::TendonForce => "tendon_force",
+            Quantity::ParallelForce => "parallel_force",
+            Quantity::DamperForce => "damper_force",
+            Quantity::Force => "force",
+            Quantity::CeVelocity => "ce_velocity",
+            Quantity::ForceVelocityResidual => "force-velocity residual",
+            Quantity::MuscleMoment => "muscle moment",
+            Quantity::PassiveMoment => "passive moment",
+            Quantity::DampingMoment => "damping moment",
+            Quantity::AngularAcceleration => "angular acceleration",
+            Quantity::CalciumRate => "calcium rate",
+            Quantity::EnergyRate => "energy_rate",
+            Quantity::TotalEnergyRate => "total energy rate",
+            Quantity::StateRate => "a state rate",
+            Quantity::Jacobian => "a derivative of the state equations",
+            Quantity::PathJacobian => "a derivative of the force-velocity residual",
+            Quantity::EnergyGradient => "a derivative of the energy rate",
+        }
+    }
+}
+
+/// The first value of an evaluation that is not finite: which quantity, of
+/// which muscle and/or joint, and the value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NonFinite {
+    pub quantity: Quantity,
+    pub muscle: Option<usize>,
+    pub joint: Option<usize>,
+    pub value: f64,
+}
+
+impl NonFinite {
+    /// E.g. `ce_velocity of vasti is NaN`, `angular acceleration of knee is inf`.
+    pub fn describe(&self, model: &Model) -> String {
+        let mut s = self.quantity.name().to_string();
+        if let Some(k) = self.muscle {
+            s.push_str(&format!(" of {}", model.muscles[k].params.name));
+        }
+        if let Some(j) = self.joint {
+            let word = if self.muscle.is_some() { " at" } else { " of" };
+            s.push_str(&format!("{word} {}", model.joint_names[j]));
+        }
+        format!("{s} is {}", self.value)
+    }
+}
+
+/// `value` as the [`NonFinite`] it is, if it is not finite.
+fn non_finite(
+    quantity: Quantity,
+    muscle: Option<usize>,
+    joint: Option<usize>,
+    value: f64,
+) -> Option<NonFinite> {
+    (!value.is_finite()).then_some(NonFinite {
+        quantity,
+        muscle,
+        joint,
+        value,
+    })
+}
+
+impl NodeEval<f64> {
+    /// The first value of this evaluation (by [`Model::eval`], with or
+    /// without Jacobians) that is not finite, in the order the model
+    /// computes them: each muscle's path, state and forces, the
+    /// force-velocity residuals, the joint moments and accelerations, the
+    /// calcium rates, the energy rates and then (`jacobians`) the
+    /// derivatives. The first one is the cause; the later ones follow from it.
+    pub fn first_non_finite(&self, model: &Model, jacobians: bool) -> Option<NonFinite> {
+        let lay = model.layout();
+        self.first_non_finite_muscle(lay)
+            .or_else(|| self.first_non_finite_residual())
+            .or_else(|| self.first_non_finite_moment(lay))
+            .or_else(|| self.first_non_finite_rate(lay))
+            .or_else(|| {
+                jacobians
+                    .then(|| self.first_non_finite_derivative())
+                    .flatten()
+            })
+    }
+
+    /// Muscle by muscle: its path (length, moment arms, lengthening
+    /// velocity), state and forces, and CE velocity.
+    fn first_non_finite_muscle(&self, lay: Layout) -> Option<NonFinite> {
+        let hit = non_finite;
+        for (k, ms) in self.muscles.iter().enumerate() {
+            let m = Some(k);
+            let found = hit(Quantity::Length, m, None, ms.path.length)
+                .or_else(|| {
+                    (0..lay.joints)
+                        .find_map(|j| hit(Quantity::MomentArm, m, Some(j), ms.path.moment_arm(j)))
+                })
+                .or_else(|| hit(Quantity::LengthVelocity, m, None, ms.length_velocity))
+                .or_else(|| hit(Quantity::ActiveState, m, None, ms.active_state))
+                .or_else(|| hit(Quantity::LengthTension, m, None, ms.length_tension))
+                .or_else(|| hit(Quantity::IsometricForce, m, None, ms.isometric_force))
+                .or_else(|| hit(Quantity::TendonForce, m, None, ms.tendon_force))
+                .or_else(|| hit(Quantity::ParallelForce, m, None, ms.parallel_force))
+                .or_else(|| hit(Quantity::DamperForce, m, None, ms.damper_force))
+                .or_else(|| hit(Quantity::Force, m, None, ms.force))
+                .or_else(|| hit(Quantity::CeVelocity, m, None, ms.ce_velocity));
+            if found.is_some() {
+                return found;
+            }
+        }
+        None
+    }
+
+    /// The force-velocity residuals (implicit CE dynamics).
+    fn first_non_finite_residual(&self) -> Option<NonFinite> {
+        self.path
+            .iter()
+            .enumerate()
+            .find_map(|(k, v)| non_finite(Quantity::ForceVelocityResidual, Some(k), None, *v))
+    }
+
+    /// Joint by joint: the muscle, passive and damping moments.
+    fn first_non_finite_moment(&self, lay: Layout) -> Option<NonFinite> {
+        (0..lay.joints).find_map(|j| {
+            let at = |q, v| non_finite(q, None, Some(j), v);
+            at(Quantity::MuscleMoment, self.muscle_moment[j])
+                .or_else(|| at(Quantity::PassiveMoment, self.passive_moment[j]))
+                .or_else(|| at(Quantity::DampingMoment, self.damping_moment[j]))
+        })
+    }
+
+    /// The rates: angular accelerations, calcium rates, each muscle's and
+    /// the total energy rate, then any other value of the state rate f.
+    fn first_non_finite_rate(&self, lay: Layout) -> Option<NonFinite> {
+        let hit = non_finite;
+        for j in 0..lay.joints {
+            if let Some(f) = hit(
+                Quantity::AngularAcceleration,
+                None,
+                Some(j),
+                self.f[lay.velocity(j)],
+            ) {
+                return Some(f);
+            }
+        }
+        for k in 0..lay.muscles {
+            if let Some(f) = hit(Quantity::CalciumRate, Some(k), None, self.f[lay.calcium(k)]) {
+                return Some(f);
+            }
+        }
+        for (k, e) in self.energy_terms.iter().enumerate() {
+            if let Some(f) = hit(Quantity::EnergyRate, Some(k), None, e.total()) {
+                return Some(f);
+            }
+        }
+        if let Some(f) = hit(Quantity::TotalEnergyRate, None, None, self.energy) {
+            return Some(f);
+        }
+        // Any other value of f (the angle rates are the velocities, the CE
+        // length rates the CE velocities: both checked above).
+        if let Some(v) = self.f.iter().find(|v| !v.is_finite()) {
+            return hit(Quantity::StateRate, None, None, *v);
+        }
+        None
+    }
+
+    /// The derivatives: the Jacobian of f, of the residuals, the energy
+    /// rate's gradient.
+    fn first_non_finite_derivative(&self) -> Option<NonFinite> {
+        for (q, vals) in [
+            (Quantity::Jacobian, &self.jac),
+            (Quantity::PathJacobian, &self.path_jac),
+            (Quantity::EnergyGradient, &self.energy_grad),
+        ] {
+            if let Some(v) = vals.iter().find(|v| !v.is_finite()) {
+                return non_finite(q, None, None, *v);
+            }
+        }
+        None
     }
 }
