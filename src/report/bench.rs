@@ -442,7 +442,9 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
         args.nodes.clone()
     };
     if let Some(&n) = nodes.iter().find(|&&n| n < 3) {
-        return Err(format!("--nodes: expected at least 3 nodes, got {n}"));
+        return Err(format!(
+            "--nodes (--mesh): expected at least 3 nodes, got {n}"
+        ));
     }
     let base = base_settings(&problem, args)?;
     let out = args.out.clone().unwrap_or_else(|| {
