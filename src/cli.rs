@@ -57,6 +57,9 @@ pub enum Command {
         /// Output directory (default: colloc-out/<problem>-<solver>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also draw the four main figures (SVG and PNG) next to the solution.
+        #[arg(long)]
+        plot: bool,
     },
     /// Integrate the state equations forward for given stimulation histories.
     Simulate {
@@ -81,8 +84,10 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Time repeated solves (or --mesh N1,N2,...: mesh convergence).
+    /// Benchmark back-ends x schemes x meshes: a table, CSVs and every run's solution.
     Bench(crate::report::bench::BenchArgs),
+    /// Draw the paper's figures from solutions, or a bench directory's convergence plots.
+    Plot(crate::plot::PlotArgs),
 }
 
 /// The default output directory: `colloc-out/<problem stem>-<tag>`.
@@ -136,11 +141,17 @@ pub fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, 
 
 /// The file names a run writes into its output directory: the output files
 /// and Ipopt's `output_file`, if the collocation back-end runs with one.
-pub fn run_output_files(settings: &RunSettings) -> Vec<String> {
+pub fn run_output_files(settings: &RunSettings, plot: bool) -> Vec<String> {
     let mut files: Vec<String> = crate::solution::writers::OUTPUT_FILES
         .iter()
         .map(|s| s.to_string())
         .collect();
+    if plot {
+        for f in crate::plot::figures::SOLUTION_FIGURES {
+            files.push(format!("{f}.svg"));
+            files.push(format!("{f}.png"));
+        }
+    }
     if settings.backend() == BackendKind::Ipopt {
         if let Some(f) = settings.solver.collocation.ipopt_output_file() {
             files.push(f.to_string());

@@ -13,6 +13,7 @@ pub mod cli;
 pub mod model;
 pub mod ocp;
 pub mod output;
+pub mod plot;
 pub mod problem;
 pub mod report;
 pub mod run;

@@ -45,11 +45,13 @@ fn main() -> ExitCode {
         } => cmd_simulate(&problem, stimulation, stimulation_csv.as_deref(), out),
         Command::Compare { a, b, out } => colloc::report::compare::main(&a, &b, out.as_deref()),
         Command::Bench(args) => colloc::report::bench::main(&args),
+        Command::Plot(args) => colloc::plot::main(&args),
         Command::Run {
             problem,
             flags,
             out,
-        } => cmd_run(&problem, &flags, out),
+            plot,
+        } => cmd_run(&problem, &flags, out, plot),
     }
 }
 
@@ -255,7 +257,7 @@ impl colloc::backend::Observer for ProgressTable {
     }
 }
 
-fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
+fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>, plot: bool) -> ExitCode {
     let problem = match Problem::load(path) {
         Ok(p) => p,
         Err(e) => return bad_input(path, &e.to_string()),
@@ -282,7 +284,7 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
     }
     let out = out.unwrap_or_else(|| default_out(path, &settings.tag()));
     // Locked, checked and with its staging directory before any solve.
-    let target = match OutputTarget::prepare(&out, &run_output_files(&settings), &inputs) {
+    let target = match OutputTarget::prepare(&out, &run_output_files(&settings, plot), &inputs) {
         Ok(t) => t,
         Err(e) => return usage(e),
     };
@@ -315,6 +317,17 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
                 part(o.stimulation_rate),
                 sol.solve_time_s
             )
+        }
+    }
+    // The figures go into the staging directory too: in place with the
+    // solution, or not at all.
+    if plot {
+        match colloc::plot::run_figures(&problem, &sol, target.staging()) {
+            Ok(files) => outln!("drew {} figures", files.len()),
+            Err(e) => {
+                errln!("error: {e}");
+                return ExitCode::from(1);
+            }
         }
     }
     if let Err(e) = write(&sol, target) {
