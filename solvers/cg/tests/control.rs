@@ -349,6 +349,7 @@ fn settings_out_of_range_are_refused() {
         initial_step: 0.5,
         max_growth: 2.0,
         bound_strategy: BoundStrategy::FirstBound,
+        restart_on_active_set: true,
     };
     assert_eq!(s, expected);
     assert_eq!(

@@ -327,3 +327,30 @@ fn non_finite_values_are_treated_as_undefined() {
     assert!(p.0.undefined > 0);
     assert!(max_diff(&r.x, &x_star) < 1e-7);
 }
+
+/// Without the restart on active-set changes the method still meets the
+/// KKT conditions on the control-like problem, keeping its conjugate
+/// directions (no active-set restart in the history).
+#[test]
+fn tracking_problem_kkt_without_active_set_restarts() {
+    let mut p = Tracking::new(200);
+    let s = Settings::builder()
+        .gradient_tol(1e-6)
+        .gradient_tol_rel(0.0)
+        .objective_tol(0.0)
+        .restart_on_active_set(false)
+        .build()
+        .unwrap();
+    let r = minimize(&mut p, &[0.5; 200], &s).unwrap();
+    eprintln!(
+        "tracking n = 200, no active-set restarts: {} iterations, {} evaluations",
+        r.iterations, r.evaluations
+    );
+    assert_eq!(r.status, Status::ConvergedGradient);
+    let (residual, inside) = kkt(&r.x, &r.gradient, &[0.0; 200], &[1.0; 200]);
+    assert!(inside && residual <= 1e-6);
+    assert!(r
+        .history
+        .iter()
+        .all(|p| p.restart != Some(Restart::ActiveSet)));
+}
