@@ -254,6 +254,15 @@ fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
     for (k, m) in muscles.iter_mut().enumerate() {
         m.moment_arm = crossed_arms(ocp, k, &arms[k]);
     }
+    // q'' = f(x, u, t) at the nodes (NaN where the model cannot be evaluated).
+    let qdd: Vec<Vec<f64>> = evals
+        .iter()
+        .map(|q| match q {
+            Some(q) => (0..l.joints).map(|j| q.rates[l.velocity(j)]).collect(),
+            None => vec![f64::NAN; l.joints],
+        })
+        .collect();
+    fill_accelerations(sol, ocp, &qdd);
     let names = ocp.muscle_names();
     sol.controls = Some(named(
         &names,
@@ -263,6 +272,30 @@ fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
     sol.joint_moments = named(ocp.joint_names(), moments);
     sol.energy_rate = Some(energy);
     sol.energy = Some(super::energy::energy_account(ocp, traj, &evals, None));
+}
+
+/// `accelerations` from q'' per node, and `inverse_dynamics`, the linkage's
+/// A(q) q'' + b(q, q', t) at the solution's angles, velocities and times.
+fn fill_accelerations(sol: &mut Solution, ocp: &Ocp, qdd: &[Vec<f64>]) {
+    let joints = ocp.joint_names();
+    let nj = joints.len();
+    let n = sol.time.len();
+    let mut acc = vec![vec![0.0; n]; nj];
+    let mut id = vec![vec![0.0; n]; nj];
+    let (mut q, mut qd) = (vec![0.0; nj], vec![0.0; nj]);
+    for i in 0..n {
+        for (j, name) in joints.iter().enumerate() {
+            q[j] = sol.angles[name][i];
+            qd[j] = sol.velocities[name][i];
+            acc[j][i] = qdd[i][j];
+        }
+        let tau = ocp.model.inverse_dynamics(&q, &qd, &qdd[i], sol.time[i]);
+        for j in 0..nj {
+            id[j][i] = tau[j];
+        }
+    }
+    sol.accelerations = named(joints, acc);
+    sol.inverse_dynamics = named(joints, id);
 }
 
 fn fill_static(sol: &mut Solution, ocp: &Ocp, st: &StaticResult) {
@@ -311,4 +344,5 @@ fn fill_static(sol: &mut Solution, ocp: &Ocp, st: &StaticResult) {
     sol.muscles = named(&ocp.muscle_names(), muscles);
     sol.joint_moments = named(ocp.joint_names(), moments);
     sol.static_solved = Some(st.solved.clone());
+    fill_accelerations(sol, ocp, &st.accelerations);
 }

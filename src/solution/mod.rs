@@ -213,6 +213,26 @@ pub struct Solution {
     pub reference: Named<Vec<f64>>,
     #[serde(default)]
     pub tracking_rms_deg: Named<Option<f64>>,
+    /// Joint accelerations q'' at the nodes, rad/s^2: the state equations'
+    /// f(x, u, t) for dynamic solutions, the filtered measured accelerations
+    /// static optimization balanced for static ones.
+    #[serde(
+        default,
+        skip_serializing_if = "IndexMap::is_empty",
+        with = "nullable::named"
+    )]
+    pub accelerations: Named<Vec<f64>>,
+    /// A(q) q'' + b(q, q', t) at the nodes, N m: the joint moments the
+    /// linkage needs for `accelerations` (inertial, velocity, gravity and
+    /// hip-acceleration terms, [`crate::model::Model::inverse_dynamics`]),
+    /// without muscles or passive structures. For a dynamic solution it is
+    /// `joint_moments.total` up to rounding (q'' solves A q'' = tau - b).
+    #[serde(
+        default,
+        skip_serializing_if = "IndexMap::is_empty",
+        with = "nullable::named"
+    )]
+    pub inverse_dynamics: Named<Vec<f64>>,
     /// Stimulation of each muscle (dynamic solutions).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controls: Option<Named<Vec<f64>>>,
@@ -251,6 +271,14 @@ impl Solution {
             ("angles", &self.angles),
             ("velocities", &self.velocities),
             ("reference", &self.reference),
+        ] {
+            for (j, v) in m {
+                series.push((format!("{group}.{j}"), v));
+            }
+        }
+        for (group, m) in [
+            ("accelerations", &self.accelerations),
+            ("inverse_dynamics", &self.inverse_dynamics),
         ] {
             for (j, v) in m {
                 series.push((format!("{group}.{j}"), v));

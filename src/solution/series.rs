@@ -39,4 +39,26 @@ pub(super) mod nullable {
             Option::<Vec<Option<f64>>>::deserialize(d).map(|v| v.map(from_nullable))
         }
     }
+
+    /// Per-joint (or per-muscle) `Vec<f64>` series whose non-finite values are null.
+    pub mod named {
+        use super::*;
+        use indexmap::IndexMap;
+
+        pub fn serialize<S: Serializer>(
+            v: &IndexMap<String, Vec<f64>>,
+            s: S,
+        ) -> Result<S::Ok, S::Error> {
+            let m: IndexMap<&String, Vec<Option<f64>>> =
+                v.iter().map(|(k, x)| (k, to_nullable(x))).collect();
+            m.serialize(s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(
+            d: D,
+        ) -> Result<IndexMap<String, Vec<f64>>, D::Error> {
+            IndexMap::<String, Vec<Option<f64>>>::deserialize(d)
+                .map(|m| m.into_iter().map(|(k, v)| (k, from_nullable(v))).collect())
+        }
+    }
 }
