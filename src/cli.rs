@@ -83,6 +83,14 @@ pub enum Command {
     },
     /// Time repeated solves (or --mesh N1,N2,...: mesh convergence).
     Bench(crate::report::bench::BenchArgs),
+    /// Write the problem's model as an OpenSim model (.osim); every run
+    /// also writes it beside its solution as model.osim.
+    ExportOsim {
+        problem: PathBuf,
+        /// The .osim file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// The default output directory: `colloc-out/<problem stem>-<tag>`.

@@ -50,6 +50,7 @@ fn main() -> ExitCode {
             flags,
             out,
         } => cmd_run(&problem, &flags, out),
+        Command::ExportOsim { problem, out } => colloc::interop::osim::main(&problem, &out),
     }
 }
 
@@ -88,10 +89,12 @@ fn cmd_check(path: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// Writes the outputs into the target's staging directory and puts it in place.
-fn write(sol: &Solution, target: OutputTarget) -> Result<(), String> {
+/// Writes the outputs (a solution of `problem`) into the target's staging
+/// directory and puts it in place.
+fn write(sol: &Solution, problem: &Problem, target: OutputTarget) -> Result<(), String> {
     let shown = target.shown().display().to_string();
-    let files = writers::write_all(sol, target.staging())
+    let model = colloc::interop::osim::OsimModel::from_problem(problem);
+    let files = writers::write_all(sol, &model, target.staging())
         .map_err(|e| format!("cannot write outputs to {shown}: {e}"))?;
     target.commit().map_err(|e| e.to_string())?;
     outln!("wrote {} files to {shown}", files.len());
@@ -184,7 +187,7 @@ fn cmd_simulate(
         &problem.name,
     );
     outln!("{} in {:.3} s", sol.message, sol.solve_time_s);
-    if let Err(e) = write(&sol, target) {
+    if let Err(e) = write(&sol, &problem, target) {
         errln!("error: {e}");
         return ExitCode::from(1);
     }
@@ -317,7 +320,7 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>) -> ExitCode {
             )
         }
     }
-    if let Err(e) = write(&sol, target) {
+    if let Err(e) = write(&sol, &problem, target) {
         errln!("error: {e}");
         return ExitCode::from(1);
     }

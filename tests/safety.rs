@@ -136,7 +136,7 @@ fn kill_9_during_the_write_leaves_the_complete_old_or_the_complete_new_result() 
     };
     assert_eq!(stim(&old), 0.05);
     assert_eq!(stim(&new), 0.3);
-    // With 25 ms between the steps of the write (7 files, then the commit's
+    // With 25 ms between the steps of the write (10 files, then the commit's
     // steps), kill at random moments over the whole run.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let (mut saw_old, mut saw_new) = (0, 0);
@@ -148,7 +148,7 @@ fn kill_9_during_the_write_leaves_the_complete_old_or_the_complete_new_result() 
             std::fs::write(out.join(n), bytes).unwrap();
         }
         let mut child = run_into(&out, "0.3", Some(25)).spawn().unwrap();
-        let wait = rng.random_range(0..400u64);
+        let wait = rng.random_range(0..600u64);
         std::thread::sleep(Duration::from_millis(wait));
         let _ = child.kill(); // SIGKILL
         let _ = child.wait();
@@ -400,7 +400,7 @@ fn a_closed_stdout_or_stderr_does_not_stop_the_run() {
     assert_eq!(status.code(), Some(0), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(solution(&out)["status"], "solved");
-    assert_eq!(contents(&out).len(), 7);
+    assert_eq!(contents(&out).len(), 10);
     // Both closed before the run prints anything.
     let out = d.join("closed");
     let mut child = Command::new(BIN)
@@ -488,7 +488,7 @@ fn ctrl_c_writes_an_interrupted_result_that_compare_reads() {
     let iters = sol["iterations"].as_u64().unwrap();
     assert!(iters > 0 && iters < 400, "{iters} iterations");
     assert_eq!(sol["nodes"], 201);
-    assert_eq!(contents(&out).len(), 7);
+    assert_eq!(contents(&out).len(), 10);
     println!("interrupted after {iters} iterations (signal sent after `{seen}`)");
     // compare reads it, against itself and against a solved run.
     let sol_path = out.join("solution.json");
@@ -914,7 +914,7 @@ fn a_second_ctrl_c_ends_the_run_at_once() {
     // Whatever the moment: no result yet, or a complete interrupted one.
     if out.join("solution.json").exists() {
         assert_eq!(solution(&out)["status"], "interrupted");
-        assert_eq!(contents(&out).len(), 7);
+        assert_eq!(contents(&out).len(), 10);
     } else {
         assert!(contents(&out).is_empty());
     }

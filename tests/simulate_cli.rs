@@ -227,8 +227,23 @@ fn simulate_writes_the_whole_solution_format() {
         "reference",
         "tracking_rms_deg",
         "joint_moments",
+        "accelerations",
+        "inverse_dynamics",
     ] {
         assert_eq!(keys(&doc, key), set(&JOINTS), "`{key}` joints");
+    }
+    // The state equations' q'' and the linkage's A q'' + b at them, which
+    // is the joint moments' total (muscles, passive, damping) to rounding.
+    for j in JOINTS {
+        series(&doc, &format!("accelerations.{j}"));
+        let id = series(&doc, &format!("inverse_dynamics.{j}"));
+        let total = series(&doc, &format!("joint_moments.{j}.total"));
+        for (i, (a, b)) in id.iter().zip(&total).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+                "{j} node {i}: inverse dynamics {a} vs total moment {b}"
+            );
+        }
     }
     for j in JOINTS {
         for a in [
@@ -326,54 +341,169 @@ fn simulate_writes_the_whole_solution_format() {
     let energy = check_csv(&out.join("energy_rate.csv"));
     assert_eq!(energy[1..], ENERGY_PARTS.map(String::from));
 
-    // states.sto: an OpenSim Storage file.
-    let sto = std::fs::read_to_string(out.join("states.sto")).unwrap();
+    // states.sto: an OpenSim Storage file labelled with the exported
+    // model's state paths (model.osim beside it): the prescribed pelvis
+    // coordinates, the joint coordinates, activation and fibre length per
+    // muscle.
+    let (labels, rows) = read_sto(&out.join("states.sto"));
+    let mut want = vec!["time".to_string()];
+    for c in ["pelvis_tilt", "pelvis_tx", "pelvis_ty"] {
+        for v in ["value", "speed"] {
+            want.push(format!("/jointset/ground_pelvis/{c}/{v}"));
+        }
+    }
+    for j in JOINTS {
+        for v in ["value", "speed"] {
+            want.push(format!("/jointset/{j}/{j}_angle/{v}"));
+        }
+    }
+    for m in MUSCLES {
+        want.push(format!("/forceset/{m}/activation"));
+        want.push(format!("/forceset/{m}/fiber_length"));
+    }
+    assert_eq!(labels, want, "states.sto labels");
+    let col = |name: &str| labels.iter().position(|l| l == name).unwrap();
+    let problem = read_json(&common::flagship_path());
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row[0], time[i]);
+        // Written exactly: the same f64 as solution.json.
+        for (k, j) in JOINTS.iter().enumerate() {
+            assert_eq!(
+                row[col(&format!("/jointset/{j}/{j}_angle/value"))],
+                series(&doc, &format!("angles.{j}"))[i]
+            );
+            assert_eq!(
+                row[col(&format!("/jointset/{j}/{j}_angle/speed"))],
+                series(&doc, &format!("velocities.{j}"))[i],
+                "joint {k}"
+            );
+        }
+        for (k, m) in MUSCLES.iter().enumerate() {
+            let l0 = problem["muscles"][k]["optimal_ce_length_m"]
+                .as_f64()
+                .unwrap();
+            let eps = series(&doc, &format!("muscles.{m}.ce_length_norm"))[i];
+            assert_eq!(row[col(&format!("/forceset/{m}/fiber_length"))], eps * l0);
+            assert_eq!(
+                row[col(&format!("/forceset/{m}/activation"))],
+                series(&doc, &format!("muscles.{m}.active_state"))[i]
+            );
+        }
+        let hp = &problem["linkage"]["hip_path"];
+        let (h, f, b) = (
+            hp["vertical_amplitude_m"].as_f64().unwrap(),
+            hp["stride_frequency_hz"].as_f64().unwrap(),
+            hp["phase_rad"].as_f64().unwrap(),
+        );
+        let y = h * (4.0 * std::f64::consts::PI * f * time[i] + b).sin();
+        let ty = row[col("/jointset/ground_pelvis/pelvis_ty/value")];
+        assert!((ty - y).abs() < 1e-15, "pelvis_ty {ty} vs the hip path {y}");
+        assert_eq!(
+            row[col("/jointset/ground_pelvis/pelvis_tilt/value")],
+            problem["linkage"]["pelvis_tilt_rad"].as_f64().unwrap()
+        );
+    }
+    // controls.sto: the stimulation, one /forceset/<muscle> column each.
+    let (labels, rows) = read_sto(&out.join("controls.sto"));
+    let mut want = vec!["time".to_string()];
+    want.extend(MUSCLES.iter().map(|m| format!("/forceset/{m}")));
+    assert_eq!(labels, want, "controls.sto labels");
+    for (i, row) in rows.iter().enumerate() {
+        for (k, m) in MUSCLES.iter().enumerate() {
+            assert_eq!(row[1 + k], series(&doc, &format!("controls.{m}"))[i]);
+        }
+    }
+    // forces.sto: each muscle's force, columns named as the muscles.
+    let (labels, rows) = read_sto(&out.join("forces.sto"));
+    let mut want = vec!["time".to_string()];
+    want.extend(MUSCLES.iter().map(|m| m.to_string()));
+    assert_eq!(labels, want, "forces.sto labels");
+    for (i, row) in rows.iter().enumerate() {
+        for (k, m) in MUSCLES.iter().enumerate() {
+            assert_eq!(row[1 + k], series(&doc, &format!("muscles.{m}.force"))[i]);
+        }
+    }
+    // model.osim, as `colloc export-osim` writes it.
+    let dir = tempfile::tempdir().unwrap();
+    let exported = dir.path().join("model.osim");
+    let r = colloc(
+        &[
+            "export-osim",
+            common::flagship_path().to_str().unwrap(),
+            "--out",
+            exported.to_str().unwrap(),
+        ],
+        &common::path(""),
+    );
+    assert!(r.status.success(), "{}", common::cli::stdout_and_stderr(&r));
+    assert_eq!(
+        std::fs::read(&exported).unwrap(),
+        std::fs::read(out.join("model.osim")).unwrap(),
+        "model.osim beside the solution differs from export-osim's"
+    );
+}
+
+/// An OpenSim Storage file (version 1, `inDegrees=no`, tab separated):
+/// its labels and its rows, every value a finite number.
+fn read_sto(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let sto = std::fs::read_to_string(path).unwrap();
+    let shown = path.display();
     let mut lines = sto.lines();
     let name = lines.next().unwrap();
     assert!(
         !name.is_empty() && !name.contains('='),
-        "first line is the name: `{name}`"
+        "{shown}: first line is the name: `{name}`"
     );
     let mut header = BTreeMap::new();
     loop {
-        let l = lines.next().expect("states.sto has no `endheader`");
+        let l = lines
+            .next()
+            .unwrap_or_else(|| panic!("{shown} has no `endheader`"));
         if l == "endheader" {
             break;
         }
         let (k, v) = l
             .split_once('=')
-            .unwrap_or_else(|| panic!("header line `{l}` is not key=value"));
+            .unwrap_or_else(|| panic!("{shown}: header line `{l}` is not key=value"));
         header.insert(k.to_string(), v.to_string());
     }
     assert_eq!(header.get("version").map(String::as_str), Some("1"));
-    assert_eq!(header.get("nRows").map(String::as_str), Some("101"));
+    assert_eq!(
+        header.get("nRows").map(String::as_str),
+        Some(NODES.to_string().as_str())
+    );
     assert_eq!(header.get("inDegrees").map(String::as_str), Some("no"));
     let ncols: usize = header["nColumns"].parse().unwrap();
-    let labels: Vec<&str> = lines.next().unwrap().split('\t').collect();
-    assert_eq!(labels.len(), ncols, "nColumns vs labels");
-    assert_eq!(labels[0], "time");
+    let labels: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split('\t')
+        .map(String::from)
+        .collect();
+    assert_eq!(labels.len(), ncols, "{shown}: nColumns vs labels");
     assert_eq!(
         labels.iter().collect::<BTreeSet<_>>().len(),
         ncols,
-        "repeated labels"
+        "{shown}: repeated labels"
     );
-    // Angle and speed per joint, calcium and CE length per muscle, and the controls.
-    assert_eq!(ncols, 1 + 2 * JOINTS.len() + 3 * MUSCLES.len());
-    let rows: Vec<&str> = lines.collect();
-    assert_eq!(rows.len(), NODES);
-    for (i, row) in rows.iter().enumerate() {
-        let f: Vec<&str> = row.split('\t').collect();
-        assert_eq!(f.len(), ncols, "states.sto row {}", i + 1);
-        for x in f {
-            assert!(
-                x.parse::<f64>().is_ok_and(f64::is_finite),
-                "states.sto row {}: `{x}`",
-                i + 1
-            );
-        }
-    }
-    let t0: f64 = rows[0].split('\t').next().unwrap().parse().unwrap();
-    assert_eq!(t0, time[0]);
+    let rows: Vec<Vec<f64>> = lines
+        .enumerate()
+        .map(|(i, row)| {
+            let f: Vec<f64> = row
+                .split('\t')
+                .map(|x| {
+                    x.parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .unwrap_or_else(|| panic!("{shown} row {}: `{x}`", i + 1))
+                })
+                .collect();
+            assert_eq!(f.len(), ncols, "{shown} row {}", i + 1);
+            f
+        })
+        .collect();
+    assert_eq!(rows.len(), NODES, "{shown} rows");
+    (labels, rows)
 }
 
 /// solution.json without `solve_time_s`.
@@ -433,6 +563,9 @@ fn a_constant_stimulation_csv_equals_the_constant() {
         "joint_moments.csv",
         "energy_rate.csv",
         "states.sto",
+        "controls.sto",
+        "forces.sto",
+        "model.osim",
     ] {
         assert_eq!(
             std::fs::read(a.join(file)).unwrap(),
@@ -470,6 +603,9 @@ fn simulate_is_deterministic() {
         "joint_moments.csv",
         "energy_rate.csv",
         "states.sto",
+        "controls.sto",
+        "forces.sto",
+        "model.osim",
     ] {
         assert_eq!(
             std::fs::read(a.join(file)).unwrap(),

@@ -64,8 +64,13 @@ pub struct HipPath {
 }
 
 impl HipPath {
-    fn omega(&self) -> f64 {
+    /// Angular frequency of the vertical motion, 4 pi f, rad/s.
+    pub fn omega(&self) -> f64 {
         4.0 * std::f64::consts::PI * self.stride_frequency
+    }
+    /// Forward position of the hip centre, m (0 at t = 0).
+    pub fn forward(&self, t: f64) -> f64 {
+        self.forward_speed * t
     }
     /// Vertical position of the hip centre, m.
     pub fn height(&self, t: f64) -> f64 {

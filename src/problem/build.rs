@@ -87,6 +87,12 @@ fn build_linkage(file: &ProblemFile) -> Result<Linkage, ProblemError> {
                 "expected a segment name other than `pelvis` (segment 0, the pelvis, is implicit)",
             ));
         }
+        if s.name == crate::interop::osim::GROUND {
+            return Err(err(
+                format!("{p}.name"),
+                "expected a segment name other than `ground` (the exported OpenSim model's ground frame)",
+            ));
+        }
         if segs[..i].iter().any(|o| o.name == s.name) {
             return Err(err(
                 format!("{p}.name"),
@@ -170,6 +176,15 @@ fn build_joints(file: &ProblemFile) -> Result<Vec<PassiveJoint>, ProblemError> {
             return Err(err(
                 format!("{p}.name"),
                 format!("joint name `{}` is used twice", j.name),
+            ));
+        }
+        if j.name == crate::interop::osim::PELVIS_JOINT {
+            return Err(err(
+                format!("{p}.name"),
+                format!(
+                    "expected a joint name other than `{}` (the exported OpenSim model's joint of the pelvis)",
+                    j.name
+                ),
             ));
         }
         if j.theta1_rad.partial_cmp(&j.theta2_rad) != Some(std::cmp::Ordering::Less) {

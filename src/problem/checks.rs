@@ -15,6 +15,12 @@ pub(super) fn check_name(path: &str, name: &str, what: &str) -> Result<(), Probl
     if name.is_empty() {
         return Err(err(path, format!("expected a non-empty {what} name")));
     }
+    if name.chars().all(|c| c == '.') {
+        return Err(err(
+            path,
+            format!("expected a {what} name with a letter or digit, got `{name}` (OpenSim paths read `.` and `..` as directories)"),
+        ));
+    }
     if let Some(c) = name
         .chars()
         .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')))

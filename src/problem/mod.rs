@@ -201,6 +201,16 @@ impl Problem {
         self.ocp.muscle_names()
     }
 
+    /// Names of the moving segments (thigh, shank, foot), proximal first.
+    pub fn segment_names(&self) -> Vec<String> {
+        self.file
+            .linkage
+            .segments
+            .iter()
+            .map(|s| s.name.clone())
+            .collect()
+    }
+
     /// Reference angle, velocity and acceleration of joint j at t (rad, rad/s, rad/s^2).
     pub fn reference_at(&self, j: usize, t: f64) -> (f64, f64, f64) {
         self.ocp.reference.at(j, t)

@@ -1,11 +1,13 @@
-//! Writers: `solution.json`, one CSV per quantity group, and an OpenSim
-//! Storage (`.sto`) file of states and controls.
+//! Writers: `solution.json`, one CSV per quantity group, the model as an
+//! OpenSim model (`model.osim`) and OpenSim Storage (`.sto`) files of its
+//! states, controls and muscle forces, labelled with that model's paths.
 
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::{EnergyRate, Solution};
+use crate::interop::osim::{self, OsimModel};
 use crate::output::{check_output_dir as check_dir, OutputError};
 
 /// Files a run writes into its output directory.
@@ -17,6 +19,9 @@ pub const OUTPUT_FILES: &[&str] = &[
     "joint_moments.csv",
     "energy_rate.csv",
     "states.sto",
+    "controls.sto",
+    "forces.sto",
+    osim::FILE_NAME,
 ];
 
 /// Refuses an output directory where writing would replace one of the
@@ -28,6 +33,17 @@ pub fn check_output_dir(out: &Path, inputs: &[&Path]) -> Result<(), OutputError>
 fn fmt_num(v: Option<&f64>) -> String {
     match v {
         Some(x) if x.is_finite() => format!("{x:.10e}"),
+        _ => "nan".into(),
+    }
+}
+
+/// A number of a `.sto` file: the shortest form that reads back to the same
+/// f64, so OpenSim gets the solution's values exactly.
+fn fmt_exact(v: Option<&f64>) -> String {
+    match v {
+        // -0 (e.g. a forward position v t at t = 0) as 0.
+        Some(x) if *x == 0.0 => "0".into(),
+        Some(x) if x.is_finite() => format!("{x:e}"),
         _ => "nan".into(),
     }
 }
@@ -52,10 +68,19 @@ impl<'a> Table<'a> {
     }
 
     fn write(&self, f: &mut impl Write, sep: &str) -> std::io::Result<()> {
+        self.write_with(f, sep, fmt_num)
+    }
+
+    fn write_with(
+        &self,
+        f: &mut impl Write,
+        sep: &str,
+        fmt: fn(Option<&f64>) -> String,
+    ) -> std::io::Result<()> {
         writeln!(f, "{}", self.header.join(sep))?;
         let n = self.cols[0].len();
         for i in 0..n {
-            let row: Vec<String> = self.cols.iter().map(|c| fmt_num(c.get(i))).collect();
+            let row: Vec<String> = self.cols.iter().map(|c| fmt(c.get(i))).collect();
             writeln!(f, "{}", row.join(sep))?;
         }
         Ok(())
@@ -77,10 +102,11 @@ fn finish(f: std::io::BufWriter<fs::File>) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Writes every output file of `sol` into `out`, returning the paths written.
-/// A run writes into its staging directory ([`crate::output::OutputTarget`]),
-/// which is put in place as a whole afterwards.
-pub fn write_all(sol: &Solution, out: &Path) -> std::io::Result<Vec<PathBuf>> {
+/// Writes every output file of `sol`, a solution of the model `model`,
+/// into `out`, returning the paths written. A run writes into its staging
+/// directory ([`crate::output::OutputTarget`]), which is put in place as a
+/// whole afterwards.
+pub fn write_all(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Result<Vec<PathBuf>> {
     fs::create_dir_all(out)?;
     let mut written = Vec::new();
     let p = out.join("solution.json");
@@ -144,7 +170,27 @@ pub fn write_all(sol: &Solution, out: &Path) -> std::io::Result<Vec<PathBuf>> {
         written.push(write_table(&t, out, "energy_rate.csv")?);
     }
 
-    written.push(write_states(sol, out)?);
+    written.push(write_states(sol, model, out)?);
+    if let Some(controls) = &sol.controls {
+        // controls.sto: each muscle's excitation (colloc's stimulation s).
+        let mut t = Table::new(time, "time");
+        for (m, s) in controls {
+            t.push(osim::muscle_path(m), s);
+        }
+        written.push(write_storage(&t, out, "controls.sto", "colloc_controls")?);
+    }
+    // forces.sto: as OpenSim's ForceReporter, one column per muscle named
+    // as the muscle, its force on the bones (colloc's F_M), N.
+    let mut t = Table::new(time, "time");
+    for (m, ms) in &sol.muscles {
+        t.push(m.clone(), &ms.force);
+    }
+    written.push(write_storage(&t, out, "forces.sto", "colloc_forces")?);
+    let p = out.join(osim::FILE_NAME);
+    let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
+    f.write_all(model.xml().as_bytes())?;
+    finish(f)?;
+    written.push(p);
     Ok(written)
 }
 
@@ -183,42 +229,63 @@ fn muscle_columns(ms: &super::MuscleSeries) -> Vec<(&'static str, &[f64])> {
     cols
 }
 
-/// states.sto: OpenSim Storage, version 1, tab separated, radians.
-fn write_states(sol: &Solution, out: &Path) -> std::io::Result<PathBuf> {
-    let empty: Vec<f64> = Vec::new();
-    let mut t = Table::new(&sol.time, "time");
+/// states.sto: OpenSim Storage, version 1, tab separated, radians, labelled
+/// with the state paths of the exported model ([`crate::interop::osim`]),
+/// so `StatesTrajectory.createFromStatesTable` takes it with `model.osim`:
+/// the pelvis coordinates (the prescribed motion), the joint coordinates and,
+/// for dynamic solutions, each muscle's `activation` (colloc's active state
+/// q(g)) and `fiber_length` (eps L_CE0, m).
+fn write_states(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Result<PathBuf> {
+    let pelvis: Vec<[(f64, f64); 3]> = sol.time.iter().map(|&t| model.pelvis_state(t)).collect();
+    let mut cols: Vec<(String, Vec<f64>)> = Vec::new();
+    for c in 0..osim::PELVIS_COORDINATES.len() {
+        let path = osim::pelvis_coordinate_path(c);
+        cols.push((
+            format!("{path}/value"),
+            pelvis.iter().map(|p| p[c].0).collect(),
+        ));
+        cols.push((
+            format!("{path}/speed"),
+            pelvis.iter().map(|p| p[c].1).collect(),
+        ));
+    }
     for j in sol.joint_names() {
-        t.push(
-            format!("/jointset/{j}/{j}_angle/value"),
-            sol.angles.get(&j).unwrap_or(&empty),
-        );
-        t.push(
-            format!("/jointset/{j}/{j}_angle/speed"),
-            sol.velocities.get(&j).unwrap_or(&empty),
-        );
+        let path = osim::coordinate_path(&j);
+        let series = |m: &super::Named<Vec<f64>>| m.get(&j).cloned().unwrap_or_default();
+        cols.push((format!("{path}/value"), series(&sol.angles)));
+        cols.push((format!("{path}/speed"), series(&sol.velocities)));
     }
     for (m, ms) in &sol.muscles {
-        if let Some(s) = &ms.calcium {
-            t.push(format!("/forceset/{m}/activation"), s);
+        let path = osim::muscle_path(m);
+        if let Some(q) = &ms.active_state {
+            cols.push((format!("{path}/activation"), q.clone()));
         }
-        if let Some(s) = &ms.ce_length_norm {
-            t.push(format!("/forceset/{m}/normalized_fiber_length"), s);
+        if let (Some(e), Some(l0)) = (&ms.ce_length_norm, model.optimal_fiber_length(m)) {
+            cols.push((
+                format!("{path}/fiber_length"),
+                e.iter().map(|x| x * l0).collect(),
+            ));
         }
     }
-    if let Some(controls) = &sol.controls {
-        for (m, s) in controls {
-            t.push(format!("/forceset/{m}"), s);
-        }
+    let mut t = Table::new(&sol.time, "time");
+    for (label, col) in &cols {
+        t.push(label.clone(), col);
     }
-    let p = out.join("states.sto");
+    write_storage(&t, out, "states.sto", "colloc_states")
+}
+
+/// An OpenSim Storage file (version 1, tab separated, `inDegrees=no`)
+/// named `name` in its header.
+fn write_storage(t: &Table, out: &Path, file: &str, name: &str) -> std::io::Result<PathBuf> {
+    let p = out.join(file);
     let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
-    writeln!(f, "colloc_states")?;
+    writeln!(f, "{name}")?;
     writeln!(f, "version=1")?;
-    writeln!(f, "nRows={}", sol.time.len())?;
+    writeln!(f, "nRows={}", t.cols[0].len())?;
     writeln!(f, "nColumns={}", t.header.len())?;
     writeln!(f, "inDegrees=no")?;
     writeln!(f, "endheader")?;
-    t.write(&mut f, "\t")?;
+    t.write_with(&mut f, "\t", fmt_exact)?;
     finish(f)?;
     Ok(p)
 }

@@ -1,0 +1,601 @@
+//! The problem's planar model as an OpenSim model (`model.osim`, the XML of
+//! OpenSim 4.6), and the names of its coordinates and states, which the
+//! `.sto` files beside a solution use so that OpenSim plays them back on it.
+//!
+//! The model, in colloc's frames (x anterior, y superior, angles
+//! counter-clockwise about +z seen from the right; z is lateral and unused):
+//!
+//! - `ground`, gravity (0, -g, 0);
+//! - `pelvis`, massless, its origin at the hip centre, on a `PlanarJoint`
+//!   `ground_pelvis` whose three coordinates are prescribed functions of
+//!   time: `pelvis_tilt` the constant tilt (`Constant`), `pelvis_tx` the
+//!   constant forward speed (`LinearFunction` v t) and `pelvis_ty` the hip
+//!   path (18) y = h sin(4 pi f t + b) (`Sine`, omega = 4 pi f);
+//! - one body per moving segment (thigh, shank, foot), its origin at its
+//!   proximal joint, with the problem's mass, centre of mass and moment of
+//!   inertia about z; each hangs on a `PinJoint` named as the problem's joint
+//!   (`hip`, `knee`, `ankle`) whose coordinate `<joint>_angle` is colloc's
+//!   joint angle (rotation of the distal segment about z relative to the
+//!   proximal one), so the absolute segment angle is tilt plus the sum of the
+//!   joint angles, as in colloc;
+//! - one `Thelen2003Muscle` per muscle, its path the problem's points in
+//!   their segments' frames (pelvis points relative to the hip centre).
+//!
+//! A planar model has only the z moment of inertia. OpenSim needs all three:
+//! x and y get the same value as z, which keeps the body physical (the
+//! triangle inequality I_xx + I_yy >= I_zz rules out two small ones); they
+//! enter no planar motion.
+//!
+//! The muscle is for geometry, playback and inspection, not for
+//! re-simulating colloc's four-element muscle: see [`ThelenParams`] for
+//! what maps and what `Thelen2003Muscle` cannot represent.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::ExitCode;
+
+use crate::model::muscle::MuscleParams;
+use crate::model::Model;
+use crate::problem::Problem;
+
+/// The exported model's ground frame.
+pub const GROUND: &str = "ground";
+/// Its pelvis body (colloc's segment 0).
+pub const PELVIS: &str = "pelvis";
+/// The joint between ground and pelvis.
+pub const PELVIS_JOINT: &str = "ground_pelvis";
+/// Its coordinates: rotation about z, translations along x and y.
+pub const PELVIS_COORDINATES: [&str; 3] = ["pelvis_tilt", "pelvis_tx", "pelvis_ty"];
+/// The OpenSim muscle class the muscles are written as.
+pub const MUSCLE_CLASS: &str = "Thelen2003Muscle";
+/// The name of the exported model beside a solution.
+pub const FILE_NAME: &str = "model.osim";
+/// `OpenSimDocument Version` of the XML written (OpenSim 4.6).
+pub const DOCUMENT_VERSION: u32 = 40600;
+
+/// The model to export: colloc's model and the names OpenSim needs.
+#[derive(Debug, Clone)]
+pub struct OsimModel {
+    /// The problem's name (the model's name).
+    pub name: String,
+    pub model: Model,
+    /// Names of the moving segments, proximal first.
+    pub segment_names: Vec<String>,
+}
+
+/// The name of joint `joint`'s coordinate.
+pub fn coordinate_name(joint: &str) -> String {
+    format!("{joint}_angle")
+}
+
+/// The state path of joint `joint`'s coordinate (append `/value` or `/speed`).
+pub fn coordinate_path(joint: &str) -> String {
+    format!("/jointset/{joint}/{}", coordinate_name(joint))
+}
+
+/// The state path of pelvis coordinate `i` of [`PELVIS_COORDINATES`].
+pub fn pelvis_coordinate_path(i: usize) -> String {
+    format!("/jointset/{PELVIS_JOINT}/{}", PELVIS_COORDINATES[i])
+}
+
+/// The path of a muscle (its controls' column; append `/activation` or
+/// `/fiber_length` for its states).
+pub fn muscle_path(muscle: &str) -> String {
+    format!("/forceset/{muscle}")
+}
+
+/// The muscles' minimum activation: Thelen2003Muscle's smallest allowed,
+/// 0.01 (OpenSim refuses less), above colloc's q(0) = 1 - 0.995 = 0.005,
+/// the active state with no calcium (7).
+pub const MINIMUM_ACTIVATION: f64 = 0.01;
+
+/// Thelen's passive-force shape factor written when colloc's muscle has no
+/// parallel element (k5 or k6 zero): with the strain below, the passive
+/// force stays below 1e-12 P up to twice the optimal fibre length.
+const NO_PASSIVE_SHAPE: f64 = 30.0;
+const NO_PASSIVE_STRAIN: f64 = 10.0;
+/// Thelen2003Muscle's default tendon strain at maximum isometric force,
+/// written when colloc's tendon has no slack length to divide by.
+const DEFAULT_TENDON_STRAIN: f64 = 0.04;
+
+/// A `Thelen2003Muscle`'s properties from colloc's muscle constants.
+///
+/// What maps:
+/// - `max_isometric_force` = P (b4), `optimal_fiber_length` = L_CE0 (b5),
+///   `tendon_slack_length` = L_SR, `pennation_angle_at_optimal` = 0 (the
+///   problem's lengths already include the pennation);
+/// - `KshapeActive` = b2: Thelen's active force-length curve
+///   exp(-(l - 1)^2 / KshapeActive) is colloc's k(eps) (12), exactly;
+/// - `Af` = b13 (Hill's a/P0) and `max_contraction_velocity` = b11 / b13
+///   (optimal fibre lengths per second): at full activation Thelen's
+///   shortening branch is colloc's Hill branch eps' = b11 (rho - 1) /
+///   (rho + b13), exactly;
+/// - `Flen` = the yield ratio Y (1.33), the force ratio the lengthening
+///   branch tends to;
+/// - `FmaxTendonStrain` = (L_SO - L_SR) / L_SR: the tendon carries P at the
+///   same stretch;
+/// - `KshapePassive` = ln(1 + P / k5) and `FmaxMuscleStrain` = KshapePassive
+///   / (k6 L_CE0): Thelen's passive fibre force equals colloc's PE force (17)
+///   when the tendon is rigid and L0 = L_CE0 + L_SR (as in the shipped
+///   problems);
+/// - `activation_time_constant` = `deactivation_time_constant` = 1 / b9, and
+///   `minimum_activation` = 0.01, Thelen's smallest (colloc's q(0) is
+///   0.005), and `min_control` the same (OpenSim refuses less; colloc's
+///   stimulation goes down to 0), `max_control` 1.
+///
+/// What it cannot represent: the calcium state g and the active state's
+/// nonlinearity q(g) = 1 - 0.995 exp(-b1 g) (Thelen has one activation state
+/// with a first-order law whose time constants depend on the activation;
+/// OpenSim's `activation` is written as colloc's q(g), the factor both
+/// multiply the isometric force by); colloc's exponential SE law (Thelen's
+/// tendon is exponential then linear, with the same strain at P); the PE
+/// across the whole muscle-tendon unit (Thelen's passive element is in the
+/// fibre); the damper DE = c L' (Thelen has none); colloc's lengthening
+/// branch (Thelen's rises twice as steeply at zero velocity and is
+/// extrapolated linearly near Flen, colloc's is the paper's yielding branch
+/// continued to a pole at b11 / b13) and Thelen's scaling of the maximum
+/// shortening velocity with activation (0.25 + 0.75 a).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThelenParams {
+    pub max_isometric_force: f64,
+    pub optimal_fiber_length: f64,
+    pub tendon_slack_length: f64,
+    pub max_contraction_velocity: f64,
+    pub fmax_tendon_strain: f64,
+    pub fmax_muscle_strain: f64,
+    pub kshape_active: f64,
+    pub kshape_passive: f64,
+    pub af: f64,
+    pub flen: f64,
+    pub activation_time_constant: f64,
+    pub deactivation_time_constant: f64,
+    pub minimum_activation: f64,
+}
+
+impl ThelenParams {
+    pub fn from_colloc(m: &MuscleParams) -> Self {
+        let p = m.max_isometric_force;
+        let (kshape_passive, fmax_muscle_strain) =
+            if m.parallel_scale > 0.0 && m.parallel_exponent > 0.0 {
+                let k = (p / m.parallel_scale).ln_1p();
+                (k, k / (m.parallel_exponent * m.optimal_ce_length))
+            } else {
+                (NO_PASSIVE_SHAPE, NO_PASSIVE_STRAIN)
+            };
+        let fmax_tendon_strain = if m.tendon_slack_length > 0.0 {
+            m.tendon_stretch_at_max_force / m.tendon_slack_length
+        } else {
+            DEFAULT_TENDON_STRAIN
+        };
+        ThelenParams {
+            max_isometric_force: p,
+            optimal_fiber_length: m.optimal_ce_length,
+            tendon_slack_length: m.tendon_slack_length,
+            max_contraction_velocity: m.shortening_rate / m.hill_a,
+            fmax_tendon_strain,
+            fmax_muscle_strain,
+            kshape_active: m.length_tension_width,
+            kshape_passive,
+            af: m.hill_a,
+            flen: m.yield_ratio,
+            activation_time_constant: 1.0 / m.excitation_rate,
+            deactivation_time_constant: 1.0 / m.excitation_rate,
+            minimum_activation: MINIMUM_ACTIVATION,
+        }
+    }
+}
+
+impl OsimModel {
+    pub fn from_problem(p: &Problem) -> Self {
+        OsimModel {
+            name: p.name.clone(),
+            model: p.ocp.model.clone(),
+            segment_names: p.segment_names(),
+        }
+    }
+
+    /// The body of colloc's segment `s` (0 the pelvis).
+    pub fn body_name(&self, s: usize) -> &str {
+        if s == 0 {
+            PELVIS
+        } else {
+            &self.segment_names[s - 1]
+        }
+    }
+
+    /// Values and speeds of the pelvis coordinates (tilt, tx, ty) at time t:
+    /// what their prescribed functions give.
+    pub fn pelvis_state(&self, t: f64) -> [(f64, f64); 3] {
+        let l = &self.model.linkage;
+        [
+            (l.pelvis_tilt, 0.0),
+            (l.hip.forward(t), l.hip.forward_speed),
+            (l.hip.height(t), l.hip.vertical_velocity(t)),
+        ]
+    }
+
+    /// Muscle `name`'s optimal fibre length (colloc's L_CE0), m.
+    pub fn optimal_fiber_length(&self, name: &str) -> Option<f64> {
+        self.model
+            .muscles
+            .iter()
+            .find(|m| m.params.name == name)
+            .map(|m| m.params.optimal_ce_length)
+    }
+
+    /// Total mass of the exported model (the moving segments'; the pelvis
+    /// is massless), kg.
+    pub fn total_mass(&self) -> f64 {
+        self.model.linkage.segments.iter().map(|s| s.mass).sum()
+    }
+
+    /// The model as OpenSim 4.6 XML.
+    pub fn xml(&self) -> String {
+        let mut x = Xml::default();
+        x.raw(r#"<?xml version="1.0" encoding="UTF-8" ?>"#);
+        x.comment(&format!(
+            "Exported by colloc {} from the problem `{}`: the planar pelvis-thigh-shank-foot \
+             linkage, its prescribed hip motion and its muscles' paths, for geometry, playback \
+             and inspection. The muscles are {MUSCLE_CLASS}s with colloc's maximum isometric \
+             force, optimal fibre length, tendon slack length and the curve constants that map; \
+             they do not reproduce colloc's four-element muscle (calcium and active state, \
+             exponential tendon, parallel element and damper across the whole muscle-tendon \
+             unit, lengthening branch): do not re-simulate colloc's muscles with them. \
+             The x and y moments of inertia are set equal to the z one, which is the problem's; \
+             they enter no planar motion.",
+            env!("CARGO_PKG_VERSION"),
+            self.name
+        ));
+        x.open(&format!(r#"OpenSimDocument Version="{DOCUMENT_VERSION}""#));
+        x.open(&format!(
+            r#"Model name="{}""#,
+            escape(&model_name(&self.name))
+        ));
+        x.leaf(
+            "credits",
+            &format!(
+                "Exported by colloc {} from the problem `{}`",
+                env!("CARGO_PKG_VERSION"),
+                self.name
+            ),
+        );
+        x.leaf(
+            "publications",
+            "Davy DT, Audu ML (1987) A dynamic optimization technique for predicting muscle \
+             forces in the swing phase of gait. J Biomech 20(2):187-201",
+        );
+        x.leaf("length_units", "meters");
+        x.leaf("force_units", "N");
+        x.leaf("gravity", &vec3(0.0, -self.model.linkage.gravity));
+        x.open(&format!(r#"Ground name="{GROUND}""#));
+        x.close("Ground");
+        self.bodies(&mut x);
+        self.joints(&mut x);
+        self.forces(&mut x);
+        x.close("Model");
+        x.close("OpenSimDocument");
+        x.s
+    }
+
+    fn bodies(&self, x: &mut Xml) {
+        x.open(r#"BodySet name="bodyset""#);
+        x.open("objects");
+        // The pelvis: massless (its motion is prescribed), a sphere at the hip.
+        x.open(&format!(r#"Body name="{PELVIS}""#));
+        sphere(x, &format!("{PELVIS}_hip"), 0.03);
+        x.leaf("mass", "0");
+        x.leaf("mass_center", &vec3(0.0, 0.0));
+        x.leaf("inertia", "0 0 0 0 0 0");
+        x.close("Body");
+        let segs = &self.model.linkage.segments;
+        for (i, seg) in segs.iter().enumerate() {
+            let name = &self.segment_names[i];
+            x.open(&format!(r#"Body name="{}""#, escape(name)));
+            sphere(x, &format!("{name}_joint"), 0.025);
+            // A bone from the proximal joint to the distal one (the last
+            // segment: to twice its centre of mass), for the visualizer.
+            let end = if i + 1 < segs.len() {
+                seg.distal_joint
+            } else {
+                [2.0 * seg.com[0], 2.0 * seg.com[1]]
+            };
+            let len = end[0].hypot(end[1]);
+            if len > 0.0 {
+                x.open("components");
+                x.open(&format!(
+                    r#"PhysicalOffsetFrame name="{}_bone""#,
+                    escape(name)
+                ));
+                x.open("attached_geometry");
+                x.open(&format!(
+                    r#"Cylinder name="{}_bone_geometry""#,
+                    escape(name)
+                ));
+                x.leaf("socket_frame", "..");
+                x.leaf("radius", "0.012");
+                x.leaf("half_height", &num(0.5 * len));
+                x.close("Cylinder");
+                x.close("attached_geometry");
+                x.leaf("socket_parent", &format!("/bodyset/{name}"));
+                x.leaf("translation", &vec3(0.5 * end[0], 0.5 * end[1]));
+                // The cylinder's axis is its frame's y: turn y onto the bone.
+                let phi = (-end[0]).atan2(end[1]);
+                x.leaf("orientation", &format!("0 0 {}", num(phi)));
+                x.close("PhysicalOffsetFrame");
+                x.close("components");
+            }
+            x.leaf("mass", &num(seg.mass));
+            x.leaf("mass_center", &vec3(seg.com[0], seg.com[1]));
+            let i = num(seg.inertia);
+            x.leaf("inertia", &format!("{i} {i} {i} 0 0 0"));
+            x.close("Body");
+        }
+        x.close("objects");
+        x.leaf_empty("groups");
+        x.close("BodySet");
+    }
+
+    fn joints(&self, x: &mut Xml) {
+        let l = &self.model.linkage;
+        x.open(r#"JointSet name="jointset""#);
+        x.open("objects");
+        x.open(&format!(r#"PlanarJoint name="{PELVIS_JOINT}""#));
+        x.leaf("socket_parent_frame", &format!("/{GROUND}"));
+        x.leaf("socket_child_frame", &format!("/bodyset/{PELVIS}"));
+        x.open("coordinates");
+        let s0 = self.pelvis_state(0.0);
+        let funcs = [
+            format!("<Constant><value>{}</value></Constant>", num(l.pelvis_tilt)),
+            format!(
+                "<LinearFunction><coefficients>{} 0</coefficients></LinearFunction>",
+                num(l.hip.forward_speed)
+            ),
+            format!(
+                "<Sine><amplitude>{}</amplitude><omega>{}</omega><phase>{}</phase><offset>0</offset></Sine>",
+                num(l.hip.amplitude),
+                num(l.hip.omega()),
+                num(l.hip.phase)
+            ),
+        ];
+        let ranges = ["-1.5707963267948966 1.5707963267948966", "-5 5", "-1 1"];
+        for (c, name) in PELVIS_COORDINATES.iter().enumerate() {
+            x.open(&format!(r#"Coordinate name="{name}""#));
+            x.leaf("default_value", &num(s0[c].0));
+            x.leaf("default_speed_value", &num(s0[c].1));
+            x.leaf("range", ranges[c]);
+            x.leaf("clamped", "false");
+            x.leaf("locked", "false");
+            x.open("prescribed_function");
+            x.raw(&funcs[c]);
+            x.close("prescribed_function");
+            x.leaf("prescribed", "true");
+            x.close("Coordinate");
+        }
+        x.close("coordinates");
+        x.close("PlanarJoint");
+        for (j, joint) in self.model.joint_names.iter().enumerate() {
+            x.open(&format!(r#"PinJoint name="{}""#, escape(joint)));
+            let parent = self.body_name(j).to_string();
+            let child = self.body_name(j + 1);
+            // Joint j sits at the parent's origin (the hip, at the pelvis
+            // origin) or at the parent segment's distal joint.
+            let offset = (j > 0).then(|| l.segments[j - 1].distal_joint);
+            match offset {
+                Some(_) => x.leaf("socket_parent_frame", &format!("{parent}_offset")),
+                None => x.leaf("socket_parent_frame", &format!("/bodyset/{parent}")),
+            }
+            x.leaf("socket_child_frame", &format!("/bodyset/{child}"));
+            x.open("coordinates");
+            x.open(&format!(
+                r#"Coordinate name="{}""#,
+                escape(&coordinate_name(joint))
+            ));
+            x.leaf("default_value", "0");
+            x.leaf("default_speed_value", "0");
+            x.leaf("range", "-3.1415926535897931 3.1415926535897931");
+            x.leaf("clamped", "false");
+            x.leaf("locked", "false");
+            x.close("Coordinate");
+            x.close("coordinates");
+            if let Some(d) = offset {
+                x.open("frames");
+                x.open(&format!(
+                    r#"PhysicalOffsetFrame name="{}_offset""#,
+                    escape(&parent)
+                ));
+                x.leaf("socket_parent", &format!("/bodyset/{parent}"));
+                x.leaf("translation", &vec3(d[0], d[1]));
+                x.leaf("orientation", "0 0 0");
+                x.close("PhysicalOffsetFrame");
+                x.close("frames");
+            }
+            x.close("PinJoint");
+        }
+        x.close("objects");
+        x.leaf_empty("groups");
+        x.close("JointSet");
+    }
+
+    fn forces(&self, x: &mut Xml) {
+        x.open(r#"ForceSet name="forceset""#);
+        x.open("objects");
+        for m in &self.model.muscles {
+            let name = &m.params.name;
+            let t = ThelenParams::from_colloc(&m.params);
+            x.open(&format!(r#"{MUSCLE_CLASS} name="{}""#, escape(name)));
+            // Thelen's controls may not go below its minimum activation.
+            x.leaf("min_control", &num(t.minimum_activation));
+            x.leaf("max_control", "1");
+            x.open(r#"GeometryPath name="path""#);
+            x.open("PathPointSet");
+            x.open("objects");
+            for (i, pt) in m.path.points.iter().enumerate() {
+                x.open(&format!(r#"PathPoint name="{}-P{}""#, escape(name), i + 1));
+                x.leaf(
+                    "socket_parent_frame",
+                    &format!("/bodyset/{}", self.body_name(pt.segment)),
+                );
+                x.leaf("location", &vec3(pt.local[0], pt.local[1]));
+                x.close("PathPoint");
+            }
+            x.close("objects");
+            x.leaf_empty("groups");
+            x.close("PathPointSet");
+            x.close("GeometryPath");
+            for (k, v) in [
+                ("max_isometric_force", t.max_isometric_force),
+                ("optimal_fiber_length", t.optimal_fiber_length),
+                ("tendon_slack_length", t.tendon_slack_length),
+                ("pennation_angle_at_optimal", 0.0),
+                ("max_contraction_velocity", t.max_contraction_velocity),
+                ("default_activation", t.minimum_activation),
+                ("default_fiber_length", t.optimal_fiber_length),
+                ("FmaxTendonStrain", t.fmax_tendon_strain),
+                ("FmaxMuscleStrain", t.fmax_muscle_strain),
+                ("KshapeActive", t.kshape_active),
+                ("KshapePassive", t.kshape_passive),
+                ("Af", t.af),
+                ("Flen", t.flen),
+                ("activation_time_constant", t.activation_time_constant),
+                ("deactivation_time_constant", t.deactivation_time_constant),
+                ("minimum_activation", t.minimum_activation),
+            ] {
+                x.leaf(k, &num(v));
+            }
+            x.close(MUSCLE_CLASS);
+        }
+        x.close("objects");
+        x.leaf_empty("groups");
+        x.close("ForceSet");
+    }
+}
+
+/// An OpenSim component name from a problem's name: OpenSim refuses
+/// whitespace, `/`, `\`, `*` and `+` (the problem's name, whole, is in the
+/// model's credits).
+pub fn model_name(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_whitespace() || matches!(c, '/' | '\\' | '*' | '+') {
+                '_'
+            } else {
+                c
+            }
+        })
+        .collect();
+    if s.chars().all(|c| c == '.') {
+        "model".into()
+    } else {
+        s
+    }
+}
+
+/// A sphere of radius `r` at its frame's origin, in `attached_geometry`.
+fn sphere(x: &mut Xml, name: &str, r: f64) {
+    x.open("attached_geometry");
+    x.open(&format!(r#"Sphere name="{}""#, escape(name)));
+    x.leaf("socket_frame", "..");
+    x.leaf("radius", &num(r));
+    x.close("Sphere");
+    x.close("attached_geometry");
+}
+
+/// A number as OpenSim reads it back to the same f64 (Rust's shortest
+/// round-trip form).
+fn num(v: f64) -> String {
+    format!("{v}")
+}
+
+/// A planar vector as an OpenSim Vec3 (z = 0).
+fn vec3(a: f64, b: f64) -> String {
+    format!("{} {} 0", num(a), num(b))
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// An indented XML text.
+#[derive(Default)]
+struct Xml {
+    s: String,
+    depth: usize,
+}
+
+impl Xml {
+    fn indent(&mut self) {
+        for _ in 0..self.depth {
+            self.s.push('\t');
+        }
+    }
+    fn raw(&mut self, line: &str) {
+        self.indent();
+        self.s.push_str(line);
+        self.s.push('\n');
+    }
+    fn comment(&mut self, text: &str) {
+        // `--` may not appear in an XML comment.
+        self.raw(&format!("<!-- {} -->", text.replace("--", "- -")));
+    }
+    /// `<tag attrs>`: `head` is the tag and its attributes.
+    fn open(&mut self, head: &str) {
+        self.raw(&format!("<{head}>"));
+        self.depth += 1;
+    }
+    fn close(&mut self, tag: &str) {
+        self.depth -= 1;
+        self.raw(&format!("</{tag}>"));
+    }
+    fn leaf(&mut self, tag: &str, value: &str) {
+        self.indent();
+        let _ = writeln!(self.s, "<{tag}>{}</{tag}>", escape(value));
+    }
+    fn leaf_empty(&mut self, tag: &str) {
+        self.raw(&format!("<{tag} />"));
+    }
+}
+
+/// `colloc export-osim PROBLEM --out FILE`: writes the problem's model as
+/// an OpenSim model (through a temporary file renamed over FILE).
+pub fn main(problem: &Path, out: &Path) -> ExitCode {
+    let p = match Problem::load(problem) {
+        Ok(p) => p,
+        Err(e) => {
+            crate::errln!("error: {}: {e}", problem.display());
+            return ExitCode::from(2);
+        }
+    };
+    if crate::output::same_file(out, problem) {
+        crate::errln!(
+            "error: refusing to write {}: it is the problem file; choose another --out",
+            out.display()
+        );
+        return ExitCode::from(2);
+    }
+    if out.is_dir() {
+        crate::errln!(
+            "error: --out {}: expected a file name, it is a directory",
+            out.display()
+        );
+        return ExitCode::from(2);
+    }
+    let m = OsimModel::from_problem(&p);
+    if let Err(e) = crate::output::write_file_atomically(out, m.xml().as_bytes()) {
+        crate::errln!("error: cannot write {}: {e}", out.display());
+        return ExitCode::from(1);
+    }
+    crate::outln!(
+        "wrote {}: {} bodies ({PELVIS} and {}), joints {PELVIS_JOINT} (prescribed) and {}, {} {MUSCLE_CLASS}s, total mass {} kg",
+        out.display(),
+        1 + m.segment_names.len(),
+        m.segment_names.join(", "),
+        m.model.joint_names.join(", "),
+        m.model.muscles.len(),
+        m.total_mass()
+    );
+    ExitCode::SUCCESS
+}
