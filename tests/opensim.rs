@@ -1,0 +1,108 @@
+//! OpenSim as an independent check (issue 13): tests/opensim/check.py, run
+//! with the `opensim` package from PyPI on the exported flagship model and a
+//! flagship solution (Ipopt, and static optimization; and the one-joint
+//! knee_small problem), must find OpenSim's
+//! muscle-tendon lengths and moment arms equal to colloc's to 1e-9 m, its
+//! inverse dynamics equal to colloc's A q'' + b to 1e-6 N m, the masses and
+//! inertias the problem's, and states.sto accepted by
+//! `StatesTrajectory.createFromStatesTable`.
+//!
+//! The Python is `$COLLOC_OPENSIM_PYTHON`, else `.venv-opensim/bin/python`
+//! in the repository (`.ci/run` creates it: `python3 -m venv .venv-opensim`,
+//! `.venv-opensim/bin/pip install opensim==4.6`). Without it the test is
+//! skipped, except under `CI=true`, where it fails.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use common::cli::{colloc, read_json, stdout_and_stderr};
+
+fn python() -> Option<PathBuf> {
+    let p = std::env::var_os("COLLOC_OPENSIM_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| common::path(".venv-opensim/bin/python"));
+    p.exists().then_some(p)
+}
+
+#[test]
+fn opensim_agrees_with_colloc() {
+    let Some(py) = python() else {
+        let msg = "no OpenSim virtual environment (.venv-opensim/bin/python or \
+                   $COLLOC_OPENSIM_PYTHON); create it with `python3 -m venv .venv-opensim && \
+                   .venv-opensim/bin/pip install opensim==4.6`";
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("CI=true and {msg} (.ci/run creates it)");
+        }
+        eprintln!("skipped: {msg}");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    // The flagship with both kinds of solution, and the one-joint problem.
+    let cases = [
+        ("davy_audu_1987", "ipopt"),
+        ("davy_audu_1987", "static"),
+        ("knee_small", "ipopt"),
+    ];
+    for (name, solver) in cases {
+        let case = format!("{name}-{solver}");
+        let problem = common::path(&format!("problems/{name}.json"));
+        let model = dir.path().join(format!("{name}.osim"));
+        let r = colloc(
+            &[
+                "export-osim",
+                problem.to_str().unwrap(),
+                "--out",
+                model.to_str().unwrap(),
+            ],
+            dir.path(),
+        );
+        assert!(r.status.success(), "{}", stdout_and_stderr(&r));
+        let out = dir.path().join(&case);
+        let r = colloc(
+            &[
+                "run",
+                problem.to_str().unwrap(),
+                "--solver",
+                solver,
+                "-q",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            dir.path(),
+        );
+        assert!(r.status.success(), "{case}: {}", stdout_and_stderr(&r));
+        assert_eq!(
+            std::fs::read(&model).unwrap(),
+            std::fs::read(out.join("model.osim")).unwrap(),
+            "{case}: model.osim beside the solution differs from export-osim's"
+        );
+        let summary = dir.path().join(format!("{case}-check.json"));
+        let r = Command::new(&py)
+            .arg(common::path("tests/opensim/check.py"))
+            .args(["--problem", problem.to_str().unwrap()])
+            .args(["--model", model.to_str().unwrap()])
+            .args(["--solution", out.to_str().unwrap()])
+            .args(["--json", summary.to_str().unwrap()])
+            .current_dir(dir.path())
+            .output()
+            .expect("run the OpenSim check");
+        let log = stdout_and_stderr(&r);
+        println!("{case}:\n{log}");
+        assert!(
+            r.status.success(),
+            "{case}: the OpenSim check failed:\n{log}"
+        );
+        // The script's own verdict, and its numbers against the tolerances.
+        assert!(log.contains("OpenSim check: passed"), "{log}");
+        let s = read_json(&summary);
+        let largest = |k: &str| s["largest"][k].as_f64().unwrap_or(f64::NAN);
+        let nodes = read_json(&out.join("solution.json"))["nodes"].clone();
+        assert!(nodes.as_u64().unwrap() >= 21, "{case}: {nodes} nodes");
+        assert_eq!(s["nodes"], nodes);
+        assert!(largest("length_m") <= 1e-9, "{s}");
+        assert!(largest("moment_arm_m") <= 1e-9, "{s}");
+        assert!(largest("moment_N_m") <= 1e-6, "{s}");
+    }
+}
