@@ -88,6 +88,14 @@ pub enum Command {
     Bench(crate::report::bench::BenchArgs),
     /// Draw the paper's figures from solutions, or a bench directory's convergence plots.
     Plot(crate::plot::PlotArgs),
+    /// Write the problem's model as an OpenSim model (.osim); every run
+    /// also writes it beside its solution as model.osim.
+    ExportOsim {
+        problem: PathBuf,
+        /// The .osim file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// The default output directory: `colloc-out/<problem stem>-<tag>`.

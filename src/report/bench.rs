@@ -523,6 +523,7 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
         &table,
         cg_limit,
         &args.problem,
+        &crate::interop::osim::OsimModel::from_problem(&problem),
         &problem.name,
     )?;
     crate::outln!("wrote {} files to {}", written, out.display());
@@ -928,6 +929,7 @@ fn write_outputs(
     table: &str,
     cg_limit: f64,
     problem: &Path,
+    model: &crate::interop::osim::OsimModel,
     problem_name: &str,
 ) -> Result<usize, String> {
     let err = |p: &Path, e: std::io::Error| format!("cannot write {}: {e}", p.display());
@@ -945,7 +947,7 @@ fn write_outputs(
     for r in results {
         let dir = out.join("runs").join(r.case.id());
         writers::check_output_dir(&dir, &[problem]).map_err(|e| e.to_string())?;
-        n += writers::write_all(&r.sol, &dir)
+        n += writers::write_all(&r.sol, model, &dir)
             .map_err(|e| err(&dir, e))?
             .len();
     }
