@@ -88,6 +88,9 @@ pub enum Command {
     Bench(crate::report::bench::BenchArgs),
     /// Draw the paper's figures from solutions, or a bench directory's convergence plots.
     Plot(crate::plot::PlotArgs),
+    /// Parameter study: solve variants of a problem (`--set PATH=VALUES`)
+    /// here in parallel or as a Slurm job array, and tabulate them.
+    Sweep(crate::sweep::SweepArgs),
     /// Write the problem's model as an OpenSim model (.osim); every run
     /// also writes it beside its solution as model.osim.
     ExportOsim {

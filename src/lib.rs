@@ -20,6 +20,7 @@ pub mod report;
 pub mod run;
 pub mod simulate;
 pub mod solution;
+pub mod sweep;
 pub mod transcription;
 
 pub use choice::{SettingError, UnknownChoice};

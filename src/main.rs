@@ -52,6 +52,7 @@ fn main() -> ExitCode {
             out,
             plot,
         } => cmd_run(&problem, &flags, out, plot),
+        Command::Sweep(args) => colloc::sweep::main(&args),
         Command::ExportOsim { problem, out } => colloc::interop::osim::main(&problem, &out),
     }
 }

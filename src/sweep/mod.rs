@@ -1,0 +1,350 @@
+//! Parameter studies: `colloc sweep PROBLEM --set PATH=VALUES ... --out DIR`
+//! writes one complete problem file per variant, solves them with `colloc
+//! run` processes here (`--jobs N`) or as a Slurm job array (`--slurm`,
+//! `--submit`), each warm-started from its nearest solved neighbour, and
+//! gathers one table and its figures (`colloc sweep collect DIR`).
+//!
+//! Exit codes: 0 every variant solved; 1 a run failed or is missing
+//! (everything else is still written); 2 bad input (an invalid variant is
+//! reported with its JSON path, the others still run); 130 interrupted.
+
+pub mod figures;
+pub mod path;
+pub mod plan;
+pub mod runner;
+pub mod slurm;
+pub mod spec;
+pub mod table;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use clap::Subcommand;
+
+use plan::{Manifest, SweepDir};
+use runner::RunnerSettings;
+use spec::{Combine, Spec};
+
+use crate::{errln, outln};
+
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub action: Option<SweepAction>,
+    #[command(flatten)]
+    pub new: NewSweep,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SweepAction {
+    /// Gather a sweep's results (whenever they are there): the table
+    /// (sweep.csv, sweep.md, Markdown on stdout) and the figures.
+    Collect {
+        dir: PathBuf,
+        /// No table on stdout.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run one array task of a sweep (what the Slurm script calls).
+    #[command(hide = true)]
+    Task {
+        dir: PathBuf,
+        #[arg(long)]
+        task: usize,
+        #[arg(long)]
+        chunk_size: usize,
+    },
+}
+
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct NewSweep {
+    /// The base problem file.
+    #[arg(required = true)]
+    pub problem: Option<PathBuf>,
+    /// A swept parameter: PATH=START:STOP:COUNT or PATH=V1,V2,... (repeatable;
+    /// PATH as `check` prints it, e.g. joints[1].damping_N_m_s_per_rad or
+    /// muscles[vasti].shortening_rate_per_s).
+    #[arg(long = "set", value_name = "PATH=VALUES")]
+    pub set: Vec<String>,
+    /// Pair the parameters' values (the k-th of each) instead of every combination.
+    #[arg(long)]
+    pub zip: bool,
+    /// A sweep file: {"set": [{"path": P, "values": [...] or "START:STOP:COUNT"}], "zip": false}.
+    #[arg(long, value_name = "SWEEP.json")]
+    pub file: Option<PathBuf>,
+    /// The sweep directory (default colloc-out/<problem>-sweep); an existing
+    /// sweep there is resumed.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Runs at once on this machine (each is one process, one thread).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=256))]
+    pub jobs: u64,
+    /// No warm starts: every run from the problem file's own start.
+    #[arg(long)]
+    pub cold: bool,
+    /// Write a Slurm job-array script (DIR/slurm/sweep.sbatch) instead of running here.
+    #[arg(long)]
+    pub slurm: bool,
+    /// Hand the script to sbatch (implies --slurm).
+    #[arg(long)]
+    pub submit: bool,
+    #[command(flatten)]
+    pub slurm_options: slurm::SlurmOptions,
+    /// The colloc executable the runs use (on a cluster: its path on the
+    /// nodes; default: this one).
+    #[arg(long, value_name = "PATH")]
+    pub colloc: Option<PathBuf>,
+    /// Quiet: no progress bar, no per-run lines, no table on stdout.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+pub fn main(args: &SweepArgs) -> ExitCode {
+    match &args.action {
+        Some(SweepAction::Collect { dir, quiet }) => cmd_collect(dir, *quiet),
+        Some(SweepAction::Task {
+            dir,
+            task,
+            chunk_size,
+        }) => cmd_task(dir, *task, *chunk_size),
+        None => cmd_sweep(&args.new),
+    }
+}
+
+fn usage(msg: impl std::fmt::Display) -> ExitCode {
+    errln!("error: {msg}");
+    ExitCode::from(2)
+}
+
+fn failure(msg: impl std::fmt::Display) -> ExitCode {
+    errln!("error: {msg}");
+    ExitCode::from(1)
+}
+
+/// The parameters from `--set` and `--file`.
+fn spec_of(a: &NewSweep) -> Result<Spec, String> {
+    let mut params = Vec::new();
+    let mut zip = a.zip;
+    if let Some(f) = &a.file {
+        let (p, z) = spec::read_sweep_file(f)?;
+        params.extend(p);
+        zip |= z;
+    }
+    for s in &a.set {
+        params.push(spec::parse_set(s)?);
+    }
+    Spec::new(params, if zip { Combine::Zip } else { Combine::Grid })
+}
+
+fn colloc_exe(given: Option<&Path>) -> Result<PathBuf, String> {
+    match given {
+        Some(p) => Ok(p.to_path_buf()),
+        None => std::env::current_exe()
+            .map_err(|e| format!("cannot find this colloc executable ({e}); give --colloc")),
+    }
+}
+
+fn cmd_sweep(a: &NewSweep) -> ExitCode {
+    let problem = a.problem.as_deref().expect("clap requires PROBLEM");
+    let spec = match spec_of(a) {
+        Ok(s) => s,
+        Err(e) => return usage(e),
+    };
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::cli::default_out(problem, "sweep"));
+    let dir = SweepDir::new(&out);
+    let manifest = match plan::prepare(problem, spec, &dir) {
+        Ok(m) => m,
+        Err(e) => return usage(e),
+    };
+    let invalid = report_invalid(&manifest);
+    let colloc = match colloc_exe(a.colloc.as_deref()) {
+        Ok(c) => c,
+        Err(e) => return usage(e),
+    };
+    if !a.quiet {
+        outln!(
+            "{} variants of {} ({} valid) in {}",
+            manifest.variants.len(),
+            problem.display(),
+            manifest.valid().len(),
+            out.display()
+        );
+    }
+    if a.slurm || a.submit {
+        return slurm_mode(a, &dir, &manifest, &colloc, invalid);
+    }
+    if a.colloc.is_some() && !runner::is_executable(&colloc) {
+        return usage(format!("--colloc {}: not an executable file", colloc.display()));
+    }
+    let todo: Vec<usize> = (0..manifest.variants.len())
+        .filter(|&k| manifest.variants[k].invalid.is_none())
+        .collect();
+    let settings = RunnerSettings {
+        colloc,
+        jobs: a.jobs as usize,
+        cold: a.cold,
+        quiet: a.quiet,
+    };
+    let stop = stop_flag();
+    let tally = match runner::run_variants(&dir, &manifest, &todo, &settings, &stop) {
+        Ok(t) => t,
+        Err(e) => return failure(e),
+    };
+    let complete = collect(&dir, &manifest, a.quiet);
+    if tally.interrupted {
+        errln!(
+            "interrupted: {} solved, {} failed this time; run the same command again to resume",
+            tally.solved,
+            tally.failed
+        );
+        return ExitCode::from(130);
+    }
+    match complete {
+        Err(e) => failure(e),
+        Ok(_) if invalid > 0 => ExitCode::from(2),
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+    }
+}
+
+fn slurm_mode(
+    a: &NewSweep,
+    dir: &SweepDir,
+    m: &Manifest,
+    colloc: &Path,
+    invalid: usize,
+) -> ExitCode {
+    let (script, tasks) = match slurm::write_script(dir, m, &a.slurm_options, colloc) {
+        Ok(x) => x,
+        Err(e) => return usage(e),
+    };
+    outln!("wrote {} ({tasks} array tasks)", script.display());
+    if a.submit {
+        match slurm::submit(dir, &script) {
+            Ok(id) => outln!(
+                "submitted job array {id}; gather the results with: colloc sweep collect {}",
+                dir.root.display()
+            ),
+            Err(e) => return failure(e),
+        }
+    } else {
+        outln!("submit it with: sbatch {}", script.display());
+    }
+    if invalid > 0 {
+        ExitCode::from(2)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+/// Prints each invalid variant's error; returns how many.
+fn report_invalid(m: &Manifest) -> usize {
+    let mut n = 0;
+    for e in &m.variants {
+        if let Some(why) = &e.invalid {
+            errln!(
+                "error: variant {} ({}) is not a valid problem: {why}",
+                e.variant.id,
+                m.describe(&e.variant)
+            );
+            n += 1;
+        }
+    }
+    n
+}
+
+/// Ctrl-C and SIGTERM stop the sweep: no new run starts, running ones are
+/// asked to stop and write their last iterate.
+fn stop_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    #[cfg(unix)]
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        if let Err(e) = signal_hook::flag::register(sig, flag.clone()) {
+            errln!("warning: Ctrl-C will end the sweep without stopping its runs: {e}");
+        }
+    }
+    flag
+}
+
+/// Writes the table (CSV and Markdown) and the figures; prints the
+/// Markdown unless quiet. Ok(true) if every valid variant solved.
+fn collect(dir: &SweepDir, m: &Manifest, quiet: bool) -> Result<bool, String> {
+    let t = table::SweepTable::collect(dir, m);
+    let csv = t.csv()?;
+    let md = t.markdown();
+    let w = |p: PathBuf, b: &[u8]| {
+        crate::output::write_file_atomically(&p, b).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    w(dir.table_csv(), &csv)?;
+    w(dir.table_md(), md.as_bytes())?;
+    let figs = figures::write(&t, &dir.figures()).map_err(|e| e.to_string())?;
+    let counts = t.counts();
+    let summary = counts
+        .iter()
+        .map(|(s, n)| format!("{n} {s}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if !quiet {
+        outln!("{md}");
+        outln!(
+            "{summary}; wrote {}, {} and {} figure files in {}",
+            dir.table_csv().display(),
+            dir.table_md().display(),
+            figs.len(),
+            dir.figures().display()
+        );
+    }
+    let solved = t.rows.iter().filter(|r| r.status == "solved").count();
+    Ok(solved == m.valid().len())
+}
+
+fn cmd_collect(root: &Path, quiet: bool) -> ExitCode {
+    let dir = SweepDir::new(root);
+    let m = match dir.read_manifest() {
+        Ok(m) => m,
+        Err(e) => return usage(e),
+    };
+    match collect(&dir, &m, quiet) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => failure(e),
+    }
+}
+
+fn cmd_task(root: &Path, task: usize, chunk_size: usize) -> ExitCode {
+    let dir = SweepDir::new(root);
+    let m = match dir.read_manifest() {
+        Ok(m) => m,
+        Err(e) => return usage(e),
+    };
+    let chunks = slurm::chunks(&m, chunk_size);
+    let Some(todo) = chunks.get(task) else {
+        return usage(format!(
+            "--task {task}: the sweep has {} tasks of {chunk_size} variants",
+            chunks.len()
+        ));
+    };
+    let colloc = match colloc_exe(None) {
+        Ok(c) => c,
+        Err(e) => return usage(e),
+    };
+    let settings = RunnerSettings {
+        colloc,
+        jobs: 1,
+        cold: false,
+        quiet: false,
+    };
+    let stop = stop_flag();
+    match runner::run_variants(&dir, &m, todo, &settings, &stop) {
+        Ok(t) if t.interrupted => ExitCode::from(130),
+        Ok(t) if t.failed == 0 => ExitCode::SUCCESS,
+        Ok(_) => ExitCode::from(1),
+        Err(e) => failure(e),
+    }
+}

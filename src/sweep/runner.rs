@@ -1,0 +1,390 @@
+//! Runs a sweep's variants as `colloc run` processes (each Ipopt solve is
+//! one thread; Ipopt and MUMPS are not re-entrant, so processes, not
+//! threads), at most `jobs` at a time, each warm-started from the nearest
+//! solved variant along the sweep. Every run writes its outputs whole (see
+//! `crate::output`), so a crash or Ctrl-C of the sweep loses no finished
+//! result, and a re-run skips what is solved.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::{Deserialize, Serialize};
+
+use super::plan::{Manifest, SweepDir};
+use super::spec::Variant;
+use crate::backend::Status;
+use crate::output::write_file_atomically;
+
+/// How the sweep ran one variant (`DIR/records/ID.json`).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Record {
+    pub id: String,
+    /// The run's status (`solved`, `failed`, `interrupted`), or `error` if
+    /// `colloc run` wrote no solution.
+    pub status: String,
+    /// The solved variant it was warm-started from, if any (a failed warm
+    /// start is retried cold: then `None` and `warm_start_failed`).
+    pub warm_start_from: Option<String>,
+    pub warm_start_failed: bool,
+    /// Wall time of the `colloc run` process(es), s.
+    pub wall_s: f64,
+    pub exit_code: Option<i32>,
+}
+
+/// What the runner is asked to do.
+#[derive(Debug, Clone)]
+pub struct RunnerSettings {
+    /// The `colloc` executable the runs use.
+    pub colloc: PathBuf,
+    pub jobs: usize,
+    /// Start every run from the problem file's own start (no warm starts).
+    pub cold: bool,
+    /// No progress bar and no per-run lines.
+    pub quiet: bool,
+}
+
+/// Counts after a run of the runner.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Tally {
+    pub solved: usize,
+    pub failed: usize,
+    pub skipped: usize,
+    pub interrupted: bool,
+}
+
+/// The status of a variant's run on disk, if it has one.
+pub fn status_on_disk(dir: &SweepDir, id: &str) -> Option<Status> {
+    #[derive(Deserialize)]
+    struct Head {
+        status: Status,
+    }
+    let text = std::fs::read_to_string(dir.solution(id)).ok()?;
+    serde_json::from_str::<Head>(&text).ok().map(|h| h.status)
+}
+
+pub fn read_record(dir: &SweepDir, id: &str) -> Option<Record> {
+    let text = std::fs::read_to_string(dir.record(id)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+struct Running {
+    k: usize,
+    child: Child,
+    warm: Option<usize>,
+    started: Instant,
+    /// Wall time of an earlier, failed warm attempt.
+    earlier_s: f64,
+    warm_failed: bool,
+}
+
+/// Runs the given variants (indices into `variants`), skipping solved ones.
+/// `stop` ends it early: no new run starts, each running one is asked to
+/// stop (SIGTERM: it writes its last iterate) and waited for.
+pub fn run_variants(
+    dir: &SweepDir,
+    manifest: &Manifest,
+    todo: &[usize],
+    settings: &RunnerSettings,
+    stop: &Arc<AtomicBool>,
+) -> Result<Tally, String> {
+    let variants: Vec<&Variant> = manifest.variants.iter().map(|e| &e.variant).collect();
+    let mut solved: Vec<bool> = variants
+        .iter()
+        .map(|v| status_on_disk(dir, &v.id) == Some(Status::Solved))
+        .collect();
+    let mut tally = Tally::default();
+    let mut pending: Vec<usize> = Vec::new();
+    for &k in todo {
+        if solved[k] {
+            tally.skipped += 1;
+        } else {
+            pending.push(k);
+        }
+    }
+    let bar = progress_bar(pending.len(), settings.quiet);
+    let update = |bar: &ProgressBar, t: &Tally, running: usize, left: usize| {
+        bar.set_message(format!(
+            "solved {}, failed {}, running {running}, remaining {left}",
+            t.solved, t.failed
+        ));
+    };
+    if tally.skipped > 0 && !settings.quiet {
+        say(&bar, format!("{} variants already solved: skipped", tally.skipped));
+    }
+    let mut running: Vec<Running> = Vec::new();
+    // Variants a failed warm start sends back, to be run cold.
+    let mut cold_retry: Vec<(usize, f64)> = Vec::new();
+    update(&bar, &tally, 0, pending.len());
+    loop {
+        while running.len() < settings.jobs.max(1) && !stop.load(Ordering::Relaxed) {
+            refresh_solved(dir, &variants, &mut solved);
+            let (k, warm, earlier_s, warm_failed) = if let Some((k, s)) = cold_retry.pop() {
+                (k, None, s, true)
+            } else {
+                let Some(i) = pick_next(&pending, &running, &solved, &variants) else {
+                    break;
+                };
+                let k = pending.remove(i);
+                let warm = if settings.cold {
+                    None
+                } else {
+                    nearest_solved(k, &solved, &variants)
+                };
+                (k, warm, 0.0, false)
+            };
+            let child = spawn(dir, &variants, k, warm, settings)?;
+            running.push(Running {
+                k,
+                child,
+                warm,
+                started: Instant::now(),
+                earlier_s,
+                warm_failed,
+            });
+            update(&bar, &tally, running.len(), pending.len() + cold_retry.len());
+        }
+        if running.is_empty() {
+            break;
+        }
+        if stop.load(Ordering::Relaxed) {
+            tally.interrupted = true;
+            for r in &running {
+                // SAFETY: kill(2) on our own child's pid has no memory effects.
+                unsafe {
+                    libc::kill(r.child.id() as i32, libc::SIGTERM);
+                }
+            }
+            for r in &mut running {
+                let _ = r.child.wait();
+            }
+            for r in running.drain(..) {
+                finish(dir, &variants, r, None, &mut tally, &mut solved)?;
+            }
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+        let mut i = 0;
+        while i < running.len() {
+            match running[i].child.try_wait() {
+                Ok(Some(code)) => {
+                    let r = running.swap_remove(i);
+                    let (k, warm, wall) = (r.k, r.warm, r.started.elapsed().as_secs_f64());
+                    let status = status_on_disk(dir, &variants[k].id);
+                    if status != Some(Status::Solved)
+                        && status != Some(Status::Interrupted)
+                        && warm.is_some()
+                        && !stop.load(Ordering::Relaxed)
+                    {
+                        if !settings.quiet {
+                            say(&bar, format!(
+                                "{} {}: warm start from {} did not solve ({}); again from the problem's own start",
+                                variants[k].id,
+                                manifest.describe(variants[k]),
+                                variants[warm.unwrap()].id,
+                                status.map(|s| s.as_str()).unwrap_or("no solution")
+                            ));
+                        }
+                        cold_retry.push((k, r.earlier_s + wall));
+                        continue;
+                    }
+                    let line = finish(dir, &variants, r, code.code(), &mut tally, &mut solved)?;
+                    if !settings.quiet {
+                        say(&bar, format!("{} {}: {line}", variants[k].id, manifest.describe(variants[k])));
+                    }
+                    bar.inc(1);
+                    update(&bar, &tally, running.len(), pending.len() + cold_retry.len());
+                }
+                Ok(None) => i += 1,
+                Err(e) => return Err(format!("waiting for a run: {e}")),
+            }
+        }
+    }
+    bar.finish_and_clear();
+    Ok(tally)
+}
+
+/// Writes a finished run's record and counts it; a line for the console.
+fn finish(
+    dir: &SweepDir,
+    variants: &[&Variant],
+    r: Running,
+    code: Option<i32>,
+    tally: &mut Tally,
+    solved: &mut [bool],
+) -> Result<String, String> {
+    let id = &variants[r.k].id;
+    let wall = r.earlier_s + r.started.elapsed().as_secs_f64();
+    let status = status_on_disk(dir, id);
+    let record = Record {
+        id: id.clone(),
+        status: status.map(|s| s.as_str().to_string()).unwrap_or_else(|| "error".into()),
+        warm_start_from: r.warm.map(|w| variants[w].id.clone()),
+        warm_start_failed: r.warm_failed,
+        wall_s: wall,
+        exit_code: code,
+    };
+    let json = serde_json::to_string_pretty(&record).expect("a record serializes") + "\n";
+    write_file_atomically(&dir.record(id), json.as_bytes())
+        .map_err(|e| format!("{}: {e}", dir.record(id).display()))?;
+    match status {
+        Some(Status::Solved) => {
+            tally.solved += 1;
+            solved[r.k] = true;
+        }
+        Some(Status::Interrupted) => {}
+        _ => tally.failed += 1,
+    }
+    let warm = match (&record.warm_start_from, r.warm_failed) {
+        (Some(w), _) => format!(" (warm from {w})"),
+        (None, true) => " (cold, after a failed warm start)".into(),
+        (None, false) => String::new(),
+    };
+    Ok(match status {
+        Some(s) => format!("{} in {wall:.2} s{warm}", s.as_str()),
+        None => format!(
+            "no solution (exit {}; see {}){warm}",
+            code.map(|c| c.to_string()).unwrap_or_else(|| "by signal".into()),
+            dir.log(id).display()
+        ),
+    })
+}
+
+/// The next pending variant to start: one with a solved neighbour (the
+/// nearest first); if none has one, the one farthest from every running
+/// variant (seeds spread over the sweep, so later runs find neighbours).
+fn pick_next(
+    pending: &[usize],
+    running: &[Running],
+    solved: &[bool],
+    variants: &[&Variant],
+) -> Option<usize> {
+    if pending.is_empty() {
+        return None;
+    }
+    let mut best: Option<(usize, usize)> = None;
+    for (i, &k) in pending.iter().enumerate() {
+        if let Some(w) = nearest_solved(k, solved, variants) {
+            let d = variants[k].distance(variants[w]);
+            if best.is_none_or(|(_, bd)| d < bd) {
+                best = Some((i, d));
+            }
+        }
+    }
+    if let Some((i, _)) = best {
+        return Some(i);
+    }
+    if running.is_empty() {
+        return Some(0);
+    }
+    let spread = |k: usize| {
+        running
+            .iter()
+            .map(|r| variants[k].distance(variants[r.k]))
+            .min()
+            .unwrap_or(usize::MAX)
+    };
+    (0..pending.len()).max_by_key(|&i| (spread(pending[i]), usize::MAX - i))
+}
+
+/// The nearest solved variant (fewest steps along the sweep; the earlier on
+/// a tie).
+fn nearest_solved(k: usize, solved: &[bool], variants: &[&Variant]) -> Option<usize> {
+    let mut best: Option<(usize, usize)> = None;
+    for (w, v) in variants.iter().enumerate() {
+        if w != k && solved[w] {
+            let d = variants[k].distance(v);
+            if best.is_none_or(|(_, bd)| d < bd) {
+                best = Some((w, d));
+            }
+        }
+    }
+    best.map(|(w, _)| w)
+}
+
+/// Marks what other processes (Slurm tasks of the same sweep) solved since:
+/// their records, written once a run's outputs are in place.
+fn refresh_solved(dir: &SweepDir, variants: &[&Variant], solved: &mut [bool]) {
+    for (k, v) in variants.iter().enumerate() {
+        if !solved[k] && read_record(dir, &v.id).is_some_and(|r| r.status == "solved") {
+            solved[k] = true;
+        }
+    }
+}
+
+fn spawn(
+    dir: &SweepDir,
+    variants: &[&Variant],
+    k: usize,
+    warm: Option<usize>,
+    settings: &RunnerSettings,
+) -> Result<Child, String> {
+    let id = &variants[k].id;
+    let log_path = dir.log(id);
+    let log = File::create(&log_path).map_err(|e| format!("{}: {e}", log_path.display()))?;
+    let err = log
+        .try_clone()
+        .map_err(|e| format!("{}: {e}", log_path.display()))?;
+    let mut cmd = Command::new(&settings.colloc);
+    cmd.arg("run")
+        .arg(dir.variant_file(id))
+        .arg("--out")
+        .arg(dir.run_dir(id));
+    if let Some(w) = warm {
+        cmd.arg("--warm-start").arg(dir.solution(&variants[w].id));
+    }
+    cmd.stdin(Stdio::null())
+        .stdout(Stdio::from(log))
+        .stderr(Stdio::from(err));
+    // Its own process group: a Ctrl-C at the terminal reaches the sweep,
+    // which then asks each run once to stop (a second signal would end a
+    // run without writing it).
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::CommandExt;
+        cmd.process_group(0);
+    }
+    cmd.spawn()
+        .map_err(|e| format!("cannot start {}: {e}", settings.colloc.display()))
+}
+
+fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}]")
+            .expect("a valid template"),
+    );
+    bar
+}
+
+/// Whether `path` is an executable file (the `--colloc` given).
+pub fn is_executable(path: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        path.metadata()
+            .map(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+            .unwrap_or(false)
+    }
+    #[cfg(not(unix))]
+    {
+        path.is_file()
+    }
+}
+
+/// A line above the progress bar, or on stderr when there is no bar (not a
+/// terminal: a Slurm task's log).
+fn say(bar: &ProgressBar, line: String) {
+    if bar.is_hidden() {
+        crate::errln!("{line}");
+    } else {
+        bar.println(line);
+    }
+}

@@ -1,0 +1,166 @@
+//! A sweep as a Slurm job array: one array task per chunk of variants (in
+//! sweep order, so a chunk's runs warm-start one another), each task
+//! `colloc sweep task DIR --task K`. Nothing here is particular to one
+//! cluster: resources are options, `sbatch` is whatever is on the PATH
+//! (with the site's configuration, or `SLURM_CONF`).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use super::plan::{Manifest, SweepDir};
+
+/// The job array's resources and where things are on the cluster.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct SlurmOptions {
+    /// Variants per array task (run one after the other, warm-started).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..))]
+    pub chunk_size: u64,
+    /// sbatch --partition.
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// sbatch --time per task (e.g. 00:30:00).
+    #[arg(long)]
+    pub time: Option<String>,
+    /// sbatch --mem-per-cpu (e.g. 1G).
+    #[arg(long)]
+    pub mem_per_cpu: Option<String>,
+    /// sbatch --account.
+    #[arg(long)]
+    pub account: Option<String>,
+    /// At most this many array tasks at once (the array's %N).
+    #[arg(long)]
+    pub max_running: Option<u64>,
+    /// Any other sbatch option, written as an `#SBATCH` line (repeatable),
+    /// e.g. --sbatch-option=--qos=short.
+    #[arg(long, value_name = "OPTION")]
+    pub sbatch_option: Vec<String>,
+}
+
+/// The array's chunks: which valid variants (indices into the manifest's
+/// variants) task `k` runs.
+pub fn chunks(m: &Manifest, chunk_size: usize) -> Vec<Vec<usize>> {
+    let valid: Vec<usize> = m
+        .variants
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.invalid.is_none())
+        .map(|(k, _)| k)
+        .collect();
+    valid.chunks(chunk_size.max(1)).map(|c| c.to_vec()).collect()
+}
+
+/// Single-quotes a word for the shell.
+fn quote(s: &str) -> String {
+    format!("'{}'", s.replace('\'', r"'\''"))
+}
+
+/// Writes `DIR/slurm/sweep.sbatch`; returns its path and the task count.
+pub fn write_script(
+    dir: &SweepDir,
+    m: &Manifest,
+    opts: &SlurmOptions,
+    colloc: &Path,
+) -> Result<(PathBuf, usize), String> {
+    let root = std::path::absolute(&dir.root).map_err(|e| e.to_string())?;
+    let shown = root.display().to_string();
+    // `#SBATCH` lines are not shell: no quoting, so no spaces in the paths.
+    if shown.contains(char::is_whitespace) || shown.contains('%') {
+        return Err(format!(
+            "--slurm: the sweep directory {shown} has a space or `%`, which sbatch's --output cannot hold; choose another --out"
+        ));
+    }
+    for o in [&opts.partition, &opts.time, &opts.mem_per_cpu, &opts.account]
+        .into_iter()
+        .flatten()
+        .chain(&opts.sbatch_option)
+    {
+        if o.contains('\n') || o.trim().is_empty() {
+            return Err(format!("--slurm: the option `{o}` is empty or has a line break"));
+        }
+    }
+    let chunk_size = opts.chunk_size as usize;
+    let tasks = chunks(m, chunk_size).len();
+    let logs = dir.slurm().join("logs");
+    std::fs::create_dir_all(&logs).map_err(|e| format!("{}: {e}", logs.display()))?;
+    let mut s = String::new();
+    let _ = writeln!(s, "#!/bin/bash");
+    let _ = writeln!(
+        s,
+        "# colloc sweep of {}: {} valid variants in {tasks} array tasks of up to {chunk_size}.",
+        m.problem,
+        m.valid().len()
+    );
+    let _ = writeln!(s, "# Submit: sbatch {shown}/slurm/sweep.sbatch");
+    let _ = writeln!(s, "# Gather (any time): colloc sweep collect {shown}");
+    let _ = writeln!(s, "#SBATCH --job-name=colloc-sweep");
+    let throttle = opts.max_running.map(|n| format!("%{n}")).unwrap_or_default();
+    let _ = writeln!(s, "#SBATCH --array=0-{}{throttle}", tasks.saturating_sub(1));
+    let _ = writeln!(s, "#SBATCH --ntasks=1");
+    let _ = writeln!(s, "#SBATCH --cpus-per-task=1");
+    let _ = writeln!(s, "#SBATCH --output={shown}/slurm/logs/%A_%a.out");
+    for (flag, v) in [
+        ("partition", &opts.partition),
+        ("time", &opts.time),
+        ("mem-per-cpu", &opts.mem_per_cpu),
+        ("account", &opts.account),
+    ] {
+        if let Some(v) = v {
+            let _ = writeln!(s, "#SBATCH --{flag}={v}");
+        }
+    }
+    for o in &opts.sbatch_option {
+        let _ = writeln!(s, "#SBATCH {o}");
+    }
+    let _ = writeln!(s, "set -euo pipefail");
+    let _ = writeln!(s, "# One thread per solve (Ipopt with MUMPS is serial).");
+    let _ = writeln!(s, "export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1");
+    let _ = writeln!(
+        s,
+        "exec {} sweep task {} --task \"$SLURM_ARRAY_TASK_ID\" --chunk-size {chunk_size}",
+        quote(&colloc.display().to_string()),
+        quote(&shown)
+    );
+    let path = dir.slurm().join("sweep.sbatch");
+    crate::output::write_file_atomically(&path, s.as_bytes())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755));
+    }
+    Ok((path, tasks))
+}
+
+/// `sbatch --parsable SCRIPT`: the job id. Appends it to `DIR/slurm/jobs`.
+pub fn submit(dir: &SweepDir, script: &Path) -> Result<String, String> {
+    let out = Command::new("sbatch")
+        .arg("--parsable")
+        .arg(script)
+        .output()
+        .map_err(|e| format!("--submit: cannot run sbatch ({e}); is this a Slurm login node? The script is {}", script.display()))?;
+    if !out.status.success() {
+        return Err(format!(
+            "--submit: sbatch failed ({}): {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let id = text
+        .trim()
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .to_string();
+    if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
+        return Err(format!("--submit: sbatch printed no job id: `{}`", text.trim()));
+    }
+    let jobs = dir.slurm().join("jobs");
+    let mut prev = std::fs::read_to_string(&jobs).unwrap_or_default();
+    prev.push_str(&id);
+    prev.push('\n');
+    crate::output::write_file_atomically(&jobs, prev.as_bytes())
+        .map_err(|e| format!("{}: {e}", jobs.display()))?;
+    Ok(id)
+}

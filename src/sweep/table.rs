@@ -1,0 +1,364 @@
+//! One table per sweep, from whatever runs are there: the swept values,
+//! status, iterations, times, the objective (1) and its parts, tracking RMS,
+//! and every finding of the paper (yes/no and its measured value). Written
+//! as CSV (every value unrounded) and Markdown.
+
+use std::fmt::Write as _;
+
+use indexmap::IndexMap;
+use serde_json::Value;
+
+use super::plan::{Manifest, SweepDir};
+use super::runner::read_record;
+use crate::report::compare::read_solution;
+
+/// One finding of one run.
+#[derive(Debug, Clone)]
+pub struct Finding {
+    pub holds: Option<bool>,
+    pub measured: String,
+}
+
+/// One row: a variant and what its run gave (if it ran).
+#[derive(Debug, Clone, Default)]
+pub struct Row {
+    pub id: String,
+    pub values: Vec<Value>,
+    /// `solved`, `failed`, `interrupted`, `invalid`, `not run`, ...
+    pub status: String,
+    /// Why, when not solved (the solver's message or the validation error).
+    pub message: String,
+    pub iterations: Option<usize>,
+    pub solve_time_s: Option<f64>,
+    pub wall_s: Option<f64>,
+    pub warm_start_from: Option<String>,
+    /// `total`, `tracking`, `terminal`, `energy`, `stimulation_rate`, `initial_state`.
+    pub objective: IndexMap<&'static str, Option<f64>>,
+    /// Metabolic energy of the swing, J.
+    pub energy_j: Option<f64>,
+    pub tracking_rms_deg: IndexMap<String, Option<f64>>,
+    pub claims_holding: Option<usize>,
+    /// By the paper's claim.
+    pub findings: IndexMap<String, Finding>,
+}
+
+/// The sweep's rows, in sweep order.
+pub struct SweepTable {
+    pub parameters: Vec<String>,
+    pub rows: Vec<Row>,
+}
+
+/// The objective parts, in the solution file's order.
+pub const PARTS: [&str; 6] = [
+    "total",
+    "tracking",
+    "terminal",
+    "energy",
+    "stimulation_rate",
+    "initial_state",
+];
+
+impl SweepTable {
+    /// Reads every variant's run; a variant without a readable solution is
+    /// a row with its status only.
+    pub fn collect(dir: &SweepDir, m: &Manifest) -> SweepTable {
+        let rows = m
+            .variants
+            .iter()
+            .map(|e| {
+                let v = &e.variant;
+                let mut row = Row {
+                    id: v.id.clone(),
+                    values: v.values.clone(),
+                    ..Default::default()
+                };
+                if let Some(why) = &e.invalid {
+                    row.status = "invalid".into();
+                    row.message = why.clone();
+                    return row;
+                }
+                let record = read_record(dir, &v.id);
+                if let Some(r) = &record {
+                    row.wall_s = Some(r.wall_s);
+                    row.warm_start_from = r.warm_start_from.clone();
+                }
+                let file = dir.solution(&v.id);
+                if !file.exists() {
+                    row.status = match &record {
+                        Some(r) => r.status.clone(),
+                        None => "not run".into(),
+                    };
+                    if record.is_some() {
+                        row.message = format!("no solution; see {}", dir.log(&v.id).display());
+                    }
+                    return row;
+                }
+                match read_solution(&file) {
+                    Ok(sol) => fill(&mut row, &sol),
+                    Err(e) => {
+                        row.status = "unreadable".into();
+                        row.message = e.to_string();
+                    }
+                }
+                row
+            })
+            .collect();
+        SweepTable {
+            parameters: m.spec.parameters.iter().map(|p| p.path.clone()).collect(),
+            rows,
+        }
+    }
+
+    /// Every claim of the paper any row has, in order of first appearance.
+    pub fn claims(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for r in &self.rows {
+            for c in r.findings.keys() {
+                if !out.contains(c) {
+                    out.push(c.clone());
+                }
+            }
+        }
+        out
+    }
+
+    /// Joint names of the tracking RMS columns.
+    pub fn joints(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for r in &self.rows {
+            for j in r.tracking_rms_deg.keys() {
+                if !out.contains(j) {
+                    out.push(j.clone());
+                }
+            }
+        }
+        out
+    }
+
+    /// Counts by status.
+    pub fn counts(&self) -> IndexMap<String, usize> {
+        let mut c = IndexMap::new();
+        for r in &self.rows {
+            *c.entry(r.status.clone()).or_insert(0) += 1;
+        }
+        c
+    }
+
+    /// The CSV: one row per variant, every number unrounded.
+    pub fn csv(&self) -> Result<Vec<u8>, String> {
+        let claims = self.claims();
+        let joints = self.joints();
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header: Vec<String> = vec!["variant".into()];
+        header.extend(self.parameters.iter().cloned());
+        header.extend(
+            [
+                "status",
+                "message",
+                "iterations",
+                "solve_time_s",
+                "wall_s",
+                "warm_start_from",
+            ]
+            .map(String::from),
+        );
+        header.extend(PARTS.iter().map(|p| format!("objective_{p}")));
+        header.push("energy_J".into());
+        header.extend(joints.iter().map(|j| format!("tracking_rms_{j}_deg")));
+        header.push("claims_holding".into());
+        for c in &claims {
+            header.push(format!("holds: {c}"));
+            header.push(format!("measured: {c}"));
+        }
+        w.write_record(&header).map_err(|e| e.to_string())?;
+        for r in &self.rows {
+            let mut rec: Vec<String> = vec![r.id.clone()];
+            rec.extend(r.values.iter().map(plain));
+            rec.push(r.status.clone());
+            rec.push(r.message.clone());
+            rec.push(opt(r.iterations));
+            rec.push(opt(r.solve_time_s));
+            rec.push(opt(r.wall_s));
+            rec.push(r.warm_start_from.clone().unwrap_or_default());
+            for p in PARTS {
+                rec.push(opt(r.objective.get(p).copied().flatten()));
+            }
+            rec.push(opt(r.energy_j));
+            for j in &joints {
+                rec.push(opt(r.tracking_rms_deg.get(j).copied().flatten()));
+            }
+            rec.push(opt(r.claims_holding));
+            for c in &claims {
+                match r.findings.get(c) {
+                    Some(f) => {
+                        rec.push(yes_no(f.holds).to_string());
+                        rec.push(f.measured.clone());
+                    }
+                    None => rec.extend([String::new(), String::new()]),
+                }
+            }
+            w.write_record(&rec).map_err(|e| e.to_string())?;
+        }
+        w.into_inner().map_err(|e| e.to_string())
+    }
+
+    /// Markdown: the runs, then the findings (a row per claim, a column per
+    /// variant), then the variants that did not solve, with why.
+    pub fn markdown(&self) -> String {
+        let mut s = String::new();
+        let joints = self.joints();
+        let mut head: Vec<String> = vec!["variant".into()];
+        head.extend(self.parameters.iter().cloned());
+        head.extend(
+            [
+                "status",
+                "iterations",
+                "wall time (s)",
+                "warm start",
+                "objective",
+                "tracking",
+                "energy",
+                "stimulation rate",
+            ]
+            .map(String::from),
+        );
+        head.push(format!("tracking RMS {} (deg)", joints.join(" / ")));
+        head.push("findings holding".into());
+        table_head(&mut s, &head);
+        for r in &self.rows {
+            let part = |p: &str| num(r.objective.get(p).copied().flatten(), 6);
+            let mut cells: Vec<String> = vec![r.id.clone()];
+            cells.extend(r.values.iter().map(plain));
+            cells.push(r.status.clone());
+            cells.push(opt(r.iterations));
+            cells.push(num(r.wall_s.or(r.solve_time_s), 3));
+            cells.push(r.warm_start_from.clone().unwrap_or_else(|| "-".into()));
+            cells.extend(["total", "tracking", "energy", "stimulation_rate"].map(part));
+            cells.push(
+                joints
+                    .iter()
+                    .map(|j| num(r.tracking_rms_deg.get(j).copied().flatten(), 2))
+                    .collect::<Vec<_>>()
+                    .join(" / "),
+            );
+            let n = r.findings.len();
+            cells.push(match r.claims_holding {
+                Some(h) => format!("{h} of {n}"),
+                None => "-".into(),
+            });
+            table_row(&mut s, &cells);
+        }
+        let claims = self.claims();
+        if !claims.is_empty() {
+            s.push('\n');
+            let mut head = vec![format!("the paper \\ {}", self.parameters.join(", "))];
+            head.extend(self.rows.iter().map(|r| {
+                r.values.iter().map(plain).collect::<Vec<_>>().join(", ")
+            }));
+            table_head(&mut s, &head);
+            for c in &claims {
+                let mut cells = vec![c.clone()];
+                cells.extend(self.rows.iter().map(|r| {
+                    r.findings
+                        .get(c)
+                        .map(|f| yes_no(f.holds).to_string())
+                        .unwrap_or_else(|| "-".into())
+                }));
+                table_row(&mut s, &cells);
+            }
+        }
+        let failed: Vec<&Row> = self
+            .rows
+            .iter()
+            .filter(|r| r.status != "solved" && !r.message.is_empty())
+            .collect();
+        if !failed.is_empty() {
+            s.push('\n');
+            for r in failed {
+                let _ = writeln!(s, "- {} ({}): {}", r.id, r.status, r.message);
+            }
+        }
+        s
+    }
+}
+
+fn fill(row: &mut Row, sol: &crate::solution::Solution) {
+    row.status = sol.status.as_str().to_string();
+    if row.status != "solved" {
+        row.message = sol.message.clone();
+    }
+    row.iterations = Some(sol.iterations);
+    row.solve_time_s = Some(sol.solve_time_s);
+    let o = &sol.objective;
+    row.objective = PARTS
+        .iter()
+        .copied()
+        .zip([
+            o.total,
+            o.tracking,
+            o.terminal,
+            o.energy,
+            o.stimulation_rate,
+            o.initial_state,
+        ])
+        .collect();
+    row.energy_j = sol.energy.as_ref().map(|e| e.muscles_J.total);
+    row.tracking_rms_deg = sol
+        .tracking_rms_deg
+        .iter()
+        .map(|(k, v)| (k.clone(), *v))
+        .collect();
+    if let Some(f) = &sol.findings {
+        row.claims_holding = Some(f.claims_holding);
+        row.findings = f
+            .claims
+            .iter()
+            .map(|c| {
+                (
+                    c.paper.clone(),
+                    Finding {
+                        holds: c.holds,
+                        measured: c.measured.clone(),
+                    },
+                )
+            })
+            .collect();
+    }
+}
+
+/// A swept value as text: strings without quotes.
+pub fn plain(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn yes_no(h: Option<bool>) -> &'static str {
+    match h {
+        Some(true) => "yes",
+        Some(false) => "no",
+        None => "n/a",
+    }
+}
+
+fn opt<T: std::fmt::Display>(x: Option<T>) -> String {
+    x.map(|v| v.to_string()).unwrap_or_default()
+}
+
+fn num(x: Option<f64>, digits: usize) -> String {
+    match x {
+        Some(v) => format!("{v:.digits$}"),
+        None => "-".into(),
+    }
+}
+
+fn table_head(s: &mut String, head: &[String]) {
+    table_row(s, head);
+    let _ = writeln!(s, "|{}", "---|".repeat(head.len()));
+}
+
+fn table_row(s: &mut String, cells: &[String]) {
+    let cells: Vec<String> = cells.iter().map(|c| c.replace('|', "\\|")).collect();
+    let _ = writeln!(s, "| {} |", cells.join(" | "));
+}
