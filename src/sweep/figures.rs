@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use super::table::{plain, Row, SweepTable};
-use crate::plot::draw::{letter, render, series_style, Figure, LegendEntry, Line, Panel, PlotError};
+use crate::plot::draw::{
+    letter, render, series_style, Figure, LegendEntry, Line, Panel, PlotError,
+};
 
 /// Writes `objective-<parameter>` and `findings-<parameter>` (SVG and PNG)
 /// into `dir`; returns the files.
@@ -16,7 +18,11 @@ pub fn write(table: &SweepTable, dir: &Path) -> Result<Vec<PathBuf>, PlotError> 
     for p in 0..table.parameters.len() {
         let slug = slug(&table.parameters[p]);
         let axis = Axis::of(table, p);
-        files.extend(render(&objective(table, p, &axis), dir, &format!("objective-{slug}"))?);
+        files.extend(render(
+            &objective(table, p, &axis),
+            dir,
+            &format!("objective-{slug}"),
+        )?);
         if let Some(f) = findings(table, p, &axis) {
             files.extend(render(&f, dir, &format!("findings-{slug}"))?);
         }
@@ -30,7 +36,10 @@ pub fn slug(path: &str) -> String {
         .chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
         .collect();
-    s.split('_').filter(|w| !w.is_empty()).collect::<Vec<_>>().join("_")
+    s.split('_')
+        .filter(|w| !w.is_empty())
+        .collect::<Vec<_>>()
+        .join("_")
 }
 
 /// The x axis of one parameter: its values if they are all numbers, else
@@ -46,7 +55,10 @@ impl Axis {
         if numeric {
             return Axis {
                 label: t.parameters[p].clone(),
-                x: t.rows.iter().map(|r| r.values[p].as_f64().unwrap_or(f64::NAN)).collect(),
+                x: t.rows
+                    .iter()
+                    .map(|r| r.values[p].as_f64().unwrap_or(f64::NAN))
+                    .collect(),
             };
         }
         let mut seen: Vec<&Value> = Vec::new();
@@ -147,7 +159,10 @@ fn objective(t: &SweepTable, p: usize, axis: &Axis) -> Figure {
         })
         .collect();
     Figure {
-        title: format!("Objective (1) and its parts against {} (solved runs)", t.parameters[p]),
+        title: format!(
+            "Objective (1) and its parts against {} (solved runs)",
+            t.parameters[p]
+        ),
         legend: legend(&g),
         panels,
         cols: 3,
@@ -162,7 +177,11 @@ fn findings(t: &SweepTable, p: usize, axis: &Axis) -> Option<Figure> {
     }
     let g = groups(t, p, axis);
     let mut panels = Vec::new();
-    let mut holding = Panel::new(format!("{} findings holding", letter(0)), &axis.label, "count");
+    let mut holding = Panel::new(
+        format!("{} findings holding", letter(0)),
+        &axis.label,
+        "count",
+    );
     holding.include_y = vec![0.0, claims.len() as f64];
     for (k, (_, rows)) in g.iter().enumerate() {
         let pts = rows
@@ -202,7 +221,10 @@ fn findings(t: &SweepTable, p: usize, axis: &Axis) -> Option<Figure> {
         panels.push(panel);
     }
     Some(Figure {
-        title: format!("The paper's findings against {} (solved runs)", t.parameters[p]),
+        title: format!(
+            "The paper's findings against {} (solved runs)",
+            t.parameters[p]
+        ),
         legend: legend(&g),
         panels,
         cols: 4,

@@ -180,7 +180,10 @@ fn cmd_sweep(a: &NewSweep) -> ExitCode {
         return slurm_mode(a, &dir, &manifest, &colloc, invalid);
     }
     if a.colloc.is_some() && !runner::is_executable(&colloc) {
-        return usage(format!("--colloc {}: not an executable file", colloc.display()));
+        return usage(format!(
+            "--colloc {}: not an executable file",
+            colloc.display()
+        ));
     }
     let todo: Vec<usize> = (0..manifest.variants.len())
         .filter(|&k| manifest.variants[k].invalid.is_none())

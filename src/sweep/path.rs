@@ -42,7 +42,11 @@ impl std::str::FromStr for JsonPath {
     type Err = String;
 
     fn from_str(s: &str) -> Result<JsonPath, String> {
-        let bad = |why: &str| format!("`{s}` is not a JSON path ({why}); expected e.g. `joints[1].damping_N_m_s_per_rad`");
+        let bad = |why: &str| {
+            format!(
+                "`{s}` is not a JSON path ({why}); expected e.g. `joints[1].damping_N_m_s_per_rad`"
+            )
+        };
         let mut steps = Vec::new();
         let mut rest = s.trim();
         if rest.is_empty() {
@@ -199,7 +203,11 @@ mod tests {
 
     #[test]
     fn parses_and_prints_paths() {
-        for s in ["grid.nodes", "joints[1].damping_N_m_s_per_rad", "muscles[vasti].path[0]"] {
+        for s in [
+            "grid.nodes",
+            "joints[1].damping_N_m_s_per_rad",
+            "muscles[vasti].path[0]",
+        ] {
             assert_eq!(s.parse::<JsonPath>().unwrap().to_string(), s);
         }
         for s in ["", "a..b", "a[", "a[]", ".a", "a b"] {
@@ -210,15 +218,35 @@ mod tests {
     #[test]
     fn sets_by_index_and_by_name() {
         let mut v = json!({"joints": [{"name": "hip", "c": 1}, {"name": "knee", "c": 2}]});
-        "joints[1].c".parse::<JsonPath>().unwrap().set(&mut v, json!(5)).unwrap();
-        "joints[hip].c".parse::<JsonPath>().unwrap().set(&mut v, json!(7)).unwrap();
+        "joints[1].c"
+            .parse::<JsonPath>()
+            .unwrap()
+            .set(&mut v, json!(5))
+            .unwrap();
+        "joints[hip].c"
+            .parse::<JsonPath>()
+            .unwrap()
+            .set(&mut v, json!(7))
+            .unwrap();
         assert_eq!(v["joints"][1]["c"], json!(5));
         assert_eq!(v["joints"][0]["c"], json!(7));
-        let e = "joints[4].c".parse::<JsonPath>().unwrap().set(&mut v, json!(1));
-        assert_eq!(e.unwrap_err(), "joints[4].c: `joints` has 2 elements, no index 4");
-        let e = "joints[ankle].c".parse::<JsonPath>().unwrap().set(&mut v, json!(1));
+        let e = "joints[4].c"
+            .parse::<JsonPath>()
+            .unwrap()
+            .set(&mut v, json!(1));
+        assert_eq!(
+            e.unwrap_err(),
+            "joints[4].c: `joints` has 2 elements, no index 4"
+        );
+        let e = "joints[ankle].c"
+            .parse::<JsonPath>()
+            .unwrap()
+            .set(&mut v, json!(1));
         assert!(e.unwrap_err().contains("names: hip, knee"));
-        let e = "joints.c".parse::<JsonPath>().unwrap().set(&mut v, json!(1));
+        let e = "joints.c"
+            .parse::<JsonPath>()
+            .unwrap()
+            .set(&mut v, json!(1));
         assert!(e.unwrap_err().contains("is an array, not an object"));
     }
 }

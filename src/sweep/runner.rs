@@ -34,6 +34,9 @@ pub struct Record {
     /// Wall time of the `colloc run` process(es), s.
     pub wall_s: f64,
     pub exit_code: Option<i32>,
+    /// The `colloc` arguments of the run that gave the result (its warm
+    /// start included), to reproduce it alone.
+    pub command: Vec<String>,
 }
 
 /// What the runner is asked to do.
@@ -79,6 +82,7 @@ struct Running {
     started: Instant,
     /// Wall time of an earlier, failed warm attempt.
     earlier_s: f64,
+    args: Vec<String>,
     warm_failed: bool,
 }
 
@@ -114,7 +118,10 @@ pub fn run_variants(
         ));
     };
     if tally.skipped > 0 && !settings.quiet {
-        say(&bar, format!("{} variants already solved: skipped", tally.skipped));
+        say(
+            &bar,
+            format!("{} variants already solved: skipped", tally.skipped),
+        );
     }
     let mut running: Vec<Running> = Vec::new();
     // Variants a failed warm start sends back, to be run cold.
@@ -137,16 +144,22 @@ pub fn run_variants(
                 };
                 (k, warm, 0.0, false)
             };
-            let child = spawn(dir, &variants, k, warm, settings)?;
+            let (child, args) = spawn(dir, &variants, k, warm, settings)?;
             running.push(Running {
                 k,
                 child,
+                args,
                 warm,
                 started: Instant::now(),
                 earlier_s,
                 warm_failed,
             });
-            update(&bar, &tally, running.len(), pending.len() + cold_retry.len());
+            update(
+                &bar,
+                &tally,
+                running.len(),
+                pending.len() + cold_retry.len(),
+            );
         }
         if running.is_empty() {
             break;
@@ -175,17 +188,16 @@ pub fn run_variants(
                     let r = running.swap_remove(i);
                     let (k, warm, wall) = (r.k, r.warm, r.started.elapsed().as_secs_f64());
                     let status = status_on_disk(dir, &variants[k].id);
-                    if status != Some(Status::Solved)
+                    let unsolved = status != Some(Status::Solved)
                         && status != Some(Status::Interrupted)
-                        && warm.is_some()
-                        && !stop.load(Ordering::Relaxed)
-                    {
+                        && !stop.load(Ordering::Relaxed);
+                    if let (Some(w), true) = (warm, unsolved) {
                         if !settings.quiet {
                             say(&bar, format!(
                                 "{} {}: warm start from {} did not solve ({}); again from the problem's own start",
                                 variants[k].id,
                                 manifest.describe(variants[k]),
-                                variants[warm.unwrap()].id,
+                                variants[w].id,
                                 status.map(|s| s.as_str()).unwrap_or("no solution")
                             ));
                         }
@@ -194,10 +206,22 @@ pub fn run_variants(
                     }
                     let line = finish(dir, &variants, r, code.code(), &mut tally, &mut solved)?;
                     if !settings.quiet {
-                        say(&bar, format!("{} {}: {line}", variants[k].id, manifest.describe(variants[k])));
+                        say(
+                            &bar,
+                            format!(
+                                "{} {}: {line}",
+                                variants[k].id,
+                                manifest.describe(variants[k])
+                            ),
+                        );
                     }
                     bar.inc(1);
-                    update(&bar, &tally, running.len(), pending.len() + cold_retry.len());
+                    update(
+                        &bar,
+                        &tally,
+                        running.len(),
+                        pending.len() + cold_retry.len(),
+                    );
                 }
                 Ok(None) => i += 1,
                 Err(e) => return Err(format!("waiting for a run: {e}")),
@@ -222,11 +246,14 @@ fn finish(
     let status = status_on_disk(dir, id);
     let record = Record {
         id: id.clone(),
-        status: status.map(|s| s.as_str().to_string()).unwrap_or_else(|| "error".into()),
+        status: status
+            .map(|s| s.as_str().to_string())
+            .unwrap_or_else(|| "error".into()),
         warm_start_from: r.warm.map(|w| variants[w].id.clone()),
         warm_start_failed: r.warm_failed,
         wall_s: wall,
         exit_code: code,
+        command: r.args.clone(),
     };
     let json = serde_json::to_string_pretty(&record).expect("a record serializes") + "\n";
     write_file_atomically(&dir.record(id), json.as_bytes())
@@ -248,7 +275,8 @@ fn finish(
         Some(s) => format!("{} in {wall:.2} s{warm}", s.as_str()),
         None => format!(
             "no solution (exit {}; see {}){warm}",
-            code.map(|c| c.to_string()).unwrap_or_else(|| "by signal".into()),
+            code.map(|c| c.to_string())
+                .unwrap_or_else(|| "by signal".into()),
             dir.log(id).display()
         ),
     })
@@ -322,21 +350,25 @@ fn spawn(
     k: usize,
     warm: Option<usize>,
     settings: &RunnerSettings,
-) -> Result<Child, String> {
+) -> Result<(Child, Vec<String>), String> {
     let id = &variants[k].id;
     let log_path = dir.log(id);
     let log = File::create(&log_path).map_err(|e| format!("{}: {e}", log_path.display()))?;
     let err = log
         .try_clone()
         .map_err(|e| format!("{}: {e}", log_path.display()))?;
-    let mut cmd = Command::new(&settings.colloc);
-    cmd.arg("run")
-        .arg(dir.variant_file(id))
-        .arg("--out")
-        .arg(dir.run_dir(id));
+    let mut args: Vec<String> = vec![
+        "run".into(),
+        dir.variant_file(id).display().to_string(),
+        "--out".into(),
+        dir.run_dir(id).display().to_string(),
+    ];
     if let Some(w) = warm {
-        cmd.arg("--warm-start").arg(dir.solution(&variants[w].id));
+        args.push("--warm-start".into());
+        args.push(dir.solution(&variants[w].id).display().to_string());
     }
+    let mut cmd = Command::new(&settings.colloc);
+    cmd.args(&args);
     cmd.stdin(Stdio::null())
         .stdout(Stdio::from(log))
         .stderr(Stdio::from(err));
@@ -348,8 +380,10 @@ fn spawn(
         use std::os::unix::process::CommandExt;
         cmd.process_group(0);
     }
-    cmd.spawn()
-        .map_err(|e| format!("cannot start {}: {e}", settings.colloc.display()))
+    let child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot start {}: {e}", settings.colloc.display()))?;
+    Ok((child, args))
 }
 
 fn progress_bar(total: usize, quiet: bool) -> ProgressBar {

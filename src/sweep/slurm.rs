@@ -47,7 +47,10 @@ pub fn chunks(m: &Manifest, chunk_size: usize) -> Vec<Vec<usize>> {
         .filter(|(_, e)| e.invalid.is_none())
         .map(|(k, _)| k)
         .collect();
-    valid.chunks(chunk_size.max(1)).map(|c| c.to_vec()).collect()
+    valid
+        .chunks(chunk_size.max(1))
+        .map(|c| c.to_vec())
+        .collect()
 }
 
 /// Single-quotes a word for the shell.
@@ -70,13 +73,20 @@ pub fn write_script(
             "--slurm: the sweep directory {shown} has a space or `%`, which sbatch's --output cannot hold; choose another --out"
         ));
     }
-    for o in [&opts.partition, &opts.time, &opts.mem_per_cpu, &opts.account]
-        .into_iter()
-        .flatten()
-        .chain(&opts.sbatch_option)
+    for o in [
+        &opts.partition,
+        &opts.time,
+        &opts.mem_per_cpu,
+        &opts.account,
+    ]
+    .into_iter()
+    .flatten()
+    .chain(&opts.sbatch_option)
     {
         if o.contains('\n') || o.trim().is_empty() {
-            return Err(format!("--slurm: the option `{o}` is empty or has a line break"));
+            return Err(format!(
+                "--slurm: the option `{o}` is empty or has a line break"
+            ));
         }
     }
     let chunk_size = opts.chunk_size as usize;
@@ -94,7 +104,10 @@ pub fn write_script(
     let _ = writeln!(s, "# Submit: sbatch {shown}/slurm/sweep.sbatch");
     let _ = writeln!(s, "# Gather (any time): colloc sweep collect {shown}");
     let _ = writeln!(s, "#SBATCH --job-name=colloc-sweep");
-    let throttle = opts.max_running.map(|n| format!("%{n}")).unwrap_or_default();
+    let throttle = opts
+        .max_running
+        .map(|n| format!("%{n}"))
+        .unwrap_or_default();
     let _ = writeln!(s, "#SBATCH --array=0-{}{throttle}", tasks.saturating_sub(1));
     let _ = writeln!(s, "#SBATCH --ntasks=1");
     let _ = writeln!(s, "#SBATCH --cpus-per-task=1");
@@ -138,7 +151,12 @@ pub fn submit(dir: &SweepDir, script: &Path) -> Result<String, String> {
         .arg("--parsable")
         .arg(script)
         .output()
-        .map_err(|e| format!("--submit: cannot run sbatch ({e}); is this a Slurm login node? The script is {}", script.display()))?;
+        .map_err(|e| {
+            format!(
+                "--submit: cannot run sbatch ({e}); is this a Slurm login node? The script is {}",
+                script.display()
+            )
+        })?;
     if !out.status.success() {
         return Err(format!(
             "--submit: sbatch failed ({}): {}",
@@ -147,14 +165,12 @@ pub fn submit(dir: &SweepDir, script: &Path) -> Result<String, String> {
         ));
     }
     let text = String::from_utf8_lossy(&out.stdout);
-    let id = text
-        .trim()
-        .split(';')
-        .next()
-        .unwrap_or("")
-        .to_string();
+    let id = text.trim().split(';').next().unwrap_or("").to_string();
     if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
-        return Err(format!("--submit: sbatch printed no job id: `{}`", text.trim()));
+        return Err(format!(
+            "--submit: sbatch printed no job id: `{}`",
+            text.trim()
+        ));
     }
     let jobs = dir.slurm().join("jobs");
     let mut prev = std::fs::read_to_string(&jobs).unwrap_or_default();

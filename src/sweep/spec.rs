@@ -124,7 +124,9 @@ fn range(start: &str, stop: &str, count: &str) -> Result<Vec<Value>, String> {
             "range {start}:{stop}:1 has one value but two ends; give START:START:1 or a count of at least 2"
         ));
     }
-    let integers = [start, stop].iter().all(|s| s.trim().parse::<i64>().is_ok());
+    let integers = [start, stop]
+        .iter()
+        .all(|s| s.trim().parse::<i64>().is_ok());
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let x = if n == 1 {
@@ -305,10 +307,19 @@ mod tests {
         assert_eq!(v.len(), 15);
         assert_eq!(v[1], json!(0.25));
         assert_eq!(v[14], json!(3.5));
-        assert_eq!(parse_values("51:201:4").unwrap(), vec![json!(51), json!(101), json!(151), json!(201)]);
+        assert_eq!(
+            parse_values("51:201:4").unwrap(),
+            vec![json!(51), json!(101), json!(151), json!(201)]
+        );
         assert_eq!(
             parse_values("1,2.5,trapezoidal,\"x\",true").unwrap(),
-            vec![json!(1), json!(2.5), json!("trapezoidal"), json!("x"), json!(true)]
+            vec![
+                json!(1),
+                json!(2.5),
+                json!("trapezoidal"),
+                json!("x"),
+                json!(true)
+            ]
         );
         assert!(parse_values("0:1").is_err());
         assert!(parse_values("0:1:0").is_err());

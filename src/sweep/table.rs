@@ -252,9 +252,11 @@ impl SweepTable {
         if !claims.is_empty() {
             s.push('\n');
             let mut head = vec![format!("the paper \\ {}", self.parameters.join(", "))];
-            head.extend(self.rows.iter().map(|r| {
-                r.values.iter().map(plain).collect::<Vec<_>>().join(", ")
-            }));
+            head.extend(
+                self.rows
+                    .iter()
+                    .map(|r| r.values.iter().map(plain).collect::<Vec<_>>().join(", ")),
+            );
             table_head(&mut s, &head);
             for c in &claims {
                 let mut cells = vec![c.clone()];
