@@ -58,6 +58,7 @@ pub fn solve(
     if let Some(flag) = stop.as_deref() {
         solver = solver.stop_flag(flag);
     }
+    let setup = started.elapsed().as_secs_f64();
     let res = solver
         .solve(&mut nlp)
         .map_err(|e| BackendError::Ipopt(e.to_string()))?;
@@ -75,6 +76,7 @@ pub fn solve(
     if res.finalized {
         report.point = Some(nlp.nlp_point(&res.x, &res.lambda, &res.z_lower, &res.z_upper));
     }
+    report.setup_time_s = setup;
     report.warm_start = warm.as_ref().map(|w| {
         if w.has_multipliers() {
             "primal and multipliers".to_string()
@@ -172,6 +174,7 @@ fn ipopt_report(
         jacobian_nonzeros: nlp.jacobian_structure().len(),
         hessian_nonzeros: nlp.hessian_structure().len(),
         wall_time_s: wall,
+        setup_time_s: 0.0,
         evaluation_time_s: EvaluationTimes {
             each: PerEvaluation {
                 objective: et.objective_s,

@@ -62,6 +62,11 @@ pub struct IpoptReport {
     pub hessian_nonzeros: usize,
     /// The whole run: transcription set-up, Ipopt, and scoring.
     pub wall_time_s: f64,
+    /// Of it, the set-up before Ipopt starts: the transcription (sizes,
+    /// sparsity structures, scaling, start point) and a warm start's
+    /// mapping onto the grid.
+    #[serde(default)]
+    pub setup_time_s: f64,
     pub evaluation_time_s: EvaluationTimes,
     pub evaluation_calls: PerEvaluation<usize>,
     /// Share of Ipopt's solve time spent in colloc's evaluations.
