@@ -1,0 +1,76 @@
+/* An LD_PRELOAD shim around MUMPS (dmumps_c) for looking inside Ipopt's
+ * linear algebra (issue 9):
+ *
+ *   gcc -O2 -shared -fPIC -I/usr/include/mumps_seq -o mumps_shim.so tools/kkt/mumps_shim.c -ldl
+ *   LD_PRELOAD=$PWD/mumps_shim.so colloc run problems/davy_audu_1987.json -q --out out
+ *
+ * On exit it prints the number and total time of the numerical
+ * factorizations and of the solves. With MUMPS_SHIM_INERTIA=1 it prints,
+ * for each factorization, its number, the negative pivots MUMPS counted
+ * (INFOG(12); Ipopt wants exactly the number of constraints) and the
+ * order of the matrix. With MUMPS_SHIM_DUMP=K it writes factorization K's
+ * matrix (Ipopt's augmented KKT system, lower triangle, 1-based
+ * coordinates) to kkt_K.txt: a line "n nnz sym", then "row col value".
+ * tools/kkt/reduced_hessian.py reads that file. */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "dmumps_c.h"
+
+static void (*real_dmumps_c)(DMUMPS_STRUC_C *) = 0;
+static double t_fact = 0, t_solve = 0;
+static int n_fact = 0, n_solve = 0;
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static void report(void) {
+    fprintf(stderr, "mumps-shim: %d factorizations %.3f s, %d solves %.3f s\n", n_fact, t_fact,
+            n_solve, t_solve);
+}
+
+static void dump(DMUMPS_STRUC_C *id, int k) {
+    char name[64];
+    snprintf(name, sizeof name, "kkt_%d.txt", k);
+    FILE *f = fopen(name, "w");
+    if (!f) {
+        perror(name);
+        return;
+    }
+    long nz = id->nnz ? (long)id->nnz : (long)id->nz;
+    fprintf(f, "%d %ld %d\n", id->n, nz, id->sym);
+    for (long i = 0; i < nz; i++)
+        fprintf(f, "%d %d %.17g\n", id->irn[i], id->jcn[i], id->a[i]);
+    fclose(f);
+}
+
+void dmumps_c(DMUMPS_STRUC_C *id) {
+    if (!real_dmumps_c) {
+        real_dmumps_c = (void (*)(DMUMPS_STRUC_C *))dlsym(RTLD_NEXT, "dmumps_c");
+        atexit(report);
+    }
+    int job = id->job, k = n_fact;
+    int factorizes = job == 2 || job == 4 || job == 5 || job == 6;
+    const char *d = getenv("MUMPS_SHIM_DUMP");
+    if (factorizes && d && atoi(d) == k)
+        dump(id, k);
+    double t = now();
+    real_dmumps_c(id);
+    double dt = now() - t;
+    if (factorizes) {
+        n_fact++;
+        t_fact += dt;
+        if (getenv("MUMPS_SHIM_INERTIA"))
+            fprintf(stderr, "mumps-shim: factorization %d negative %d order %d\n", k, id->infog[11],
+                    id->n);
+    }
+    if (job == 3) {
+        n_solve++;
+        t_solve += dt;
+    }
+}
