@@ -124,16 +124,13 @@ pub fn check_evaluations(problem: &Problem) -> Result<(), String> {
 
 /// The solution of an outcome, with the paper's findings for a dynamic one.
 pub fn solution(problem: &Problem, outcome: &Outcome) -> Solution {
-    let mut sol = solution::from_outcome(&problem.ocp, outcome, &problem.name);
-    if let Some(e) = &mut sol.energy {
-        e.set_body_mass(problem.body_mass_kg);
-    }
+    let mut sol = solution::from_outcome(problem, outcome);
     // The paper compares with static optimization on the same grid.
     let statics = sol.controls.as_ref().and_then(|_| {
         let grid = Grid::new(problem.ocp.t0, problem.ocp.tf, sol.time.len());
         let st =
             backend::static_opt::solve(&problem.ocp, &grid, &problem.solver.static_opt).ok()?;
-        Some(solution::from_outcome(&problem.ocp, &st, &problem.name))
+        Some(solution::from_outcome(problem, &st))
     });
     sol.findings = crate::report::findings(&sol, statics.as_ref());
     sol

@@ -614,3 +614,32 @@ fn simulate_is_deterministic() {
         );
     }
 }
+
+/// The per-kilogram energies use the problem's `subject.mass_kg`, in
+/// `simulate` as in `run` (they were null in simulate's solutions).
+#[test]
+fn simulate_reports_the_energy_per_kilogram_of_the_subject() {
+    let mass = number(&read_json(&common::flagship_path()), "subject.mass_kg");
+    assert!(mass > 0.0, "subject.mass_kg {mass}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim");
+    simulate(&["--stimulation", "0.05"], &out);
+    let doc = read_json(&out.join("solution.json"));
+    let total = number(&doc, "energy.muscles_J.total");
+    let duration = number(&doc, "energy.duration_s");
+    assert!(total > 0.0, "energy.muscles_J.total {total}");
+    assert_eq!(number(&doc, "energy.body_mass_kg"), mass);
+    let per_kg = number(&doc, "energy.total_J_per_kg");
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(
+        rel(per_kg, total / mass) < 1e-12,
+        "energy.total_J_per_kg {per_kg}, total_J / mass {}",
+        total / mass
+    );
+    let mean = number(&doc, "energy.mean_W_per_kg");
+    assert!(
+        rel(mean, total / mass / duration) < 1e-12,
+        "energy.mean_W_per_kg {mean}, total_J / mass / duration {}",
+        total / mass / duration
+    );
+}

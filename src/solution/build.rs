@@ -1,12 +1,15 @@
 //! A [`Solution`] from what a back-end (or a simulation) produced: the
 //! trajectory or the static result, with every derived series computed from
-//! the model along it ([`crate::ocp::evaluate_along`]).
+//! the model along it ([`crate::ocp::evaluate_along`]). Both builders take
+//! the [`Problem`], so a run and a simulation record the same things of it
+//! (its name, and the subject's body mass for the energies per kilogram).
 
 use super::{EnergyRate, JointMoments, MuscleSeries, Named, Objective, Solution};
 use crate::backend::static_opt::StaticResult;
 use crate::backend::{Outcome, Produced, Report};
 use crate::model::Layout;
 use crate::ocp::{NodeQuantities, Ocp, Trajectory};
+use crate::problem::Problem;
 
 fn rms_deg(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().max(1) as f64;
@@ -19,14 +22,15 @@ fn named<T>(names: &[String], values: impl IntoIterator<Item = T>) -> Named<T> {
     names.iter().cloned().zip(values).collect()
 }
 
-/// The solution of a back-end's outcome on `ocp` (the problem named `problem`).
-pub fn from_outcome(ocp: &Ocp, outcome: &Outcome, problem: &str) -> Solution {
+/// The solution of a back-end's outcome on `problem`.
+pub fn from_outcome(problem: &Problem, outcome: &Outcome) -> Solution {
+    let ocp = &problem.ocp;
     let mut sol = Solution {
         status: outcome.status,
         message: outcome.message.clone(),
         solver: outcome.backend.name().to_string(),
         scheme: outcome.scheme.map(|s| s.name().to_string()),
-        problem: Some(problem.to_string()),
+        problem: Some(problem.name.clone()),
         objective: Objective::from(outcome.objective),
         iterations: outcome.iterations,
         solve_time_s: outcome.solve_time_s,
@@ -34,7 +38,7 @@ pub fn from_outcome(ocp: &Ocp, outcome: &Outcome, problem: &str) -> Solution {
         ..Solution::default()
     };
     match &outcome.produced {
-        Produced::Trajectory(t) => fill_dynamic(&mut sol, ocp, t),
+        Produced::Trajectory(t) => fill_dynamic(&mut sol, ocp, t, problem.body_mass_kg),
         Produced::Static(r) => fill_static(&mut sol, ocp, r),
     }
     match &outcome.report {
@@ -46,25 +50,26 @@ pub fn from_outcome(ocp: &Ocp, outcome: &Outcome, problem: &str) -> Solution {
     sol
 }
 
-/// The solution of a forward simulation, scored by the trapezoidal rule.
+/// The solution of a forward simulation of `problem`, scored by the
+/// trapezoidal rule.
 pub fn simulated(
-    ocp: &Ocp,
+    problem: &Problem,
     traj: &Trajectory,
     status: crate::backend::Status,
     message: String,
     solve_time_s: f64,
-    problem: &str,
 ) -> Solution {
+    let ocp = &problem.ocp;
     let mut sol = Solution {
         status,
         message,
         solver: "simulate".into(),
-        problem: Some(problem.to_string()),
+        problem: Some(problem.name.clone()),
         objective: Objective::from(Some(ocp.objective_on_nodes(traj))),
         solve_time_s,
         ..Solution::default()
     };
-    fill_dynamic(&mut sol, ocp, traj);
+    fill_dynamic(&mut sol, ocp, traj, problem.body_mass_kg);
     sol.refuse_non_finite();
     sol
 }
@@ -134,8 +139,9 @@ pub fn clamped(ocp: &Ocp, traj: &Trajectory) -> (Trajectory, f64) {
 }
 
 /// Every derived series of a dynamic solution along its (clamped)
-/// trajectory: kinematics, muscle series, joint moments and energy.
-fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
+/// trajectory: kinematics, muscle series, joint moments and energy (per
+/// kilogram of `body_mass_kg` too, where the problem gives it).
+fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory, body_mass_kg: Option<f64>) {
     let l = ocp.model.layout();
     let (traj, _) = clamped(ocp, traj);
     let traj = &traj;
@@ -181,7 +187,12 @@ fn fill_dynamic(sol: &mut Solution, ocp: &Ocp, traj: &Trajectory) {
     sol.muscles = named(&names, muscles);
     sol.joint_moments = named(ocp.joint_names(), moments);
     sol.energy_rate = Some(energy);
-    sol.energy = Some(super::energy::energy_account(ocp, traj, &evals, None));
+    sol.energy = Some(super::energy::energy_account(
+        ocp,
+        traj,
+        &evals,
+        body_mass_kg,
+    ));
 }
 
 /// The series the model gives at each node of a trajectory, filled node by

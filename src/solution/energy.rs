@@ -62,15 +62,6 @@ pub struct EnergyAccount {
     pub joint_damping_J: Named<f64>,
 }
 
-impl EnergyAccount {
-    /// Sets the body mass and the per-kilogram figures.
-    pub fn set_body_mass(&mut self, body_mass_kg: Option<f64>) {
-        self.body_mass_kg = body_mass_kg;
-        self.total_J_per_kg = body_mass_kg.map(|m| self.muscles_J.total / m);
-        self.mean_W_per_kg = body_mass_kg.map(|m| self.muscles_J.total / m / self.duration_s);
-    }
-}
-
 /// The energy account of `traj` (evaluated as `evals`) on `ocp`.
 pub fn energy_account(
     ocp: &Ocp,
