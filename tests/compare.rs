@@ -392,3 +392,69 @@ fn different_grids_are_interpolated_linearly() {
         "{e}"
     );
 }
+
+/// A run whose model cannot be evaluated (here at every node: a segment
+/// inertia that makes the mass matrix indefinite) still writes its
+/// solution.json, with null for every number it could not compute: in the
+/// series (forces, moment arms, joint moments), the energy account, the
+/// findings and Ipopt's report. `read_solution` (compare, plot,
+/// `--warm-start`, `sweep collect`) must read it back, each null as NaN.
+#[test]
+fn a_solution_with_values_the_model_could_not_give_reads_back() {
+    use colloc::backend::Silent;
+    use colloc::interop::osim::OsimModel;
+    use colloc::run::{run, solution, RunSettings};
+    use colloc::solution::writers;
+
+    let mut problem = common::small();
+    problem.ocp.model.linkage.segments[0].inertia = -10.0;
+    let mut settings = RunSettings::from_problem(&problem);
+    settings.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
+    let outcome =
+        run(&problem, &settings, &mut Silent).expect("Ipopt runs and reports the failure");
+    let mut sol = solution(&problem, &outcome);
+    let energy = sol.energy.as_ref().expect("a dynamic solution");
+    assert!(energy.muscles_J.total.is_nan(), "{:?}", energy.muscles_J);
+    let m = &sol.muscles[0];
+    assert!(m.force.iter().all(|f| f.is_nan()));
+    assert!(m.moment_arm[0].iter().all(|r| r.is_nan()));
+    assert!(sol.joint_moments[0].muscle.iter().all(|v| v.is_nan()));
+    let findings = sol
+        .findings
+        .as_ref()
+        .expect("findings of a dynamic solution");
+    assert!(findings.muscles[0].peak_force_N.is_nan());
+    let ipopt = sol.ipopt.as_ref().expect("Ipopt's report");
+    assert!(ipopt.max_defect.is_nan() && ipopt.final_inf_pr.is_nan());
+    assert!(ipopt.kkt.stationarity.is_nan());
+    // The shooting back-end reports a NaN projected gradient when it cannot
+    // evaluate its start.
+    sol.cg = Some(colloc::backend::shooting::ShootingReport {
+        status: "evaluation_failed".into(),
+        integrator: colloc::backend::shooting::Integrator::Hamming,
+        substeps: 1,
+        step_s: 0.0225,
+        evaluations: 1,
+        model_evaluations: 1,
+        projected_gradient: f64::NAN,
+        variables: 42,
+        objective_simpson: colloc::backend::shooting::Score::from(None),
+        objective_trapezoid: colloc::backend::shooting::Score::from(None),
+        seconds: 0.0,
+    });
+
+    let dir = tempfile::tempdir().unwrap();
+    writers::write_all(&sol, &OsimModel::from_problem(&problem), dir.path()).unwrap();
+    let file = dir.path().join("solution.json");
+    let written = std::fs::read_to_string(&file).unwrap();
+    assert!(
+        written.contains("null"),
+        "non-finite values are written as null"
+    );
+    let back = compare::read_solution(&file)
+        .unwrap_or_else(|e| panic!("read_solution of what colloc wrote: {e}"));
+    assert!(back.energy.as_ref().unwrap().muscles_J.total.is_nan());
+    assert!(back.cg.as_ref().unwrap().projected_gradient.is_nan());
+    // Nothing else changes: written again, it is the same file.
+    assert_eq!(serde_json::to_string_pretty(&back).unwrap(), written);
+}

@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::series::nullable;
 use super::Named;
 use crate::model::energy::EnergyTerms;
 use crate::ocp::{NodeQuantities, Ocp, Trajectory};
@@ -13,18 +14,25 @@ use crate::ocp::{NodeQuantities, Ocp, Trajectory};
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct TermEnergy {
     /// Activation heat A.
+    #[serde(with = "nullable::number")]
     pub activation: f64,
     /// Maintenance heat M.
+    #[serde(with = "nullable::number")]
     pub maintenance: f64,
     /// Shortening heat S (negative while lengthening).
+    #[serde(with = "nullable::number")]
     pub shortening: f64,
     /// Mechanical work W (negative while lengthening).
+    #[serde(with = "nullable::number")]
     pub work: f64,
     /// S + W as the energy rate counts it (its positive part by default).
+    #[serde(with = "nullable::number")]
     pub net_shortening_work: f64,
     /// Dissipation D in the muscle's damper.
+    #[serde(with = "nullable::number")]
     pub dissipation: f64,
     /// The metabolic energy E = A + M + (S + W as counted) + D.
+    #[serde(with = "nullable::number")]
     pub total: f64,
 }
 

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::series::nullable;
 use super::Named;
 
 /// What one muscle did.
@@ -12,6 +13,8 @@ use super::Named;
 pub struct MuscleFindings {
     pub active_fraction: f64,
     pub max_stimulation: f64,
+    /// Not finite where the force is not (nodes the model cannot evaluate).
+    #[serde(with = "nullable::number")]
     pub peak_force_N: f64,
     pub peak_force_time_s: f64,
     pub peak_stimulation_time_s: f64,
@@ -43,7 +46,8 @@ pub struct TrackingFindings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NegativeForce {
     pub muscle: String,
-    /// The most negative total force, N, and when.
+    /// The most negative total force, N (-inf where it overflows), and when.
+    #[serde(with = "nullable::number")]
     pub min_force_N: f64,
     pub time_s: f64,
     /// Fraction of the nodes with a total force below -1 N.

@@ -7,7 +7,7 @@
 mod build;
 pub mod energy;
 pub mod findings;
-mod series;
+pub(crate) mod series;
 mod warm;
 pub mod writers;
 
@@ -81,6 +81,7 @@ pub struct MuscleSeries {
     )]
     pub active_state: Option<Vec<f64>>,
     /// Total muscle force on the bones, N.
+    #[serde(with = "nullable::vec")]
     pub force: Vec<f64>,
     #[serde(
         default,
@@ -120,7 +121,7 @@ pub struct MuscleSeries {
     #[serde(default, with = "nullable::vec")]
     pub velocity: Vec<f64>,
     /// Moment arm at each joint it crosses, m.
-    #[serde(default)]
+    #[serde(default, with = "nullable::named")]
     pub moment_arm: Named<Vec<f64>>,
     /// This muscle's energy rate, W.
     #[serde(
@@ -135,6 +136,7 @@ pub struct MuscleSeries {
 /// total (for static optimization: the inverse-dynamics moment).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct JointMoments {
+    #[serde(with = "nullable::vec")]
     pub muscle: Vec<f64>,
     #[serde(default, with = "nullable::vec")]
     pub passive: Vec<f64>,

@@ -1,7 +1,7 @@
-//! Series of numbers in `solution.json`: JSON has no NaN, so a value that
-//! could not be computed is written as null and read back as NaN.
+//! Numbers in `solution.json`: JSON has no NaN, so a value that could not
+//! be computed is written as null and read back as NaN.
 
-pub(super) mod nullable {
+pub(crate) mod nullable {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     fn from_nullable(v: Vec<Option<f64>>) -> Vec<f64> {
@@ -12,6 +12,21 @@ pub(super) mod nullable {
         v.iter()
             .map(|x| if x.is_finite() { Some(*x) } else { None })
             .collect()
+    }
+
+    /// An `f64` that is null where it is not finite (the plain numbers that
+    /// can be: sums and extremes over a solution's nodes, residuals at a
+    /// point the model cannot evaluate).
+    pub mod number {
+        use super::*;
+
+        pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+            v.is_finite().then_some(*v).serialize(s)
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+            Option::<f64>::deserialize(d).map(|x| x.unwrap_or(f64::NAN))
+        }
     }
 
     /// A `Vec<f64>` whose non-finite values are null.

@@ -43,7 +43,9 @@ pub struct ShootingReport {
     pub evaluations: usize,
     /// Model evaluations (integration and scoring, gradients included).
     pub model_evaluations: usize,
-    /// Largest component of the projected gradient at the end.
+    /// Largest component of the projected gradient at the end (NaN, null,
+    /// if the start could not be evaluated).
+    #[serde(with = "crate::solution::series::nullable::number")]
     pub projected_gradient: f64,
     /// Number of decision variables: node stimulations and free initial states.
     pub variables: usize,
