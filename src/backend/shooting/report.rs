@@ -33,7 +33,10 @@ impl From<Option<ObjectiveParts>> for Score {
 /// The `cg` section of `solution.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ShootingReport {
-    /// The optimizer's own status (`converged (gradient)`, `iteration limit`, ...).
+    /// The optimizer's own status, `colloc_cg::Status::name`:
+    /// `converged_gradient`, `converged_objective`, `iteration_limit`,
+    /// `time_limit`, `stopped_by_observer`, `line_search_failed` or
+    /// `evaluation_failed`.
     pub status: String,
     pub integrator: Integrator,
     pub substeps: usize,
