@@ -33,7 +33,10 @@ impl From<Option<ObjectiveParts>> for Score {
 /// The `cg` section of `solution.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ShootingReport {
-    /// The optimizer's own status (`converged (gradient)`, `iteration limit`, ...).
+    /// The optimizer's own status, `colloc_cg::Status::name`:
+    /// `converged_gradient`, `converged_objective`, `iteration_limit`,
+    /// `time_limit`, `stopped_by_observer`, `line_search_failed` or
+    /// `evaluation_failed`.
     pub status: String,
     pub integrator: Integrator,
     pub substeps: usize,
@@ -43,7 +46,9 @@ pub struct ShootingReport {
     pub evaluations: usize,
     /// Model evaluations (integration and scoring, gradients included).
     pub model_evaluations: usize,
-    /// Largest component of the projected gradient at the end.
+    /// Largest component of the projected gradient at the end (NaN, null,
+    /// if the start could not be evaluated).
+    #[serde(with = "crate::solution::series::nullable::number")]
     pub projected_gradient: f64,
     /// Number of decision variables: node stimulations and free initial states.
     pub variables: usize,
