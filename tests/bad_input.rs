@@ -1137,3 +1137,26 @@ fn out_is_refused_where_a_hard_link_to_an_input_would_be_overwritten() {
         &problem,
     );
 }
+
+/// A cg run whose start cannot be integrated (one Hamming step per
+/// interval on the small knee problem is unstable) says so and names the
+/// setting: exit 2, no panic.
+#[test]
+fn an_unintegrable_cg_start_is_refused_naming_the_substeps() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut p: Value = serde_json::from_str(
+        &std::fs::read_to_string(common::path("problems/knee_small.json")).unwrap(),
+    )
+    .unwrap();
+    p["solver"]["cg"] = json!({"substeps": 1});
+    std::fs::write(tmp.path().join("p.json"), p.to_string()).unwrap();
+    let out = colloc(
+        &["run", "p.json", "--solver", "cg", "-q", "--out", "o"],
+        tmp.path(),
+    );
+    assert_bad(
+        "cg with one substep",
+        &out,
+        &["solver.cg.substeps", "cannot be integrated"],
+    );
+}

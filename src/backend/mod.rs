@@ -196,6 +196,9 @@ pub enum BackendError {
     CgSettings(colloc_cg::SettingsError),
     #[error("conjugate gradients did not start: {0}")]
     Cg(colloc_cg::CgError),
+    /// Shooting cannot integrate the state equations from its start.
+    #[error("{0}")]
+    Integration(String),
 }
 
 /// Solves `ocp` on `grid` with the back-end `settings` choose, from its

@@ -19,7 +19,7 @@ use super::{
     BackendError, BackendKind, IterationRecord, Observer, Outcome, Produced, Report, Status,
 };
 use crate::choice::SettingError;
-use crate::ocp::{Grid, Ocp, Trajectory};
+use crate::ocp::{Grid, Ocp};
 use objective::ShootingObjective;
 pub use report::{Score, ShootingReport};
 pub use tape::Integrator;
@@ -264,12 +264,17 @@ pub fn solve(
     let mut watch = |p: &colloc_cg::Progress| observer.iteration(BackendKind::Cg, &record_of(p));
     let result = colloc_cg::minimize_with_observer(&mut Adapter(&mut obj), &p0, &cg, &mut watch)
         .map_err(BackendError::Cg)?;
-    let traj = obj.trajectory(&result.x).unwrap_or_else(|_| Trajectory {
-        time: grid.times(),
-        ..Trajectory::default()
-    });
+    // CG only returns points it could evaluate; this fails only when the
+    // start itself cannot be integrated (too few substeps, a start the
+    // model cannot follow): nothing to report but why.
+    let traj = obj.trajectory(&result.x).map_err(|e| {
+        BackendError::Integration(format!(
+            "solver.cg: the state equations cannot be integrated from the start ({e}) with {substeps} {} steps per interval; give more solver.cg.substeps (null chooses them for stability) or another start",
+            settings.integrator.name()
+        ))
+    })?;
     let simpson = obj.evaluate(&result.x, None);
-    let trapezoid = (!traj.states.is_empty()).then(|| ocp.objective_on_nodes(&traj));
+    let trapezoid = Some(ocp.objective_on_nodes(&traj));
     let status = match result.status {
         s if s.is_converged() => Status::Solved,
         colloc_cg::Status::StoppedByObserver => Status::Interrupted,
