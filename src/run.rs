@@ -4,8 +4,9 @@
 
 use colloc_ipopt::OptionValue;
 
+use crate::backend::collocation::StartPoint;
 use crate::backend::{
-    self, BackendError, BackendKind, Observer, Outcome, Settings, SolverSettings,
+    self, static_opt, BackendError, BackendKind, Observer, Outcome, Settings, SolverSettings,
 };
 use crate::ocp::Grid;
 use crate::problem::Problem;
@@ -56,17 +57,29 @@ impl RunSettings {
     }
 }
 
-/// Solves the problem with the chosen back-end.
+/// Solves the problem with the chosen back-end: from the warm start if
+/// there is one, else, for the collocation with `solver.start: static`,
+/// from static optimization's solution on the run's grid.
 pub fn run(
     problem: &Problem,
     settings: &RunSettings,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
+    let from_static = match (&settings.warm_start, settings.backend()) {
+        (None, BackendKind::Ipopt) if settings.solver.collocation.start == StartPoint::Static => {
+            let o = static_opt::solve(&problem.ocp, &settings.grid, &settings.solver.static_opt)?;
+            let r = o
+                .static_result()
+                .expect("static optimization gives a static result");
+            Some(static_opt::start::start_from_static(&problem.ocp, r))
+        }
+        _ => None,
+    };
     backend::solve(
         &problem.ocp,
         &settings.grid,
         &settings.settings(),
-        settings.warm_start.as_ref(),
+        settings.warm_start.as_ref().or(from_static.as_ref()),
         observer,
     )
 }

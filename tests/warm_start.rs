@@ -64,3 +64,79 @@ fn warm_starts_take_few_iterations() {
         );
     }
 }
+
+/// `solver.start: static` (issue 9): the start carries static
+/// optimization's forces with the CE isometric (F_SE = F_I) and its
+/// stimulations drive the calcium dynamics g' = b9 (s - g) along it; a
+/// collocation solve from it converges.
+#[test]
+fn the_static_start_carries_the_static_forces_and_solves() {
+    use colloc::backend::collocation::StartPoint;
+    use colloc::backend::static_opt::{self, start::start_from_static};
+    use colloc::ocp::evaluate_along;
+
+    let p = common::flagship();
+    let o = static_opt::solve(&p.ocp, &p.grid, &p.solver.static_opt).unwrap();
+    let r = o.static_result().unwrap();
+    let start = start_from_static(&p.ocp, r);
+    let tr = &start.trajectory;
+    let l = p.ocp.model.layout();
+    let nodes = evaluate_along(&p.ocp.model, tr);
+    let mut carried = 0;
+    for (i, q) in nodes.iter().enumerate() {
+        let q = q
+            .as_ref()
+            .expect("the model evaluates along the static start");
+        for k in 0..l.muscles {
+            let g = tr.states[i][l.calcium(k)];
+            let m = &q.muscles[k];
+            if g > 1e-9 && g < 1.0 - 1e-9 {
+                // Calcium strictly inside its bounds: the state carries the
+                // static force exactly, with the CE isometric.
+                let f = m.force;
+                assert!(
+                    (f - r.forces[i][k]).abs() <= 1e-6 * r.forces[i][k].abs().max(1.0),
+                    "node {i} muscle {k}: {f} vs {}",
+                    r.forces[i][k]
+                );
+                assert!(
+                    (m.tendon_force - m.isometric_force).abs()
+                        <= 1e-6 * m.isometric_force.abs().max(1.0)
+                );
+                carried += 1;
+            }
+        }
+    }
+    assert!(carried > 100, "{carried} muscle-nodes carry a force");
+    let b9: Vec<f64> = p
+        .ocp
+        .model
+        .muscles
+        .iter()
+        .map(|m| m.params.excitation_rate)
+        .collect();
+    for i in 1..tr.len() - 1 {
+        for k in 0..l.muscles {
+            let s = tr.controls[i][k];
+            if s > 1e-12 && s < 1.0 - 1e-12 {
+                let gdot = (tr.states[i + 1][l.calcium(k)] - tr.states[i - 1][l.calcium(k)])
+                    / (tr.time[i + 1] - tr.time[i - 1]);
+                let g = tr.states[i][l.calcium(k)];
+                assert!((gdot - b9[k] * (s - g)).abs() < 1e-9, "node {i} muscle {k}");
+            }
+        }
+    }
+    let mut s = RunSettings::from_problem(&p);
+    s.solver.collocation.start = StartPoint::Static;
+    s.set_ipopt("print_level", OptionValue::Int(0));
+    let o = run(&p, &s, &mut Silent).unwrap();
+    assert_eq!(o.status, Status::Solved, "{}", o.message);
+    // The flagship's optimum, from either start.
+    let cold = {
+        let mut c = RunSettings::from_problem(&p);
+        c.set_ipopt("print_level", OptionValue::Int(0));
+        run(&p, &c, &mut Silent).unwrap()
+    };
+    let (a, b) = (o.objective.unwrap().total, cold.objective.unwrap().total);
+    assert!((a - b).abs() < 1e-6 * b, "{a} vs {b}");
+}

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+use crate::backend::collocation::StartPoint;
 use crate::backend::shooting::ShootingSettings;
 use crate::backend::static_opt::StaticSettings;
 use crate::backend::BackendKind;
@@ -360,6 +361,11 @@ pub struct SolverSpec {
     /// Start stimulation for the NLP (constant).
     #[serde(default = "default_start_stimulation")]
     pub start_stimulation: f64,
+    /// Where a cold collocation solve starts: `constant` (the measured
+    /// kinematics, stimulations at `start_stimulation`) or `static` (from
+    /// static optimization's forces).
+    #[serde(default = "default_start")]
+    pub start: StartPoint,
     /// CE dynamics in the NLP: `implicit` (default: the CE velocity is a
     /// variable and the force-velocity relation a path constraint) or
     /// `explicit` (eps' = v(F_SE/F_I) as printed).
@@ -388,6 +394,9 @@ fn default_nlp_scaling() -> NlpScaling {
 }
 fn default_muscle_dynamics() -> CeDynamics {
     CeDynamics::Implicit
+}
+fn default_start() -> StartPoint {
+    StartPoint::Constant
 }
 fn default_start_stimulation() -> f64 {
     0.02

@@ -158,6 +158,7 @@ pub(super) fn solver(file: &ProblemFile, bounds: &Bounds) -> Result<SolverSettin
             muscle_dynamics: s.muscle_dynamics,
             nlp_scaling: s.nlp_scaling,
             start_stimulation: s.start_stimulation,
+            start: s.start,
             ipopt,
             ipopt_output_dir: None,
         },

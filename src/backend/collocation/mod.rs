@@ -17,7 +17,7 @@ use super::{
 use crate::ocp::{Grid, Ocp};
 use crate::transcription::{memory_limit, EvalFailure, NlpSize, Transcription};
 pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation};
-pub use settings::{check_ipopt_option, CollocationSettings, OptionRefused};
+pub use settings::{check_ipopt_option, CollocationSettings, OptionRefused, StartPoint};
 pub use warm::NlpPoint;
 
 /// Transcribes `ocp` on `grid` and solves the NLP with Ipopt, from the

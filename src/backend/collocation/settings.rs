@@ -9,6 +9,19 @@ use colloc_ipopt::{OptionKind, OptionValue, Options};
 use crate::model::system::CeDynamics;
 use crate::transcription::{NlpScaling, Scheme};
 
+crate::choice::choice_enum! {
+    /// Where a cold collocation solve starts (`solver.start`).
+    pub enum StartPoint ("start", "`constant` or `static`") {
+        /// The measured kinematics, every stimulation and calcium at
+        /// `start_stimulation`, the CE in equilibrium.
+        Constant = "constant",
+        /// From static optimization: the filtered kinematics, the calcium
+        /// and CE lengths that carry its forces, the stimulations the
+        /// calcium dynamics need for them.
+        Static = "static",
+    }
+}
+
 /// How the collocation back-end transcribes and solves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CollocationSettings {
@@ -19,6 +32,8 @@ pub struct CollocationSettings {
     pub nlp_scaling: NlpScaling,
     /// Constant stimulation (and calcium) of the start point.
     pub start_stimulation: f64,
+    /// Where a cold solve starts.
+    pub start: StartPoint,
     /// Ipopt options over colloc's defaults, in order: the problem file's
     /// (by name), then the command line's.
     pub ipopt: Vec<(String, OptionValue)>,
@@ -34,6 +49,7 @@ impl Default for CollocationSettings {
             muscle_dynamics: CeDynamics::Implicit,
             nlp_scaling: NlpScaling::Solver,
             start_stimulation: 0.02,
+            start: StartPoint::Constant,
             ipopt: Vec::new(),
             ipopt_output_dir: None,
         }

@@ -7,6 +7,7 @@ pub mod kinematics;
 pub mod nerd;
 mod report;
 mod settings;
+pub mod start;
 
 use std::time::Instant;
 
