@@ -10,7 +10,8 @@ the linear solver (MUMPS: factorizations and back-solves, Ipopt's
 (Ipopt's `Function Evaluations`) and the rest of Ipopt.
 
     python3 tools/solve_table.py [--colloc target/release/colloc] [--repeats 5]
-                                 [--nodes 26,51,101,201] [--out colloc-out/solve-table]
+                                 [--nodes 26,51,101,201] [--problems A.json,B.json]
+                                 [--out colloc-out/solve-table]
 
 Run from the repository root on an otherwise idle machine. Prints Markdown;
 writes solve_table.md and solve_table.csv into --out.
@@ -97,11 +98,12 @@ def main():
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--nodes", default="26,51,101,201")
     ap.add_argument("--out", default="colloc-out/solve-table")
+    ap.add_argument("--problems", default=",".join(PROBLEMS), help="comma-separated problem files")
     a = ap.parse_args()
     nodes = [int(n) for n in a.nodes.split(",")]
     os.makedirs(a.out, exist_ok=True)
     rows = []
-    for problem in PROBLEMS:
+    for problem in a.problems.split(","):
         for scheme in SCHEMES:
             for n in nodes:
                 cold, warm = measure(a.colloc, problem, scheme, n, a.repeats, a.out)
