@@ -19,6 +19,19 @@ use crate::ocp::{Grid, Ocp};
 use crate::simulate::SimulationSettings;
 pub use schema::*;
 
+/// What a JSON value is, for messages: `null`, `a number`, `an object`, ...
+pub fn value_kind(v: &serde_json::Value) -> &'static str {
+    use serde_json::Value;
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
 /// A problem-file error: where (a JSON path) and what was expected.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProblemError {

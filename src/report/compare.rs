@@ -22,6 +22,8 @@ use std::process::ExitCode;
 
 use serde_json::Value;
 
+use crate::problem::value_kind as kind;
+
 use crate::solution::Solution;
 
 /// The paper's muscle order (docs/solution-format.md); other names follow,
@@ -121,17 +123,6 @@ fn json_path(p: &serde_path_to_error::Path) -> String {
         }
     }
     out
-}
-
-fn kind(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "an array",
-        Value::Object(_) => "an object",
-    }
 }
 
 /// Reads a `solution.json` as the typed [`Solution`]; errors name the key.

@@ -86,9 +86,9 @@ struct Running {
     warm_failed: bool,
 }
 
-/// Runs the given variants (indices into `variants`), skipping solved ones.
-/// `stop` ends it early: no new run starts, each running one is asked to
-/// stop (SIGTERM: it writes its last iterate) and waited for.
+/// Runs the given variants (indices into the manifest's), skipping solved
+/// ones. `stop` ends it early: no new run starts, each running one is asked
+/// to stop (SIGTERM: it writes its last iterate) and waited for.
 pub fn run_variants(
     dir: &SweepDir,
     manifest: &Manifest,
@@ -96,140 +96,205 @@ pub fn run_variants(
     settings: &RunnerSettings,
     stop: &Arc<AtomicBool>,
 ) -> Result<Tally, String> {
-    let variants: Vec<&Variant> = manifest.variants.iter().map(|e| &e.variant).collect();
-    let mut solved: Vec<bool> = variants
-        .iter()
-        .map(|v| status_on_disk(dir, &v.id) == Some(Status::Solved))
-        .collect();
-    let mut tally = Tally::default();
-    let mut pending: Vec<usize> = Vec::new();
-    for &k in todo {
-        if solved[k] {
-            tally.skipped += 1;
-        } else {
-            pending.push(k);
-        }
-    }
-    let bar = progress_bar(pending.len(), settings.quiet);
-    let update = |bar: &ProgressBar, t: &Tally, running: usize, left: usize| {
-        bar.set_message(format!(
-            "solved {}, failed {}, running {running}, remaining {left}",
-            t.solved, t.failed
-        ));
-    };
-    if tally.skipped > 0 && !settings.quiet {
-        say(
-            &bar,
-            format!("{} variants already solved: skipped", tally.skipped),
-        );
-    }
-    let mut running: Vec<Running> = Vec::new();
-    // Variants a failed warm start sends back, to be run cold.
-    let mut cold_retry: Vec<(usize, f64)> = Vec::new();
-    update(&bar, &tally, 0, pending.len());
+    let mut s = Scheduler::new(dir, manifest, todo, settings);
     loop {
-        while running.len() < settings.jobs.max(1) && !stop.load(Ordering::Relaxed) {
-            refresh_solved(dir, &variants, &mut solved);
-            let (k, warm, earlier_s, warm_failed) = if let Some((k, s)) = cold_retry.pop() {
-                (k, None, s, true)
-            } else {
-                let Some(i) = pick_next(&pending, &running, &solved, &variants) else {
-                    break;
-                };
-                let k = pending.remove(i);
-                let warm = if settings.cold {
-                    None
-                } else {
-                    nearest_solved(k, &solved, &variants)
-                };
-                (k, warm, 0.0, false)
-            };
-            let (child, args) = spawn(dir, &variants, k, warm, settings)?;
-            running.push(Running {
-                k,
-                child,
-                args,
-                warm,
-                started: Instant::now(),
-                earlier_s,
-                warm_failed,
-            });
-            update(
-                &bar,
-                &tally,
-                running.len(),
-                pending.len() + cold_retry.len(),
-            );
+        while s.running.len() < settings.jobs.max(1) && !stop.load(Ordering::Relaxed) {
+            if !s.start_next()? {
+                break;
+            }
         }
-        if running.is_empty() {
+        if s.running.is_empty() {
             break;
         }
         if stop.load(Ordering::Relaxed) {
-            tally.interrupted = true;
-            for r in &running {
-                // SAFETY: kill(2) on our own child's pid has no memory effects.
-                unsafe {
-                    libc::kill(r.child.id() as i32, libc::SIGTERM);
-                }
-            }
-            for r in &mut running {
-                let _ = r.child.wait();
-            }
-            for r in running.drain(..) {
-                finish(dir, &variants, r, None, &mut tally, &mut solved)?;
-            }
+            s.stop_all()?;
             break;
         }
         std::thread::sleep(Duration::from_millis(20));
-        let mut i = 0;
-        while i < running.len() {
-            match running[i].child.try_wait() {
-                Ok(Some(code)) => {
-                    let r = running.swap_remove(i);
-                    let (k, warm, wall) = (r.k, r.warm, r.started.elapsed().as_secs_f64());
-                    let status = status_on_disk(dir, &variants[k].id);
-                    let unsolved = status != Some(Status::Solved)
-                        && status != Some(Status::Interrupted)
-                        && !stop.load(Ordering::Relaxed);
-                    if let (Some(w), true) = (warm, unsolved) {
-                        if !settings.quiet {
-                            say(&bar, format!(
-                                "{} {}: warm start from {} did not solve ({}); again from the problem's own start",
-                                variants[k].id,
-                                manifest.describe(variants[k]),
-                                variants[w].id,
-                                status.map(|s| s.as_str()).unwrap_or("no solution")
-                            ));
-                        }
-                        cold_retry.push((k, r.earlier_s + wall));
-                        continue;
-                    }
-                    let line = finish(dir, &variants, r, code.code(), &mut tally, &mut solved)?;
-                    if !settings.quiet {
-                        say(
-                            &bar,
-                            format!(
-                                "{} {}: {line}",
-                                variants[k].id,
-                                manifest.describe(variants[k])
-                            ),
-                        );
-                    }
-                    bar.inc(1);
-                    update(
-                        &bar,
-                        &tally,
-                        running.len(),
-                        pending.len() + cold_retry.len(),
-                    );
-                }
-                Ok(None) => i += 1,
-                Err(e) => return Err(format!("waiting for a run: {e}")),
+        s.collect_finished(stop)?;
+    }
+    s.bar.finish_and_clear();
+    Ok(s.tally)
+}
+
+/// The state of a sweep's local run: what is solved, pending, running and
+/// to be retried cold; the counts and the progress bar.
+struct Scheduler<'a> {
+    dir: &'a SweepDir,
+    manifest: &'a Manifest,
+    settings: &'a RunnerSettings,
+    variants: Vec<&'a Variant>,
+    solved: Vec<bool>,
+    pending: Vec<usize>,
+    running: Vec<Running>,
+    /// Variants a failed warm start sends back, with the time it took.
+    cold_retry: Vec<(usize, f64)>,
+    tally: Tally,
+    bar: ProgressBar,
+}
+
+impl<'a> Scheduler<'a> {
+    fn new(
+        dir: &'a SweepDir,
+        manifest: &'a Manifest,
+        todo: &[usize],
+        settings: &'a RunnerSettings,
+    ) -> Self {
+        let variants: Vec<&Variant> = manifest.variants.iter().map(|e| &e.variant).collect();
+        let solved: Vec<bool> = variants
+            .iter()
+            .map(|v| status_on_disk(dir, &v.id) == Some(Status::Solved))
+            .collect();
+        let mut tally = Tally::default();
+        let mut pending = Vec::new();
+        for &k in todo {
+            if solved[k] {
+                tally.skipped += 1;
+            } else {
+                pending.push(k);
             }
         }
+        let bar = progress_bar(pending.len(), settings.quiet);
+        let s = Scheduler {
+            dir,
+            manifest,
+            settings,
+            variants,
+            solved,
+            pending,
+            running: Vec::new(),
+            cold_retry: Vec::new(),
+            tally,
+            bar,
+        };
+        if s.tally.skipped > 0 {
+            s.say(format!(
+                "{} variants already solved: skipped",
+                s.tally.skipped
+            ));
+        }
+        s.update();
+        s
     }
-    bar.finish_and_clear();
-    Ok(tally)
+
+    /// A line above the bar unless quiet.
+    fn say(&self, line: String) {
+        if !self.settings.quiet {
+            say(&self.bar, line);
+        }
+    }
+
+    fn update(&self) {
+        self.bar.set_message(format!(
+            "solved {}, failed {}, running {}, remaining {}",
+            self.tally.solved,
+            self.tally.failed,
+            self.running.len(),
+            self.pending.len() + self.cold_retry.len()
+        ));
+    }
+
+    /// Starts the next run (a cold retry first); false if none is left.
+    fn start_next(&mut self) -> Result<bool, String> {
+        refresh_solved(self.dir, &self.variants, &mut self.solved);
+        let (k, warm, earlier_s, warm_failed) = if let Some((k, s)) = self.cold_retry.pop() {
+            (k, None, s, true)
+        } else {
+            let Some(i) = pick_next(&self.pending, &self.running, &self.solved, &self.variants)
+            else {
+                return Ok(false);
+            };
+            let k = self.pending.remove(i);
+            let warm = if self.settings.cold {
+                None
+            } else {
+                nearest_solved(k, &self.solved, &self.variants)
+            };
+            (k, warm, 0.0, false)
+        };
+        let (child, args) = spawn(self.dir, &self.variants, k, warm, self.settings)?;
+        self.running.push(Running {
+            k,
+            child,
+            args,
+            warm,
+            started: Instant::now(),
+            earlier_s,
+            warm_failed,
+        });
+        self.update();
+        Ok(true)
+    }
+
+    /// Asks every running run to stop (once: a second signal would end it
+    /// without writing), waits for them and records them.
+    fn stop_all(&mut self) -> Result<(), String> {
+        self.tally.interrupted = true;
+        for r in &self.running {
+            // SAFETY: kill(2) on our own child's pid has no memory effects.
+            unsafe {
+                libc::kill(r.child.id() as i32, libc::SIGTERM);
+            }
+        }
+        for mut r in std::mem::take(&mut self.running) {
+            let code = r.child.wait().ok().and_then(|c| c.code());
+            finish(
+                self.dir,
+                &self.variants,
+                r,
+                code,
+                &mut self.tally,
+                &mut self.solved,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Records the runs that have ended; a warm-started one that did not
+    /// solve goes back to be run cold.
+    fn collect_finished(&mut self, stop: &AtomicBool) -> Result<(), String> {
+        let mut i = 0;
+        while i < self.running.len() {
+            let code = match self.running[i].child.try_wait() {
+                Ok(Some(code)) => code,
+                Ok(None) => {
+                    i += 1;
+                    continue;
+                }
+                Err(e) => return Err(format!("waiting for a run: {e}")),
+            };
+            let r = self.running.swap_remove(i);
+            let v = self.variants[r.k];
+            let status = status_on_disk(self.dir, &v.id);
+            let unsolved = status != Some(Status::Solved)
+                && status != Some(Status::Interrupted)
+                && !stop.load(Ordering::Relaxed);
+            if let (Some(w), true) = (r.warm, unsolved) {
+                self.say(format!(
+                    "{} {}: warm start from {} did not solve ({}); again from the problem's own start",
+                    v.id,
+                    self.manifest.describe(v),
+                    self.variants[w].id,
+                    status.map(|s| s.as_str()).unwrap_or("no solution")
+                ));
+                self.cold_retry
+                    .push((r.k, r.earlier_s + r.started.elapsed().as_secs_f64()));
+                continue;
+            }
+            let line = finish(
+                self.dir,
+                &self.variants,
+                r,
+                code.code(),
+                &mut self.tally,
+                &mut self.solved,
+            )?;
+            self.say(format!("{} {}: {line}", v.id, self.manifest.describe(v)));
+            self.bar.inc(1);
+            self.update();
+        }
+        Ok(())
+    }
 }
 
 /// Writes a finished run's record and counts it; a line for the console.

@@ -25,11 +25,6 @@ impl Parameter {
     pub fn json_path(&self) -> JsonPath {
         self.path.parse().expect("checked when parsed")
     }
-
-    /// A short name for tables and plots: the path's last key.
-    pub fn short_name(&self) -> String {
-        self.path.clone()
-    }
 }
 
 /// How several parameters combine.
