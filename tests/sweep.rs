@@ -197,6 +197,29 @@ fn invalid_variants_are_named_by_json_path_and_the_rest_still_run() {
         (vec!["--set", "grid.nodes=1:2"], "START:STOP:COUNT"),
         (vec!["--set", "grid.nodes=17,21"], "holds another sweep"),
         (vec!["--set", "grid.nodes"], "expected PATH=VALUES"),
+        (
+            vec![
+                "--set",
+                "joints[0].damping_N_m_s_per_rad=1,2",
+                "--set",
+                "joints[knee].damping_N_m_s_per_rad=3,4",
+            ],
+            "set the same value",
+        ),
+        (
+            vec![
+                "--set",
+                "grid.nodes=17",
+                "--slurm",
+                "--sbatch-option",
+                "qos=short",
+            ],
+            "--sbatch-option",
+        ),
+        (
+            vec!["--set", "grid.nodes=17", "--slurm", "--partition", "a b"],
+            "--partition",
+        ),
         (vec![], "nothing to sweep"),
     ] {
         let mut a = vec!["sweep", "PROBLEM", "--out", "bad", "-q"];
@@ -209,6 +232,21 @@ fn invalid_variants_are_named_by_json_path_and_the_rest_still_run() {
         assert!(all.contains(says), "{a:?}: {all}");
         assert!(!all.contains("panicked"), "{all}");
     }
+    std::fs::write(tmp.path().join("afile"), "mine").unwrap();
+    let o = colloc(
+        &["sweep", &problem(), "--set", &set, "--out", "afile", "-q"],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stdout_and_stderr(&o).contains("--out"),
+        "{}",
+        stdout_and_stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(tmp.path().join("afile")).unwrap(),
+        "mine"
+    );
     std::fs::create_dir(tmp.path().join("mine")).unwrap();
     std::fs::write(tmp.path().join("mine/notes.txt"), "mine").unwrap();
     let o = colloc(
@@ -318,4 +356,58 @@ fn a_killed_or_interrupted_sweep_resumes_without_redoing_solved_variants() {
     let rows = csv_rows(&dir.join("sweep.csv"));
     assert!(rows.iter().all(|r| r["status"] == "solved"));
     let _: Value = read_json(&dir.join("sweep.json"));
+}
+
+/// The child processes of `pid` (Linux).
+fn children(pid: u32) -> Vec<i32> {
+    std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children"))
+        .unwrap_or_default()
+        .split_whitespace()
+        .filter_map(|p| p.parse().ok())
+        .collect()
+}
+
+#[test]
+fn a_second_sweep_into_the_same_directory_is_refused_and_sigterm_to_all_keeps_the_last_iterate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("r");
+    let set = format!("{DAMPING}=0:3.5:8");
+    let child = start_sweep(tmp.path(), &set);
+    wait_for_solved(&dir, 1);
+    let o = colloc(
+        &["sweep", &problem(), "--set", &set, "--out", "r", "-q"],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stdout_and_stderr(&o));
+    assert!(stdout_and_stderr(&o).contains("another colloc sweep is running"));
+    // As Slurm cancels a job: SIGTERM to the sweep and to its run at once.
+    // The run writes its last iterate; the sweep records it as interrupted
+    // (not as a run that wrote nothing) and exits 130.
+    let t = Instant::now();
+    let runs = loop {
+        let c = children(child.id());
+        if !c.is_empty() {
+            break c;
+        }
+        assert!(t.elapsed() < Duration::from_secs(30), "no run started");
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    for pid in runs.iter().copied().chain([child.id() as i32]) {
+        // SAFETY: kill(2) on our own (grand)children.
+        unsafe {
+            libc::kill(pid, libc::SIGTERM);
+        }
+    }
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    let mut statuses = Vec::new();
+    for e in std::fs::read_dir(dir.join("records")).unwrap() {
+        let r = read_json(&e.unwrap().path());
+        statuses.push(r["status"].as_str().unwrap().to_string());
+    }
+    assert!(
+        statuses.iter().all(|s| s == "solved" || s == "interrupted"),
+        "{statuses:?}"
+    );
 }

@@ -18,13 +18,11 @@ pub mod table;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 
 use clap::Subcommand;
 
 use plan::{Manifest, SweepDir};
-use runner::RunnerSettings;
+use runner::{RunnerSettings, StopSignals};
 use spec::{Combine, Spec};
 
 use crate::{errln, outln};
@@ -54,8 +52,11 @@ pub enum SweepAction {
         dir: PathBuf,
         #[arg(long)]
         task: usize,
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        chunk_size: u64,
+        /// No warm starts (the sweep's --cold).
         #[arg(long)]
-        chunk_size: usize,
+        cold: bool,
     },
 }
 
@@ -109,7 +110,8 @@ pub fn main(args: &SweepArgs) -> ExitCode {
             dir,
             task,
             chunk_size,
-        }) => cmd_task(dir, *task, *chunk_size),
+            cold,
+        }) => cmd_task(dir, *task, *chunk_size as usize, *cold),
         None => cmd_sweep(&args.new),
     }
 }
@@ -139,8 +141,13 @@ fn spec_of(a: &NewSweep) -> Result<Spec, String> {
     Spec::new(params, if zip { Combine::Zip } else { Combine::Grid })
 }
 
+/// The colloc the runs use: `--colloc` (a relative path made absolute, a
+/// bare name left to the PATH) or this one.
 fn colloc_exe(given: Option<&Path>) -> Result<PathBuf, String> {
     match given {
+        Some(p) if p.components().count() > 1 => {
+            std::path::absolute(p).map_err(|e| format!("--colloc {}: {e}", p.display()))
+        }
         Some(p) => Ok(p.to_path_buf()),
         None => std::env::current_exe()
             .map_err(|e| format!("cannot find this colloc executable ({e}); give --colloc")),
@@ -157,16 +164,34 @@ fn cmd_sweep(a: &NewSweep) -> ExitCode {
         .out
         .clone()
         .unwrap_or_else(|| crate::cli::default_out(problem, "sweep"));
+    if out.exists() && !out.is_dir() {
+        return usage(format!(
+            "--out {}: exists and is not a directory",
+            out.display()
+        ));
+    }
     let dir = SweepDir::new(&out);
+    let slurm = a.slurm || a.submit;
+    let colloc = match colloc_exe(a.colloc.as_deref()) {
+        Ok(c) => c,
+        Err(e) => return usage(e),
+    };
+    // Every flag checked before anything is written.
+    if slurm {
+        if let Err(e) = slurm::check_options(&a.slurm_options, &dir) {
+            return usage(e);
+        }
+    } else if a.colloc.is_some() && !runner::is_executable(&colloc) {
+        return usage(format!(
+            "--colloc {}: not an executable file",
+            colloc.display()
+        ));
+    }
     let manifest = match plan::prepare(problem, spec, &dir) {
         Ok(m) => m,
         Err(e) => return usage(e),
     };
     let invalid = report_invalid(&manifest);
-    let colloc = match colloc_exe(a.colloc.as_deref()) {
-        Ok(c) => c,
-        Err(e) => return usage(e),
-    };
     if !a.quiet {
         outln!(
             "{} variants of {} ({} valid) in {}",
@@ -176,15 +201,14 @@ fn cmd_sweep(a: &NewSweep) -> ExitCode {
             out.display()
         );
     }
-    if a.slurm || a.submit {
+    if slurm {
         return slurm_mode(a, &dir, &manifest, &colloc, invalid);
     }
-    if a.colloc.is_some() && !runner::is_executable(&colloc) {
-        return usage(format!(
-            "--colloc {}: not an executable file",
-            colloc.display()
-        ));
-    }
+    // One local sweep in a directory at a time (Slurm tasks share it by design).
+    let _lock = match plan::lock(&dir) {
+        Ok(l) => l,
+        Err(e) => return usage(e),
+    };
     let todo: Vec<usize> = (0..manifest.variants.len())
         .filter(|&k| manifest.variants[k].invalid.is_none())
         .collect();
@@ -194,7 +218,7 @@ fn cmd_sweep(a: &NewSweep) -> ExitCode {
         cold: a.cold,
         quiet: a.quiet,
     };
-    let stop = stop_flag();
+    let stop = stop_signals();
     let tally = match runner::run_variants(&dir, &manifest, &todo, &settings, &stop) {
         Ok(t) => t,
         Err(e) => return failure(e),
@@ -223,7 +247,7 @@ fn slurm_mode(
     colloc: &Path,
     invalid: usize,
 ) -> ExitCode {
-    let (script, tasks) = match slurm::write_script(dir, m, &a.slurm_options, colloc) {
+    let (script, tasks) = match slurm::write_script(dir, m, &a.slurm_options, colloc, a.cold) {
         Ok(x) => x,
         Err(e) => return usage(e),
     };
@@ -262,17 +286,26 @@ fn report_invalid(m: &Manifest) -> usize {
     n
 }
 
-/// Ctrl-C and SIGTERM stop the sweep: no new run starts, running ones are
-/// asked to stop and write their last iterate.
-fn stop_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
+/// Ctrl-C, SIGTERM and SIGHUP stop the sweep: no new run starts, running
+/// ones stop and write their last iterate (see `StopSignals`); a second
+/// one of the same signal ends the sweep at once (exit 130), and its runs
+/// with it (they get SIGTERM when it dies).
+fn stop_signals() -> StopSignals {
+    let s = StopSignals::default();
     #[cfg(unix)]
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        if let Err(e) = signal_hook::flag::register(sig, flag.clone()) {
-            errln!("warning: Ctrl-C will end the sweep without stopping its runs: {e}");
+    for (sig, flag) in [
+        (signal_hook::consts::SIGINT, &s.interrupt),
+        (signal_hook::consts::SIGTERM, &s.terminate),
+        (signal_hook::consts::SIGHUP, &s.terminate),
+    ] {
+        // The shutdown first: it acts only once the flag is set.
+        let ok = signal_hook::flag::register_conditional_shutdown(sig, 130, flag.clone())
+            .and_then(|_| signal_hook::flag::register(sig, flag.clone()));
+        if let Err(e) = ok {
+            errln!("warning: a signal will end the sweep without stopping its runs: {e}");
         }
     }
-    flag
+    s
 }
 
 /// Writes the table (CSV and Markdown) and the figures; prints the
@@ -320,7 +353,7 @@ fn cmd_collect(root: &Path, quiet: bool) -> ExitCode {
     }
 }
 
-fn cmd_task(root: &Path, task: usize, chunk_size: usize) -> ExitCode {
+fn cmd_task(root: &Path, task: usize, chunk_size: usize, cold: bool) -> ExitCode {
     let dir = SweepDir::new(root);
     let m = match dir.read_manifest() {
         Ok(m) => m,
@@ -340,10 +373,10 @@ fn cmd_task(root: &Path, task: usize, chunk_size: usize) -> ExitCode {
     let settings = RunnerSettings {
         colloc,
         jobs: 1,
-        cold: false,
+        cold,
         quiet: false,
     };
-    let stop = stop_flag();
+    let stop = stop_signals();
     match runner::run_variants(&dir, &m, todo, &settings, &stop) {
         Ok(t) if t.interrupted => ExitCode::from(130),
         Ok(t) if t.failed == 0 => ExitCode::SUCCESS,

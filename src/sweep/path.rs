@@ -106,6 +106,40 @@ impl JsonPath {
         Some(v)
     }
 
+    /// The path with every named element replaced by its index in `root`
+    /// (as far as `root` has them), for telling whether two paths name the
+    /// same value.
+    pub fn canonical(&self, root: &Value) -> JsonPath {
+        let mut v = Some(root);
+        let steps = self
+            .steps
+            .iter()
+            .map(|s| {
+                let step = match (s, v) {
+                    (Step::Named(n), Some(Value::Array(a))) => a
+                        .iter()
+                        .position(|e| has_name(e, n))
+                        .map_or(s.clone(), Step::Index),
+                    _ => s.clone(),
+                };
+                v = v.and_then(|x| {
+                    JsonPath {
+                        steps: vec![step.clone()],
+                    }
+                    .get(x)
+                });
+                step
+            })
+            .collect();
+        JsonPath { steps }
+    }
+
+    /// Whether this path is `other` or lies inside it (or the reverse).
+    pub fn overlaps(&self, other: &JsonPath) -> bool {
+        let n = self.steps.len().min(other.steps.len());
+        self.steps[..n] == other.steps[..n]
+    }
+
     /// Sets the value at this path. The last key may be new (the problem's
     /// validation then says whether the file may have it); missing objects on
     /// the way are created; an array element must exist. The error names the
@@ -234,6 +268,11 @@ mod tests {
             .unwrap()
             .set(&mut v, json!(1));
         assert!(e.unwrap_err().contains("names: hip, knee"));
+        let a = "joints[knee].c".parse::<JsonPath>().unwrap().canonical(&v);
+        let b = "joints[1].c".parse::<JsonPath>().unwrap();
+        assert!(a.overlaps(&b) && a.to_string() == "joints[1].c");
+        assert!("joints[1]".parse::<JsonPath>().unwrap().overlaps(&b));
+        assert!(!"joints[0].c".parse::<JsonPath>().unwrap().overlaps(&b));
         let e = "joints.c"
             .parse::<JsonPath>()
             .unwrap()

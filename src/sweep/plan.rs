@@ -14,6 +14,8 @@
 //! DIR/slurm/                job-array script and task logs (`--slurm`)
 //! ```
 
+use std::fs::File;
+use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -53,9 +55,11 @@ pub struct SweepDir {
 }
 
 impl SweepDir {
+    /// The directory, as an absolute path (the records' commands and the
+    /// Slurm script work from anywhere).
     pub fn new(root: &Path) -> SweepDir {
         SweepDir {
-            root: root.to_path_buf(),
+            root: std::path::absolute(root).unwrap_or_else(|_| root.to_path_buf()),
         }
     }
     pub fn manifest(&self) -> PathBuf {
@@ -137,6 +141,27 @@ impl Manifest {
     }
 }
 
+/// Locks the sweep directory for this process (`DIR/.lock`, flock): a
+/// second local sweep into it is refused while the first runs.
+pub fn lock(dir: &SweepDir) -> Result<File, String> {
+    let path = dir.root.join(".lock");
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    // SAFETY: flock on a descriptor we own.
+    let r = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+    if r != 0 {
+        return Err(format!(
+            "another colloc sweep is running in {}; wait for it (or stop it) and run again to resume",
+            dir.root.display()
+        ));
+    }
+    Ok(f)
+}
+
 /// Makes the problem file of every variant, checks each as `colloc check`
 /// does, and writes the sweep directory (or checks that an existing one
 /// holds the same sweep, to resume it). Returns the manifest.
@@ -156,6 +181,21 @@ pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, S
     let mut base: Value = serde_json::from_str(text.trim_start_matches('\u{feff}'))
         .map_err(|e| format!("{shown}: {e}"))?;
     absolute_warm_start(&mut base, problem)?;
+    let paths: Vec<_> = spec
+        .parameters
+        .iter()
+        .map(|p| p.json_path().canonical(&base))
+        .collect();
+    for i in 0..paths.len() {
+        for j in 0..i {
+            if paths[i].overlaps(&paths[j]) {
+                return Err(format!(
+                    "--set {} and --set {} set the same value of the problem ({} and {})",
+                    spec.parameters[j].path, spec.parameters[i].path, paths[j], paths[i]
+                ));
+            }
+        }
+    }
     let mut entries = Vec::new();
     let mut texts = Vec::new();
     for v in spec.variants() {

@@ -5,11 +5,11 @@
 //! `crate::output`), so a crash or Ctrl-C of the sweep loses no finished
 //! result, and a re-run skips what is solved.
 
-use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::SystemTime;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -38,6 +38,27 @@ pub struct Record {
     /// start included), to reproduce it alone.
     pub command: Vec<String>,
 }
+
+/// The signals that stop a sweep. Ctrl-C at a terminal reaches only the
+/// sweep (its runs have process groups of their own), so the sweep passes
+/// it on at once; SIGTERM and SIGHUP may have reached the runs too (Slurm
+/// signals every process of a job), so the sweep first gives them time to
+/// write their last iterate and stop, and signals only those still running:
+/// a second signal would end a run without writing it.
+#[derive(Debug, Clone, Default)]
+pub struct StopSignals {
+    pub interrupt: Arc<AtomicBool>,
+    pub terminate: Arc<AtomicBool>,
+}
+
+impl StopSignals {
+    pub fn any(&self) -> bool {
+        self.interrupt.load(Ordering::Relaxed) || self.terminate.load(Ordering::Relaxed)
+    }
+}
+
+/// How long runs get to stop on their own after a SIGTERM or SIGHUP.
+const GRACE: Duration = Duration::from_secs(3);
 
 /// What the runner is asked to do.
 #[derive(Debug, Clone)]
@@ -70,6 +91,24 @@ pub fn status_on_disk(dir: &SweepDir, id: &str) -> Option<Status> {
     serde_json::from_str::<Head>(&text).ok().map(|h| h.status)
 }
 
+/// (inode, modification time) of a file, if it exists.
+fn file_identity(path: &Path) -> Option<(u64, SystemTime)> {
+    use std::os::unix::fs::MetadataExt;
+    let m = std::fs::metadata(path).ok()?;
+    Some((m.ino(), m.modified().ok()?))
+}
+
+/// The status of the solution a run just wrote; None if it wrote none (the
+/// file is still the one from before it started, or there is none).
+fn fresh_status(dir: &SweepDir, id: &str, before: Option<(u64, SystemTime)>) -> Option<Status> {
+    let now = file_identity(&dir.solution(id))?;
+    if Some(now) == before {
+        return None;
+    }
+    status_on_disk(dir, id)
+}
+
+/// A variant's record (`DIR/records/ID.json`), if the sweep wrote one.
 pub fn read_record(dir: &SweepDir, id: &str) -> Option<Record> {
     let text = std::fs::read_to_string(dir.record(id)).ok()?;
     serde_json::from_str(&text).ok()
@@ -78,6 +117,9 @@ pub fn read_record(dir: &SweepDir, id: &str) -> Option<Record> {
 struct Running {
     k: usize,
     child: Child,
+    /// The run's solution.json before it started (inode, modification
+    /// time): a run that writes none must not pass for the previous one's.
+    before: Option<(u64, SystemTime)>,
     warm: Option<usize>,
     started: Instant,
     /// Wall time of an earlier, failed warm attempt.
@@ -94,27 +136,16 @@ pub fn run_variants(
     manifest: &Manifest,
     todo: &[usize],
     settings: &RunnerSettings,
-    stop: &Arc<AtomicBool>,
+    stop: &StopSignals,
 ) -> Result<Tally, String> {
     let mut s = Scheduler::new(dir, manifest, todo, settings);
-    loop {
-        while s.running.len() < settings.jobs.max(1) && !stop.load(Ordering::Relaxed) {
-            if !s.start_next()? {
-                break;
-            }
-        }
-        if s.running.is_empty() {
-            break;
-        }
-        if stop.load(Ordering::Relaxed) {
-            s.stop_all()?;
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-        s.collect_finished(stop)?;
+    let result = s.drive(stop);
+    if result.is_err() {
+        // Nothing left running without a record.
+        let _ = s.stop_all(false);
     }
     s.bar.finish_and_clear();
-    Ok(s.tally)
+    result.map(|_| s.tally)
 }
 
 /// The state of a sweep's local run: what is solved, pending, running and
@@ -134,6 +165,24 @@ struct Scheduler<'a> {
 }
 
 impl<'a> Scheduler<'a> {
+    fn drive(&mut self, stop: &StopSignals) -> Result<(), String> {
+        loop {
+            while self.running.len() < self.settings.jobs.max(1) && !stop.any() {
+                if !self.start_next()? {
+                    break;
+                }
+            }
+            if self.running.is_empty() {
+                return Ok(());
+            }
+            if stop.any() {
+                return self.stop_all(stop.terminate.load(Ordering::Relaxed));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+            self.collect_finished(stop)?;
+        }
+    }
+
     fn new(
         dir: &'a SweepDir,
         manifest: &'a Manifest,
@@ -212,10 +261,12 @@ impl<'a> Scheduler<'a> {
             };
             (k, warm, 0.0, false)
         };
+        let before = file_identity(&self.dir.solution(&self.variants[k].id));
         let (child, args) = spawn(self.dir, &self.variants, k, warm, self.settings)?;
         self.running.push(Running {
             k,
             child,
+            before,
             args,
             warm,
             started: Instant::now(),
@@ -227,13 +278,25 @@ impl<'a> Scheduler<'a> {
     }
 
     /// Asks every running run to stop (once: a second signal would end it
-    /// without writing), waits for them and records them.
-    fn stop_all(&mut self) -> Result<(), String> {
+    /// without writing), waits for them and records them. After a SIGTERM
+    /// or SIGHUP (`grace`), first waits for the runs that got it too.
+    fn stop_all(&mut self, grace: bool) -> Result<(), String> {
         self.tally.interrupted = true;
-        for r in &self.running {
-            // SAFETY: kill(2) on our own child's pid has no memory effects.
-            unsafe {
-                libc::kill(r.child.id() as i32, libc::SIGTERM);
+        let deadline = Instant::now() + if grace { GRACE } else { Duration::ZERO };
+        while Instant::now() < deadline
+            && self
+                .running
+                .iter_mut()
+                .any(|r| matches!(r.child.try_wait(), Ok(None)))
+        {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        for r in &mut self.running {
+            if matches!(r.child.try_wait(), Ok(None)) {
+                // SAFETY: kill(2) on our own child's pid has no memory effects.
+                unsafe {
+                    libc::kill(r.child.id() as i32, libc::SIGTERM);
+                }
             }
         }
         for mut r in std::mem::take(&mut self.running) {
@@ -252,7 +315,7 @@ impl<'a> Scheduler<'a> {
 
     /// Records the runs that have ended; a warm-started one that did not
     /// solve goes back to be run cold.
-    fn collect_finished(&mut self, stop: &AtomicBool) -> Result<(), String> {
+    fn collect_finished(&mut self, stop: &StopSignals) -> Result<(), String> {
         let mut i = 0;
         while i < self.running.len() {
             let code = match self.running[i].child.try_wait() {
@@ -265,10 +328,13 @@ impl<'a> Scheduler<'a> {
             };
             let r = self.running.swap_remove(i);
             let v = self.variants[r.k];
-            let status = status_on_disk(self.dir, &v.id);
+            let status = fresh_status(self.dir, &v.id, r.before);
+            // Exit 2 is bad input or a run directory another run holds:
+            // a cold start would not change it.
             let unsolved = status != Some(Status::Solved)
                 && status != Some(Status::Interrupted)
-                && !stop.load(Ordering::Relaxed);
+                && code.code() != Some(2)
+                && !stop.any();
             if let (Some(w), true) = (r.warm, unsolved) {
                 self.say(format!(
                     "{} {}: warm start from {} did not solve ({}); again from the problem's own start",
@@ -308,7 +374,7 @@ fn finish(
 ) -> Result<String, String> {
     let id = &variants[r.k].id;
     let wall = r.earlier_s + r.started.elapsed().as_secs_f64();
-    let status = status_on_disk(dir, id);
+    let status = fresh_status(dir, id, r.before);
     let record = Record {
         id: id.clone(),
         status: status
@@ -418,7 +484,12 @@ fn spawn(
 ) -> Result<(Child, Vec<String>), String> {
     let id = &variants[k].id;
     let log_path = dir.log(id);
-    let log = File::create(&log_path).map_err(|e| format!("{}: {e}", log_path.display()))?;
+    // Appended: a cold retry keeps the failed warm attempt's log above it.
+    let mut log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&log_path)
+        .map_err(|e| format!("{}: {e}", log_path.display()))?;
     let err = log
         .try_clone()
         .map_err(|e| format!("{}: {e}", log_path.display()))?;
@@ -432,6 +503,10 @@ fn spawn(
         args.push("--warm-start".into());
         args.push(dir.solution(&variants[w].id).display().to_string());
     }
+    {
+        use std::io::Write;
+        let _ = writeln!(log, "== {} {}", settings.colloc.display(), args.join(" "));
+    }
     let mut cmd = Command::new(&settings.colloc);
     cmd.args(&args);
     cmd.stdin(Stdio::null())
@@ -444,6 +519,18 @@ fn spawn(
     {
         use std::os::unix::process::CommandExt;
         cmd.process_group(0);
+        // If the sweep dies (kill -9), its runs get SIGTERM: they write
+        // their last iterate and stop instead of running on unwatched.
+        #[cfg(target_os = "linux")]
+        // SAFETY: prctl(2) is async-signal-safe, as pre_exec requires.
+        unsafe {
+            cmd.pre_exec(|| {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                Ok(())
+            });
+        }
     }
     let child = cmd
         .spawn()

@@ -29,7 +29,7 @@ pub struct SlurmOptions {
     #[arg(long)]
     pub account: Option<String>,
     /// At most this many array tasks at once (the array's %N).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_running: Option<u64>,
     /// Any other sbatch option, written as an `#SBATCH` line (repeatable),
     /// e.g. --sbatch-option=--qos=short.
@@ -53,6 +53,54 @@ pub fn chunks(m: &Manifest, chunk_size: usize) -> Vec<Vec<usize>> {
         .collect()
 }
 
+/// Checks the options and the directory for an `#SBATCH` script (which
+/// sbatch reads word by word, without shell quoting).
+pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> {
+    let shown = dir.root.display().to_string();
+    if shown.contains(char::is_whitespace) || shown.contains('%') {
+        return Err(format!(
+            "--slurm: the sweep directory {shown} has a space or `%`, which sbatch's --output cannot hold; choose another --out"
+        ));
+    }
+    for (flag, v) in [
+        ("--partition", &opts.partition),
+        ("--time", &opts.time),
+        ("--mem-per-cpu", &opts.mem_per_cpu),
+        ("--account", &opts.account),
+    ] {
+        if let Some(v) = v {
+            if v.is_empty() || v.contains(char::is_whitespace) {
+                return Err(format!("{flag} `{v}`: expected one word, without spaces"));
+            }
+        }
+    }
+    for o in &opts.sbatch_option {
+        if !o.starts_with('-') || o.contains(['\n', '\r']) {
+            return Err(format!(
+                "--sbatch-option `{o}`: expected an sbatch option on one line, e.g. --sbatch-option=--qos=short"
+            ));
+        }
+        let name = o.split(['=', ' ']).next().unwrap_or("");
+        if [
+            "--array",
+            "-a",
+            "--output",
+            "-o",
+            "--ntasks",
+            "-n",
+            "--cpus-per-task",
+            "-c",
+        ]
+        .contains(&name)
+        {
+            return Err(format!(
+                "--sbatch-option `{o}`: colloc sets {name} itself (one array task per chunk, one CPU, its logs)"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Single-quotes a word for the shell.
 fn quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))
@@ -64,31 +112,10 @@ pub fn write_script(
     m: &Manifest,
     opts: &SlurmOptions,
     colloc: &Path,
+    cold: bool,
 ) -> Result<(PathBuf, usize), String> {
-    let root = std::path::absolute(&dir.root).map_err(|e| e.to_string())?;
-    let shown = root.display().to_string();
-    // `#SBATCH` lines are not shell: no quoting, so no spaces in the paths.
-    if shown.contains(char::is_whitespace) || shown.contains('%') {
-        return Err(format!(
-            "--slurm: the sweep directory {shown} has a space or `%`, which sbatch's --output cannot hold; choose another --out"
-        ));
-    }
-    for o in [
-        &opts.partition,
-        &opts.time,
-        &opts.mem_per_cpu,
-        &opts.account,
-    ]
-    .into_iter()
-    .flatten()
-    .chain(&opts.sbatch_option)
-    {
-        if o.contains('\n') || o.trim().is_empty() {
-            return Err(format!(
-                "--slurm: the option `{o}` is empty or has a line break"
-            ));
-        }
-    }
+    check_options(opts, dir)?;
+    let shown = dir.root.display().to_string();
     let chunk_size = opts.chunk_size as usize;
     let tasks = chunks(m, chunk_size).len();
     let logs = dir.slurm().join("logs");
@@ -130,9 +157,10 @@ pub fn write_script(
     let _ = writeln!(s, "export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1");
     let _ = writeln!(
         s,
-        "exec {} sweep task {} --task \"$SLURM_ARRAY_TASK_ID\" --chunk-size {chunk_size}",
+        "exec {} sweep task {} --task \"$SLURM_ARRAY_TASK_ID\" --chunk-size {chunk_size}{}",
         quote(&colloc.display().to_string()),
-        quote(&shown)
+        quote(&shown),
+        if cold { " --cold" } else { "" }
     );
     let path = dir.slurm().join("sweep.sbatch");
     crate::output::write_file_atomically(&path, s.as_bytes())

@@ -55,9 +55,9 @@ pub struct Variant {
 }
 
 /// `PATH=VALUES`: VALUES is `START:STOP:COUNT` (COUNT evenly spaced values
-/// from START to STOP, both included) or a comma-separated list; each list
-/// item is JSON (`3.17`, `true`, `"x"`) or else a bare string
-/// (`hermite-simpson`).
+/// from START to STOP, both included) or a comma-separated list: of JSON
+/// values (`3.17`, `true`, `"a,b"`, `[0.014,-0.228]`), or else of bare
+/// words (`trapezoidal,hermite-simpson`, each JSON if it parses).
 pub fn parse_set(arg: &str) -> Result<Parameter, String> {
     let (path, values) = arg
         .split_once('=')
@@ -85,6 +85,13 @@ pub fn parse_values(s: &str) -> Result<Vec<Value>, String> {
         return Err(format!(
             "`{s}`: a range is START:STOP:COUNT (three fields, e.g. 0:3.5:15)"
         ));
+    }
+    // JSON items first, so strings and arrays may hold commas
+    // (`"a,b"`, `[0.014,-0.228]`); else plain comma-separated words.
+    if let Ok(Value::Array(items)) = serde_json::from_str::<Value>(&format!("[{s}]")) {
+        if !items.is_empty() {
+            return Ok(items);
+        }
     }
     s.split(',').map(|v| list_item(v.trim())).collect()
 }
@@ -320,6 +327,11 @@ mod tests {
         assert!(parse_values("0:1:0").is_err());
         assert!(parse_values("a:1:3").is_err());
         assert!(parse_values("1,,2").is_err());
+        assert_eq!(
+            parse_values(r#""a,b",[0.01,-0.2]"#).unwrap(),
+            vec![json!("a,b"), json!([0.01, -0.2])]
+        );
+        assert_eq!(parse_values("-1,2").unwrap(), vec![json!(-1), json!(2)]);
     }
 
     #[test]

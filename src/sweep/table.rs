@@ -217,7 +217,7 @@ impl SweepTable {
                 "warm start",
                 "objective",
                 "tracking",
-                "energy",
+                "energy term",
                 "stimulation rate",
             ]
             .map(String::from),
@@ -361,6 +361,9 @@ fn table_head(s: &mut String, head: &[String]) {
 }
 
 fn table_row(s: &mut String, cells: &[String]) {
-    let cells: Vec<String> = cells.iter().map(|c| c.replace('|', "\\|")).collect();
+    let cells: Vec<String> = cells
+        .iter()
+        .map(|c| c.replace('|', "\\|").replace(['\n', '\r'], " "))
+        .collect();
     let _ = writeln!(s, "| {} |", cells.join(" | "));
 }
