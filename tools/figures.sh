@@ -3,7 +3,7 @@
 # figures in docs/figures/ from the flagship problem:
 #
 #     bash tools/figures.sh            # ipopt (both schemes) and static, 26-201 nodes
-#     CG=1 bash tools/figures.sh       # also cg at 101 nodes (minutes; limit 900 s)
+#     CG=1 bash tools/figures.sh       # also cg at 101 nodes (about 5 minutes alone; limit 1800 s)
 #
 # Run from the repository root on an otherwise idle machine: the table's
 # wall times are medians of three solves each.
@@ -28,7 +28,7 @@ figures=docs/figures
 if [[ "${CG:-0}" == 1 ]]; then
     # Alone: its wall time is the limit, its iterations what fits in it.
     "${colloc[@]}" bench "$problem" --solvers cg --nodes 101 \
-        --cg-time-limit 900 --out colloc-out/bench-cg -q || true
+        --cg-time-limit 1800 --out colloc-out/bench-cg -q || true
     # The force distance to the bench's reference (RMS over the muscles of
     # the table's per-muscle RMS differences).
     "${colloc[@]}" compare "$bench/runs/ipopt-hermite-simpson-201/solution.json" \
