@@ -115,6 +115,19 @@ impl SweepDir {
                 m.format
             ));
         }
+        let n = m.spec.parameters.len();
+        if let Some((k, e)) = m.variants.iter().enumerate().find(|(_, e)| {
+            e.variant.values.len() != n
+                || e.variant.position.len() != n
+                || e.variant.id.is_empty()
+                || e.variant.id.contains(['/', '\\'])
+        }) {
+            return Err(format!(
+                "{}: variants[{k}] (id `{}`) does not fit the {n} parameters; the manifest was edited?",
+                f.display(),
+                e.variant.id
+            ));
+        }
         Ok(m)
     }
 }
