@@ -54,7 +54,7 @@ impl Axis {
         let numeric = t.rows.iter().all(|r| r.values[p].is_number());
         if numeric {
             return Axis {
-                label: t.parameters[p].clone(),
+                label: t.labels[p].clone(),
                 x: t.rows
                     .iter()
                     .map(|r| r.values[p].as_f64().unwrap_or(f64::NAN))
@@ -82,7 +82,7 @@ impl Axis {
             .map(|(i, v)| format!("{i}: {}", plain(v)))
             .collect();
         Axis {
-            label: format!("{} ({})", t.parameters[p], names.join(", ")),
+            label: format!("{} ({})", t.labels[p], names.join(", ")),
             x,
         }
     }
@@ -161,7 +161,7 @@ fn objective(t: &SweepTable, p: usize, axis: &Axis) -> Figure {
     Figure {
         title: format!(
             "Objective (1) and its parts against {} (solved runs)",
-            t.parameters[p]
+            t.labels[p]
         ),
         legend: legend(&g),
         panels,
@@ -221,10 +221,7 @@ fn findings(t: &SweepTable, p: usize, axis: &Axis) -> Option<Figure> {
         panels.push(panel);
     }
     Some(Figure {
-        title: format!(
-            "The paper's findings against {} (solved runs)",
-            t.parameters[p]
-        ),
+        title: format!("The paper's findings against {} (solved runs)", t.labels[p]),
         legend: legend(&g),
         panels,
         cols: 4,

@@ -217,6 +217,49 @@ impl JsonPath {
     }
 }
 
+/// A reader's name for the value at `path` in `root`, for plots: the
+/// element's `name` where the path goes through one, the last key's words
+/// and its unit suffix (`joints[1].damping_N_m_s_per_rad` in the flagship:
+/// `knee damping (N m s/rad)`; `grid.nodes`: `nodes`).
+pub fn axis_label(path: &JsonPath, root: &Value) -> String {
+    const UNITS: [&str; 14] = [
+        "N", "m", "s", "kg", "rad", "deg", "Hz", "W", "J", "per", "m2", "m3", "m4", "s2",
+    ];
+    let mut owner = None;
+    let mut v = Some(root);
+    for s in &path.steps {
+        v = v.and_then(|x| {
+            JsonPath {
+                steps: vec![s.clone()],
+            }
+            .get(x)
+        });
+        if let (Step::Index(_) | Step::Named(_), Some(e)) = (s, v) {
+            owner = e.get("name").and_then(Value::as_str).map(String::from);
+        }
+    }
+    let Some(Step::Key(key)) = path.steps.last() else {
+        return path.to_string();
+    };
+    let words: Vec<&str> = key.split('_').collect();
+    let cut = (1..words.len())
+        .find(|&i| UNITS.contains(&words[i]))
+        .unwrap_or(words.len());
+    let quantity = words[..cut].join(" ");
+    let unit = match &words[cut..] {
+        [] => String::new(),
+        ["per", rest @ ..] => format!(" (1/{})", rest.join(" ")),
+        u => {
+            let text = u.join(" ");
+            format!(" ({})", text.replace(" per ", "/"))
+        }
+    };
+    match owner {
+        Some(o) => format!("{o} {quantity}{unit}"),
+        None => format!("{quantity}{unit}"),
+    }
+}
+
 fn has_name(e: &Value, name: &str) -> bool {
     e.get("name").and_then(Value::as_str) == Some(name)
 }
@@ -238,6 +281,26 @@ mod tests {
         for s in ["", "a..b", "a[", "a[]", ".a", "a b"] {
             assert!(s.parse::<JsonPath>().is_err(), "{s}");
         }
+    }
+
+    #[test]
+    fn axis_labels_read_as_the_field_names() {
+        let v =
+            json!({"joints": [{"name": "hip"}, {"name": "knee"}], "muscles": [{"name": "vasti"}]});
+        let l = |p: &str| axis_label(&p.parse().unwrap(), &v);
+        assert_eq!(
+            l("joints[1].damping_N_m_s_per_rad"),
+            "knee damping (N m s/rad)"
+        );
+        assert_eq!(
+            l("muscles[vasti].shortening_rate_per_s"),
+            "vasti shortening rate (1/s)"
+        );
+        assert_eq!(
+            l("muscles[0].max_isometric_force_N"),
+            "vasti max isometric force (N)"
+        );
+        assert_eq!(l("grid.nodes"), "nodes");
     }
 
     #[test]

@@ -44,7 +44,10 @@ pub struct Row {
 
 /// The sweep's rows, in sweep order.
 pub struct SweepTable {
+    /// The swept JSON paths, as given.
     pub parameters: Vec<String>,
+    /// Their names for plots (`knee damping (N m s/rad)`).
+    pub labels: Vec<String>,
     pub rows: Vec<Row>,
 }
 
@@ -103,8 +106,18 @@ impl SweepTable {
                 row
             })
             .collect();
+        let base: Value = std::fs::read_to_string(dir.base_problem())
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+            .unwrap_or(Value::Null);
         SweepTable {
             parameters: m.spec.parameters.iter().map(|p| p.path.clone()).collect(),
+            labels: m
+                .spec
+                .parameters
+                .iter()
+                .map(|p| super::path::axis_label(&p.json_path(), &base))
+                .collect(),
             rows,
         }
     }
