@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use super::table::{plain, Row, SweepTable};
+use super::table::{plain, Row, SweepTable, PARTS};
 use crate::plot::draw::{
     letter, render, series_style, Figure, LegendEntry, Line, Panel, PlotError,
 };
@@ -129,18 +129,11 @@ fn legend(groups: &[(String, Vec<(f64, &Row)>)]) -> Vec<LegendEntry> {
 
 fn objective(t: &SweepTable, p: usize, axis: &Axis) -> Figure {
     let g = groups(t, p, axis);
-    let parts = [
-        ("total", "objective (1)"),
-        ("tracking", "tracking"),
-        ("energy", "energy"),
-        ("stimulation_rate", "stimulation rate"),
-        ("terminal", "terminal"),
-        ("initial_state", "initial state"),
-    ];
-    let panels = parts
+    let panels = PARTS
         .iter()
         .enumerate()
-        .map(|(i, (key, name))| {
+        .map(|(i, part)| {
+            let (key, name) = (part.key, part.name);
             let mut panel = Panel::new(format!("{} {name}", letter(i)), &axis.label, "(-)");
             panel.include_y = vec![0.0];
             panel.min_y_span = 1e-6;

@@ -11,6 +11,7 @@ use serde_json::Value;
 use super::plan::{Manifest, SweepDir};
 use super::runner::read_record;
 use crate::report::compare::read_solution;
+use crate::solution::Objective;
 
 /// One finding of one run.
 #[derive(Debug, Clone)]
@@ -51,14 +52,46 @@ pub struct SweepTable {
     pub rows: Vec<Row>,
 }
 
+/// One part of the objective (1): its key in `solution.json`, its name
+/// for readers, and where a solution has it.
+pub struct Part {
+    pub key: &'static str,
+    pub name: &'static str,
+    pub of: fn(&Objective) -> Option<f64>,
+}
+
 /// The objective parts, in the solution file's order.
-pub const PARTS: [&str; 6] = [
-    "total",
-    "tracking",
-    "terminal",
-    "energy",
-    "stimulation_rate",
-    "initial_state",
+pub const PARTS: [Part; 6] = [
+    Part {
+        key: "total",
+        name: "objective (1)",
+        of: |o| o.total,
+    },
+    Part {
+        key: "tracking",
+        name: "tracking",
+        of: |o| o.tracking,
+    },
+    Part {
+        key: "terminal",
+        name: "terminal",
+        of: |o| o.terminal,
+    },
+    Part {
+        key: "energy",
+        name: "energy",
+        of: |o| o.energy,
+    },
+    Part {
+        key: "stimulation_rate",
+        name: "stimulation rate",
+        of: |o| o.stimulation_rate,
+    },
+    Part {
+        key: "initial_state",
+        name: "initial state",
+        of: |o| o.initial_state,
+    },
 ];
 
 impl SweepTable {
@@ -175,7 +208,7 @@ impl SweepTable {
             ]
             .map(String::from),
         );
-        header.extend(PARTS.iter().map(|p| format!("objective_{p}")));
+        header.extend(PARTS.iter().map(|p| format!("objective_{}", p.key)));
         header.push("energy_J".into());
         header.extend(joints.iter().map(|j| format!("tracking_rms_{j}_deg")));
         header.push("claims_holding".into());
@@ -193,8 +226,8 @@ impl SweepTable {
             rec.push(opt(r.solve_time_s));
             rec.push(opt(r.wall_s));
             rec.push(r.warm_start_from.clone().unwrap_or_default());
-            for p in PARTS {
-                rec.push(opt(r.objective.get(p).copied().flatten()));
+            for p in &PARTS {
+                rec.push(opt(r.objective.get(p.key).copied().flatten()));
             }
             rec.push(opt(r.energy_j));
             for j in &joints {
@@ -305,18 +338,7 @@ fn fill(row: &mut Row, sol: &crate::solution::Solution) {
     row.iterations = Some(sol.iterations);
     row.solve_time_s = Some(sol.solve_time_s);
     let o = &sol.objective;
-    row.objective = PARTS
-        .iter()
-        .copied()
-        .zip([
-            o.total,
-            o.tracking,
-            o.terminal,
-            o.energy,
-            o.stimulation_rate,
-            o.initial_state,
-        ])
-        .collect();
+    row.objective = PARTS.iter().map(|p| (p.key, (p.of)(o))).collect();
     row.energy_j = sol.energy.as_ref().map(|e| e.muscles_J.total);
     row.tracking_rms_deg = sol
         .tracking_rms_deg
