@@ -102,7 +102,7 @@ pub(super) fn initial_state(
                 "expected initial_state.calcium and initial_state.ce_length_norm null with from_static true (static optimization gives both)",
             ));
         }
-        let (g, e) = state_from_static(ocp, grid, static_settings, bounds, &paths)?;
+        let (g, e) = state_from_static(ocp, grid, static_settings, &paths)?;
         calcium = Some(g);
         ce_length_norm = Some(e);
     } else if equilibrium {
@@ -173,17 +173,14 @@ fn paths_at_start(ocp: &Ocp) -> Vec<PathState<f64>> {
 }
 
 /// The calcium and CE lengths that carry the forces static optimization
-/// gives at t0 (on the muscle `paths` there), clamped into their bounds.
+/// gives at t0 (on the muscle `paths` there), clamped into the bounds of
+/// `ocp` (the problem file's).
 fn state_from_static(
     ocp: &Ocp,
     grid: &Grid,
     static_settings: &StaticSettings,
-    bounds: &Bounds,
     paths: &[PathState<f64>],
 ) -> Result<(Vec<f64>, Vec<f64>), ProblemError> {
-    let model = &ocp.model;
-    let l = model.layout();
-    let nm = l.muscles;
     let outcome = static_opt::solve(ocp, grid, static_settings).map_err(|e| {
         err(
             "initial_state.from_static",
@@ -193,14 +190,12 @@ fn state_from_static(
     let r = outcome
         .static_result()
         .expect("static optimization gives a static result");
-    let (mut g, mut e) = (vec![0.0; nm], vec![0.0; nm]);
-    for k in 0..nm {
-        let lv = paths[k].velocity(&r.velocities[0], l.joints);
-        (g[k], e[k]) = model.isometric_state_carrying(k, paths[k].length, lv, r.forces[0][k]);
-        g[k] = g[k].clamp(bounds.calcium[0], bounds.calcium[1]);
-        e[k] = e[k].clamp(bounds.ce_length_norm[0], bounds.ce_length_norm[1]);
-    }
-    Ok((g, e))
+    Ok(static_opt::start::state_carrying(
+        ocp,
+        paths,
+        &r.velocities[0],
+        &r.forces[0],
+    ))
 }
 
 /// Each muscle's cost per unit of free initial calcium (0 when the calcium

@@ -7,7 +7,34 @@
 
 use super::StaticResult;
 use crate::backend::WarmStart;
+use crate::model::geometry::PathState;
 use crate::ocp::{Ocp, Trajectory};
+
+/// Each muscle's calcium and CE length that carry `forces` (N) with the CE
+/// isometric, on the muscle `paths` at joint `velocities`, clamped into the
+/// bounds: the muscle state that static optimization's forces imply.
+pub fn state_carrying(
+    ocp: &Ocp,
+    paths: &[PathState<f64>],
+    velocities: &[f64],
+    forces: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
+    let model = &ocp.model;
+    let b = &ocp.bounds;
+    paths
+        .iter()
+        .zip(forces)
+        .enumerate()
+        .map(|(k, (path, &f))| {
+            let lv = path.velocity(velocities, model.linkage.num_joints());
+            let (g, e) = model.isometric_state_carrying(k, path.length, lv, f);
+            (
+                g.clamp(b.calcium[0], b.calcium[1]),
+                e.clamp(b.ce_length_norm[0], b.ce_length_norm[1]),
+            )
+        })
+        .unzip()
+}
 
 /// The start from a static solution `r` of `ocp` (on any grid: the
 /// collocation interpolates it onto its points).
@@ -21,12 +48,15 @@ pub fn start_from_static(ocp: &Ocp, r: &StaticResult) -> WarmStart {
         x[..nj].copy_from_slice(&r.angles[i]);
         x[nj..2 * nj].copy_from_slice(&r.velocities[i]);
         let kin = model.linkage.kinematics(&r.angles[i]);
+        let paths: Vec<_> = model
+            .muscles
+            .iter()
+            .map(|m| m.path.evaluate(&kin))
+            .collect();
+        let (g, e) = state_carrying(ocp, &paths, &r.velocities[i], &r.forces[i]);
         for k in 0..nm {
-            let path = model.muscles[k].path.evaluate(&kin);
-            let lv = path.velocity(&r.velocities[i], nj);
-            let (g, e) = model.isometric_state_carrying(k, path.length, lv, r.forces[i][k]);
-            x[l.calcium(k)] = g.clamp(ocp.bounds.calcium[0], ocp.bounds.calcium[1]);
-            x[l.ce_length(k)] = e.clamp(ocp.bounds.ce_length_norm[0], ocp.bounds.ce_length_norm[1]);
+            x[l.calcium(k)] = g[k];
+            x[l.ce_length(k)] = e[k];
         }
     }
     let mut controls = vec![vec![0.0; nm]; n];
