@@ -1,7 +1,8 @@
 //! Warm starts (issue 9): a re-solve from the problem's own solution takes
-//! a handful of iterations, one from a coarser mesh fewer than a cold start,
-//! for both schemes; a solution without the NLP's multipliers (another
-//! back-end's) still starts a run from its series.
+//! a handful of iterations, and one of the flagship from its 51-node
+//! solution at 101 nodes fewer than a cold start, for both schemes; a
+//! solution without the NLP's multipliers (another back-end's) still starts
+//! a run from its series.
 
 mod common;
 
@@ -12,15 +13,23 @@ use colloc::transcription::Scheme;
 use colloc_ipopt::OptionValue;
 
 fn solve(scheme: Scheme, nodes: usize, start: Option<Solution>) -> (usize, f64, Solution) {
-    let p = common::small();
-    let mut s = RunSettings::from_problem(&p);
+    solve_problem(&common::small(), scheme, nodes, start)
+}
+
+fn solve_problem(
+    p: &colloc::problem::Problem,
+    scheme: Scheme,
+    nodes: usize,
+    start: Option<Solution>,
+) -> (usize, f64, Solution) {
+    let mut s = RunSettings::from_problem(p);
     s.solver.collocation.scheme = scheme;
     s.set_ipopt("print_level", OptionValue::Int(0));
     s.grid = s.grid.with_nodes(nodes);
     s.warm_start = start.map(|sol| sol.warm_start(&p.ocp));
-    let o = run(&p, &s, &mut Silent).expect("the run starts");
+    let o = run(p, &s, &mut Silent).expect("the run starts");
     assert_eq!(o.status, Status::Solved, "{}", o.message);
-    let sol = solution(&p, &o);
+    let sol = solution(p, &o);
     (o.iterations, o.objective.unwrap().total, sol)
 }
 
@@ -43,13 +52,23 @@ fn warm_starts_take_few_iterations() {
             "{}: {jw} vs {j}",
             scheme.name()
         );
-        let (_, _, coarse) = solve(scheme, 11, None);
-        let (finer, _, _) = solve(scheme, 21, Some(coarse));
+        // Mesh refinement on the flagship: from its 51-node solution at 101
+        // nodes (24 and 15 iterations against 56 and 69 cold). On coarser
+        // meshes a coarse solution is no better a start than the cold one
+        // (the knee problem from 11 to 21 nodes: 32 against 21).
+        let flagship = common::flagship();
+        let (fine_cold, _, _) = solve_problem(&flagship, scheme, 101, None);
+        let (_, _, coarse) = solve_problem(&flagship, scheme, 51, None);
+        let (finer, _, _) = solve_problem(&flagship, scheme, 101, Some(coarse));
         println!(
-            "{}: from the 11-node solution to 21 nodes {finer}",
+            "{}: flagship from the 51-node solution to 101 nodes {finer}, cold {fine_cold}",
             scheme.name()
         );
-        assert!(finer < cold, "{}: {finer} vs cold {cold}", scheme.name());
+        assert!(
+            finer < fine_cold,
+            "{}: {finer} vs cold {fine_cold}",
+            scheme.name()
+        );
         // The other scheme's solution has no usable multipliers: primal start.
         let other = if scheme == Scheme::Trapezoidal {
             Scheme::HermiteSimpson

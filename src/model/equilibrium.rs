@@ -23,6 +23,10 @@ impl Model {
         }
         for _ in 0..100 {
             let mid = 0.5 * (lo + hi);
+            if mid == lo || mid == hi {
+                // Adjacent doubles: no further step would change lo or hi.
+                break;
+            }
             if res(mid) > 0.0 {
                 lo = mid;
             } else {
@@ -63,6 +67,9 @@ impl Model {
         }
         for _ in 0..100 {
             let mid = 0.5 * (lo + hi);
+            if mid == lo || mid == hi {
+                break;
+            }
             if tendon_force(m, s, length, mid).0 > tendon {
                 lo = mid;
             } else {

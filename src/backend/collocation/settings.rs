@@ -42,6 +42,11 @@ pub struct CollocationSettings {
     pub ipopt_output_dir: Option<PathBuf>,
 }
 
+/// colloc's cap on Ipopt's adaptive barrier parameter (`mu_max`), chosen
+/// across the shipped problems, both schemes and 26 to 201 nodes (README,
+/// "Solve speed").
+pub const MU_MAX: f64 = 1e-3;
+
 impl Default for CollocationSettings {
     fn default() -> Self {
         CollocationSettings {
@@ -58,15 +63,30 @@ impl Default for CollocationSettings {
 
 impl CollocationSettings {
     /// Ipopt options of a run: colloc's defaults, then [`Self::ipopt`].
-    /// colloc's defaults on top of the wrapper's: the constraint violation
-    /// must fall below 1e-8 (unscaled), and the returned point is not pushed
-    /// back onto the original bounds after the last evaluation (Ipopt's
-    /// `honor_original_bounds yes` moves variables that sit on a bound by
-    /// ~1e-8 and so reopens the defects by ~1e-7).
+    /// colloc's defaults on top of the wrapper's:
+    ///
+    /// - the constraint violation must fall below 1e-8 (unscaled);
+    /// - the returned point is not pushed back onto the original bounds
+    ///   after the last evaluation (Ipopt's `honor_original_bounds yes`
+    ///   moves variables that sit on a bound by ~1e-8 and so reopens the
+    ///   defects by ~1e-7);
+    /// - the adaptive barrier parameter stays at or below [`MU_MAX`]:
+    ///   Ipopt's own cap (1e5, or 1000 times the start's average
+    ///   complementarity) lets it climb to about 3 in the first iterations,
+    ///   where the barrier outweighs the objective (about 0.2 to 10 on the
+    ///   shipped problems) and pulls every stimulation and calcium towards
+    ///   the middle of its bounds: the limb then leaves the reference by
+    ///   tens of degrees, and the solve spends 50 to 100 iterations coming
+    ///   back (README, "Solve speed");
+    /// - no iterative refinement of a KKT solve whose residual is already
+    ///   small (`min_refinement_steps` 0: Ipopt still refines above its
+    ///   `residual_ratio_max`); it saves 15 % of the back-solves.
     pub fn ipopt_options(&self) -> Options {
         let mut o = Options::new();
         o.set("constr_viol_tol", 1e-8);
         o.set("honor_original_bounds", "no");
+        o.set("mu_max", MU_MAX);
+        o.set("min_refinement_steps", 0);
         for (k, v) in &self.ipopt {
             o.set(k, v.clone());
         }

@@ -1,0 +1,120 @@
+#!/usr/bin/env python3
+"""Ipopt options measured across every shipped problem (issue 9).
+
+Solves each shipped problem with both schemes at several meshes, cold,
+once per alternative set of Ipopt options, and prints the iterations as a
+Markdown table (the README's table of `mu_max`). Each alternative is a
+label and options, `LABEL:NAME=VALUE,NAME=VALUE` (`LABEL:` alone: colloc's
+defaults). A cell is marked with `*` when the run reached an objective more
+than 1e-6 (relative) from the first alternative's, `!` when it did not
+converge.
+
+    python3 tools/option_scan.py [--colloc target/release/colloc]
+        [--nodes 26,51,101,201] [--problems A.json,B.json]
+        [--alt LABEL:NAME=VALUE,...]... [--out colloc-out/option-scan]
+
+Without --alt: Ipopt's own barrier cap and refinement (`mu_max 1e5,
+min_refinement_steps 1`, which reproduce Ipopt's defaults on these
+problems), colloc's defaults, and other caps. Iteration counts do not
+depend on the machine's load, so this can run beside other work; it
+writes option_scan.md and option_scan.csv into --out.
+"""
+
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+
+PROBLEMS = [
+    "problems/davy_audu_1987.json",
+    "problems/davy_audu_1987_low_knee_damping.json",
+    "problems/knee_small.json",
+]
+SCHEMES = ["trapezoidal", "hermite-simpson"]
+ALTERNATIVES = [
+    "Ipopt's own (mu_max 1e5, min_refinement_steps 1):mu_max=1e5,min_refinement_steps=1",
+    "mu_max 1e-1:mu_max=1e-1",
+    "mu_max 3e-3:mu_max=3e-3",
+    "colloc's defaults (mu_max 1e-3, min_refinement_steps 0):",
+    "mu_max 3e-4:mu_max=3e-4",
+    "mu_max 1e-4:mu_max=1e-4",
+]
+
+
+def parse_alt(text):
+    label, _, opts = text.partition(":")
+    args = []
+    for kv in filter(None, opts.split(",")):
+        args += ["--ipopt", kv.strip()]
+    return label.strip(), args
+
+
+def solve(colloc, problem, scheme, nodes, args, out):
+    cmd = [colloc, "run", problem, "-q", "--scheme", scheme, "--nodes", str(nodes), "--out", out]
+    proc = subprocess.run(cmd + args, capture_output=True, text=True)
+    try:
+        with open(os.path.join(out, "solution.json")) as f:
+            sol = json.load(f)
+    except (OSError, ValueError):
+        return {"status": "no solution", "exit": proc.returncode, "stderr": proc.stderr[-300:]}
+    return {
+        "status": sol["ipopt"]["status"],
+        "iterations": sol["iterations"],
+        "objective": sol["objective"]["total"],
+        "exit": proc.returncode,
+    }
+
+
+def cell(r, ref):
+    if "iterations" not in r:
+        return "failed (" + r["status"] + ")"
+    s = str(r["iterations"])
+    if r["status"] != "Solve_Succeeded":
+        s += "!"
+    elif ref and "objective" in ref and abs(r["objective"] - ref["objective"]) > 1e-6 * abs(ref["objective"]):
+        s += "*"
+    return s
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--colloc", default="target/release/colloc")
+    ap.add_argument("--nodes", default="26,51,101,201")
+    ap.add_argument("--problems", default=",".join(PROBLEMS))
+    ap.add_argument("--alt", action="append", help="LABEL:NAME=VALUE,... (repeatable)")
+    ap.add_argument("--out", default="colloc-out/option-scan")
+    a = ap.parse_args()
+    alts = [parse_alt(t) for t in (a.alt or ALTERNATIVES)]
+    nodes = [int(n) for n in a.nodes.split(",")]
+    os.makedirs(a.out, exist_ok=True)
+    rows = []
+    for problem in a.problems.split(","):
+        for scheme in SCHEMES:
+            for n in nodes:
+                results = []
+                for i, (label, args) in enumerate(alts):
+                    out = os.path.join(a.out, "runs", f"{os.path.basename(problem)}-{scheme}-{n}-{i}")
+                    results.append(solve(a.colloc, problem, scheme, n, args, out))
+                    print(problem, scheme, n, label, results[-1], file=sys.stderr)
+                rows.append((problem, scheme, n, results))
+    head = ["problem", "scheme", "nodes"] + [label for label, _ in alts]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * 3 + "---:|" * len(alts)]
+    with open(os.path.join(a.out, "option_scan.csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["problem", "scheme", "nodes", "alternative", "status", "iterations", "objective", "exit"])
+        for problem, scheme, n, results in rows:
+            ref = results[0]
+            cells = [cell(r, ref) for r in results]
+            lines.append(f"| {os.path.basename(problem)} | {scheme} | {n} | " + " | ".join(cells) + " |")
+            for (label, _), r in zip(alts, results):
+                w.writerow([problem, scheme, n, label, r.get("status"), r.get("iterations"), r.get("objective"), r.get("exit")])
+    text = "\n".join(lines) + "\n"
+    with open(os.path.join(a.out, "option_scan.md"), "w") as f:
+        f.write(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
