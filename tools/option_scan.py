@@ -27,12 +27,8 @@ import os
 import subprocess
 import sys
 
-PROBLEMS = [
-    "problems/davy_audu_1987.json",
-    "problems/davy_audu_1987_low_knee_damping.json",
-    "problems/knee_small.json",
-]
-SCHEMES = ["trapezoidal", "hermite-simpson"]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from solve_table import PROBLEMS, SCHEMES  # noqa: E402  the same problems and schemes
 ALTERNATIVES = [
     "Ipopt's own (mu_max 1e5, min_refinement_steps 1):mu_max=1e5,min_refinement_steps=1",
     "mu_max 1e-1:mu_max=1e-1",

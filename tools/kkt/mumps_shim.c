@@ -8,7 +8,14 @@
  * factorizations and of the solves. With MUMPS_SHIM_INERTIA=1 it prints,
  * for each factorization, its number, the negative pivots MUMPS counted
  * (INFOG(12); Ipopt wants exactly the number of constraints) and the
- * order of the matrix. With MUMPS_SHIM_DUMP=K it writes factorization K's
+ * order of the matrix. With MUMPS_SHIM_STATS=1 it prints, for each
+ * factorization, its wall time, MUMPS's estimated and actual flops
+ * (RINFOG(1), RINFOG(3)), the entries in the factors, estimated and actual
+ * (INFOG(20), INFOG(29)), the largest front (INFOG(11)) and the
+ * scaling, ordering and permutation controls in force. With
+ * MUMPS_SHIM_ICNTL="12=2,6=0" it sets those ICNTL entries (1-based, as in
+ * MUMPS's manual) before every call, over Ipopt's choices: for measuring
+ * what Ipopt's options do not reach. With MUMPS_SHIM_DUMP=K it writes factorization K's
  * matrix (Ipopt's augmented KKT system, lower triangle, 1-based
  * coordinates) to kkt_K.txt: a line "n nnz sym", then "row col value".
  * tools/kkt/reduced_hessian.py reads that file. */
@@ -16,6 +23,7 @@
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 #include "dmumps_c.h"
 
@@ -59,12 +67,30 @@ void dmumps_c(DMUMPS_STRUC_C *id) {
     const char *d = getenv("MUMPS_SHIM_DUMP");
     if (factorizes && d && atoi(d) == k)
         dump(id, k);
+    const char *ic = getenv("MUMPS_SHIM_ICNTL");
+    if (ic && job != -1 && job != -2) {
+        char buf[256];
+        strncpy(buf, ic, sizeof buf - 1);
+        buf[sizeof buf - 1] = 0;
+        for (char *tok = strtok(buf, ","); tok; tok = strtok(0, ",")) {
+            int a, b;
+            if (sscanf(tok, "%d=%d", &a, &b) == 2 && a >= 1 && a <= 60)
+                id->icntl[a - 1] = b;
+        }
+    }
     double t = now();
     real_dmumps_c(id);
     double dt = now() - t;
     if (factorizes) {
         n_fact++;
         t_fact += dt;
+        if (getenv("MUMPS_SHIM_STATS"))
+            fprintf(stderr,
+                    "mumps-shim: factorization %d %.4f s flops %.4g estimated %.4g actual, factor "
+                    "entries %d estimated %lld actual, largest front %d, ICNTL(6) %d ICNTL(7) %d "
+                    "ICNTL(8) %d ICNTL(12) %d\n",
+                    k, dt, id->rinfog[0], id->rinfog[2], id->infog[19], (long long)id->infog[28],
+                    id->infog[10], id->icntl[5], id->icntl[6], id->icntl[7], id->icntl[11]);
         if (getenv("MUMPS_SHIM_INERTIA"))
             fprintf(stderr, "mumps-shim: factorization %d negative %d order %d\n", k, id->infog[11],
                     id->n);
