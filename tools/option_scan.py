@@ -6,8 +6,9 @@ once per alternative set of Ipopt options, and prints the iterations as a
 Markdown table (the README's table of `mu_max`). Each alternative is a
 label and options, `LABEL:NAME=VALUE,NAME=VALUE` (`LABEL:` alone: colloc's
 defaults). A cell is marked with `*` when the run reached an objective more
-than 1e-6 (relative) from the first alternative's, `!` when it did not
-converge.
+than 1e-6 (relative) from the first alternative's (whether or not that one
+converged), `!` when it did not converge; `failed (...)` when the run wrote
+no solution. Each run's output directory is emptied before it solves.
 
     python3 tools/option_scan.py [--colloc target/release/colloc]
         [--nodes 26,51,101,201] [--problems A.json,B.json]
@@ -24,6 +25,7 @@ import argparse
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -48,6 +50,7 @@ def parse_alt(text):
 
 
 def solve(colloc, problem, scheme, nodes, args, out):
+    shutil.rmtree(out, ignore_errors=True)
     cmd = [colloc, "run", problem, "-q", "--scheme", scheme, "--nodes", str(nodes), "--out", out]
     proc = subprocess.run(cmd + args, capture_output=True, text=True)
     try:

@@ -71,8 +71,8 @@ impl CollocationSettings {
     ///   moves variables that sit on a bound by ~1e-8 and so reopens the
     ///   defects by ~1e-7);
     /// - the adaptive barrier parameter stays at or below [`MU_MAX`]:
-    ///   Ipopt's own cap (1e5, or 1000 times the start's average
-    ///   complementarity) lets it climb to about 3 in the first iterations,
+    ///   Ipopt's own cap (with `mu_max` unset, 1000 times the start's
+    ///   average complementarity) lets it climb to about 3 in the first iterations,
     ///   where the barrier outweighs the objective (about 0.2 to 10 on the
     ///   shipped problems) and pulls every stimulation and calcium towards
     ///   the middle of its bounds: the limb then leaves the reference by
@@ -80,7 +80,7 @@ impl CollocationSettings {
     ///   back (README, "Solve speed");
     /// - no iterative refinement of a KKT solve whose residual is already
     ///   small (`min_refinement_steps` 0: Ipopt still refines above its
-    ///   `residual_ratio_max`); it saves 15 % of the back-solves.
+    ///   `residual_ratio_max`); it saves 17 % of the back-solves.
     pub fn ipopt_options(&self) -> Options {
         let mut o = Options::new();
         o.set("constr_viol_tol", 1e-8);
