@@ -76,3 +76,37 @@ fn lag_by_correlation_recovers_a_known_shift() {
     let lead = colloc::report::lag_by_correlation(&time, &f, &s);
     assert!((lead + 0.036).abs() < 0.0046, "lead {lead}");
 }
+
+/// colloc's cap on Ipopt's adaptive barrier parameter (`mu_max` 1e-3,
+/// issue 9): on the low-damping variant at 51 nodes, where Ipopt's own cap
+/// lets the barrier pull the muscles to half activation and the limb off
+/// the reference, the capped solve converges in far fewer iterations, to
+/// the same optimum. `mu_max` 1e5 (with one refinement step) is Ipopt's
+/// own behaviour on this problem.
+#[test]
+fn the_barrier_cap_shortens_the_low_damping_solve() {
+    let p = colloc::problem::Problem::load(&common::path(
+        "problems/davy_audu_1987_low_knee_damping.json",
+    ))
+    .unwrap();
+    let solve = |ipopts: &[(&str, OptionValue)]| {
+        let mut s = RunSettings::from_problem(&p);
+        s.grid = s.grid.with_nodes(51);
+        s.set_ipopt("print_level", OptionValue::Int(0));
+        for (k, v) in ipopts {
+            s.set_ipopt(k, v.clone());
+        }
+        let o = run(&p, &s, &mut Silent).unwrap();
+        assert_eq!(o.status, Status::Solved, "{}", o.message);
+        (o.iterations, o.objective.unwrap().total)
+    };
+    let (capped, j) = solve(&[]);
+    let (own, j_own) = solve(&[
+        ("mu_max", OptionValue::Num(1e5)),
+        ("min_refinement_steps", OptionValue::Int(1)),
+    ]);
+    println!("low damping, 51 nodes: {capped} iterations capped, {own} with Ipopt's own cap");
+    assert!(capped < 80, "{capped} iterations with colloc's cap");
+    assert!(own > capped + 40, "{own} with Ipopt's cap against {capped}");
+    assert!((j - j_own).abs() <= 1e-6 * j_own, "{j} vs {j_own}");
+}
