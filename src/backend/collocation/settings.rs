@@ -72,12 +72,12 @@ impl CollocationSettings {
     ///   defects by ~1e-7);
     /// - the adaptive barrier parameter stays at or below [`MU_MAX`]:
     ///   Ipopt's own cap (with `mu_max` unset, 1000 times the start's
-    ///   average complementarity) lets it climb to about 3 in the first iterations,
-    ///   where the barrier outweighs the objective (about 0.2 to 10 on the
-    ///   shipped problems) and pulls every stimulation and calcium towards
-    ///   the middle of its bounds: the limb then leaves the reference by
-    ///   tens of degrees, and the solve spends 50 to 100 iterations coming
-    ///   back (README, "Solve speed");
+    ///   average complementarity) lets it climb to about 3 in the first
+    ///   iterations, where the barrier outweighs the objective (about 0.2
+    ///   to 10 on the shipped problems) and pulls every stimulation and
+    ///   calcium towards the middle of its bounds: the limb then leaves the
+    ///   reference by tens of degrees, and the solve spends 50 to 100
+    ///   iterations coming back (README, "Solve speed");
     /// - no iterative refinement of a KKT solve whose residual is already
     ///   small (`min_refinement_steps` 0: Ipopt still refines above its
     ///   `residual_ratio_max`); it saves 17 % of the back-solves.
