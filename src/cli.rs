@@ -35,6 +35,10 @@ pub struct RunFlags {
     /// Number of grid nodes.
     #[arg(long)]
     pub nodes: Option<usize>,
+    /// Where a cold collocation solve starts: constant, static, trapezoidal
+    /// (default: trapezoidal for Hermite-Simpson, constant for trapezoidal).
+    #[arg(long)]
+    pub start: Option<String>,
     /// Extra Ipopt option NAME=VALUE (repeatable).
     #[arg(long = "ipopt", value_name = "NAME=VALUE")]
     pub ipopt: Vec<String>,
@@ -122,6 +126,12 @@ pub fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, 
     if let Some(s) = &flags.scheme {
         settings.solver.collocation.scheme =
             s.parse::<Scheme>().map_err(|e| format!("--scheme: {e}"))?;
+    }
+    if let Some(s) = &flags.start {
+        settings.solver.collocation.start = Some(
+            s.parse::<crate::backend::collocation::StartPoint>()
+                .map_err(|e| format!("--start: {e}"))?,
+        );
     }
     if let Some(n) = flags.nodes {
         check_nodes(n).map_err(|e| format!("--nodes: {e}"))?;

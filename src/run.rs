@@ -66,7 +66,9 @@ pub fn run(
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     let from_static = match (&settings.warm_start, settings.backend()) {
-        (None, BackendKind::Ipopt) if settings.solver.collocation.start == StartPoint::Static => {
+        (None, BackendKind::Ipopt)
+            if settings.solver.collocation.start_point() == StartPoint::Static =>
+        {
             let o = static_opt::solve(&problem.ocp, &settings.grid, &settings.solver.static_opt)?;
             let r = o
                 .static_result()

@@ -1,11 +1,14 @@
 //! Warm starts (issue 9): a re-solve from the problem's own solution takes
 //! a handful of iterations, and one of the flagship from its 51-node
 //! solution at 101 nodes fewer than a cold start, for both schemes; a
-//! solution without the NLP's multipliers (another back-end's) still starts
-//! a run from its series.
+//! Hermite-Simpson run starts by default from the trapezoidal solution on
+//! its grid and reaches the cold start's optimum in a fraction of its
+//! iterations; a solution without the NLP's multipliers (another
+//! back-end's) still starts a run from its series.
 
 mod common;
 
+use colloc::backend::collocation::StartPoint;
 use colloc::backend::{Silent, Status};
 use colloc::run::{run, solution, RunSettings};
 use colloc::solution::Solution;
@@ -16,6 +19,7 @@ fn solve(scheme: Scheme, nodes: usize, start: Option<Solution>) -> (usize, f64, 
     solve_problem(&common::small(), scheme, nodes, start)
 }
 
+/// A solve from `start`, or else cold from the constant start.
 fn solve_problem(
     p: &colloc::problem::Problem,
     scheme: Scheme,
@@ -24,6 +28,7 @@ fn solve_problem(
 ) -> (usize, f64, Solution) {
     let mut s = RunSettings::from_problem(p);
     s.solver.collocation.scheme = scheme;
+    s.solver.collocation.start = Some(StartPoint::Constant);
     s.set_ipopt("print_level", OptionValue::Int(0));
     s.grid = s.grid.with_nodes(nodes);
     s.warm_start = start.map(|sol| sol.warm_start(&p.ocp));
@@ -57,7 +62,7 @@ fn warm_starts_take_few_iterations() {
         // meshes a coarse solution is no better a start than the cold one
         // (the knee problem from 11 to 21 nodes: 32 against 21).
         let flagship = common::flagship();
-        let (fine_cold, _, _) = solve_problem(&flagship, scheme, 101, None);
+        let (fine_cold, fine_j, _) = solve_problem(&flagship, scheme, 101, None);
         let (_, _, coarse) = solve_problem(&flagship, scheme, 51, None);
         let (finer, _, _) = solve_problem(&flagship, scheme, 101, Some(coarse));
         println!(
@@ -69,7 +74,42 @@ fn warm_starts_take_few_iterations() {
             "{}: {finer} vs cold {fine_cold}",
             scheme.name()
         );
-        // The other scheme's solution has no usable multipliers: primal start.
+        if scheme == Scheme::HermiteSimpson {
+            // The default start of a Hermite-Simpson run: the trapezoidal
+            // solution on the same grid (56 + 12 iterations against 69
+            // cold on the flagship at 101 nodes), to the same optimum.
+            let mut s = RunSettings::from_problem(&flagship);
+            s.solver.collocation.scheme = scheme;
+            s.set_ipopt("print_level", OptionValue::Int(0));
+            assert_eq!(s.solver.collocation.start_point(), StartPoint::Trapezoidal);
+            let o = run(&flagship, &s, &mut Silent).expect("the run starts");
+            assert_eq!(o.status, Status::Solved, "{}", o.message);
+            let stage = o
+                .ipopt()
+                .unwrap()
+                .start_stage
+                .clone()
+                .expect("a start stage");
+            assert_eq!(stage.scheme, "trapezoidal");
+            assert_eq!(stage.status, "Solve_Succeeded");
+            let staged = o.objective.unwrap().total;
+            println!(
+                "hermite-simpson: from the trapezoidal solution {} + {} iterations, objective {staged} against {fine_j} cold",
+                stage.iterations, o.iterations
+            );
+            assert!(
+                o.iterations <= 20 && stage.iterations + o.iterations < fine_cold,
+                "{} + {} iterations against {fine_cold} cold",
+                stage.iterations,
+                o.iterations
+            );
+            assert!(
+                (staged - fine_j).abs() <= 1e-6 * fine_j,
+                "{staged} vs {fine_j}"
+            );
+        }
+        // The other scheme's solution: its point and multipliers, the
+        // defects' mapped by kind.
         let other = if scheme == Scheme::Trapezoidal {
             Scheme::HermiteSimpson
         } else {
@@ -90,7 +130,6 @@ fn warm_starts_take_few_iterations() {
 /// collocation solve from it converges.
 #[test]
 fn the_static_start_carries_the_static_forces_and_solves() {
-    use colloc::backend::collocation::StartPoint;
     use colloc::backend::static_opt::{self, start::start_from_static};
     use colloc::ocp::evaluate_along;
 
@@ -146,7 +185,7 @@ fn the_static_start_carries_the_static_forces_and_solves() {
         }
     }
     let mut s = RunSettings::from_problem(&p);
-    s.solver.collocation.start = StartPoint::Static;
+    s.solver.collocation.start = Some(StartPoint::Static);
     s.set_ipopt("print_level", OptionValue::Int(0));
     let o = run(&p, &s, &mut Silent).unwrap();
     assert_eq!(o.status, Status::Solved, "{}", o.message);
@@ -158,4 +197,35 @@ fn the_static_start_carries_the_static_forces_and_solves() {
     };
     let (a, b) = (o.objective.unwrap().total, cold.objective.unwrap().total);
     assert!((a - b).abs() < 1e-6 * b, "{a} vs {b}");
+}
+
+/// A Hermite-Simpson run whose trapezoidal start fails (here: Ipopt's
+/// iteration limit) starts from the constant start instead, and says so.
+#[test]
+fn a_failed_trapezoidal_start_falls_back_to_the_constant_start() {
+    let p = common::small();
+    let mut s = RunSettings::from_problem(&p);
+    s.solver.collocation.scheme = Scheme::HermiteSimpson;
+    s.set_ipopt("print_level", OptionValue::Int(0));
+    s.set_ipopt("max_iter", OptionValue::Int(3));
+    let o = run(&p, &s, &mut Silent).expect("the run starts");
+    let r = o.ipopt().unwrap();
+    let stage = r.start_stage.clone().expect("a start stage");
+    assert_eq!(stage.status, "Maximum_Iterations_Exceeded");
+    assert_eq!(stage.iterations, 3);
+    assert_eq!(r.warm_start, None);
+    assert_eq!(o.scheme, Some(Scheme::HermiteSimpson));
+    assert_eq!(o.status, Status::Failed);
+    assert!(
+        o.message.contains("the trapezoidal start did not succeed")
+            && o.message.contains("constant start"),
+        "{}",
+        o.message
+    );
+    // The same run with the constant start asked for: no first stage, the
+    // same Hermite-Simpson iterate.
+    s.solver.collocation.start = Some(StartPoint::Constant);
+    let c = run(&p, &s, &mut Silent).expect("the run starts");
+    assert!(c.ipopt().unwrap().start_stage.is_none());
+    assert_eq!(c.objective.map(|j| j.total), o.objective.map(|j| j.total));
 }

@@ -5,14 +5,17 @@ Solves each shipped problem with both schemes at several meshes, cold,
 once per alternative set of Ipopt options, and prints the iterations as a
 Markdown table (the README's table of `mu_max`). Each alternative is a
 label and options, `LABEL:NAME=VALUE,NAME=VALUE` (`LABEL:` alone: colloc's
-defaults). A cell is marked with `*` when the run reached an objective more
+defaults); an entry `--FLAG=VALUE` is passed to `colloc run` as that flag
+(`--start=constant`). A staged run (Hermite-Simpson from the trapezoidal
+solution) shows both solves' iterations, `56+12`; with --time each cell
+also gives the run's solve time (both solves), which depends on the load. A cell is marked with `*` when the run reached an objective more
 than 1e-6 (relative) from the first alternative's (whether or not that one
 converged), `!` when it did not converge; `failed (...)` when the run wrote
 no solution. Each run's output directory is emptied before it solves.
 
     python3 tools/option_scan.py [--colloc target/release/colloc]
-        [--nodes 26,51,101,201] [--problems A.json,B.json]
-        [--alt LABEL:NAME=VALUE,...]... [--out colloc-out/option-scan]
+        [--nodes 26,51,101,201] [--problems A.json,B.json] [--schemes S,S]
+        [--alt LABEL:NAME=VALUE,...]... [--out colloc-out/option-scan] [--time]
 
 Without --alt: Ipopt's own barrier cap and refinement (`mu_max 1e5,
 min_refinement_steps 1`, which reproduce Ipopt's defaults on these
@@ -45,7 +48,11 @@ def parse_alt(text):
     label, _, opts = text.partition(":")
     args = []
     for kv in filter(None, opts.split(",")):
-        args += ["--ipopt", kv.strip()]
+        kv = kv.strip()
+        if kv.startswith("--"):
+            args += kv.split("=", 1)
+        else:
+            args += ["--ipopt", kv]
     return label.strip(), args
 
 
@@ -58,22 +65,29 @@ def solve(colloc, problem, scheme, nodes, args, out):
             sol = json.load(f)
     except (OSError, ValueError):
         return {"status": "no solution", "exit": proc.returncode, "stderr": proc.stderr[-300:]}
+    stage = sol["ipopt"].get("start_stage")
     return {
         "status": sol["ipopt"]["status"],
         "iterations": sol["iterations"],
+        "start_iterations": stage["iterations"] if stage else None,
         "objective": sol["objective"]["total"],
+        "solve_time_s": sol["solve_time_s"],
         "exit": proc.returncode,
     }
 
 
-def cell(r, ref):
+def cell(r, ref, time=False):
     if "iterations" not in r:
         return "failed (" + r["status"] + ")"
     s = str(r["iterations"])
+    if r.get("start_iterations") is not None:
+        s = f"{r['start_iterations']}+{s}"
     if r["status"] != "Solve_Succeeded":
         s += "!"
     elif ref and "objective" in ref and abs(r["objective"] - ref["objective"]) > 1e-6 * abs(ref["objective"]):
         s += "*"
+    if time:
+        s += f" ({r['solve_time_s']:.2f} s)"
     return s
 
 
@@ -82,15 +96,17 @@ def main():
     ap.add_argument("--colloc", default="target/release/colloc")
     ap.add_argument("--nodes", default="26,51,101,201")
     ap.add_argument("--problems", default=",".join(PROBLEMS))
+    ap.add_argument("--schemes", default=",".join(SCHEMES))
     ap.add_argument("--alt", action="append", help="LABEL:NAME=VALUE,... (repeatable)")
     ap.add_argument("--out", default="colloc-out/option-scan")
+    ap.add_argument("--time", action="store_true", help="also show each run's solve time")
     a = ap.parse_args()
     alts = [parse_alt(t) for t in (a.alt or ALTERNATIVES)]
     nodes = [int(n) for n in a.nodes.split(",")]
     os.makedirs(a.out, exist_ok=True)
     rows = []
     for problem in a.problems.split(","):
-        for scheme in SCHEMES:
+        for scheme in a.schemes.split(","):
             for n in nodes:
                 results = []
                 for i, (label, args) in enumerate(alts):
@@ -102,13 +118,13 @@ def main():
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * 3 + "---:|" * len(alts)]
     with open(os.path.join(a.out, "option_scan.csv"), "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["problem", "scheme", "nodes", "alternative", "status", "iterations", "objective", "exit"])
+        w.writerow(["problem", "scheme", "nodes", "alternative", "status", "start_iterations", "iterations", "objective", "solve_time_s", "exit"])
         for problem, scheme, n, results in rows:
             ref = results[0]
-            cells = [cell(r, ref) for r in results]
+            cells = [cell(r, ref, a.time) for r in results]
             lines.append(f"| {os.path.basename(problem)} | {scheme} | {n} | " + " | ".join(cells) + " |")
             for (label, _), r in zip(alts, results):
-                w.writerow([problem, scheme, n, label, r.get("status"), r.get("iterations"), r.get("objective"), r.get("exit")])
+                w.writerow([problem, scheme, n, label, r.get("status"), r.get("start_iterations"), r.get("iterations"), r.get("objective"), r.get("solve_time_s"), r.get("exit")])
     text = "\n".join(lines) + "\n"
     with open(os.path.join(a.out, "option_scan.md"), "w") as f:
         f.write(text)

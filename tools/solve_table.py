@@ -13,7 +13,9 @@ the linear solver (MUMPS: factorizations and back-solves, Ipopt's
                                  [--nodes 26,51,101,201] [--problems A.json,B.json]
                                  [--out colloc-out/solve-table]
 
-Run from the repository root on an otherwise idle machine. Prints Markdown;
+A Hermite-Simpson run from the trapezoidal start (its default) counts both
+solves: iterations as `56+12`, times summed. Run from the repository root
+on an otherwise idle machine. Prints Markdown;
 writes solve_table.md and solve_table.csv into --out.
 """
 
@@ -37,12 +39,15 @@ TIMING = re.compile(r"^\s*([A-Za-z][A-Za-z0-9 ]*?)\.*:\s+([0-9.]+) \(sys:\s+([0-
 
 
 def timing_statistics(log):
-    """Ipopt's timing statistics: name -> wall seconds."""
+    """Ipopt's timing statistics: name -> wall seconds, summed over the
+    run's solves (a Hermite-Simpson run from the trapezoidal start prints
+    them twice)."""
     out = {}
     for line in log.splitlines():
         m = TIMING.match(line)
         if m:
-            out[m.group(1).strip()] = float(m.group(4))
+            name = m.group(1).strip()
+            out[name] = out.get(name, 0.0) + float(m.group(4))
     return out
 
 
@@ -76,9 +81,11 @@ def measure(colloc, problem, scheme, nodes, repeats, root):
         # The PD system solver's time includes no callbacks: it is the
         # linear solver's (MUMPS) with Ipopt's bookkeeping around it.
         linear = st.get("PDSystemSolverTotal", 0.0)
+        stage = sol["ipopt"].get("start_stage")
         return {
             "status": sol["status"],
-            "iterations": sol["iterations"],
+            # A staged run's iterations: the trapezoidal start's + its own.
+            "iterations": f"{stage['iterations']}+{sol['iterations']}" if stage else sol["iterations"],
             "objective": sol["objective"]["total"],
             "wall": statistics.median(walls),
             "wall_min": min(walls),

@@ -362,10 +362,12 @@ pub struct SolverSpec {
     #[serde(default = "default_start_stimulation")]
     pub start_stimulation: f64,
     /// Where a cold collocation solve starts: `constant` (the measured
-    /// kinematics, stimulations at `start_stimulation`) or `static` (from
-    /// static optimization's forces).
-    #[serde(default = "default_start")]
-    pub start: StartPoint,
+    /// kinematics, stimulations at `start_stimulation`), `static` (from
+    /// static optimization's forces) or `trapezoidal` (Hermite-Simpson from
+    /// the trapezoidal solution on the same grid); absent: `trapezoidal`
+    /// for Hermite-Simpson, `constant` for the trapezoidal scheme.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<StartPoint>,
     /// CE dynamics in the NLP: `implicit` (default: the CE velocity is a
     /// variable and the force-velocity relation a path constraint) or
     /// `explicit` (eps' = v(F_SE/F_I) as printed).
@@ -394,9 +396,6 @@ fn default_nlp_scaling() -> NlpScaling {
 }
 fn default_muscle_dynamics() -> CeDynamics {
     CeDynamics::Implicit
-}
-fn default_start() -> StartPoint {
-    StartPoint::Constant
 }
 fn default_start_stimulation() -> f64 {
     0.02

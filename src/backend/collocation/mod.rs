@@ -15,13 +15,16 @@ use super::{
     BackendError, BackendKind, IterationRecord, Observer, Outcome, Produced, Report, Status,
 };
 use crate::ocp::{Grid, Ocp};
-use crate::transcription::{memory_limit, EvalFailure, NlpSize, Transcription};
-pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation};
+use crate::transcription::{memory_limit, EvalFailure, NlpSize, Scheme, Transcription};
+pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation, StartStage};
 pub use settings::{check_ipopt_option, CollocationSettings, OptionRefused, StartPoint};
 pub use warm::NlpPoint;
 
 /// Transcribes `ocp` on `grid` and solves the NLP with Ipopt, from the
-/// transcription's own start or warm-started from a previous solution.
+/// transcription's own start, warm-started from a previous solution, or,
+/// for a cold Hermite-Simpson solve with the trapezoidal start
+/// ([`CollocationSettings::start_point`]), from the trapezoidal solution on
+/// the same grid.
 pub fn solve(
     ocp: &Ocp,
     grid: &Grid,
@@ -29,13 +32,102 @@ pub fn solve(
     start: Option<&super::WarmStart>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
+    check_size(ocp, grid, settings)?;
+    if start.is_none()
+        && settings.scheme == Scheme::HermiteSimpson
+        && settings.start_point() == StartPoint::Trapezoidal
+    {
+        return solve_from_trapezoidal(ocp, grid, settings, observer);
+    }
+    solve_once(ocp, grid, settings, start, observer)
+}
+
+/// The trapezoidal start of a Hermite-Simpson solve: the trapezoidal NLP on
+/// the same grid from the constant start (the same Ipopt options, without
+/// an `output_file`, which the second solve writes), then Hermite-Simpson
+/// from its point and multipliers. If the trapezoidal solve does not
+/// succeed, Hermite-Simpson starts from the constant start; if it was
+/// interrupted, its outcome is the run's. The outcome's iterations and
+/// history are the Hermite-Simpson solve's; its `solve_time_s` and the
+/// report's `wall_time_s` cover both solves; the report's `start_stage`
+/// says what the first one did.
+fn solve_from_trapezoidal(
+    ocp: &Ocp,
+    grid: &Grid,
+    settings: &CollocationSettings,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, BackendError> {
+    let started = Instant::now();
+    let mut first = settings.clone();
+    first.scheme = Scheme::Trapezoidal;
+    first.start = Some(StartPoint::Constant);
+    first.ipopt.retain(|(k, _)| k != "output_file");
+    let pre = solve_once(ocp, grid, &first, None, observer)?;
+    if pre.status == Status::Interrupted {
+        return Ok(pre);
+    }
+    let stage = StartStage {
+        scheme: Scheme::Trapezoidal.name().into(),
+        status: pre.ipopt().map(|r| r.status.clone()).unwrap_or_default(),
+        iterations: pre.iterations,
+        objective: pre.objective.as_ref().map(|o| o.total),
+        wall_time_s: started.elapsed().as_secs_f64(),
+    };
+    let warm = match (&pre.status, &pre.produced, pre.ipopt()) {
+        (Status::Solved, Produced::Trajectory(tr), Some(r)) if r.point.is_some() => {
+            Some(super::WarmStart {
+                trajectory: tr.clone(),
+                ce_velocity: None,
+                point: r.point.clone(),
+            })
+        }
+        _ => None,
+    };
+    let mut cold = settings.clone();
+    cold.start = Some(StartPoint::Constant);
+    let mut o = solve_once(ocp, grid, &cold, warm.as_ref(), observer)?;
+    o.message.push_str(&if warm.is_some() {
+        format!(
+            "; started from the trapezoidal solution on the same grid ({} iterations, {:.2} s)",
+            stage.iterations, stage.wall_time_s
+        )
+    } else {
+        format!(
+            "; the trapezoidal start did not succeed (Ipopt {} after {} iterations), so it started from the constant start",
+            stage.status, stage.iterations
+        )
+    });
+    // The time a user waits for the Hermite-Simpson solution: both solves.
+    o.solve_time_s += pre.solve_time_s;
+    if let Report::Ipopt(r) = &mut o.report {
+        r.warm_start = None;
+        r.wall_time_s = started.elapsed().as_secs_f64();
+        r.start_stage = Some(stage);
+    }
+    Ok(o)
+}
+
+/// The grid's node count and the NLP's estimated memory, checked before
+/// anything of the size of the grid is allocated (and, for a staged run,
+/// for the scheme asked for, before the trapezoidal start).
+fn check_size(ocp: &Ocp, grid: &Grid, settings: &CollocationSettings) -> Result<(), BackendError> {
     if grid.nodes < 3 {
         return Err(BackendError::TooFewNodes(grid.nodes));
     }
-    // Before anything of the size of the grid is allocated.
     NlpSize::of(ocp, settings.scheme, grid.nodes, settings.muscle_dynamics)
         .check_memory(memory_limit())
-        .map_err(BackendError::TooLarge)?;
+        .map_err(BackendError::TooLarge)
+}
+
+/// One Ipopt solve of the transcription.
+fn solve_once(
+    ocp: &Ocp,
+    grid: &Grid,
+    settings: &CollocationSettings,
+    start: Option<&super::WarmStart>,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, BackendError> {
+    check_size(ocp, grid, settings)?;
     let started = Instant::now();
     let mut nlp = Transcription::new(
         ocp,
@@ -199,6 +291,7 @@ fn ipopt_report(
         },
         options,
         warm_start: None,
+        start_stage: None,
         point: None,
     }
 }

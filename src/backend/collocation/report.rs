@@ -87,7 +87,26 @@ pub struct IpoptReport {
     /// `primal` or `primal and multipliers`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warm_start: Option<String>,
+    /// The solve this run started from (a Hermite-Simpson run's
+    /// trapezoidal start), if there was one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_stage: Option<StartStage>,
     /// The NLP's final point and multipliers, for warm starts.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub point: Option<super::NlpPoint>,
+}
+
+/// The first solve of a staged run (`solver.start: trapezoidal`): the
+/// trapezoidal NLP on the same grid whose point and multipliers start the
+/// Hermite-Simpson solve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StartStage {
+    pub scheme: String,
+    /// Ipopt's status name.
+    pub status: String,
+    pub iterations: usize,
+    /// Its objective (eq. 1 on its own grid), if it could be scored.
+    pub objective: Option<f64>,
+    /// The first solve's whole time, set-up and scoring included.
+    pub wall_time_s: f64,
 }

@@ -11,7 +11,7 @@ use crate::transcription::{NlpScaling, Scheme};
 
 crate::choice::choice_enum! {
     /// Where a cold collocation solve starts (`solver.start`).
-    pub enum StartPoint ("start", "`constant` or `static`") {
+    pub enum StartPoint ("start", "`constant`, `static` or `trapezoidal`") {
         /// The measured kinematics, every stimulation and calcium at
         /// `start_stimulation`, the CE in equilibrium.
         Constant = "constant",
@@ -19,6 +19,11 @@ crate::choice::choice_enum! {
         /// and CE lengths that carry its forces, the stimulations the
         /// calcium dynamics need for them.
         Static = "static",
+        /// Hermite-Simpson only (with the trapezoidal scheme it is
+        /// `constant`): first the trapezoidal NLP on the same grid, from the
+        /// constant start, then its point and multipliers as the
+        /// Hermite-Simpson start (README, "Solve speed").
+        Trapezoidal = "trapezoidal",
     }
 }
 
@@ -32,8 +37,9 @@ pub struct CollocationSettings {
     pub nlp_scaling: NlpScaling,
     /// Constant stimulation (and calcium) of the start point.
     pub start_stimulation: f64,
-    /// Where a cold solve starts.
-    pub start: StartPoint,
+    /// Where a cold solve starts; `None`: the scheme's default
+    /// ([`CollocationSettings::start_point`]).
+    pub start: Option<StartPoint>,
     /// Ipopt options over colloc's defaults, in order: the problem file's
     /// (by name), then the command line's.
     pub ipopt: Vec<(String, OptionValue)>,
@@ -54,7 +60,7 @@ impl Default for CollocationSettings {
             muscle_dynamics: CeDynamics::Implicit,
             nlp_scaling: NlpScaling::Solver,
             start_stimulation: 0.02,
-            start: StartPoint::Constant,
+            start: None,
             ipopt: Vec::new(),
             ipopt_output_dir: None,
         }
@@ -62,6 +68,20 @@ impl Default for CollocationSettings {
 }
 
 impl CollocationSettings {
+    /// Where a cold solve starts: the `start` given, else `trapezoidal`
+    /// for Hermite-Simpson and `constant` for the trapezoidal scheme (for
+    /// which `trapezoidal` also means `constant`). On the shipped problems
+    /// the trapezoidal start cuts Hermite-Simpson's time at 101 and 201
+    /// nodes by half or more, and costs time at 26 and 51 (README, "Solve
+    /// speed").
+    pub fn start_point(&self) -> StartPoint {
+        match (self.scheme, self.start) {
+            (Scheme::Trapezoidal, Some(StartPoint::Trapezoidal) | None) => StartPoint::Constant,
+            (Scheme::HermiteSimpson, None) => StartPoint::Trapezoidal,
+            (_, Some(s)) => s,
+        }
+    }
+
     /// Ipopt options of a run: colloc's defaults, then [`Self::ipopt`].
     /// colloc's defaults on top of the wrapper's:
     ///

@@ -10,12 +10,19 @@
 //! force-velocity and bound multipliers, which scale with the point's
 //! quadrature weight (the point's share of the integral they enforce),
 //! divided by it before and multiplied after.
+//!
+//! Across schemes (a trapezoidal solution as a Hermite-Simpson start, or
+//! back) the costate is carried by the trapezoidal and the Simpson
+//! defects, which both span an interval: their multipliers map onto each
+//! other; the Hermite-Simpson interpolation defects' multipliers, of order
+//! h (stationarity at a midpoint: lambda_I = (2h/3) f_x' lambda_S - w_m
+//! dL/dx), start at 0.
 
 use serde::{Deserialize, Serialize};
 
 use crate::backend::WarmStart;
 use crate::ocp::trajectory::interpolate;
-use crate::transcription::Transcription;
+use crate::transcription::{Scheme, Transcription};
 
 /// The NLP's point and multipliers, per collocation point and defect.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -70,15 +77,12 @@ impl Transcription<'_> {
     }
 
     /// Ipopt's start from a previous solution: its NLP point and
-    /// multipliers when it has them and they fit this NLP's form (same
-    /// scheme and CE dynamics), interpolated onto this grid; else its
+    /// multipliers when it has them and they fit this NLP's form (the same
+    /// CE dynamics; either scheme), interpolated onto this grid; else its
     /// states and controls (primal only).
     pub fn warm_start(&self, from: &WarmStart) -> colloc_ipopt::Start {
         match from.point.as_ref() {
-            Some(p)
-                if p.scheme == self.scheme.name()
-                    && p.muscle_dynamics == self.model.ce_dynamics.name() =>
-            {
+            Some(p) if p.muscle_dynamics == self.model.ce_dynamics.name() => {
                 self.start_from_point(p)
             }
             Some(p) => {
@@ -112,7 +116,8 @@ impl Transcription<'_> {
     }
 
     fn start_from_point(&self, p: &NlpPoint) -> colloc_ipopt::Start {
-        let same = p.point_time.len() == self.points.len()
+        let same = p.scheme == self.scheme.name()
+            && p.point_time.len() == self.points.len()
             && p.point_time
                 .iter()
                 .zip(&self.points)
@@ -134,9 +139,17 @@ impl Transcription<'_> {
         let nm = self.layout.muscles;
         let (times, kinds) = self.defect_times_and_kinds();
         let mut lambda = Vec::with_capacity(times.len() * nx + self.points.len() * nm);
+        let cross = p.scheme != self.scheme.name();
         for (t, kind) in times.iter().zip(&kinds) {
+            // The source's defect kind whose multipliers this defect takes
+            // (module comment); None: it starts at 0.
+            let want: Option<u8> = match (cross, self.scheme) {
+                (false, _) => Some(*kind),
+                (true, Scheme::HermiteSimpson) => (*kind == 1).then_some(0),
+                (true, Scheme::Trapezoidal) => Some(1),
+            };
             let src: Vec<usize> = (0..p.defect_time.len())
-                .filter(|&d| p.defect_kind[d] == *kind)
+                .filter(|&d| Some(p.defect_kind[d]) == want)
                 .collect();
             let tb: Vec<f64> = src.iter().map(|&d| p.defect_time[d]).collect();
             for r in 0..nx {
