@@ -186,6 +186,15 @@ fn a_matrix_writes_its_table_csvs_and_solutions() {
         );
         assert!(0.0 < lo && lo <= med && med <= hi, "{id}: {lo} {med} {hi}");
         assert_eq!(r["reference_run"], reference, "{id}");
+        // Hermite-Simpson starts from the trapezoidal solution: the CSV
+        // keeps that solve's iterations, as solution.json does.
+        let stage = &doc["ipopt"]["start_stage"]["iterations"];
+        if id.starts_with("ipopt-hermite-simpson") {
+            assert_eq!(r["start_stage_iterations"], stage.to_string(), "{id}");
+            assert!(stage.as_u64().is_some_and(|n| n > 0), "{id}");
+        } else {
+            assert_eq!(r["start_stage_iterations"], "", "{id}");
+        }
         let d = num(r, "force_distance_N");
         if id == reference {
             assert_eq!(d, 0.0);

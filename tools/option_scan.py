@@ -19,7 +19,7 @@ no solution. Each run's output directory is emptied before it solves.
 
 Without --alt: Ipopt's own barrier cap and refinement (`mu_max 1e5,
 min_refinement_steps 1`, which reproduce Ipopt's defaults on these
-problems), colloc's defaults, and other caps. Iteration counts do not
+problems), colloc's defaults, and other caps, all from the constant start. Iteration counts do not
 depend on the machine's load, so this can run beside other work; it
 writes option_scan.md and option_scan.csv into --out.
 """
@@ -34,13 +34,15 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from solve_table import PROBLEMS, SCHEMES  # noqa: E402  the same problems and schemes
+# The README's table of barrier caps, from the constant start (it was
+# measured before Hermite-Simpson started from the trapezoidal solution).
 ALTERNATIVES = [
-    "Ipopt's own (mu_max 1e5, min_refinement_steps 1):mu_max=1e5,min_refinement_steps=1",
-    "mu_max 1e-1:mu_max=1e-1",
-    "mu_max 3e-3:mu_max=3e-3",
-    "colloc's defaults (mu_max 1e-3, min_refinement_steps 0):",
-    "mu_max 3e-4:mu_max=3e-4",
-    "mu_max 1e-4:mu_max=1e-4",
+    "Ipopt's own (mu_max 1e5, min_refinement_steps 1):mu_max=1e5,min_refinement_steps=1,--start=constant",
+    "mu_max 1e-1:mu_max=1e-1,--start=constant",
+    "mu_max 3e-3:mu_max=3e-3,--start=constant",
+    "colloc's defaults (mu_max 1e-3, min_refinement_steps 0):--start=constant",
+    "mu_max 3e-4:mu_max=3e-4,--start=constant",
+    "mu_max 1e-4:mu_max=1e-4,--start=constant",
 ]
 
 

@@ -638,6 +638,7 @@ pub fn markdown(
             .collect::<String>()
     );
     let mut differ = false;
+    let mut staged = false;
     for r in results {
         let o = &r.sol.objective;
         let (lo, hi) = min_max(&r.walls);
@@ -652,6 +653,10 @@ pub fn markdown(
             seconds(median(&r.walls))
         };
         let mut iters = r.sol.iterations.to_string();
+        if let Some(st) = r.sol.ipopt.as_ref().and_then(|i| i.start_stage.as_ref()) {
+            iters = format!("{}+{iters}", st.iterations);
+            staged = true;
+        }
         if r.iterations.iter().any(|&i| i != r.iterations[0]) {
             iters.push('*');
             differ = true;
@@ -763,6 +768,12 @@ pub fn markdown(
             "- *: the iterations differ between the solves (the first solve's are shown)."
         );
     }
+    if staged {
+        let _ = writeln!(
+            s,
+            "- a+b iterations: Hermite-Simpson from the trapezoidal start (`solver.start`), a the trapezoidal solve's on the same grid, b its own; the wall time covers both."
+        );
+    }
     s
 }
 
@@ -819,6 +830,7 @@ pub fn csv(results: &[RunResult], problem: &str, cg_limit: f64) -> String {
         head.push(format!("force_distance_{m}_N"));
     }
     head.push("reference_run".into());
+    head.push("start_stage_iterations".into());
     let mut s = head.join(",");
     s.push('\n');
     for r in results {
@@ -892,6 +904,11 @@ pub fn csv(results: &[RunResult], problem: &str, cg_limit: f64) -> String {
             r.distance
                 .as_ref()
                 .map(|d| d.reference.clone())
+                .unwrap_or_default(),
+        );
+        row.push(
+            ip.and_then(|i| i.start_stage.as_ref())
+                .map(|st| st.iterations.to_string())
                 .unwrap_or_default(),
         );
         s.push_str(&row.join(","));

@@ -48,9 +48,11 @@ pub fn solve(
 /// from its point and multipliers. If the trapezoidal solve does not
 /// succeed, Hermite-Simpson starts from the constant start; if it was
 /// interrupted, its outcome is the run's. The outcome's iterations and
-/// history are the Hermite-Simpson solve's; its `solve_time_s` and the
-/// report's `wall_time_s` cover both solves; the report's `start_stage`
-/// says what the first one did.
+/// history (its times from the run's start), and the report's set-up and
+/// evaluation times, are the Hermite-Simpson solve's; its `solve_time_s` and the report's
+/// `wall_time_s` cover both solves; the report's `start_stage` says what
+/// the first one did. Ipopt's limits (`max_iter`, `max_cpu_time`) apply to
+/// each solve.
 fn solve_from_trapezoidal(
     ocp: &Ocp,
     grid: &Grid,
@@ -62,10 +64,7 @@ fn solve_from_trapezoidal(
     first.scheme = Scheme::Trapezoidal;
     first.start = Some(StartPoint::Constant);
     first.ipopt.retain(|(k, _)| k != "output_file");
-    let pre = solve_once(ocp, grid, &first, None, observer)?;
-    if pre.status == Status::Interrupted {
-        return Ok(pre);
-    }
+    let mut pre = solve_once(ocp, grid, &first, None, observer)?;
     let stage = StartStage {
         scheme: Scheme::Trapezoidal.name().into(),
         status: pre.ipopt().map(|r| r.status.clone()).unwrap_or_default(),
@@ -73,6 +72,16 @@ fn solve_from_trapezoidal(
         objective: pre.objective.as_ref().map(|o| o.total),
         wall_time_s: started.elapsed().as_secs_f64(),
     };
+    if pre.status == Status::Interrupted {
+        // The run ends with the trapezoidal solve's iterate (its scheme
+        // says so).
+        pre.message
+            .push_str("; interrupted during the trapezoidal start of a Hermite-Simpson run");
+        if let Report::Ipopt(r) = &mut pre.report {
+            r.start_stage = Some(stage);
+        }
+        return Ok(pre);
+    }
     let warm = match (&pre.status, &pre.produced, pre.ipopt()) {
         (Status::Solved, Produced::Trajectory(tr), Some(r)) if r.point.is_some() => {
             Some(super::WarmStart {
@@ -93,12 +102,16 @@ fn solve_from_trapezoidal(
         )
     } else {
         format!(
-            "; the trapezoidal start did not succeed (Ipopt {} after {} iterations), so it started from the constant start",
+            "; the trapezoidal start gave no usable point (Ipopt {} after {} iterations), so it started from the constant start",
             stage.status, stage.iterations
         )
     });
-    // The time a user waits for the Hermite-Simpson solution: both solves.
+    // The time a user waits for the Hermite-Simpson solution: both solves;
+    // its iterations' times count from the run's start, after the first.
     o.solve_time_s += pre.solve_time_s;
+    for rec in &mut o.history {
+        rec.time_s += stage.wall_time_s;
+    }
     if let Report::Ipopt(r) = &mut o.report {
         r.warm_start = None;
         r.wall_time_s = started.elapsed().as_secs_f64();

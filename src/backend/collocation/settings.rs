@@ -71,8 +71,8 @@ impl CollocationSettings {
     /// Where a cold solve starts: the `start` given, else `trapezoidal`
     /// for Hermite-Simpson and `constant` for the trapezoidal scheme (for
     /// which `trapezoidal` also means `constant`). On the shipped problems
-    /// the trapezoidal start cuts Hermite-Simpson's time at 101 and 201
-    /// nodes by half or more, and costs time at 26 and 51 (README, "Solve
+    /// the trapezoidal start makes Hermite-Simpson faster at 101 to 401
+    /// nodes (up to 2.7 times), and slower at 26 and 51 (README, "Solve
     /// speed").
     pub fn start_point(&self) -> StartPoint {
         match (self.scheme, self.start) {
