@@ -290,6 +290,17 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>, plot: bool) -> E
     let mut table = ProgressTable::default();
     let observer: &mut dyn colloc::backend::Observer =
         if flags.quiet { &mut Silent } else { &mut table };
+    let c = &settings.solver.collocation;
+    if !flags.quiet
+        && settings.warm_start.is_none()
+        && settings.backend() == colloc::backend::BackendKind::Ipopt
+        && c.scheme == colloc::transcription::Scheme::HermiteSimpson
+        && c.start_point() == colloc::backend::collocation::StartPoint::Trapezoidal
+    {
+        outln!(
+            "Hermite-Simpson from the trapezoidal start: first the trapezoidal NLP on the same grid (--start constant skips it)"
+        );
+    }
     let outcome = match run(&problem, &settings, &mut Interruptible::new(observer, flag)) {
         Ok(o) => o,
         Err(e) => return usage(e),
