@@ -290,12 +290,10 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>, plot: bool) -> E
     let mut table = ProgressTable::default();
     let observer: &mut dyn colloc::backend::Observer =
         if flags.quiet { &mut Silent } else { &mut table };
-    let c = &settings.solver.collocation;
     if !flags.quiet
         && settings.warm_start.is_none()
         && settings.backend() == colloc::backend::BackendKind::Ipopt
-        && c.scheme == colloc::transcription::Scheme::HermiteSimpson
-        && c.start_point() == colloc::backend::collocation::StartPoint::Trapezoidal
+        && settings.solver.collocation.starts_from_trapezoidal()
     {
         outln!(
             "Hermite-Simpson from the trapezoidal start: first the trapezoidal NLP on the same grid (--start constant skips it)"

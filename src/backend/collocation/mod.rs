@@ -33,10 +33,7 @@ pub fn solve(
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     check_size(ocp, grid, settings)?;
-    if start.is_none()
-        && settings.scheme == Scheme::HermiteSimpson
-        && settings.start_point() == StartPoint::Trapezoidal
-    {
+    if start.is_none() && settings.starts_from_trapezoidal() {
         return solve_from_trapezoidal(ocp, grid, settings, observer);
     }
     solve_once(ocp, grid, settings, start, observer)

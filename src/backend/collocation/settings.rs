@@ -82,6 +82,12 @@ impl CollocationSettings {
         }
     }
 
+    /// Whether a cold solve first solves the trapezoidal NLP on its grid
+    /// (Hermite-Simpson with the trapezoidal start).
+    pub fn starts_from_trapezoidal(&self) -> bool {
+        self.scheme == Scheme::HermiteSimpson && self.start_point() == StartPoint::Trapezoidal
+    }
+
     /// Ipopt options of a run: colloc's defaults, then [`Self::ipopt`].
     /// colloc's defaults on top of the wrapper's:
     ///
