@@ -15,7 +15,10 @@
  * scaling, ordering and permutation controls in force. With
  * MUMPS_SHIM_ICNTL="12=2,6=0" it sets those ICNTL entries (1-based, as in
  * MUMPS's manual) before every call, over Ipopt's choices: for measuring
- * what Ipopt's options do not reach. With MUMPS_SHIM_DUMP=K it writes factorization K's
+ * what Ipopt's options do not reach. MUMPS_SHIM_KEEP="1=6" does the same
+ * for MUMPS's internal KEEP array (KEEP(1): the node amalgamation, default
+ * 5), and MUMPS_SHIM_NODES=1 prints the number of nodes of the elimination
+ * tree after the analysis (INFOG(6)). With MUMPS_SHIM_DUMP=K it writes factorization K's
  * matrix (Ipopt's augmented KKT system, lower triangle, 1-based
  * coordinates) to kkt_K.txt: a line "n nnz sym", then "row col value".
  * tools/kkt/reduced_hessian.py reads that file. */
@@ -78,8 +81,22 @@ void dmumps_c(DMUMPS_STRUC_C *id) {
                 id->icntl[a - 1] = b;
         }
     }
+    const char *kp = getenv("MUMPS_SHIM_KEEP");
+    if (kp && job != -1 && job != -2) {
+        char buf[256];
+        strncpy(buf, kp, sizeof buf - 1);
+        buf[sizeof buf - 1] = 0;
+        for (char *tok = strtok(buf, ","); tok; tok = strtok(0, ",")) {
+            int a, b;
+            if (sscanf(tok, "%d=%d", &a, &b) == 2 && a >= 1 && a <= 500)
+                id->keep[a - 1] = b;
+        }
+    }
     double t = now();
     real_dmumps_c(id);
+    if (getenv("MUMPS_SHIM_NODES") && (job == 1 || job == 4 || job == 6))
+        fprintf(stderr, "mumps-shim: analysis: %d tree nodes (INFOG(6)), KEEP(1) %d\n",
+                id->infog[5], id->keep[0]);
     double dt = now() - t;
     if (factorizes) {
         n_fact++;

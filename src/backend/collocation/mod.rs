@@ -59,7 +59,6 @@ fn solve_from_trapezoidal(
     let started = Instant::now();
     let mut first = settings.clone();
     first.scheme = Scheme::Trapezoidal;
-    first.start = Some(StartPoint::Constant);
     first.ipopt.retain(|(k, _)| k != "output_file");
     let mut pre = solve_once(ocp, grid, &first, None, observer)?;
     let stage = StartStage {
@@ -89,9 +88,7 @@ fn solve_from_trapezoidal(
         }
         _ => None,
     };
-    let mut cold = settings.clone();
-    cold.start = Some(StartPoint::Constant);
-    let mut o = solve_once(ocp, grid, &cold, warm.as_ref(), observer)?;
+    let mut o = solve_once(ocp, grid, settings, warm.as_ref(), observer)?;
     o.message.push_str(&if warm.is_some() {
         format!(
             "; started from the trapezoidal solution on the same grid ({} iterations, {:.2} s)",
@@ -129,7 +126,9 @@ fn check_size(ocp: &Ocp, grid: &Grid, settings: &CollocationSettings) -> Result<
         .map_err(BackendError::TooLarge)
 }
 
-/// One Ipopt solve of the transcription.
+/// One Ipopt solve of the transcription, from `start` or else the
+/// transcription's own (its scheme's settings; the size checked by
+/// [`solve`]).
 fn solve_once(
     ocp: &Ocp,
     grid: &Grid,
@@ -137,7 +136,6 @@ fn solve_once(
     start: Option<&super::WarmStart>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
-    check_size(ocp, grid, settings)?;
     let started = Instant::now();
     let mut nlp = Transcription::new(
         ocp,
