@@ -1,16 +1,28 @@
 //! Exact second derivatives of the model by dual numbers run through the
 //! hand-derived Jacobian code.
 
-use num_dual::Dual64;
+use num_dual::{Dual64, DualSVec64};
 
+use super::super::linkage::MAX_JOINTS;
 use super::{EvalError, Model, MuscleVariable, NodeEval};
+
+/// A dual number with one derivative part per joint: one pass carries the
+/// directions of every joint angle (or of every joint velocity) at once.
+type JointDual = DualSVec64<MAX_JOINTS>;
+
+/// The derivative part of `v` along direction `j`.
+fn joint_eps(v: &JointDual, j: usize) -> f64 {
+    v.eps.0.as_ref().map_or(0.0, |e| e[j])
+}
 
 /// How one second-derivative direction is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Pass {
-    /// A joint angle: everything changes, full dual evaluation.
-    Full,
-    /// Joint velocity j: [`Model::eval_velocity_direction`].
+    /// Joint angle j: everything changes, full dual evaluation (one pass
+    /// for all the angles).
+    Full(usize),
+    /// Joint velocity j: [`Model::eval_velocity_direction`] (one pass for
+    /// all the velocities).
     Velocity(usize),
     /// One of muscle k's own variables: [`Model::eval_muscle_direction`].
     Muscle(usize, MuscleVariable),
@@ -26,31 +38,45 @@ enum Pass {
 /// re-evaluates only what the direction changes:
 ///
 /// - a joint angle changes everything: full dual evaluation
-///   ([`Model::eval`]); the real parts of the last such pass are the point
-///   itself, the base of the partial passes;
+///   ([`Model::eval`]), one pass for every angle at once on dual numbers
+///   with a derivative part per joint ([`JointDual`]); its real parts are
+///   the point itself, the base of the partial passes;
 /// - a joint velocity leaves the geometry, the muscle forces other than
 ///   F_DE, the mass matrix and its factor alone, and only the omega columns
-///   are needed ([`Model::eval_velocity_direction`]);
+///   are needed ([`Model::eval_velocity_direction`], again one pass for
+///   every velocity);
 /// - a muscle's own variable (g_k, eps_k, v_k) changes only that muscle's
 ///   state, and only the columns of that muscle's own variables are needed
 ///   ([`Model::eval_muscle_direction`]).
 ///
 /// The values are those of the straightforward full pass per direction,
-/// [`HessianEvaluator::hessian_reference`] (bit for bit: the partial passes
-/// do the same dual-number operations on the same inputs, and leave out
-/// only terms whose derivative is exactly zero).
+/// [`HessianEvaluator::hessian_reference`], to rounding: the partial passes
+/// do the same operations on the same inputs and leave out only terms whose
+/// derivative is exactly zero, and a pass along several directions does,
+/// per direction, what a pass along one does.
 pub struct HessianEvaluator {
     /// The point itself, on dual numbers with eps = 0.
     base: NodeEval<Dual64>,
     dual: NodeEval<Dual64>,
     xd: Vec<Dual64>,
     ud: Vec<Dual64>,
+    /// The same for the passes along all joints at once.
+    joint_base: NodeEval<JointDual>,
+    joint_dual: NodeEval<JointDual>,
+    xj: Vec<JointDual>,
+    uj: Vec<JointDual>,
     jac_structure: Vec<(usize, usize)>,
     path_structure: Vec<(usize, usize)>,
     directions: Vec<usize>,
     passes: Vec<Pass>,
+    columns: Columns,
+    pub structure: Vec<(usize, usize)>,
+}
+
+/// What each direction's Hessian column reads and where it goes.
+struct Columns {
     /// For each direction index: (z row, Hessian value index) of its column.
-    column_entries: Vec<Vec<(usize, usize)>>,
+    entries: Vec<Vec<(usize, usize)>>,
     /// For each direction index, what its column reads: (Jacobian entry,
     /// f row, z column) of the nonlinear rows, (path-Jacobian entry, muscle,
     /// z column), and energy-gradient columns.
@@ -58,7 +84,41 @@ pub struct HessianEvaluator {
     path_terms: Vec<Vec<(usize, usize, usize)>>,
     grad_terms: Vec<Vec<usize>>,
     column: Vec<f64>,
-    pub structure: Vec<(usize, usize)>,
+}
+
+impl Columns {
+    /// Adds direction `di`'s column into `values`, from the pass in `src`,
+    /// whose derivative part along that direction `eps` reads.
+    #[allow(clippy::too_many_arguments)]
+    fn add<T>(
+        &mut self,
+        di: usize,
+        src: &NodeEval<T>,
+        eps: impl Fn(&T) -> f64,
+        mu: &[f64],
+        nu: &[f64],
+        sigma: f64,
+        values: &mut [f64],
+    ) {
+        let col = &mut self.column;
+        for &(r, _) in &self.entries[di] {
+            col[r] = 0.0;
+        }
+        for &(p, r, cc) in &self.jac_terms[di] {
+            col[cc] += mu[r] * eps(&src.jac[p]);
+        }
+        for &(p, k, cc) in &self.path_terms[di] {
+            col[cc] += nu[k] * eps(&src.path_jac[p]);
+        }
+        if sigma != 0.0 {
+            for &cc in &self.grad_terms[di] {
+                col[cc] += sigma * eps(&src.energy_grad[cc]);
+            }
+        }
+        for &(r, idx) in &self.entries[di] {
+            values[idx] += col[r];
+        }
+    }
 }
 
 impl HessianEvaluator {
@@ -84,7 +144,7 @@ impl HessianEvaluator {
             .iter()
             .map(|&d| {
                 if d < n {
-                    Pass::Full
+                    Pass::Full(d)
                 } else if d < 2 * n {
                     Pass::Velocity(d - n)
                 } else if d < lay.ce_length(0) {
@@ -124,15 +184,21 @@ impl HessianEvaluator {
             dual: NodeEval::new(model),
             xd: vec![Dual64::from(0.0); lay.num_states()],
             ud: vec![Dual64::from(0.0); lay.num_controls()],
+            joint_base: NodeEval::new(model),
+            joint_dual: NodeEval::new(model),
+            xj: vec![JointDual::from(0.0); lay.num_states()],
+            uj: vec![JointDual::from(0.0); lay.num_controls()],
             jac_structure,
             path_structure,
             directions,
             passes,
-            column_entries,
-            jac_terms,
-            path_terms,
-            grad_terms,
-            column: vec![0.0; lay.num_z()],
+            columns: Columns {
+                entries: column_entries,
+                jac_terms,
+                path_terms,
+                grad_terms,
+                column: vec![0.0; lay.num_z()],
+            },
             structure,
         }
     }
@@ -143,6 +209,26 @@ impl HessianEvaluator {
         }
         for (d, v) in self.ud.iter_mut().zip(u) {
             *d = Dual64::from(*v);
+        }
+        for (d, v) in self.xj.iter_mut().zip(x) {
+            *d = JointDual::from(*v);
+        }
+        for (d, v) in self.uj.iter_mut().zip(u) {
+            *d = JointDual::from(*v);
+        }
+    }
+
+    /// Seeds (`on`) or clears the derivative parts of the joint-dual states
+    /// `first..first + n`, one per joint: the angles (`first` 0) or the
+    /// velocities (`first` n).
+    fn seed_joints(&mut self, first: usize, n: usize, on: bool) {
+        for j in 0..n {
+            let re = self.xj[first + j].re;
+            self.xj[first + j] = if on {
+                JointDual::from_re(re).derivative(j)
+            } else {
+                JointDual::from(re)
+            };
         }
     }
 
@@ -173,66 +259,51 @@ impl HessianEvaluator {
     ) -> Result<(), EvalError> {
         self.lift(x, u);
         let n = model.linkage.num_joints();
-        // The full passes (joint angles) first: the real parts of the last
-        // one are the point itself, the base of the partial passes.
+        debug_assert!(n <= MAX_JOINTS);
+        // Every joint angle in one full pass; its real parts are the point
+        // itself, the base of the partial passes.
+        self.seed_joints(0, n, true);
+        let r = model.eval(&self.xj, &self.uj, t, true, &mut self.joint_dual);
+        self.seed_joints(0, n, false);
+        r?;
         for di in 0..self.directions.len() {
-            if self.passes[di] == Pass::Full {
-                let dir = self.directions[di];
-                self.seed(dir, 1.0);
-                let r = model.eval(&self.xd, &self.ud, t, true, &mut self.dual);
-                self.seed(dir, 0.0);
-                r?;
-                self.add_column(di, mu, nu, sigma, values);
+            if let Pass::Full(j) = self.passes[di] {
+                let src = &self.joint_dual;
+                self.columns
+                    .add(di, src, |v| joint_eps(v, j), mu, nu, sigma, values);
             }
         }
         self.base
-            .set_base_from(&self.dual, |d: Dual64| Dual64::from(d.re));
+            .set_base_from(&self.joint_dual, |d: JointDual| Dual64::from(d.re));
+        // Every joint velocity in one partial pass.
+        if self.passes.iter().any(|p| matches!(p, Pass::Velocity(_))) {
+            self.joint_base
+                .set_base_from(&self.joint_dual, |d: JointDual| JointDual::from(d.re));
+            self.seed_joints(n, n, true);
+            model.eval_velocity_direction(&self.joint_base, &self.xj, t, 0..n, &mut self.joint_dual);
+            self.seed_joints(n, n, false);
+            for di in 0..self.directions.len() {
+                if let Pass::Velocity(j) = self.passes[di] {
+                    let src = &self.joint_dual;
+                    self.columns
+                        .add(di, src, |v| joint_eps(v, j), mu, nu, sigma, values);
+                }
+            }
+        }
+        // Each of the muscles' own variables in a pass of its own.
         for di in 0..self.directions.len() {
             let (dir, pass) = (self.directions[di], self.passes[di]);
-            if pass == Pass::Full {
+            let Pass::Muscle(k, var) = pass else {
                 continue;
-            }
+            };
             self.seed(dir, 1.0);
-            match pass {
-                Pass::Velocity(j) => {
-                    model.eval_velocity_direction(&self.base, &self.xd, t, j..n, &mut self.dual)
-                }
-                Pass::Muscle(k, var) => model.eval_muscle_direction(
-                    &self.base,
-                    k,
-                    var,
-                    &self.xd,
-                    &self.ud,
-                    &mut self.dual,
-                ),
-                Pass::Full => unreachable!(),
-            }
+            model.eval_muscle_direction(&self.base, k, var, &self.xd, &self.ud, &mut self.dual);
             self.seed(dir, 0.0);
-            self.add_column(di, mu, nu, sigma, values);
+            let src = &self.dual;
+            self.columns
+                .add(di, src, |v: &Dual64| v.eps, mu, nu, sigma, values);
         }
         Ok(())
-    }
-
-    /// Adds the column of direction `di` (from the pass in `self.dual`) into `values`.
-    fn add_column(&mut self, di: usize, mu: &[f64], nu: &[f64], sigma: f64, values: &mut [f64]) {
-        let col = &mut self.column;
-        for &(r, _) in &self.column_entries[di] {
-            col[r] = 0.0;
-        }
-        for &(p, r, cc) in &self.jac_terms[di] {
-            col[cc] += mu[r] * self.dual.jac[p].eps;
-        }
-        for &(p, k, cc) in &self.path_terms[di] {
-            col[cc] += nu[k] * self.dual.path_jac[p].eps;
-        }
-        if sigma != 0.0 {
-            for &cc in &self.grad_terms[di] {
-                col[cc] += sigma * self.dual.energy_grad[cc].eps;
-            }
-        }
-        for &(r, idx) in &self.column_entries[di] {
-            values[idx] += col[r];
-        }
     }
 
     /// The same as [`HessianEvaluator::hessian`], straightforwardly: a full
@@ -255,20 +326,21 @@ impl HessianEvaluator {
             self.seed(dir, 1.0);
             model.eval(&self.xd, &self.ud, t, true, &mut self.dual)?;
             self.seed(dir, 0.0);
-            self.column.fill(0.0);
+            let col = &mut self.columns.column;
+            col.fill(0.0);
             for (p, &(r, cc)) in self.jac_structure.iter().enumerate() {
-                self.column[cc] += mu[r] * self.dual.jac[p].eps;
+                col[cc] += mu[r] * self.dual.jac[p].eps;
             }
             for (p, &(k, cc)) in self.path_structure.iter().enumerate() {
-                self.column[cc] += nu[k] * self.dual.path_jac[p].eps;
+                col[cc] += nu[k] * self.dual.path_jac[p].eps;
             }
             if sigma != 0.0 {
                 for (cc, g) in self.dual.energy_grad.iter().enumerate() {
-                    self.column[cc] += sigma * g.eps;
+                    col[cc] += sigma * g.eps;
                 }
             }
-            for &(r, idx) in &self.column_entries[di] {
-                values[idx] += self.column[r];
+            for &(r, idx) in &self.columns.entries[di] {
+                values[idx] += col[r];
             }
         }
         Ok(())
