@@ -90,6 +90,23 @@ fn solves_every_instant_quickly() {
 }
 
 #[test]
+fn one_instant_alone_gives_what_the_whole_grid_gives_there() {
+    // The initial state `from_static` needs static optimization at t0 only
+    // (`velocities_and_forces_at`): the same numbers as the whole run's.
+    let p = common::flagship();
+    let (sol, _) = run(&p);
+    let st = sol.static_result().expect("static result");
+    for i in [0, 1, 50, 100] {
+        let (v, f) =
+            static_opt::velocities_and_forces_at(&p.ocp, &p.grid, &p.solver.static_opt, i)
+                .expect("static optimization at one node");
+        assert_eq!(v, st.velocities[i], "velocities at node {i}");
+        assert_eq!(f, st.forces[i], "forces at node {i}");
+        assert!(f.iter().any(|&x| x > 1.0), "some muscle carries force at node {i}: {f:?}");
+    }
+}
+
+#[test]
 fn solution_json_has_the_static_keys() {
     let p = common::flagship();
     let (_, doc) = run(&p);

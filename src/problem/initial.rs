@@ -181,20 +181,18 @@ fn state_from_static(
     static_settings: &StaticSettings,
     paths: &[PathState<f64>],
 ) -> Result<(Vec<f64>, Vec<f64>), ProblemError> {
-    let outcome = static_opt::solve(ocp, grid, static_settings).map_err(|e| {
-        err(
-            "initial_state.from_static",
-            format!("static optimization failed: {e}"),
-        )
-    })?;
-    let r = outcome
-        .static_result()
-        .expect("static optimization gives a static result");
+    let (velocities, forces) = static_opt::velocities_and_forces_at(ocp, grid, static_settings, 0)
+        .map_err(|e| {
+            err(
+                "initial_state.from_static",
+                format!("static optimization failed: {e}"),
+            )
+        })?;
     Ok(static_opt::start::state_carrying(
         ocp,
         paths,
-        &r.velocities[0],
-        &r.forces[0],
+        &velocities,
+        &forces,
     ))
 }
 

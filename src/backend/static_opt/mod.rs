@@ -16,7 +16,8 @@ use crate::model::linkage::MAX_JOINTS;
 use crate::model::Model;
 use crate::ocp::{Grid, Ocp};
 use colloc_force_sharing::{
-    Error as SharingError, Matrix, Settings, Solver, Status as SharingStatus, WeightedPNorm,
+    Error as SharingError, Matrix, Settings, Solution as Sharing, Solver, Status as SharingStatus,
+    WeightedPNorm,
 };
 pub use kinematics::{
     end_affected_nodes, reintegration_deviation, smoothed_kinematics, Kinematics,
@@ -78,17 +79,7 @@ pub fn solve(ocp: &Ocp, grid: &Grid, spec: &StaticSettings) -> Result<Outcome, S
     }
     let dt = time[1] - time[0];
     let kin = smoothed_kinematics(ocp, grid, &filter)?;
-    let areas: Vec<f64> = model
-        .muscles
-        .iter()
-        .map(|m| m.params.cross_section_area)
-        .collect();
-    // Force sharing: minimise ||f ./ A||_p subject to R f = T, f >= 0, with
-    // R the joints x muscles moment arms and T the joint moments.
-    let sharing = Solver::new(
-        WeightedPNorm::new(spec.exponent, areas)?,
-        Settings::default(),
-    )?;
+    let sharing = sharing_solver(model, spec)?;
     let (result, tally) = share_forces(model, &time, &kin, &sharing, spec)?;
     let deviation = reintegration_deviation(&time, &kin);
     let joints = ocp.joint_names();
@@ -114,6 +105,97 @@ pub fn solve(ocp: &Ocp, grid: &Grid, spec: &StaticSettings) -> Result<Outcome, S
     })
 }
 
+/// The velocities (rad/s) and muscle forces (N) static optimization of
+/// `ocp`'s reference on `grid` gives at node `i` alone: the filtered
+/// kinematics of the whole grid, inverse dynamics and force sharing at that
+/// node (the forces are 0 where the sharing has no solution), as
+/// [`solve`] gives them there.
+pub fn velocities_and_forces_at(
+    ocp: &Ocp,
+    grid: &Grid,
+    spec: &StaticSettings,
+    i: usize,
+) -> Result<(Vec<f64>, Vec<f64>), StaticError> {
+    let filter = spec.design_filter()?;
+    let time = grid.times();
+    if time.len() < 2 {
+        return Err(StaticError::TooFewNodes);
+    }
+    let kin = smoothed_kinematics(ocp, grid, &filter)?;
+    let sharing = sharing_solver(&ocp.model, spec)?;
+    let mut arms = Vec::new();
+    let shared = share_at(&ocp.model, time[i], &kin, i, &sharing, spec, &mut arms)?;
+    Ok((kin.velocities[i].clone(), finite_forces(&shared.sharing.x)))
+}
+
+/// The force-sharing problem: minimise ||f ./ A||_p subject to R f = T,
+/// f >= 0, with R the joints x muscles moment arms and T the joint moments.
+fn sharing_solver(model: &Model, spec: &StaticSettings) -> Result<Solver, StaticError> {
+    let areas: Vec<f64> = model
+        .muscles
+        .iter()
+        .map(|m| m.params.cross_section_area)
+        .collect();
+    Ok(Solver::new(
+        WeightedPNorm::new(spec.exponent, areas)?,
+        Settings::default(),
+    )?)
+}
+
+/// Inverse dynamics and force sharing at one node.
+struct Shared {
+    /// Inverse-dynamics joint moments tau, N m.
+    tau: [f64; MAX_JOINTS],
+    /// The moments the muscles share: tau, less the passive moments if
+    /// `subtract_passive`.
+    target: [f64; MAX_JOINTS],
+    sharing: Sharing,
+}
+
+/// Inverse dynamics and force sharing at node `i` (time `t`). `arms` is
+/// scratch for R.
+fn share_at(
+    model: &Model,
+    t: f64,
+    kin: &Kinematics,
+    i: usize,
+    sharing: &Solver,
+    spec: &StaticSettings,
+    arms: &mut Vec<f64>,
+) -> Result<Shared, StaticError> {
+    let nj = model.linkage.num_joints();
+    let muscles = model.muscles.len();
+    arms.resize(nj * muscles, 0.0); // R, column-major: one column per muscle
+    let (q, qd, qdd) = (&kin.angles[i], &kin.velocities[i], &kin.accelerations[i]);
+    let tau = model.inverse_dynamics(q, qd, qdd, t);
+    let mut target = [0.0; MAX_JOINTS];
+    let passive = model.passive_moments(q, qd);
+    for j in 0..nj {
+        target[j] = tau[j];
+        if spec.subtract_passive {
+            target[j] -= passive[j].0 + passive[j].1;
+        }
+    }
+    for (k, r) in model.moment_arms(q).iter().enumerate() {
+        arms[k * nj..(k + 1) * nj].copy_from_slice(&r[..nj]);
+    }
+    let s = Matrix::col_major(nj, muscles, arms)
+        .and_then(|r| sharing.solve(&r, &target[..nj]))
+        .map_err(|source| StaticError::Instant { t, source })?;
+    Ok(Shared {
+        tau,
+        target,
+        sharing: s,
+    })
+}
+
+/// Forces with every non-finite entry set to 0.
+fn finite_forces(x: &[f64]) -> Vec<f64> {
+    x.iter()
+        .map(|f| if f.is_finite() { *f } else { 0.0 })
+        .collect()
+}
+
 /// Inverse dynamics and force sharing at every node.
 fn share_forces(
     model: &Model,
@@ -123,8 +205,7 @@ fn share_forces(
     spec: &StaticSettings,
 ) -> Result<(StaticResult, Tally), StaticError> {
     let nj = model.linkage.num_joints();
-    let muscles = model.muscles.len();
-    let mut arms = vec![0.0; nj * muscles]; // R, column-major: one column per muscle
+    let mut arms = Vec::new();
     let mut result = StaticResult {
         time: time.to_vec(),
         ..StaticResult::default()
@@ -134,22 +215,12 @@ fn share_forces(
         ..Tally::default()
     };
     for (i, &t) in time.iter().enumerate() {
+        let Shared {
+            tau,
+            target,
+            sharing: s,
+        } = share_at(model, t, kin, i, sharing, spec, &mut arms)?;
         let (q, qd, qdd) = (&kin.angles[i], &kin.velocities[i], &kin.accelerations[i]);
-        let tau = model.inverse_dynamics(q, qd, qdd, t);
-        let mut target = [0.0; MAX_JOINTS];
-        let passive = model.passive_moments(q, qd);
-        for j in 0..nj {
-            target[j] = tau[j];
-            if spec.subtract_passive {
-                target[j] -= passive[j].0 + passive[j].1;
-            }
-        }
-        for (k, r) in model.moment_arms(q).iter().enumerate() {
-            arms[k * nj..(k + 1) * nj].copy_from_slice(&r[..nj]);
-        }
-        let s = Matrix::col_major(nj, muscles, &arms)
-            .and_then(|r| sharing.solve(&r, &target[..nj]))
-            .map_err(|source| StaticError::Instant { t, source })?;
         tally.instant_times.push(s.solve_time_s);
         tally.iterations += s.iterations as usize;
         tally.polished += s.polished as usize;
@@ -173,11 +244,7 @@ fn share_forces(
         result.angles.push(q.clone());
         result.velocities.push(qd.clone());
         result.accelerations.push(qdd.clone());
-        result.forces.push(
-            s.x.iter()
-                .map(|f| if f.is_finite() { *f } else { 0.0 })
-                .collect(),
-        );
+        result.forces.push(finite_forces(&s.x));
         result.moments.push(tau[..nj].to_vec());
         result.solved.push(ok);
     }

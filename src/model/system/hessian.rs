@@ -280,7 +280,13 @@ impl HessianEvaluator {
             self.joint_base
                 .set_base_from(&self.joint_dual, |d: JointDual| JointDual::from(d.re));
             self.seed_joints(n, n, true);
-            model.eval_velocity_direction(&self.joint_base, &self.xj, t, 0..n, &mut self.joint_dual);
+            model.eval_velocity_direction(
+                &self.joint_base,
+                &self.xj,
+                t,
+                0..n,
+                &mut self.joint_dual,
+            );
             self.seed_joints(n, n, false);
             for di in 0..self.directions.len() {
                 if let Pass::Velocity(j) = self.passes[di] {
