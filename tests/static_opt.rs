@@ -97,12 +97,14 @@ fn one_instant_alone_gives_what_the_whole_grid_gives_there() {
     let (sol, _) = run(&p);
     let st = sol.static_result().expect("static result");
     for i in [0, 1, 50, 100] {
-        let (v, f) =
-            static_opt::velocities_and_forces_at(&p.ocp, &p.grid, &p.solver.static_opt, i)
-                .expect("static optimization at one node");
+        let (v, f) = static_opt::velocities_and_forces_at(&p.ocp, &p.grid, &p.solver.static_opt, i)
+            .expect("static optimization at one node");
         assert_eq!(v, st.velocities[i], "velocities at node {i}");
         assert_eq!(f, st.forces[i], "forces at node {i}");
-        assert!(f.iter().any(|&x| x > 1.0), "some muscle carries force at node {i}: {f:?}");
+        assert!(
+            f.iter().any(|&x| x > 1.0),
+            "some muscle carries force at node {i}: {f:?}"
+        );
     }
 }
 

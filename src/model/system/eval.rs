@@ -5,7 +5,7 @@ use super::super::energy::{energy_terms, EnergyTerms};
 use super::super::linkage::{cholesky, cholesky_solve, MAX_JOINTS};
 use super::super::real::{c, Real};
 use super::state::{set_muscle_force, JacobianLayout};
-use super::{CeDynamics, EvalError, Model, MuscleState, MuscleVariable, NodeEval};
+use super::{CeDynamics, EvalError, Model, MuscleState, NodeEval};
 
 impl Model {
     /// Joint moments tau (15)-(17) from the muscle states in `out` and, with
@@ -336,37 +336,29 @@ impl Model {
         self.energy_gradient(out);
     }
 
-    /// Partial re-evaluation for a derivative along one of muscle k's own
-    /// variables (`var`: g_k, eps_k or, in the implicit form, v_k) only:
-    /// `base` holds an evaluation at the same point; recomputes from it the
-    /// parts of muscle k's state that depend on `var`, and writes into `out`
-    /// muscle k's rows of the Jacobians (g'_k, eps'_k, its path residual), the
-    /// eps_k column of the omega' rows (with the mass matrix factor of
-    /// `base`) and, in `energy_grad`, muscle k's share of dE/dz only. Nothing
-    /// else in `out` (not even muscle k's state) is meaningful afterwards.
-    pub fn eval_muscle_direction<T: Real>(
+    /// Partial re-evaluation for derivatives along muscle k's own
+    /// variables only (g_k, eps_k and, in the implicit form, v_k: the caller
+    /// seeds any of them, one pass for all): `base` holds an evaluation at
+    /// the same point; recomputes from it muscle k's state, and writes into
+    /// `out` muscle k's rows of the Jacobians (g'_k, eps'_k, its path
+    /// residual), the eps_k column of the omega' rows (with the mass matrix
+    /// factor of `base`) and, in `energy_grad`, muscle k's share of dE/dz
+    /// only. Nothing else in `out` (not even muscle k's state) is meaningful
+    /// afterwards.
+    pub fn eval_muscle_directions<T: Real>(
         &self,
         base: &NodeEval<T>,
         k: usize,
-        var: MuscleVariable,
         x: &[T],
         u: &[T],
         out: &mut NodeEval<T>,
     ) {
         let lay = self.layout();
         let mut ms = base.muscles[k];
-        match var {
-            MuscleVariable::Calcium => {
-                self.set_muscle_activation(k, &mut ms, x[lay.calcium(k)]);
-                self.set_muscle_contraction(k, &mut ms);
-            }
-            MuscleVariable::CeLength => {
-                self.set_muscle_ce_length(k, &mut ms, x[lay.ce_length(k)]);
-                set_muscle_force(&mut ms);
-                self.set_muscle_contraction(k, &mut ms);
-            }
-            MuscleVariable::CeVelocity => {}
-        }
+        self.set_muscle_activation(k, &mut ms, x[lay.calcium(k)]);
+        self.set_muscle_ce_length(k, &mut ms, x[lay.ce_length(k)]);
+        set_muscle_force(&mut ms);
+        self.set_muscle_contraction(k, &mut ms);
         if lay.implicit {
             let p = out.offsets.path_row[k];
             out.path[k] =

@@ -6,13 +6,34 @@ use num_dual::{Dual64, DualSVec64};
 use super::super::linkage::MAX_JOINTS;
 use super::{EvalError, Model, MuscleVariable, NodeEval};
 
-/// A dual number with one derivative part per joint: one pass carries the
-/// directions of every joint angle (or of every joint velocity) at once.
-type JointDual = DualSVec64<MAX_JOINTS>;
+/// A dual number with three derivative parts: one pass carries the
+/// directions of every joint angle, or of every joint velocity (at most
+/// [`MAX_JOINTS`] = 3), or of one muscle's calcium, CE length and CE
+/// velocity, at once.
+type Dual3 = DualSVec64<3>;
+const _: () = assert!(MAX_JOINTS <= 3);
 
-/// The derivative part of `v` along direction `j`.
-fn joint_eps(v: &JointDual, j: usize) -> f64 {
+/// The derivative part of `v` along its direction `j`.
+fn eps3(v: &Dual3, j: usize) -> f64 {
     v.eps.0.as_ref().map_or(0.0, |e| e[j])
+}
+
+/// Sets `v`'s derivative part to the unit vector along `j` (`on`), or to 0.
+fn seed3(v: &mut Dual3, j: usize, on: bool) {
+    *v = if on {
+        Dual3::from_re(v.re).derivative(j)
+    } else {
+        Dual3::from(v.re)
+    };
+}
+
+/// Which derivative part of a muscle pass carries `var`.
+fn muscle_part(var: MuscleVariable) -> usize {
+    match var {
+        MuscleVariable::Calcium => 0,
+        MuscleVariable::CeLength => 1,
+        MuscleVariable::CeVelocity => 2,
+    }
 }
 
 /// How one second-derivative direction is evaluated.
@@ -24,7 +45,8 @@ enum Pass {
     /// Joint velocity j: [`Model::eval_velocity_direction`] (one pass for
     /// all the velocities).
     Velocity(usize),
-    /// One of muscle k's own variables: [`Model::eval_muscle_direction`].
+    /// One of muscle k's own variables: [`Model::eval_muscle_directions`]
+    /// (one pass for the muscle's variables).
     Muscle(usize, MuscleVariable),
 }
 
@@ -39,15 +61,15 @@ enum Pass {
 ///
 /// - a joint angle changes everything: full dual evaluation
 ///   ([`Model::eval`]), one pass for every angle at once on dual numbers
-///   with a derivative part per joint ([`JointDual`]); its real parts are
+///   with a derivative part per joint ([`Dual3`]); its real parts are
 ///   the point itself, the base of the partial passes;
 /// - a joint velocity leaves the geometry, the muscle forces other than
 ///   F_DE, the mass matrix and its factor alone, and only the omega columns
 ///   are needed ([`Model::eval_velocity_direction`], again one pass for
 ///   every velocity);
-/// - a muscle's own variable (g_k, eps_k, v_k) changes only that muscle's
+/// - a muscle's own variables (g_k, eps_k, v_k) change only that muscle's
 ///   state, and only the columns of that muscle's own variables are needed
-///   ([`Model::eval_muscle_direction`]).
+///   ([`Model::eval_muscle_directions`], one pass per muscle).
 ///
 /// The values are those of the straightforward full pass per direction,
 /// [`HessianEvaluator::hessian_reference`], to rounding: the partial passes
@@ -55,16 +77,20 @@ enum Pass {
 /// derivative is exactly zero, and a pass along several directions does,
 /// per direction, what a pass along one does.
 pub struct HessianEvaluator {
-    /// The point itself, on dual numbers with eps = 0.
-    base: NodeEval<Dual64>,
+    /// The reference's pass, one direction at a time.
     dual: NodeEval<Dual64>,
     xd: Vec<Dual64>,
     ud: Vec<Dual64>,
-    /// The same for the passes along all joints at once.
-    joint_base: NodeEval<JointDual>,
-    joint_dual: NodeEval<JointDual>,
-    xj: Vec<JointDual>,
-    uj: Vec<JointDual>,
+    /// The point itself, with no derivative parts: the base of the partial
+    /// passes.
+    base: NodeEval<Dual3>,
+    /// The passes along several directions at once.
+    multi: NodeEval<Dual3>,
+    xj: Vec<Dual3>,
+    uj: Vec<Dual3>,
+    /// The muscle directions: for each muscle, (direction index, derivative
+    /// part) of its variables that are directions.
+    muscle_directions: Vec<Vec<(usize, usize)>>,
     jac_structure: Vec<(usize, usize)>,
     path_structure: Vec<(usize, usize)>,
     directions: Vec<usize>,
@@ -140,7 +166,7 @@ impl HessianEvaluator {
         let jac_structure = model.jacobian_structure();
         let path_structure = model.path_jacobian_structure();
         let n = lay.joints;
-        let passes = directions
+        let passes: Vec<Pass> = directions
             .iter()
             .map(|&d| {
                 if d < n {
@@ -179,15 +205,21 @@ impl HessianEvaluator {
             );
             grad_terms.push((0..lay.num_z()).filter(|&cc| needed(cc)).collect());
         }
+        let mut muscle_directions = vec![Vec::new(); lay.muscles];
+        for (di, pass) in passes.iter().enumerate() {
+            if let Pass::Muscle(k, var) = *pass {
+                muscle_directions[k].push((di, muscle_part(var)));
+            }
+        }
         HessianEvaluator {
-            base: NodeEval::new(model),
             dual: NodeEval::new(model),
             xd: vec![Dual64::from(0.0); lay.num_states()],
             ud: vec![Dual64::from(0.0); lay.num_controls()],
-            joint_base: NodeEval::new(model),
-            joint_dual: NodeEval::new(model),
-            xj: vec![JointDual::from(0.0); lay.num_states()],
-            uj: vec![JointDual::from(0.0); lay.num_controls()],
+            base: NodeEval::new(model),
+            multi: NodeEval::new(model),
+            muscle_directions,
+            xj: vec![Dual3::from(0.0); lay.num_states()],
+            uj: vec![Dual3::from(0.0); lay.num_controls()],
             jac_structure,
             path_structure,
             directions,
@@ -210,25 +242,40 @@ impl HessianEvaluator {
         for (d, v) in self.ud.iter_mut().zip(u) {
             *d = Dual64::from(*v);
         }
+    }
+
+    /// The point (x, u) for the passes along several directions, with no
+    /// derivative parts.
+    fn lift3(&mut self, x: &[f64], u: &[f64]) {
         for (d, v) in self.xj.iter_mut().zip(x) {
-            *d = JointDual::from(*v);
+            *d = Dual3::from(*v);
         }
         for (d, v) in self.uj.iter_mut().zip(u) {
-            *d = JointDual::from(*v);
+            *d = Dual3::from(*v);
         }
     }
 
-    /// Seeds (`on`) or clears the derivative parts of the joint-dual states
-    /// `first..first + n`, one per joint: the angles (`first` 0) or the
-    /// velocities (`first` n).
+    /// Seeds (`on`) or clears the derivative parts of the states
+    /// `first..first + n` of the passes along several directions, one per
+    /// joint: the angles (`first` 0) or the velocities (`first` n).
     fn seed_joints(&mut self, first: usize, n: usize, on: bool) {
         for j in 0..n {
-            let re = self.xj[first + j].re;
-            self.xj[first + j] = if on {
-                JointDual::from_re(re).derivative(j)
+            seed3(&mut self.xj[first + j], j, on);
+        }
+    }
+
+    /// Seeds (`on`) or clears the derivative parts of the z entries `vars`
+    /// (indices into z = (x, u)) of the passes along several directions,
+    /// part i for `vars[i]`.
+    fn seed_z(&mut self, vars: &[usize], on: bool) {
+        let nx = self.xj.len();
+        for (i, &z) in vars.iter().enumerate() {
+            let v = if z < nx {
+                &mut self.xj[z]
             } else {
-                JointDual::from(re)
+                &mut self.uj[z - nx]
             };
+            seed3(v, i, on);
         }
     }
 
@@ -257,57 +304,53 @@ impl HessianEvaluator {
         sigma: f64,
         values: &mut [f64],
     ) -> Result<(), EvalError> {
-        self.lift(x, u);
+        self.lift3(x, u);
         let n = model.linkage.num_joints();
         debug_assert!(n <= MAX_JOINTS);
         // Every joint angle in one full pass; its real parts are the point
         // itself, the base of the partial passes.
         self.seed_joints(0, n, true);
-        let r = model.eval(&self.xj, &self.uj, t, true, &mut self.joint_dual);
+        let r = model.eval(&self.xj, &self.uj, t, true, &mut self.multi);
         self.seed_joints(0, n, false);
         r?;
         for di in 0..self.directions.len() {
             if let Pass::Full(j) = self.passes[di] {
-                let src = &self.joint_dual;
+                let src = &self.multi;
                 self.columns
-                    .add(di, src, |v| joint_eps(v, j), mu, nu, sigma, values);
+                    .add(di, src, |v| eps3(v, j), mu, nu, sigma, values);
             }
         }
         self.base
-            .set_base_from(&self.joint_dual, |d: JointDual| Dual64::from(d.re));
+            .set_base_from(&self.multi, |d: Dual3| Dual3::from(d.re));
         // Every joint velocity in one partial pass.
         if self.passes.iter().any(|p| matches!(p, Pass::Velocity(_))) {
-            self.joint_base
-                .set_base_from(&self.joint_dual, |d: JointDual| JointDual::from(d.re));
             self.seed_joints(n, n, true);
-            model.eval_velocity_direction(
-                &self.joint_base,
-                &self.xj,
-                t,
-                0..n,
-                &mut self.joint_dual,
-            );
+            model.eval_velocity_direction(&self.base, &self.xj, t, 0..n, &mut self.multi);
             self.seed_joints(n, n, false);
             for di in 0..self.directions.len() {
                 if let Pass::Velocity(j) = self.passes[di] {
-                    let src = &self.joint_dual;
+                    let src = &self.multi;
                     self.columns
-                        .add(di, src, |v| joint_eps(v, j), mu, nu, sigma, values);
+                        .add(di, src, |v| eps3(v, j), mu, nu, sigma, values);
                 }
             }
         }
-        // Each of the muscles' own variables in a pass of its own.
-        for di in 0..self.directions.len() {
-            let (dir, pass) = (self.directions[di], self.passes[di]);
-            let Pass::Muscle(k, var) = pass else {
+        // Each muscle's own variables in one pass.
+        let lay = model.layout();
+        for k in 0..lay.muscles {
+            if self.muscle_directions[k].is_empty() {
                 continue;
-            };
-            self.seed(dir, 1.0);
-            model.eval_muscle_direction(&self.base, k, var, &self.xd, &self.ud, &mut self.dual);
-            self.seed(dir, 0.0);
-            let src = &self.dual;
-            self.columns
-                .add(di, src, |v: &Dual64| v.eps, mu, nu, sigma, values);
+            }
+            let vars = [lay.calcium(k), lay.ce_length(k), lay.ce_velocity(k)];
+            let vars = &vars[..if lay.implicit { 3 } else { 2 }];
+            self.seed_z(vars, true);
+            model.eval_muscle_directions(&self.base, k, &self.xj, &self.uj, &mut self.multi);
+            self.seed_z(vars, false);
+            for &(di, part) in &self.muscle_directions[k] {
+                let src = &self.multi;
+                self.columns
+                    .add(di, src, |v| eps3(v, part), mu, nu, sigma, values);
+            }
         }
         Ok(())
     }
