@@ -5,7 +5,9 @@
 //! - `f_and_jacobian`: f with its sparse Jacobian and the energy gradient
 //!   (what the transcription asks at every point);
 //! - `hessian`: one exact Hessian of the node's Lagrangian terms
-//!   (`HessianEvaluator::hessian`, forward-mode dual numbers per direction);
+//!   (`HessianEvaluator::hessian`, forward-mode dual numbers with three
+//!   derivative parts: one pass along the joint angles, one along the joint
+//!   velocities, one per muscle);
 //! - `hessian_reference`: the straightforward full dual pass per direction
 //!   that tests/model_derivatives.rs checks `hessian` against.
 //!

@@ -259,48 +259,55 @@ fn exact_hessian_matches_finite_differences_of_the_exact_jacobian() {
 
 #[test]
 fn optimized_hessian_equals_the_full_dual_pass_per_direction() {
-    // `hessian` re-evaluates, per direction, only what that direction
-    // changes; `hessian_reference` runs the whole Jacobian on dual numbers
-    // once per nonlinear variable. They must agree to rounding.
+    // `hessian` re-evaluates, per pass, only what its directions change (one
+    // pass along the joint angles, one along the joint velocities, one per
+    // muscle); `hessian_reference` runs the whole Jacobian on dual numbers
+    // once per nonlinear variable. They must agree to rounding. The
+    // flagship has three joints, knee_small.json one (two of each pass's
+    // three derivative parts unused) and the segment reading of the damping.
     use rand::Rng;
-    let p = common::flagship();
-    for implicit in [false, true] {
-        let model = common::with_ce_dynamics(&p.ocp.model, implicit);
-        let mut hess = HessianEvaluator::new(&model);
-        let len = hess.structure.len();
-        let mut rng = common::rng(if implicit { 22 } else { 21 });
-        let mut worst: f64 = 0.0;
-        for i in 0..200 {
-            let (x, u, t) = common::random_point_with_ce_velocities(&model, &mut rng);
-            let (mu, nu) = common::random_multipliers(&model, &mut rng);
-            let sigma = if i % 10 == 0 {
-                0.0
-            } else {
-                rng.random_range(0.0..2.0)
-            };
-            // Both add into `values`: start from the same contents.
-            let start: Vec<f64> = (0..len).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let mut fast = start.clone();
-            let mut reference = start.clone();
-            hess.hessian(&model, &x, &u, t, &mu, &nu, sigma, &mut fast)
-                .unwrap();
-            hess.hessian_reference(&model, &x, &u, t, &mu, &nu, sigma, &mut reference)
-                .unwrap();
-            let scale = reference.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            for (k, (a, b)) in fast.iter().zip(&reference).enumerate() {
-                let err = (a - b).abs()
-                    / a.abs()
-                        .max(b.abs())
-                        .max(1e-9 * scale)
-                        .max(f64::MIN_POSITIVE);
-                assert!(
+    for (name, p, seed) in [
+        ("flagship", common::flagship(), 21),
+        ("knee_small", common::small(), 23),
+    ] {
+        for implicit in [false, true] {
+            let model = common::with_ce_dynamics(&p.ocp.model, implicit);
+            let mut hess = HessianEvaluator::new(&model);
+            let len = hess.structure.len();
+            let mut rng = common::rng(seed + u64::from(implicit));
+            let mut worst: f64 = 0.0;
+            for i in 0..200 {
+                let (x, u, t) = common::random_point_with_ce_velocities(&model, &mut rng);
+                let (mu, nu) = common::random_multipliers(&model, &mut rng);
+                let sigma = if i % 10 == 0 {
+                    0.0
+                } else {
+                    rng.random_range(0.0..2.0)
+                };
+                // Both add into `values`: start from the same contents.
+                let start: Vec<f64> = (0..len).map(|_| rng.random_range(-1.0..1.0)).collect();
+                let mut fast = start.clone();
+                let mut reference = start.clone();
+                hess.hessian(&model, &x, &u, t, &mu, &nu, sigma, &mut fast)
+                    .unwrap();
+                hess.hessian_reference(&model, &x, &u, t, &mu, &nu, sigma, &mut reference)
+                    .unwrap();
+                let scale = reference.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                for (k, (a, b)) in fast.iter().zip(&reference).enumerate() {
+                    let err = (a - b).abs()
+                        / a.abs()
+                            .max(b.abs())
+                            .max(1e-9 * scale)
+                            .max(f64::MIN_POSITIVE);
+                    assert!(
                     err < 1e-12,
-                    "implicit {implicit}, point {i}, entry {k} {:?}: {a:e} vs reference {b:e}",
+                    "{name}, implicit {implicit}, point {i}, entry {k} {:?}: {a:e} vs reference {b:e}",
                     hess.structure[k]
                 );
-                worst = worst.max(err);
+                    worst = worst.max(err);
+                }
             }
+            println!("{name}, implicit {implicit}: optimized vs reference Hessian, worst relative difference {worst:.1e}");
         }
-        println!("implicit {implicit}: optimized vs reference Hessian, worst relative difference {worst:.1e}");
     }
 }

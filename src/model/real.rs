@@ -2,8 +2,9 @@
 //!
 //! Every model equation is generic over [`Real`], so the same code runs on
 //! `f64` (values and the hand-derived Jacobians) and on forward-mode dual
-//! numbers (`num_dual::Dual64`), which turns a hand-derived Jacobian into an
-//! exact directional second derivative without a second derivation.
+//! numbers (`num_dual::Dual64`, or `DualSVec64<3>` for three directions at
+//! once), which turns a hand-derived Jacobian into exact directional second
+//! derivatives without a second derivation.
 
 use num_dual::DualNum;
 

@@ -4,7 +4,7 @@
 use num_dual::{Dual64, DualSVec64};
 
 use super::super::linkage::MAX_JOINTS;
-use super::{EvalError, Model, MuscleVariable, NodeEval};
+use super::{EvalError, Model, NodeEval};
 
 /// A dual number with three derivative parts: one pass carries the
 /// directions of every joint angle, or of every joint velocity (at most
@@ -13,89 +13,77 @@ use super::{EvalError, Model, MuscleVariable, NodeEval};
 type Dual3 = DualSVec64<3>;
 const _: () = assert!(MAX_JOINTS <= 3);
 
-/// The derivative part of `v` along its direction `j`.
-fn eps3(v: &Dual3, j: usize) -> f64 {
-    v.eps.0.as_ref().map_or(0.0, |e| e[j])
+/// The derivative part of `v` along its direction `part`.
+fn eps3(v: &Dual3, part: usize) -> f64 {
+    v.eps.0.as_ref().map_or(0.0, |e| e[part])
 }
 
-/// Sets `v`'s derivative part to the unit vector along `j` (`on`), or to 0.
-fn seed3(v: &mut Dual3, j: usize, on: bool) {
+/// Sets `v`'s derivative part to the unit vector along `part` (`on`), or to 0.
+fn seed3(v: &mut Dual3, part: usize, on: bool) {
     *v = if on {
-        Dual3::from_re(v.re).derivative(j)
+        Dual3::from_re(v.re).derivative(part)
     } else {
         Dual3::from(v.re)
     };
 }
 
-/// Which derivative part of a muscle pass carries `var`.
-fn muscle_part(var: MuscleVariable) -> usize {
-    match var {
-        MuscleVariable::Calcium => 0,
-        MuscleVariable::CeLength => 1,
-        MuscleVariable::CeVelocity => 2,
+/// Seeds (`on`) or clears the derivative parts of the z entries `vars`
+/// (indices into z = (x, u)) of the point (`x`, `u`): part i for `vars[i]`.
+fn seed_z(x: &mut [Dual3], u: &mut [Dual3], vars: impl Iterator<Item = usize>, on: bool) {
+    let nx = x.len();
+    for (part, z) in vars.enumerate() {
+        let v = if z < nx { &mut x[z] } else { &mut u[z - nx] };
+        seed3(v, part, on);
     }
 }
 
-/// How one second-derivative direction is evaluated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Pass {
-    /// Joint angle j: everything changes, full dual evaluation (one pass
-    /// for all the angles).
-    Full(usize),
-    /// Joint velocity j: [`Model::eval_velocity_direction`] (one pass for
-    /// all the velocities).
-    Velocity(usize),
-    /// One of muscle k's own variables: [`Model::eval_muscle_directions`]
-    /// (one pass for the muscle's variables).
-    Muscle(usize, MuscleVariable),
-}
-
 /// Exact second derivatives of `sum_r mu_r f_r + sum_k nu_k c_k + sigma E`
-/// in z, by running the hand-derived Jacobian on dual numbers, one pass per
-/// nonlinear variable. Holds its scratch so no allocation happens per call.
+/// in z, by running the hand-derived Jacobian on dual numbers. Holds its
+/// scratch so no allocation happens per call.
 ///
-/// [`HessianEvaluator::hessian`] needs, for direction d, only the Hessian
-/// column d from row d down, i.e. d/dz_d of the Jacobian columns c >= d
-/// that the Hessian structure holds (and of the nonlinear rows only), and
-/// re-evaluates only what the direction changes:
+/// [`HessianEvaluator::hessian`] needs, for each nonlinear direction d, only
+/// the Hessian column d from row d down, i.e. d/dz_d of the Jacobian columns
+/// c >= d that the Hessian structure holds (and of the nonlinear rows only),
+/// and re-evaluates only what its directions change, on dual numbers with
+/// three derivative parts ([`Dual3`]), one pass for several directions:
 ///
-/// - a joint angle changes everything: full dual evaluation
-///   ([`Model::eval`]), one pass for every angle at once on dual numbers
-///   with a derivative part per joint ([`Dual3`]); its real parts are
-///   the point itself, the base of the partial passes;
-/// - a joint velocity leaves the geometry, the muscle forces other than
+/// - the joint angles change everything: one full evaluation
+///   ([`Model::eval`]) along all of them; its real parts are the point
+///   itself, the base of the partial passes;
+/// - the joint velocities leave the geometry, the muscle forces other than
 ///   F_DE, the mass matrix and its factor alone, and only the omega columns
-///   are needed ([`Model::eval_velocity_direction`], again one pass for
-///   every velocity);
-/// - a muscle's own variables (g_k, eps_k, v_k) change only that muscle's
-///   state, and only the columns of that muscle's own variables are needed
-///   ([`Model::eval_muscle_directions`], one pass per muscle).
+///   are needed: one pass along all of them
+///   ([`Model::eval_velocity_direction`]);
+/// - a muscle's own variables (g_k, eps_k and, in the implicit form, v_k)
+///   change only that muscle's state, and only the columns of that
+///   muscle's own variables are needed: one pass per muscle
+///   ([`Model::eval_muscle_directions`]).
 ///
-/// The values are those of the straightforward full pass per direction,
-/// [`HessianEvaluator::hessian_reference`], to rounding: the partial passes
-/// do the same operations on the same inputs and leave out only terms whose
-/// derivative is exactly zero, and a pass along several directions does,
-/// per direction, what a pass along one does.
+/// [`HessianEvaluator::hessian_reference`] does it straightforwardly, one
+/// full [`Dual64`] pass per direction. The two agree bit for bit on the
+/// shipped models: each derivative part goes through the same operations as
+/// the one-direction pass, and the terms a partial pass leaves out are
+/// exact zeros (tests/model_derivatives.rs, tests/fidelity.rs).
 pub struct HessianEvaluator {
-    /// The reference's pass, one direction at a time.
-    dual: NodeEval<Dual64>,
-    xd: Vec<Dual64>,
-    ud: Vec<Dual64>,
     /// The point itself, with no derivative parts: the base of the partial
     /// passes.
     base: NodeEval<Dual3>,
-    /// The passes along several directions at once.
-    multi: NodeEval<Dual3>,
-    xj: Vec<Dual3>,
-    uj: Vec<Dual3>,
-    /// The muscle directions: for each muscle, (direction index, derivative
-    /// part) of its variables that are directions.
+    /// The current pass.
+    pass: NodeEval<Dual3>,
+    x3: Vec<Dual3>,
+    u3: Vec<Dual3>,
+    /// (direction index, joint) of the joint angles and of the joint
+    /// velocities among the directions.
+    angle_directions: Vec<(usize, usize)>,
+    velocity_directions: Vec<(usize, usize)>,
+    /// For each muscle: the z indices of its own variables (calcium, CE
+    /// length and, in the implicit form, CE velocity), seeded as derivative
+    /// parts 0, 1, 2 of its pass, and (direction index, derivative part) of
+    /// those among them that are directions.
+    muscle_variables: Vec<Vec<usize>>,
     muscle_directions: Vec<Vec<(usize, usize)>>,
-    jac_structure: Vec<(usize, usize)>,
-    path_structure: Vec<(usize, usize)>,
-    directions: Vec<usize>,
-    passes: Vec<Pass>,
     columns: Columns,
+    reference: Reference,
     pub structure: Vec<(usize, usize)>,
 }
 
@@ -112,15 +100,25 @@ struct Columns {
     column: Vec<f64>,
 }
 
+/// The scratch of [`HessianEvaluator::hessian_reference`].
+struct Reference {
+    directions: Vec<usize>,
+    jac_structure: Vec<(usize, usize)>,
+    path_structure: Vec<(usize, usize)>,
+    pass: NodeEval<Dual64>,
+    xd: Vec<Dual64>,
+    ud: Vec<Dual64>,
+}
+
 impl Columns {
-    /// Adds direction `di`'s column into `values`, from the pass in `src`,
-    /// whose derivative part along that direction `eps` reads.
+    /// Adds direction `di`'s column into `values`, from `pass`'s derivative
+    /// part `part`.
     #[allow(clippy::too_many_arguments)]
-    fn add<T>(
+    fn add(
         &mut self,
         di: usize,
-        src: &NodeEval<T>,
-        eps: impl Fn(&T) -> f64,
+        pass: &NodeEval<Dual3>,
+        part: usize,
         mu: &[f64],
         nu: &[f64],
         sigma: f64,
@@ -131,14 +129,14 @@ impl Columns {
             col[r] = 0.0;
         }
         for &(p, r, cc) in &self.jac_terms[di] {
-            col[cc] += mu[r] * eps(&src.jac[p]);
+            col[cc] += mu[r] * eps3(&pass.jac[p], part);
         }
         for &(p, k, cc) in &self.path_terms[di] {
-            col[cc] += nu[k] * eps(&src.path_jac[p]);
+            col[cc] += nu[k] * eps3(&pass.path_jac[p], part);
         }
         if sigma != 0.0 {
             for &cc in &self.grad_terms[di] {
-                col[cc] += sigma * eps(&src.energy_grad[cc]);
+                col[cc] += sigma * eps3(&pass.energy_grad[cc], part);
             }
         }
         for &(r, idx) in &self.entries[di] {
@@ -165,23 +163,6 @@ impl HessianEvaluator {
             .collect();
         let jac_structure = model.jacobian_structure();
         let path_structure = model.path_jacobian_structure();
-        let n = lay.joints;
-        let passes: Vec<Pass> = directions
-            .iter()
-            .map(|&d| {
-                if d < n {
-                    Pass::Full(d)
-                } else if d < 2 * n {
-                    Pass::Velocity(d - n)
-                } else if d < lay.ce_length(0) {
-                    Pass::Muscle(d - lay.calcium(0), MuscleVariable::Calcium)
-                } else if d < lay.num_states() {
-                    Pass::Muscle(d - lay.ce_length(0), MuscleVariable::CeLength)
-                } else {
-                    Pass::Muscle(d - lay.ce_velocity(0), MuscleVariable::CeVelocity)
-                }
-            })
-            .collect();
         let mut jac_terms = Vec::new();
         let mut path_terms = Vec::new();
         let mut grad_terms = Vec::new();
@@ -205,25 +186,42 @@ impl HessianEvaluator {
             );
             grad_terms.push((0..lay.num_z()).filter(|&cc| needed(cc)).collect());
         }
+        let n = lay.joints;
+        let muscle_variables: Vec<Vec<usize>> = (0..lay.muscles)
+            .map(|k| {
+                let mut v = vec![lay.calcium(k), lay.ce_length(k)];
+                if lay.implicit {
+                    v.push(lay.ce_velocity(k));
+                }
+                v
+            })
+            .collect();
+        let mut angle_directions = Vec::new();
+        let mut velocity_directions = Vec::new();
         let mut muscle_directions = vec![Vec::new(); lay.muscles];
-        for (di, pass) in passes.iter().enumerate() {
-            if let Pass::Muscle(k, var) = *pass {
-                muscle_directions[k].push((di, muscle_part(var)));
+        for (di, &d) in directions.iter().enumerate() {
+            if d < n {
+                angle_directions.push((di, d));
+            } else if d < 2 * n {
+                velocity_directions.push((di, d - n));
+            } else {
+                let (k, part) = muscle_variables
+                    .iter()
+                    .enumerate()
+                    .find_map(|(k, vars)| vars.iter().position(|&z| z == d).map(|p| (k, p)))
+                    .expect("a nonlinear variable is a joint's or a muscle's own");
+                muscle_directions[k].push((di, part));
             }
         }
         HessianEvaluator {
-            dual: NodeEval::new(model),
-            xd: vec![Dual64::from(0.0); lay.num_states()],
-            ud: vec![Dual64::from(0.0); lay.num_controls()],
             base: NodeEval::new(model),
-            multi: NodeEval::new(model),
+            pass: NodeEval::new(model),
+            x3: vec![Dual3::from(0.0); lay.num_states()],
+            u3: vec![Dual3::from(0.0); lay.num_controls()],
+            angle_directions,
+            velocity_directions,
+            muscle_variables,
             muscle_directions,
-            xj: vec![Dual3::from(0.0); lay.num_states()],
-            uj: vec![Dual3::from(0.0); lay.num_controls()],
-            jac_structure,
-            path_structure,
-            directions,
-            passes,
             columns: Columns {
                 entries: column_entries,
                 jac_terms,
@@ -231,60 +229,15 @@ impl HessianEvaluator {
                 grad_terms,
                 column: vec![0.0; lay.num_z()],
             },
+            reference: Reference {
+                directions,
+                jac_structure,
+                path_structure,
+                pass: NodeEval::new(model),
+                xd: vec![Dual64::from(0.0); lay.num_states()],
+                ud: vec![Dual64::from(0.0); lay.num_controls()],
+            },
             structure,
-        }
-    }
-
-    fn lift(&mut self, x: &[f64], u: &[f64]) {
-        for (d, v) in self.xd.iter_mut().zip(x) {
-            *d = Dual64::from(*v);
-        }
-        for (d, v) in self.ud.iter_mut().zip(u) {
-            *d = Dual64::from(*v);
-        }
-    }
-
-    /// The point (x, u) for the passes along several directions, with no
-    /// derivative parts.
-    fn lift3(&mut self, x: &[f64], u: &[f64]) {
-        for (d, v) in self.xj.iter_mut().zip(x) {
-            *d = Dual3::from(*v);
-        }
-        for (d, v) in self.uj.iter_mut().zip(u) {
-            *d = Dual3::from(*v);
-        }
-    }
-
-    /// Seeds (`on`) or clears the derivative parts of the states
-    /// `first..first + n` of the passes along several directions, one per
-    /// joint: the angles (`first` 0) or the velocities (`first` n).
-    fn seed_joints(&mut self, first: usize, n: usize, on: bool) {
-        for j in 0..n {
-            seed3(&mut self.xj[first + j], j, on);
-        }
-    }
-
-    /// Seeds (`on`) or clears the derivative parts of the z entries `vars`
-    /// (indices into z = (x, u)) of the passes along several directions,
-    /// part i for `vars[i]`.
-    fn seed_z(&mut self, vars: &[usize], on: bool) {
-        let nx = self.xj.len();
-        for (i, &z) in vars.iter().enumerate() {
-            let v = if z < nx {
-                &mut self.xj[z]
-            } else {
-                &mut self.uj[z - nx]
-            };
-            seed3(v, i, on);
-        }
-    }
-
-    fn seed(&mut self, dir: usize, eps: f64) {
-        let nx = self.xd.len();
-        if dir < nx {
-            self.xd[dir].eps = eps;
-        } else {
-            self.ud[dir - nx].eps = eps;
         }
     }
 
@@ -304,52 +257,66 @@ impl HessianEvaluator {
         sigma: f64,
         values: &mut [f64],
     ) -> Result<(), EvalError> {
-        self.lift3(x, u);
+        for (d, v) in self.x3.iter_mut().zip(x) {
+            *d = Dual3::from(*v);
+        }
+        for (d, v) in self.u3.iter_mut().zip(u) {
+            *d = Dual3::from(*v);
+        }
         let n = model.linkage.num_joints();
-        debug_assert!(n <= MAX_JOINTS);
-        // Every joint angle in one full pass; its real parts are the point
+        let lay = model.layout();
+        // The joint angles in one full pass; its real parts are the point
         // itself, the base of the partial passes.
-        self.seed_joints(0, n, true);
-        let r = model.eval(&self.xj, &self.uj, t, true, &mut self.multi);
-        self.seed_joints(0, n, false);
+        seed_z(
+            &mut self.x3,
+            &mut self.u3,
+            (0..n).map(|j| lay.angle(j)),
+            true,
+        );
+        let r = model.eval(&self.x3, &self.u3, t, true, &mut self.pass);
+        seed_z(
+            &mut self.x3,
+            &mut self.u3,
+            (0..n).map(|j| lay.angle(j)),
+            false,
+        );
         r?;
-        for di in 0..self.directions.len() {
-            if let Pass::Full(j) = self.passes[di] {
-                let src = &self.multi;
-                self.columns
-                    .add(di, src, |v| eps3(v, j), mu, nu, sigma, values);
-            }
+        for &(di, j) in &self.angle_directions {
+            self.columns.add(di, &self.pass, j, mu, nu, sigma, values);
         }
         self.base
-            .set_base_from(&self.multi, |d: Dual3| Dual3::from(d.re));
-        // Every joint velocity in one partial pass.
-        if self.passes.iter().any(|p| matches!(p, Pass::Velocity(_))) {
-            self.seed_joints(n, n, true);
-            model.eval_velocity_direction(&self.base, &self.xj, t, 0..n, &mut self.multi);
-            self.seed_joints(n, n, false);
-            for di in 0..self.directions.len() {
-                if let Pass::Velocity(j) = self.passes[di] {
-                    let src = &self.multi;
-                    self.columns
-                        .add(di, src, |v| eps3(v, j), mu, nu, sigma, values);
-                }
+            .set_base_from(&self.pass, |d: Dual3| Dual3::from(d.re));
+        // The joint velocities in one partial pass.
+        if !self.velocity_directions.is_empty() {
+            seed_z(
+                &mut self.x3,
+                &mut self.u3,
+                (0..n).map(|j| lay.velocity(j)),
+                true,
+            );
+            model.eval_velocity_direction(&self.base, &self.x3, t, 0..n, &mut self.pass);
+            seed_z(
+                &mut self.x3,
+                &mut self.u3,
+                (0..n).map(|j| lay.velocity(j)),
+                false,
+            );
+            for &(di, j) in &self.velocity_directions {
+                self.columns.add(di, &self.pass, j, mu, nu, sigma, values);
             }
         }
-        // Each muscle's own variables in one pass.
-        let lay = model.layout();
+        // Each muscle's own variables in one partial pass.
         for k in 0..lay.muscles {
             if self.muscle_directions[k].is_empty() {
                 continue;
             }
-            let vars = [lay.calcium(k), lay.ce_length(k), lay.ce_velocity(k)];
-            let vars = &vars[..if lay.implicit { 3 } else { 2 }];
-            self.seed_z(vars, true);
-            model.eval_muscle_directions(&self.base, k, &self.xj, &self.uj, &mut self.multi);
-            self.seed_z(vars, false);
+            let vars = &self.muscle_variables[k];
+            seed_z(&mut self.x3, &mut self.u3, vars.iter().copied(), true);
+            model.eval_muscle_directions(&self.base, k, &self.x3, &self.u3, &mut self.pass);
+            seed_z(&mut self.x3, &mut self.u3, vars.iter().copied(), false);
             for &(di, part) in &self.muscle_directions[k] {
-                let src = &self.multi;
                 self.columns
-                    .add(di, src, |v| eps3(v, part), mu, nu, sigma, values);
+                    .add(di, &self.pass, part, mu, nu, sigma, values);
             }
         }
         Ok(())
@@ -369,27 +336,42 @@ impl HessianEvaluator {
         sigma: f64,
         values: &mut [f64],
     ) -> Result<(), EvalError> {
-        self.lift(x, u);
-        for di in 0..self.directions.len() {
-            let dir = self.directions[di];
-            self.seed(dir, 1.0);
-            model.eval(&self.xd, &self.ud, t, true, &mut self.dual)?;
-            self.seed(dir, 0.0);
+        let r = &mut self.reference;
+        for (d, v) in r.xd.iter_mut().zip(x) {
+            *d = Dual64::from(*v);
+        }
+        for (d, v) in r.ud.iter_mut().zip(u) {
+            *d = Dual64::from(*v);
+        }
+        let nx = r.xd.len();
+        for di in 0..r.directions.len() {
+            let dir = r.directions[di];
+            let seed = |r: &mut Reference, eps: f64| {
+                if dir < nx {
+                    r.xd[dir].eps = eps;
+                } else {
+                    r.ud[dir - nx].eps = eps;
+                }
+            };
+            seed(r, 1.0);
+            let result = model.eval(&r.xd, &r.ud, t, true, &mut r.pass);
+            seed(r, 0.0);
+            result?;
             let col = &mut self.columns.column;
             col.fill(0.0);
-            for (p, &(r, cc)) in self.jac_structure.iter().enumerate() {
-                col[cc] += mu[r] * self.dual.jac[p].eps;
+            for (p, &(row, cc)) in r.jac_structure.iter().enumerate() {
+                col[cc] += mu[row] * r.pass.jac[p].eps;
             }
-            for (p, &(k, cc)) in self.path_structure.iter().enumerate() {
-                col[cc] += nu[k] * self.dual.path_jac[p].eps;
+            for (p, &(k, cc)) in r.path_structure.iter().enumerate() {
+                col[cc] += nu[k] * r.pass.path_jac[p].eps;
             }
             if sigma != 0.0 {
-                for (cc, g) in self.dual.energy_grad.iter().enumerate() {
+                for (cc, g) in r.pass.energy_grad.iter().enumerate() {
                     col[cc] += sigma * g.eps;
                 }
             }
-            for &(r, idx) in &self.columns.entries[di] {
-                values[idx] += col[r];
+            for &(row, idx) in &self.columns.entries[di] {
+                values[idx] += col[row];
             }
         }
         Ok(())

@@ -44,17 +44,6 @@ crate::choice::choice_enum! {
     }
 }
 
-/// One of a muscle's own variables in z.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MuscleVariable {
-    /// Calcium g (a state).
-    Calcium,
-    /// Normalized CE length eps (a state).
-    CeLength,
-    /// CE velocity v (a control of the implicit form).
-    CeVelocity,
-}
-
 /// A muscle: constants and path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Muscle {

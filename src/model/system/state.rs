@@ -239,7 +239,7 @@ impl<T: Real> NodeEval<T> {
 
 impl<T: Copy> NodeEval<T> {
     /// Sets what [`Model::eval_velocity_direction`] and
-    /// [`Model::eval_muscle_direction`] read from their base evaluation —
+    /// [`Model::eval_muscle_directions`] read from their base evaluation —
     /// kinematics, linkage terms and mass-matrix factor, muscle states and
     /// energy terms — from `src`, converted one by one (e.g. a dual-number
     /// evaluation with its derivative parts dropped).
