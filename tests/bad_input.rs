@@ -1160,3 +1160,36 @@ fn an_unintegrable_cg_start_is_refused_naming_the_substeps() {
         &["solver.cg.substeps", "cannot be integrated"],
     );
 }
+
+/// An initial state `from_static` where static optimization cannot share
+/// the moments at t0 (the small knee problem without its flexor, whose
+/// knee moment at t0 is a flexor moment) is refused, naming the field and
+/// the instant: exit 2, no panic.
+#[test]
+fn an_initial_state_from_an_unsolvable_static_sharing_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut p: Value = serde_json::from_str(
+        &std::fs::read_to_string(common::path("problems/knee_small.json")).unwrap(),
+    )
+    .unwrap();
+    let muscles = p["muscles"].as_array_mut().unwrap();
+    muscles.retain(|m| m["name"] != "biceps_femoris_sh");
+    assert_eq!(muscles.len(), 1);
+    p["initial_state"] = json!({"from_static": true});
+    std::fs::write(tmp.path().join("p.json"), p.to_string()).unwrap();
+    for args in [
+        vec!["check", "p.json"],
+        vec!["run", "p.json", "-q", "--out", "o"],
+    ] {
+        let out = colloc(&args, tmp.path());
+        assert_bad(
+            "from_static without a flexor",
+            &out,
+            &[
+                "initial_state.from_static",
+                "t = 0.0000 s",
+                "cannot produce the inverse-dynamics moments",
+            ],
+        );
+    }
+}

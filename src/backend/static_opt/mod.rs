@@ -16,8 +16,8 @@ use crate::model::linkage::MAX_JOINTS;
 use crate::model::Model;
 use crate::ocp::{Grid, Ocp};
 use colloc_force_sharing::{
-    Error as SharingError, Matrix, Settings, Solution as Sharing, Solver, Status as SharingStatus,
-    WeightedPNorm,
+    Error as SharingError, Matrix, Settings, Solution as SharingSolution, Solver,
+    Status as SharingStatus, WeightedPNorm,
 };
 pub use kinematics::{
     end_affected_nodes, reintegration_deviation, smoothed_kinematics, Kinematics,
@@ -53,6 +53,8 @@ pub enum StaticError {
     Sharing(#[from] SharingError),
     #[error("force sharing at t = {t:.4} s: {source}")]
     Instant { t: f64, source: SharingError },
+    #[error("force sharing at t = {t:.4} s: {why}")]
+    Unsolved { t: f64, why: String },
 }
 
 /// What the per-instant loop gathers besides the result.
@@ -71,15 +73,14 @@ struct Tally {
 /// Static optimization of `ocp`'s reference on `grid`.
 pub fn solve(ocp: &Ocp, grid: &Grid, spec: &StaticSettings) -> Result<Outcome, StaticError> {
     let started = Instant::now();
-    let filter = spec.design_filter()?;
     let model = &ocp.model;
-    let time = grid.times();
-    if time.len() < 2 {
-        return Err(StaticError::TooFewNodes);
-    }
+    let Prepared {
+        filter,
+        time,
+        kin,
+        sharing,
+    } = prepare(ocp, grid, spec)?;
     let dt = time[1] - time[0];
-    let kin = smoothed_kinematics(ocp, grid, &filter)?;
-    let sharing = sharing_solver(model, spec)?;
     let (result, tally) = share_forces(model, &time, &kin, &sharing, spec)?;
     let deviation = reintegration_deviation(&time, &kin);
     let joints = ocp.joint_names();
@@ -106,40 +107,78 @@ pub fn solve(ocp: &Ocp, grid: &Grid, spec: &StaticSettings) -> Result<Outcome, S
 }
 
 /// The velocities (rad/s) and muscle forces (N) static optimization of
-/// `ocp`'s reference on `grid` gives at node `i` alone: the filtered
-/// kinematics of the whole grid, inverse dynamics and force sharing at that
-/// node (the forces are 0 where the sharing has no solution), as
-/// [`solve`] gives them there.
+/// `ocp`'s reference on `grid` gives at node `i` alone, as [`solve`] gives
+/// them there: the kinematics filtered over the whole grid, then inverse
+/// dynamics and force sharing at that node only. An error if the sharing
+/// there has no solution or does not converge ([`StaticError::Unsolved`]);
+/// `i` must be a node of `grid` (it panics otherwise).
 pub fn velocities_and_forces_at(
     ocp: &Ocp,
     grid: &Grid,
     spec: &StaticSettings,
     i: usize,
 ) -> Result<(Vec<f64>, Vec<f64>), StaticError> {
+    let Prepared {
+        time, kin, sharing, ..
+    } = prepare(ocp, grid, spec)?;
+    assert!(i < time.len(), "node {i} of a {}-node grid", time.len());
+    let mut arms = Vec::new();
+    let shared = share_at(&ocp.model, time[i], &kin, i, &sharing, spec, &mut arms)?;
+    match &shared.solution.status {
+        SharingStatus::Solved => {}
+        SharingStatus::Infeasible => {
+            return Err(StaticError::Unsolved {
+                t: time[i],
+                why: "the muscles cannot produce the inverse-dynamics moments with forces >= 0"
+                    .into(),
+            })
+        }
+        SharingStatus::Failed(name) => {
+            return Err(StaticError::Unsolved {
+                t: time[i],
+                why: format!("Clarabel did not converge ({name})"),
+            })
+        }
+    }
+    Ok((kin.velocities[i].clone(), finite_forces(&shared.solution.x)))
+}
+
+/// What the force sharing at every instant starts from.
+struct Prepared {
+    filter: NerdFilter,
+    /// Node times, s.
+    time: Vec<f64>,
+    /// The measured angles filtered and differentiated over the whole grid.
+    kin: Kinematics,
+    sharing: Solver,
+}
+
+/// The filter, the grid's times (at least 2), the filtered kinematics and
+/// the force-sharing solver: minimise ||f ./ A||_p subject to R f = T,
+/// f >= 0, with R the joints x muscles moment arms and T the joint moments.
+fn prepare(ocp: &Ocp, grid: &Grid, spec: &StaticSettings) -> Result<Prepared, StaticError> {
     let filter = spec.design_filter()?;
     let time = grid.times();
     if time.len() < 2 {
         return Err(StaticError::TooFewNodes);
     }
     let kin = smoothed_kinematics(ocp, grid, &filter)?;
-    let sharing = sharing_solver(&ocp.model, spec)?;
-    let mut arms = Vec::new();
-    let shared = share_at(&ocp.model, time[i], &kin, i, &sharing, spec, &mut arms)?;
-    Ok((kin.velocities[i].clone(), finite_forces(&shared.sharing.x)))
-}
-
-/// The force-sharing problem: minimise ||f ./ A||_p subject to R f = T,
-/// f >= 0, with R the joints x muscles moment arms and T the joint moments.
-fn sharing_solver(model: &Model, spec: &StaticSettings) -> Result<Solver, StaticError> {
-    let areas: Vec<f64> = model
+    let areas: Vec<f64> = ocp
+        .model
         .muscles
         .iter()
         .map(|m| m.params.cross_section_area)
         .collect();
-    Ok(Solver::new(
+    let sharing = Solver::new(
         WeightedPNorm::new(spec.exponent, areas)?,
         Settings::default(),
-    )?)
+    )?;
+    Ok(Prepared {
+        filter,
+        time,
+        kin,
+        sharing,
+    })
 }
 
 /// Inverse dynamics and force sharing at one node.
@@ -149,7 +188,7 @@ struct Shared {
     /// The moments the muscles share: tau, less the passive moments if
     /// `subtract_passive`.
     target: [f64; MAX_JOINTS],
-    sharing: Sharing,
+    solution: SharingSolution,
 }
 
 /// Inverse dynamics and force sharing at node `i` (time `t`). `arms` is
@@ -185,7 +224,7 @@ fn share_at(
     Ok(Shared {
         tau,
         target,
-        sharing: s,
+        solution: s,
     })
 }
 
@@ -218,7 +257,7 @@ fn share_forces(
         let Shared {
             tau,
             target,
-            sharing: s,
+            solution: s,
         } = share_at(model, t, kin, i, sharing, spec, &mut arms)?;
         let (q, qd, qdd) = (&kin.angles[i], &kin.velocities[i], &kin.accelerations[i]);
         tally.instant_times.push(s.solve_time_s);
