@@ -14,7 +14,7 @@ use colloc::backend::{BackendKind, Interruptible, Silent, Status};
 use colloc::cli::{default_out, run_output_files, run_settings, Cli, Command, RunFlags};
 use colloc::output::OutputTarget;
 use colloc::problem::{read_text_limited, Problem};
-use colloc::run::{check_evaluations, run, solution};
+use colloc::run::{check_evaluations, run_to_solution};
 use colloc::simulate::{simulate, Stimulation};
 use colloc::solution::{self, writers, Solution};
 use colloc::{errln, outln};
@@ -299,11 +299,11 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>, plot: bool) -> E
             "Hermite-Simpson from the trapezoidal start: first the trapezoidal NLP on the same grid (--start constant skips it)"
         );
     }
-    let outcome = match run(&problem, &settings, &mut Interruptible::new(observer, flag)) {
-        Ok(o) => o,
-        Err(e) => return usage(e),
-    };
-    let sol = solution(&problem, &outcome);
+    let (outcome, sol) =
+        match run_to_solution(&problem, &settings, &mut Interruptible::new(observer, flag)) {
+            Ok(r) => r,
+            Err(e) => return usage(e),
+        };
     outln!("{}", sol.message);
     let o = sol.objective;
     let part = |v: Option<f64>| v.map_or("unknown".to_string(), |x| format!("{x:.6}"));

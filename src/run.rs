@@ -139,13 +139,60 @@ pub fn check_evaluations(problem: &Problem) -> Result<(), String> {
 
 /// The solution of an outcome, with the paper's findings for a dynamic one.
 pub fn solution(problem: &Problem, outcome: &Outcome) -> Solution {
+    solution_with(problem, outcome, None)
+}
+
+/// [`run`], then [`solution`]. A dynamic back-end's findings compare with
+/// static optimization on the run's grid, which does not depend on the
+/// dynamic solve: it runs on a second thread meanwhile (Ipopt with MUMPS,
+/// and the shooting, use one core), once the back-end's own checks
+/// ([`backend::preflight`]) have passed. The numbers are those of `run`
+/// then `solution`.
+pub fn run_to_solution(
+    problem: &Problem,
+    settings: &RunSettings,
+    observer: &mut dyn Observer,
+) -> Result<(Outcome, Solution), BackendError> {
+    if settings.backend() == BackendKind::Static {
+        let outcome = run(problem, settings, observer)?;
+        let sol = solution(problem, &outcome);
+        return Ok((outcome, sol));
+    }
+    backend::preflight(&problem.ocp, &settings.grid, &settings.settings())?;
+    let nodes = settings.grid.nodes;
+    let (outcome, statics) = std::thread::scope(|s| {
+        let statics = s.spawn(|| static_solution(problem, nodes));
+        let outcome = run(problem, settings, observer);
+        let statics = statics
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (outcome, statics)
+    });
+    let outcome = outcome?;
+    let sol = solution_with(problem, &outcome, Some((nodes, statics)));
+    Ok((outcome, sol))
+}
+
+/// Static optimization of `problem` on `nodes` nodes over its horizon, as a
+/// solution (None if it cannot run).
+fn static_solution(problem: &Problem, nodes: usize) -> Option<Solution> {
+    let grid = Grid::new(problem.ocp.t0, problem.ocp.tf, nodes);
+    let st = backend::static_opt::solve(&problem.ocp, &grid, &problem.solver.static_opt).ok()?;
+    Some(solution::from_outcome(problem, &st))
+}
+
+/// [`solution`], with static optimization on some number of nodes already
+/// solved (`statics`), used if the solution has that many.
+fn solution_with(
+    problem: &Problem,
+    outcome: &Outcome,
+    statics: Option<(usize, Option<Solution>)>,
+) -> Solution {
     let mut sol = solution::from_outcome(problem, outcome);
     // The paper compares with static optimization on the same grid.
-    let statics = sol.controls.as_ref().and_then(|_| {
-        let grid = Grid::new(problem.ocp.t0, problem.ocp.tf, sol.time.len());
-        let st =
-            backend::static_opt::solve(&problem.ocp, &grid, &problem.solver.static_opt).ok()?;
-        Some(solution::from_outcome(problem, &st))
+    let statics = sol.controls.as_ref().and_then(|_| match statics {
+        Some((nodes, st)) if nodes == sol.time.len() => st,
+        _ => static_solution(problem, sol.time.len()),
     });
     sol.findings = crate::report::findings(&sol, statics.as_ref());
     sol

@@ -201,6 +201,15 @@ pub enum BackendError {
     Integration(String),
 }
 
+/// The checks [`solve`] makes before it solves anything: for the
+/// collocation, the grid's size and the NLP's memory estimate.
+pub fn preflight(ocp: &Ocp, grid: &Grid, settings: &Settings) -> Result<(), BackendError> {
+    match settings {
+        Settings::Collocation(s) => collocation::check_size(ocp, grid, s),
+        Settings::Static(_) | Settings::Shooting(_) => Ok(()),
+    }
+}
+
 /// Solves `ocp` on `grid` with the back-end `settings` choose, from its
 /// own start or warm-started from a previous solution `start` (the dynamic
 /// back-ends; static optimization has no start); every iteration goes to

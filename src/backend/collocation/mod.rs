@@ -117,7 +117,11 @@ fn solve_from_trapezoidal(
 /// The grid's node count and the NLP's estimated memory, checked before
 /// anything of the size of the grid is allocated (and, for a staged run,
 /// for the scheme asked for, before the trapezoidal start).
-fn check_size(ocp: &Ocp, grid: &Grid, settings: &CollocationSettings) -> Result<(), BackendError> {
+pub fn check_size(
+    ocp: &Ocp,
+    grid: &Grid,
+    settings: &CollocationSettings,
+) -> Result<(), BackendError> {
     if grid.nodes < 3 {
         return Err(BackendError::TooFewNodes(grid.nodes));
     }
