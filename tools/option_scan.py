@@ -16,6 +16,16 @@ no solution. Each run's output directory is emptied before it solves.
     python3 tools/option_scan.py [--colloc target/release/colloc]
         [--nodes 26,51,101,201] [--problems A.json,B.json] [--schemes S,S]
         [--alt LABEL:NAME=VALUE,...]... [--out colloc-out/option-scan] [--time]
+        [--shim mumps_shim.so]
+
+With --shim (tools/kkt/mumps_shim.c built as its header says) every run
+counts MUMPS's numerical factorizations and back-solves: each cell adds
+`[factorizations/back-solves]`, and a last line gives each alternative's
+KKT work against the first one's over the cases where every alternative
+converged: the sum over cases of nodes x (4.4 x factorizations +
+back-solves), twice the nodes for Hermite-Simpson (on the flagship at 101
+nodes a factorization counts about 4.4 times a back-solve's instructions
+under callgrind). Counts, like iterations, do not depend on the load.
 
 Without --alt: Ipopt's own barrier cap and refinement (`mu_max 1e5,
 min_refinement_steps 1`, which reproduce Ipopt's defaults on these
@@ -30,6 +40,7 @@ import json
 import os
 import shutil
 import subprocess
+import re
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -58,10 +69,16 @@ def parse_alt(text):
     return label.strip(), args
 
 
-def solve(colloc, problem, scheme, nodes, args, out):
+SHIM_LINE = re.compile(r"mumps-shim: (\d+) factorizations [0-9.]+ s, (\d+) solves")
+FACTORIZATION_WEIGHT = 4.4
+
+
+def solve(colloc, problem, scheme, nodes, args, out, shim=None):
     shutil.rmtree(out, ignore_errors=True)
     cmd = [colloc, "run", problem, "-q", "--scheme", scheme, "--nodes", str(nodes), "--out", out]
-    proc = subprocess.run(cmd + args, capture_output=True, text=True)
+    env = dict(os.environ, LD_PRELOAD=os.path.abspath(shim)) if shim else None
+    proc = subprocess.run(cmd + args, capture_output=True, text=True, env=env)
+    counts = SHIM_LINE.search(proc.stderr) if shim else None
     try:
         with open(os.path.join(out, "solution.json")) as f:
             sol = json.load(f)
@@ -75,7 +92,15 @@ def solve(colloc, problem, scheme, nodes, args, out):
         "objective": sol["objective"]["total"],
         "solve_time_s": sol["solve_time_s"],
         "exit": proc.returncode,
+        "factorizations": int(counts.group(1)) if counts else None,
+        "solves": int(counts.group(2)) if counts else None,
     }
+
+
+def kkt_work(scheme, nodes, r):
+    """A run's KKT work in back-solve units (see the module's doc)."""
+    points = nodes * (2 if scheme == "hermite-simpson" else 1)
+    return points * (FACTORIZATION_WEIGHT * r["factorizations"] + r["solves"])
 
 
 def cell(r, ref, time=False):
@@ -88,6 +113,8 @@ def cell(r, ref, time=False):
         s += "!"
     elif ref and "objective" in ref and abs(r["objective"] - ref["objective"]) > 1e-6 * abs(ref["objective"]):
         s += "*"
+    if r.get("factorizations") is not None:
+        s += f" [{r['factorizations']}/{r['solves']}]"
     if time:
         s += f" ({r['solve_time_s']:.2f} s)"
     return s
@@ -102,6 +129,7 @@ def main():
     ap.add_argument("--alt", action="append", help="LABEL:NAME=VALUE,... (repeatable)")
     ap.add_argument("--out", default="colloc-out/option-scan")
     ap.add_argument("--time", action="store_true", help="also show each run's solve time")
+    ap.add_argument("--shim", help="the MUMPS shim (mumps_shim.so): count factorizations and back-solves")
     a = ap.parse_args()
     alts = [parse_alt(t) for t in (a.alt or ALTERNATIVES)]
     nodes = [int(n) for n in a.nodes.split(",")]
@@ -113,20 +141,30 @@ def main():
                 results = []
                 for i, (label, args) in enumerate(alts):
                     out = os.path.join(a.out, "runs", f"{os.path.basename(problem)}-{scheme}-{n}-{i}")
-                    results.append(solve(a.colloc, problem, scheme, n, args, out))
+                    results.append(solve(a.colloc, problem, scheme, n, args, out, a.shim))
                     print(problem, scheme, n, label, results[-1], file=sys.stderr)
                 rows.append((problem, scheme, n, results))
     head = ["problem", "scheme", "nodes"] + [label for label, _ in alts]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * 3 + "---:|" * len(alts)]
     with open(os.path.join(a.out, "option_scan.csv"), "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["problem", "scheme", "nodes", "alternative", "status", "start_iterations", "iterations", "objective", "solve_time_s", "exit"])
+        w.writerow(["problem", "scheme", "nodes", "alternative", "status", "start_iterations", "iterations", "objective", "solve_time_s", "exit", "factorizations", "solves"])
         for problem, scheme, n, results in rows:
             ref = results[0]
             cells = [cell(r, ref, a.time) for r in results]
             lines.append(f"| {os.path.basename(problem)} | {scheme} | {n} | " + " | ".join(cells) + " |")
             for (label, _), r in zip(alts, results):
-                w.writerow([problem, scheme, n, label, r.get("status"), r.get("start_iterations"), r.get("iterations"), r.get("objective"), r.get("solve_time_s"), r.get("exit")])
+                w.writerow([problem, scheme, n, label, r.get("status"), r.get("start_iterations"), r.get("iterations"), r.get("objective"), r.get("solve_time_s"), r.get("exit"), r.get("factorizations"), r.get("solves")])
+    if a.shim:
+        both = [(scheme, n, results) for _, scheme, n, results in rows
+                if all(r.get("status") == "Solve_Succeeded" and r.get("factorizations") is not None
+                       for r in results)]
+        base = sum(kkt_work(scheme, n, results[0]) for scheme, n, results in both)
+        ratios = [sum(kkt_work(scheme, n, results[i]) for scheme, n, results in both) / base
+                  for i in range(len(alts))] if base else []
+        lines.append("")
+        lines.append(f"KKT work against the first column over the {len(both)} cases where every alternative converged: "
+                     + ", ".join(f"{label} {x:.2f}" for (label, _), x in zip(alts, ratios)))
     text = "\n".join(lines) + "\n"
     with open(os.path.join(a.out, "option_scan.md"), "w") as f:
         f.write(text)
