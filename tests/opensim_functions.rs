@@ -1,0 +1,155 @@
+//! colloc's OpenSim functions (`model::function::Curve`) against OpenSim
+//! itself: tests/opensim/functions.py, with the `opensim` package from PyPI,
+//! evaluates every CustomJoint function of data/opensim/subject01.osim (the
+//! knee's MultiplierFunction of SimmSpline among them), random SimmSplines of
+//! 2 to 15 points, MultiplierFunctions (nested too), PolynomialFunctions of
+//! degree 0 to 6, a LinearFunction, a Constant and a `NaturalCubicSpline`
+//! element, inside and outside the knots, at the knots and around SimmSpline's
+//! round-off distance of the end knots. colloc's value and first and second
+//! derivatives (and the third, where OpenSim has it) must equal OpenSim's to
+//! 1e-12 relative.
+//!
+//! The Python is `$COLLOC_OPENSIM_PYTHON`, else `.venv-opensim/bin/python`
+//! in the repository. Without it the test is skipped, except under
+//! `CI=true`, where it fails.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use colloc::model::function::Curve;
+use serde_json::Value;
+
+fn repo(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn python() -> Option<PathBuf> {
+    let p = std::env::var_os("COLLOC_OPENSIM_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo(".venv-opensim/bin/python"));
+    p.exists().then_some(p)
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .expect("an array")
+        .iter()
+        .map(|x| x.as_f64().expect("a number"))
+        .collect()
+}
+
+/// The curve of a definition written by functions.py.
+fn curve(d: &Value) -> Curve {
+    let f = |k: &str| d[k].as_f64().unwrap_or_else(|| panic!("{k} in {d}"));
+    match d["class"].as_str().unwrap() {
+        "Constant" => Curve::constant(f("value")),
+        "LinearFunction" => Curve::linear(f("slope"), f("intercept")),
+        "PolynomialFunction" => Curve::polynomial(&numbers(&d["coefficients"])).unwrap(),
+        "SimmSpline" => Curve::simm_spline(&numbers(&d["x"]), &numbers(&d["y"])).unwrap(),
+        "NaturalCubicSpline" => {
+            Curve::natural_cubic_spline(&numbers(&d["x"]), &numbers(&d["y"])).unwrap()
+        }
+        "MultiplierFunction" => Curve::multiplier(f("scale"), curve(&d["function"])),
+        other => panic!("unknown class {other}"),
+    }
+}
+
+fn relative(a: f64, b: f64) -> f64 {
+    if a == b {
+        0.0
+    } else {
+        (a - b).abs() / a.abs().max(b.abs())
+    }
+}
+
+#[test]
+fn curves_agree_with_opensim() {
+    let Some(py) = python() else {
+        let msg = "no OpenSim virtual environment (.venv-opensim/bin/python or \
+                   $COLLOC_OPENSIM_PYTHON); create it with `python3 -m venv .venv-opensim && \
+                   .venv-opensim/bin/pip install opensim==4.6`";
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("CI=true and {msg} (.ci/run creates it)");
+        }
+        eprintln!("skipped: {msg}");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("functions.json");
+    let r = Command::new(&py)
+        .arg(repo("tests/opensim/functions.py"))
+        .arg("--model")
+        .arg(repo("data/opensim/subject01.osim"))
+        .arg("--out")
+        .arg(&out)
+        .current_dir(dir.path())
+        .output()
+        .expect("run tests/opensim/functions.py");
+    let log = format!(
+        "{}{}",
+        String::from_utf8_lossy(&r.stdout),
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(r.status.success(), "functions.py failed:\n{log}");
+    let json: Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let cases = json["cases"].as_array().unwrap();
+
+    let mut worst = [0.0f64; 4];
+    let mut worst_at = [String::new(), String::new(), String::new(), String::new()];
+    let mut compared = [0usize; 4];
+    let mut labels = Vec::new();
+    for case in cases {
+        let label = case["label"].as_str().unwrap();
+        labels.push(label.to_string());
+        let class = case["definition"]["class"].as_str().unwrap();
+        let concrete = case["concrete_class"].as_str().unwrap();
+        if class == "NaturalCubicSpline" {
+            // OpenSim 4 reads the element as a SimmSpline.
+            assert_eq!(concrete, "SimmSpline", "{label}");
+        } else {
+            assert_eq!(concrete, class, "{label}");
+        }
+        let f = curve(&case["definition"]);
+        for row in case["rows"].as_array().unwrap() {
+            let x = row[0].as_f64().unwrap();
+            let ours = f.eval(x);
+            for k in 0..4 {
+                // OpenSim has no third derivative of a SimmSpline (null).
+                let Some(theirs) = row[k + 1].as_f64() else {
+                    assert!(k == 3, "{label} at {x}: OpenSim gave no derivative {k}");
+                    continue;
+                };
+                let e = relative(ours[k], theirs);
+                compared[k] += 1;
+                if e > worst[k] {
+                    worst[k] = e;
+                    worst_at[k] = format!("{label} at x = {x}: colloc {} OpenSim {theirs}", ours[k]);
+                }
+            }
+        }
+    }
+    for k in 0..4 {
+        println!(
+            "derivative {k}: {} points, largest relative difference {:.3e} ({})",
+            compared[k], worst[k], worst_at[k]
+        );
+    }
+    // The cases the script must have produced.
+    for want in [
+        "knee_r/translation1",
+        "knee_r/translation2",
+        "knee_l/translation1",
+        "SimmSpline n=2",
+        "SimmSpline n=3",
+        "SimmSpline n=15",
+        "MultiplierFunction of MultiplierFunction",
+        "PolynomialFunction degree 6",
+    ] {
+        assert!(labels.iter().any(|l| l == want), "no case {want}: {labels:?}");
+    }
+    assert!(labels.iter().any(|l| l.starts_with("NaturalCubicSpline")));
+    assert!(compared[0] > 5000 && compared[2] > 5000 && compared[3] > 1000, "{compared:?}");
+    for k in 0..4 {
+        assert!(worst[k] <= 1e-12, "derivative {k}: {}: relative {:e}", worst_at[k], worst[k]);
+    }
+}
