@@ -8,15 +8,86 @@
 //! piece D = P_b - P_a of length l and direction u,
 //! dl = u . dD and d2l = (dD_j . dD_k - (u . dD_j)(u . dD_k)) / l + u . d2D_jk.
 
+use super::frames::{point_jet, PointJet, Term};
+use super::function::Curve;
 use super::linkage::{Kinematics, MAX_JOINTS, V2};
 use super::real::{c, Real};
 
 /// A path point: segment index (0 pelvis, 1 thigh, 2 shank, 3 foot) and
 /// its position in that segment's frame, m.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PathPoint {
     pub segment: usize,
     pub local: [f64; 2],
+    /// A point that moves in its segment's frame with a joint angle
+    /// (OpenSim's `MovingPathPoint`): `local` is then unused.
+    pub moving: Option<MovingLocation>,
+    /// A point that is part of the path only while a joint angle lies in a
+    /// range (OpenSim's `ConditionalPathPoint`; the length has a kink where
+    /// it switches).
+    pub active_when: Option<ActiveRange>,
+}
+
+/// The position of a moving point in its segment's frame, x(q_j) and y(q_j), m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MovingLocation {
+    pub joint: usize,
+    pub x: Curve,
+    pub y: Curve,
+}
+
+/// A conditional point is active while lo <= q_joint <= hi (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActiveRange {
+    pub joint: usize,
+    pub range: [f64; 2],
+}
+
+impl PathPoint {
+    /// A point fixed in its segment's frame.
+    pub fn fixed(segment: usize, local: [f64; 2]) -> PathPoint {
+        PathPoint {
+            segment,
+            local,
+            moving: None,
+            active_when: None,
+        }
+    }
+
+    fn is_active<T: Real>(&self, kin: &Kinematics<T>) -> bool {
+        match self.active_when {
+            None => true,
+            Some(a) => {
+                let q = kin.angle[a.joint].re();
+                q >= a.range[0] && q <= a.range[1]
+            }
+        }
+    }
+
+    /// Position and its first two derivatives in the joint angles.
+    fn jet<T: Real>(&self, kin: &Kinematics<T>) -> PointJet<T> {
+        let zero = c::<T>(0.0);
+        if self.segment == 0 {
+            return PointJet {
+                p: kin.point(0, self.local),
+                d1: [[zero; 2]; MAX_JOINTS],
+                d2: [[[zero; 2]; MAX_JOINTS]; MAX_JOINTS],
+            };
+        }
+        let seg = self.segment - 1;
+        let own = match &self.moving {
+            None => Term::fixed(seg, [c(self.local[0]), c(self.local[1])]),
+            Some(m) => {
+                let (x, y) = (m.x.eval(kin.angle[m.joint]), m.y.eval(kin.angle[m.joint]));
+                Term {
+                    seg,
+                    coord: Some(m.joint),
+                    w: [[x[0], y[0]], [x[1], y[1]], [x[2], y[2]], [x[3], y[3]]],
+                }
+            }
+        };
+        point_jet(kin, seg, own)
+    }
 }
 
 /// A muscle's path from origin to insertion.
@@ -72,8 +143,18 @@ impl MusclePath {
         lo <= joint && hi > joint
     }
 
+    /// Whether every point is fixed in its segment and always active.
+    pub fn is_plain(&self) -> bool {
+        self.points
+            .iter()
+            .all(|p| p.moving.is_none() && p.active_when.is_none())
+    }
+
     /// Length and its first and second derivatives in q.
     pub fn evaluate<T: Real>(&self, kin: &Kinematics<T>) -> PathState<T> {
+        if kin.general || !self.is_plain() {
+            return self.evaluate_general(kin);
+        }
         let n = kin.n;
         let zero = c::<T>(0.0);
         let mut out = PathState {
@@ -81,9 +162,9 @@ impl MusclePath {
             dlength: [zero; MAX_JOINTS],
             d2length: [[zero; MAX_JOINTS]; MAX_JOINTS],
         };
-        let mut prev = self.points[0];
+        let mut prev = &self.points[0];
         let mut p_prev = kin.point(prev.segment, prev.local);
-        for &pt in &self.points[1..] {
+        for pt in &self.points[1..] {
             let p = kin.point(pt.segment, pt.local);
             let d: V2<T> = [p[0] - p_prev[0], p[1] - p_prev[1]];
             let l = (d[0] * d[0] + d[1] * d[1]).sqrt();
@@ -113,6 +194,53 @@ impl MusclePath {
             }
             prev = pt;
             p_prev = p;
+        }
+        out
+    }
+
+    /// The same quantities for translating joints, moving points and
+    /// conditional points: each point's position and derivatives from
+    /// [`super::frames`], through the points active at this configuration.
+    pub fn evaluate_general<T: Real>(&self, kin: &Kinematics<T>) -> PathState<T> {
+        let n = kin.n;
+        let zero = c::<T>(0.0);
+        let mut out = PathState {
+            length: zero,
+            dlength: [zero; MAX_JOINTS],
+            d2length: [[zero; MAX_JOINTS]; MAX_JOINTS],
+        };
+        let mut prev: Option<PointJet<T>> = None;
+        for pt in &self.points {
+            if !pt.is_active(kin) {
+                continue;
+            }
+            let b = pt.jet(kin);
+            if let Some(a) = &prev {
+                let d: V2<T> = [b.p[0] - a.p[0], b.p[1] - a.p[1]];
+                let l = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                let u = [d[0] / l, d[1] / l];
+                out.length += l;
+                let mut dd = [[zero; 2]; MAX_JOINTS];
+                let mut ud = [zero; MAX_JOINTS];
+                for j in 0..n {
+                    dd[j] = [b.d1[j][0] - a.d1[j][0], b.d1[j][1] - a.d1[j][1]];
+                    ud[j] = u[0] * dd[j][0] + u[1] * dd[j][1];
+                    out.dlength[j] += ud[j];
+                }
+                for j in 0..n {
+                    for k in 0..=j {
+                        let u2 = u[0] * (b.d2[j][k][0] - a.d2[j][k][0])
+                            + u[1] * (b.d2[j][k][1] - a.d2[j][k][1]);
+                        let v =
+                            (dd[j][0] * dd[k][0] + dd[j][1] * dd[k][1] - ud[j] * ud[k]) / l + u2;
+                        out.d2length[j][k] += v;
+                        if k != j {
+                            out.d2length[k][j] += v;
+                        }
+                    }
+                }
+            }
+            prev = Some(b);
         }
         out
     }

@@ -23,6 +23,8 @@
 //!     A = S' M S,  b = S' h.
 //! ```
 
+use super::frames::{Term, TILT};
+use super::function::Curve;
 use super::real::{c, Real};
 
 /// Most joints the linkage has (hip, knee, ankle).
@@ -87,16 +89,72 @@ impl HipPath {
     }
 }
 
+/// A pelvis whose motion is prescribed as functions of time (an imported
+/// trial's own pelvis_tilt, pelvis_tx and pelvis_ty), instead of the
+/// constant tilt and the paper's sine (18).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PelvisMotion {
+    /// Pelvis tilt alpha(t) about the lateral axis, rad.
+    pub tilt: Curve,
+    /// Pelvis origin in the ground frame, m.
+    pub origin_x: Curve,
+    pub origin_y: Curve,
+    /// The hip centre in the pelvis frame, m.
+    pub hip_in_pelvis: [f64; 2],
+}
+
+/// The pelvis at one instant: tilt alpha and the hip centre H, each with
+/// its first and second time derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PelvisState {
+    pub tilt: [f64; 3],
+    pub hip: [[f64; 2]; 3],
+}
+
+impl PelvisMotion {
+    /// H = O(t) + R(alpha(t)) h, H' = O' + J R h alpha', H'' = O'' + J R h alpha'' - R h alpha'^2.
+    pub fn at(&self, t: f64) -> PelvisState {
+        let a = self.tilt.eval(t);
+        let x = self.origin_x.eval(t);
+        let y = self.origin_y.eval(t);
+        let (sn, cs) = a[0].sin_cos();
+        let h = self.hip_in_pelvis;
+        let rh = [cs * h[0] - sn * h[1], sn * h[0] + cs * h[1]];
+        let jrh = [-rh[1], rh[0]];
+        PelvisState {
+            tilt: [a[0], a[1], a[2]],
+            hip: [
+                [x[0] + rh[0], y[0] + rh[1]],
+                [x[1] + jrh[0] * a[1], y[1] + jrh[1] * a[1]],
+                [
+                    x[2] + jrh[0] * a[2] - rh[0] * a[1] * a[1],
+                    y[2] + jrh[1] * a[2] - rh[1] * a[1] * a[1],
+                ],
+            ],
+        }
+    }
+}
+
 /// The linkage.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Linkage {
     /// Moving segments, proximal first; segment j hangs on joint j.
     pub segments: Vec<Segment>,
     /// Constant pelvis orientation (rotation about the lateral axis), rad.
+    /// With a prescribed `pelvis_motion` it is the reference tilt at which
+    /// positions are drawn (lengths and moment arms do not depend on it).
     pub pelvis_tilt: f64,
     /// Gravitational acceleration, m/s^2 (positive, acting downwards).
     pub gravity: f64,
     pub hip: HipPath,
+    /// A prescribed pelvis (tilt and hip centre as functions of time); the
+    /// constant tilt and `hip` are then not used by the dynamics.
+    pub pelvis_motion: Option<PelvisMotion>,
+    /// Per joint j >= 1: the translation of segment j's origin (joint j's
+    /// centre) in segment j-1's frame as functions of joint j's angle,
+    /// added to segment j-1's `distal_joint` (OpenSim's CustomJoint knee,
+    /// whose tibia slides with the knee angle). Empty or None: a pin.
+    pub joint_translation: Vec<Option<[Curve; 2]>>,
 }
 
 /// Positions and orientations at one configuration, relative to the hip
@@ -111,6 +169,16 @@ pub struct Kinematics<T> {
     pub joint: [V2<T>; MAX_JOINTS],
     pub pelvis_cos: f64,
     pub pelvis_sin: f64,
+    /// For segment j >= 1: the vector from joint j-1 to joint j in segment
+    /// j-1's frame and its first three derivatives in q_j (nonzero only
+    /// where the joint translates).
+    pub joint_offset: [[V2<T>; 4]; MAX_JOINTS],
+    /// Whether joint j translates with its angle.
+    pub translates: [bool; MAX_JOINTS],
+    /// Whether any joint translates (paths then use [`super::frames`]).
+    pub general: bool,
+    /// The joint angles, rad.
+    pub angle: [T; MAX_JOINTS],
 }
 
 impl<T: Real> Kinematics<T> {
@@ -160,6 +228,10 @@ impl<T: Copy> Kinematics<T> {
             joint: self.joint.map(|p| p.map(f)),
             pelvis_cos: self.pelvis_cos,
             pelvis_sin: self.pelvis_sin,
+            joint_offset: self.joint_offset.map(|w| w.map(|v| v.map(f))),
+            translates: self.translates,
+            general: self.general,
+            angle: self.angle.map(f),
         }
     }
 }
@@ -194,9 +266,14 @@ impl Linkage {
             joint: [[zero; 2]; MAX_JOINTS],
             pelvis_cos: self.pelvis_tilt.cos(),
             pelvis_sin: self.pelvis_tilt.sin(),
+            joint_offset: [[[zero; 2]; 4]; MAX_JOINTS],
+            translates: [false; MAX_JOINTS],
+            general: false,
+            angle: [zero; MAX_JOINTS],
         };
         let mut phi = c::<T>(self.pelvis_tilt);
         for j in 0..n {
+            k.angle[j] = q[j];
             phi += q[j];
             let (s, cs) = phi.sin_cos();
             k.sin[j] = s;
@@ -204,13 +281,53 @@ impl Linkage {
             if j > 0 {
                 let d = self.segments[j - 1].distal_joint;
                 let o = k.joint[j - 1];
-                k.joint[j] = [
-                    o[0] + k.cos[j - 1] * d[0] - k.sin[j - 1] * d[1],
-                    o[1] + k.sin[j - 1] * d[0] + k.cos[j - 1] * d[1],
-                ];
+                if let Some(Some([tx, ty])) = self.joint_translation.get(j) {
+                    let (x, y) = (tx.eval(q[j]), ty.eval(q[j]));
+                    k.joint_offset[j] = [
+                        [x[0] + d[0], y[0] + d[1]],
+                        [x[1], y[1]],
+                        [x[2], y[2]],
+                        [x[3], y[3]],
+                    ];
+                    k.translates[j] = true;
+                    k.general = true;
+                    let w = k.joint_offset[j][0];
+                    k.joint[j] = [
+                        o[0] + k.cos[j - 1] * w[0] - k.sin[j - 1] * w[1],
+                        o[1] + k.sin[j - 1] * w[0] + k.cos[j - 1] * w[1],
+                    ];
+                } else {
+                    k.joint_offset[j][0] = [c(d[0]), c(d[1])];
+                    k.joint[j] = [
+                        o[0] + k.cos[j - 1] * d[0] - k.sin[j - 1] * d[1],
+                        o[1] + k.sin[j - 1] * d[0] + k.cos[j - 1] * d[1],
+                    ];
+                }
             }
         }
         k
+    }
+
+    /// Whether the dynamics take the general route ([`Self::general_terms`]):
+    /// a translating joint or a prescribed pelvis.
+    pub fn is_general(&self) -> bool {
+        self.pelvis_motion.is_some() || self.joint_translation.iter().any(|t| t.is_some())
+    }
+
+    /// The pelvis at time t: the prescribed motion, or the constant tilt
+    /// and the hip path (18).
+    pub fn pelvis_at(&self, t: f64) -> PelvisState {
+        match &self.pelvis_motion {
+            Some(m) => m.at(t),
+            None => PelvisState {
+                tilt: [self.pelvis_tilt, 0.0, 0.0],
+                hip: [
+                    [self.hip.forward(t), self.hip.height(t)],
+                    [self.hip.forward_speed, self.hip.vertical_velocity(t)],
+                    [0.0, self.hip.vertical_acceleration(t)],
+                ],
+            },
+        }
     }
 
     /// The vectors e_ij (see the module comment), [i][j] for j <= i.
@@ -245,6 +362,10 @@ impl Linkage {
             dbias_dq: [[zero; MAX_JOINTS]; MAX_JOINTS],
             dbias_dqd: [[zero; MAX_JOINTS]; MAX_JOINTS],
         };
+        if self.is_general() {
+            self.general_terms(kin, qd, t, &mut out);
+            return out;
+        }
         let e = self.arms(kin);
         self.mass_terms(&e, &mut out);
         self.bias_terms(&e, qd, t, &mut out);
@@ -260,6 +381,10 @@ impl Linkage {
         t: f64,
         terms: &mut LinkTerms<T>,
     ) {
+        if self.is_general() {
+            self.general_terms(kin, qd, t, terms);
+            return;
+        }
         let e = self.arms(kin);
         self.bias_terms(&e, qd, t, terms);
     }
@@ -352,6 +477,140 @@ impl Linkage {
             }
             out.dbias_dq[cc] = db;
             out.dbias_dqd[cc] = dbd;
+        }
+    }
+
+    /// A(q), b(q, q', t) and their derivatives for a linkage with
+    /// translating joints or a prescribed pelvis, by D'Alembert's principle
+    /// in generalized coordinates. With xi = (alpha, q) (alpha the
+    /// prescribed tilt), p_i the centre of mass of segment i relative to
+    /// the hip, J_i = dp_i/dxi, H_i and K_i its second and third
+    /// derivatives ([`super::frames`]) and phi_i = alpha + q_0 + ... + q_i:
+    ///
+    /// ```text
+    ///     A_mk = sum_i m_i J_im.J_ik + I_i [m <= i][k <= i]
+    ///     b_m  = sum_i m_i J_im.a_i + I_i [m <= i] alpha''
+    ///     a_i  = R (H'' + (0, g)) + J_i,alpha alpha'' + sum_ef H_i,ef xi'_e xi'_f
+    /// ```
+    ///
+    /// R turns the ground frame into the frame of `kin`, whose pelvis tilt
+    /// is the reference `pelvis_tilt` (lengths, dot products and the shape
+    /// of the linkage do not depend on it).
+    pub fn general_terms<T: Real>(
+        &self,
+        kin: &Kinematics<T>,
+        qd: &[T],
+        t: f64,
+        out: &mut LinkTerms<T>,
+    ) {
+        const E: usize = MAX_JOINTS + 1;
+        let n = self.num_joints();
+        let ne = n + 1;
+        let zero = c::<T>(0.0);
+        let pelvis = self.pelvis_at(t);
+        let [alpha, alpha_d, alpha_dd] = pelvis.tilt;
+        // The external acceleration H'' + (0, g), turned into kin's frame.
+        let delta = self.pelvis_tilt - alpha;
+        let (sd, cd) = delta.sin_cos();
+        let g = [pelvis.hip[2][0], pelvis.hip[2][1] + self.gravity];
+        let a_ext: V2<T> = [c(cd * g[0] - sd * g[1]), c(sd * g[0] + cd * g[1])];
+        // Extended directions: 0 the tilt, 1 + m joint m.
+        let dir = |e: usize| if e == 0 { TILT } else { e - 1 };
+        let mut xid = [zero; E];
+        xid[0] = c(alpha_d);
+        xid[1..=n].copy_from_slice(&qd[..n]);
+        let dotp = |a: V2<T>, b: V2<T>| a[0] * b[0] + a[1] * b[1];
+        out.n = n;
+        out.mass_matrix = [[zero; MAX_JOINTS]; MAX_JOINTS];
+        out.bias = [zero; MAX_JOINTS];
+        out.dmass_dq = [[[zero; MAX_JOINTS]; MAX_JOINTS]; MAX_JOINTS];
+        out.dbias_dq = [[zero; MAX_JOINTS]; MAX_JOINTS];
+        out.dbias_dqd = [[zero; MAX_JOINTS]; MAX_JOINTS];
+        let mut terms = [Term::fixed(0, [zero, zero]); MAX_JOINTS + 1];
+        for i in 0..n {
+            let seg = &self.segments[i];
+            let k = super::frames::origin_terms(kin, i, &mut terms);
+            terms[k] = Term::fixed(i, [c(seg.com[0]), c(seg.com[1])]);
+            let ts = &terms[..=k];
+            let sum = |idx: &[usize]| -> V2<T> {
+                let mut a = [zero, zero];
+                for tm in ts {
+                    let v = tm.derivative(kin, idx);
+                    a[0] += v[0];
+                    a[1] += v[1];
+                }
+                a
+            };
+            let mut jac = [[zero; 2]; E];
+            let mut hes = [[[zero; 2]; E]; E];
+            let mut third = [[[[zero; 2]; E]; E]; E];
+            for e in 0..ne {
+                jac[e] = sum(&[dir(e)]);
+                for f in 0..=e {
+                    let v = sum(&[dir(e), dir(f)]);
+                    hes[e][f] = v;
+                    hes[f][e] = v;
+                    for h in 0..=f {
+                        let v = sum(&[dir(e), dir(f), dir(h)]);
+                        for (a, b, cc) in [
+                            (e, f, h),
+                            (e, h, f),
+                            (f, e, h),
+                            (f, h, e),
+                            (h, e, f),
+                            (h, f, e),
+                        ] {
+                            third[a][b][cc] = v;
+                        }
+                    }
+                }
+            }
+            // a_i and its derivatives in q_c.
+            let mut acc = [
+                a_ext[0] + jac[0][0] * alpha_dd,
+                a_ext[1] + jac[0][1] * alpha_dd,
+            ];
+            let mut dacc = [[zero; 2]; MAX_JOINTS];
+            let mut dacc_d = [[zero; 2]; MAX_JOINTS];
+            for e in 0..ne {
+                for f in 0..ne {
+                    let w = xid[e] * xid[f];
+                    acc[0] += hes[e][f][0] * w;
+                    acc[1] += hes[e][f][1] * w;
+                    for cc in 0..n {
+                        dacc[cc][0] += third[e][f][cc + 1][0] * w;
+                        dacc[cc][1] += third[e][f][cc + 1][1] * w;
+                    }
+                }
+            }
+            for cc in 0..n {
+                dacc[cc][0] += hes[0][cc + 1][0] * alpha_dd;
+                dacc[cc][1] += hes[0][cc + 1][1] * alpha_dd;
+                for e in 0..ne {
+                    dacc_d[cc][0] += hes[cc + 1][e][0] * xid[e] * 2.0;
+                    dacc_d[cc][1] += hes[cc + 1][e][1] * xid[e] * 2.0;
+                }
+            }
+            let mi = seg.mass;
+            for m in 0..n {
+                let jm = jac[m + 1];
+                let rot = if m <= i { seg.inertia } else { 0.0 };
+                for kk in 0..n {
+                    let rk = if kk <= i { rot } else { 0.0 };
+                    out.mass_matrix[m][kk] += dotp(jm, jac[kk + 1]) * mi + rk;
+                    for cc in 0..n {
+                        out.dmass_dq[cc][m][kk] += (dotp(hes[m + 1][cc + 1], jac[kk + 1])
+                            + dotp(jm, hes[kk + 1][cc + 1]))
+                            * mi;
+                    }
+                }
+                out.bias[m] += dotp(jm, acc) * mi + rot * alpha_dd;
+                for cc in 0..n {
+                    out.dbias_dq[cc][m] +=
+                        (dotp(hes[m + 1][cc + 1], acc) + dotp(jm, dacc[cc])) * mi;
+                    out.dbias_dqd[cc][m] += dotp(jm, dacc_d[cc]) * mi;
+                }
+            }
         }
     }
 

@@ -3,6 +3,7 @@
 
 pub mod energy;
 pub mod equilibrium;
+pub mod frames;
 pub mod function;
 pub mod geometry;
 pub mod linkage;

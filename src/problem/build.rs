@@ -2,15 +2,70 @@
 //! every value checked where it is read (errors name its JSON path).
 
 use crate::model::energy::{Lengthening, LengtheningEnergy, MassLength};
-use crate::model::geometry::{MusclePath, PathPoint};
-use crate::model::linkage::{HipPath, Linkage, Segment, MAX_JOINTS};
+use crate::model::function::Curve;
+use crate::model::geometry::{ActiveRange, MovingLocation, MusclePath, PathPoint};
+use crate::model::linkage::{HipPath, Linkage, PelvisMotion, Segment, MAX_JOINTS};
 use crate::model::muscle::{MuscleParams, Smoothing};
 use crate::model::passive::PassiveJoint;
 use crate::model::system::CeDynamics;
 use crate::model::{Model, Muscle};
 
 use super::checks::{check_name, err, finite, nonnegative, positive};
-use super::{HipPathSpec, ProblemError, ProblemFile, SegmentSpec};
+use super::{FunctionSpec, HipPathSpec, ProblemError, ProblemFile, SegmentSpec};
+
+/// A function of the problem file as the model's curve; errors name `path`.
+pub(super) fn build_curve(path: &str, f: &FunctionSpec) -> Result<Curve, ProblemError> {
+    let finite_all = |field: &str, v: &[f64]| -> Result<(), ProblemError> {
+        for (i, x) in v.iter().enumerate() {
+            finite(&format!("{path}.{field}[{i}]"), *x)?;
+        }
+        Ok(())
+    };
+    match f {
+        FunctionSpec::Constant { value } => {
+            Ok(Curve::constant(finite(&format!("{path}.value"), *value)?))
+        }
+        FunctionSpec::Linear { slope, intercept } => Ok(Curve::linear(
+            finite(&format!("{path}.slope"), *slope)?,
+            finite(&format!("{path}.intercept"), *intercept)?,
+        )),
+        FunctionSpec::Polynomial { coefficients } => {
+            finite_all("coefficients", coefficients)?;
+            Curve::polynomial(coefficients).map_err(|e| err(path, e))
+        }
+        FunctionSpec::SimmSpline { x, y } => {
+            finite_all("x", x)?;
+            finite_all("y", y)?;
+            Curve::simm_spline(x, y).map_err(|e| err(path, e))
+        }
+        FunctionSpec::NaturalCubicSpline { x, y } => {
+            finite_all("x", x)?;
+            finite_all("y", y)?;
+            Curve::natural_cubic_spline(x, y).map_err(|e| err(path, e))
+        }
+        FunctionSpec::Multiplier { scale, function } => Ok(Curve::multiplier(
+            finite(&format!("{path}.scale"), *scale)?,
+            build_curve(&format!("{path}.function"), function)?,
+        )),
+    }
+}
+
+/// The index of the joint named `name` (in `joints`), or an error naming `path`.
+fn joint_index(file: &ProblemFile, path: &str, name: &str) -> Result<usize, ProblemError> {
+    file.joints
+        .iter()
+        .position(|j| j.name == name)
+        .ok_or_else(|| {
+            let names: Vec<&str> = file.joints.iter().map(|j| j.name.as_str()).collect();
+            err(
+                path,
+                format!(
+                    "unknown joint `{name}`; expected one of: {}",
+                    names.join(", ")
+                ),
+            )
+        })
+}
 
 /// Names of the segments a path point may name: `pelvis`, then the linkage's.
 fn segment_index(file: &ProblemFile, name: &str) -> Option<usize> {
@@ -81,11 +136,49 @@ fn build_linkage(file: &ProblemFile) -> Result<Linkage, ProblemError> {
         .map(|i| build_segment(segs, i))
         .collect::<Result<Vec<_>, _>>()?;
     let hip = build_hip_path(&file.linkage.hip_path)?;
+    let pelvis_motion = match &file.linkage.pelvis_motion {
+        None => None,
+        Some(pm) => {
+            let p = "linkage.pelvis_motion";
+            for (a, v) in pm.hip_in_pelvis_m.iter().enumerate() {
+                finite(&format!("{p}.hip_in_pelvis_m[{a}]"), *v)?;
+            }
+            Some(PelvisMotion {
+                tilt: build_curve(&format!("{p}.tilt_rad"), &pm.tilt_rad)?,
+                origin_x: build_curve(&format!("{p}.origin_x_m"), &pm.origin_x_m)?,
+                origin_y: build_curve(&format!("{p}.origin_y_m"), &pm.origin_y_m)?,
+                hip_in_pelvis: pm.hip_in_pelvis_m,
+            })
+        }
+    };
+    let mut joint_translation = Vec::new();
+    for (i, s) in segs.iter().enumerate() {
+        let Some(t) = &s.joint_translation_m else {
+            joint_translation.push(None);
+            continue;
+        };
+        let p = format!("linkage.segments[{i}].joint_translation_m");
+        if i == 0 {
+            return Err(err(
+                p,
+                "the first segment's joint (the hip) is a pin: a translation is read for the later joints only",
+            ));
+        }
+        joint_translation.push(Some([
+            build_curve(&format!("{p}.x"), &t.x)?,
+            build_curve(&format!("{p}.y"), &t.y)?,
+        ]));
+    }
+    if joint_translation.iter().all(|t| t.is_none()) {
+        joint_translation.clear();
+    }
     Ok(Linkage {
         segments,
         pelvis_tilt: file.linkage.pelvis_tilt_rad,
         gravity: file.gravity_m_per_s2,
         hip,
+        pelvis_motion,
+        joint_translation,
     })
 }
 
@@ -443,16 +536,46 @@ fn muscle_path(
         for (a, v) in pt.point_m.iter().enumerate() {
             finite(&format!("{pp}.point_m[{a}]"), *v)?;
         }
-        if points
-            .last()
-            .is_some_and(|q: &PathPoint| q.segment == seg && q.local == pt.point_m)
+        if pt.moving.is_none()
+            && pt.active_when.is_none()
+            && points.last().is_some_and(|q: &PathPoint| {
+                q.segment == seg && q.local == pt.point_m && q.moving.is_none()
+            })
         {
             return Err(err(pp, "expected a point different from the previous one on the same segment (a zero-length path piece has no direction)"));
         }
-        points.push(PathPoint {
-            segment: seg,
-            local: pt.point_m,
-        });
+        let mut point = PathPoint::fixed(seg, pt.point_m);
+        if let Some(mv) = &pt.moving {
+            if seg == 0 {
+                return Err(err(
+                    format!("{pp}.moving"),
+                    "a point on the pelvis cannot move (a moving point belongs to a moving segment)",
+                ));
+            }
+            point.moving = Some(MovingLocation {
+                joint: joint_index(file, &format!("{pp}.moving.joint"), &mv.joint)?,
+                x: build_curve(&format!("{pp}.moving.x_m"), &mv.x_m)?,
+                y: build_curve(&format!("{pp}.moving.y_m"), &mv.y_m)?,
+            });
+        }
+        if let Some(a) = &pt.active_when {
+            let ap = format!("{pp}.active_when");
+            let joint = joint_index(file, &format!("{ap}.joint"), &a.joint)?;
+            for (i, v) in a.range_rad.iter().enumerate() {
+                finite(&format!("{ap}.range_rad[{i}]"), *v)?;
+            }
+            if a.range_rad[0] > a.range_rad[1] {
+                return Err(err(
+                    format!("{ap}.range_rad"),
+                    format!("expected [lo, hi] with lo <= hi, got {:?}", a.range_rad),
+                ));
+            }
+            point.active_when = Some(ActiveRange {
+                joint,
+                range: a.range_rad,
+            });
+        }
+        points.push(point);
     }
     let path = MusclePath { points };
     if !(0..file.linkage.segments.len()).any(|j| path.crosses(j)) {

@@ -72,10 +72,52 @@ pub struct LinkageSpec {
     /// Constant pelvis orientation about the lateral axis, rad.
     pub pelvis_tilt_rad: f64,
     pub hip_path: HipPathSpec,
+    /// A pelvis prescribed as functions of time (an imported trial's own
+    /// motion); when present, `pelvis_tilt_rad` is only the tilt positions
+    /// are drawn at and `hip_path` is not used by the dynamics.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pelvis_motion: Option<PelvisMotionSpec>,
     /// Moving segments, proximal first (thigh, shank, foot).
     pub segments: Vec<SegmentSpec>,
     #[serde(default)]
     pub source: Option<String>,
+}
+
+/// The pelvis as functions of the problem's time t (s).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PelvisMotionSpec {
+    /// Tilt about the lateral axis, rad.
+    pub tilt_rad: FunctionSpec,
+    /// The pelvis frame's origin in the ground frame, m.
+    pub origin_x_m: FunctionSpec,
+    pub origin_y_m: FunctionSpec,
+    /// The hip centre in the pelvis frame, m.
+    pub hip_in_pelvis_m: [f64; 2],
+    #[serde(default)]
+    pub source: Option<String>,
+}
+
+/// A function of one variable, as OpenSim writes it (so a problem imported
+/// from an OpenSim model keeps the model's own functions, exactly).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum FunctionSpec {
+    /// OpenSim `Constant`.
+    Constant { value: f64 },
+    /// OpenSim `LinearFunction`: slope x + intercept.
+    Linear { slope: f64, intercept: f64 },
+    /// OpenSim `PolynomialFunction`, coefficients in OpenSim's order.
+    Polynomial { coefficients: Vec<f64> },
+    /// OpenSim `SimmSpline` through the points (x, y).
+    SimmSpline { x: Vec<f64>, y: Vec<f64> },
+    /// OpenSim `NaturalCubicSpline` through the points (x, y).
+    NaturalCubicSpline { x: Vec<f64>, y: Vec<f64> },
+    /// OpenSim `MultiplierFunction`: scale times a function.
+    Multiplier {
+        scale: f64,
+        function: Box<FunctionSpec>,
+    },
 }
 
 /// Hip-centre path (18): y(t) = h sin(4 pi f t + b).
@@ -103,8 +145,21 @@ pub struct SegmentSpec {
     /// Distal joint in the segment frame, m (required except for the last segment).
     #[serde(default)]
     pub distal_joint_m: Option<[f64; 2]>,
+    /// The translation of this segment's proximal joint, in the previous
+    /// segment's frame, as functions of this joint's angle (rad -> m),
+    /// added to the previous segment's `distal_joint_m` (OpenSim's
+    /// CustomJoint knee). Not for the first segment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_translation_m: Option<TranslationSpec>,
     #[serde(default)]
     pub source: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TranslationSpec {
+    pub x: FunctionSpec,
+    pub y: FunctionSpec,
 }
 
 /// A joint with its passive moment (15) and damping (16).
@@ -186,7 +241,39 @@ fn default_density() -> f64 {
 pub struct PathPointSpec {
     /// `pelvis` or the name of a linkage segment.
     pub segment: String,
+    /// The point in the segment's frame, m (for a moving point: where it is
+    /// at the joint angle 0, for reference only).
     pub point_m: [f64; 2],
+    /// A point that moves in its segment with a joint angle (OpenSim's
+    /// MovingPathPoint): x and y in the segment's frame as functions of
+    /// that joint's angle (rad -> m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub moving: Option<MovingPointSpec>,
+    /// A point on the path only while a joint angle is inside a range
+    /// (OpenSim's ConditionalPathPoint).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub active_when: Option<ActiveRangeSpec>,
+    /// Where the point came from (an OpenSim path point's element).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MovingPointSpec {
+    /// The joint (name in `joints`) whose angle moves the point.
+    pub joint: String,
+    pub x_m: FunctionSpec,
+    pub y_m: FunctionSpec,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActiveRangeSpec {
+    /// The joint (name in `joints`).
+    pub joint: String,
+    /// [lo, hi], rad: active while lo <= angle <= hi.
+    pub range_rad: [f64; 2],
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -1,0 +1,150 @@
+//! Vectors carried by the linkage's segments and their derivatives in the
+//! joint angles (and the pelvis tilt), to third order, for linkages whose
+//! joints translate with their angle (OpenSim's `CustomJoint` knee) and for
+//! path points that move along functions of a joint angle (OpenSim's
+//! `MovingPathPoint`).
+//!
+//! A term is v = R(phi_s) w(q_k): phi_s = tilt + q_0 + ... + q_s is the
+//! absolute angle of moving segment s, and w is a vector in that segment's
+//! frame, constant or a function of one joint angle q_k. A derivative d/dq_m
+//! acts on a term as a_m J + b_m D, with J the rotation by +90 deg
+//! (dR/dphi = J R), a_m = [m <= s] (always 1 for the tilt), D the
+//! derivative of w and b_m = [m == k]. J and D commute, so a derivative of
+//! any order is the sum, over which factors take D, of J^(#J) R w^(#D).
+//! A position in the linkage is a sum of such terms: the hip-to-joint
+//! vectors of the segments above it, then its own vector.
+
+use super::linkage::{Kinematics, MAX_JOINTS, V2};
+use super::real::{c, Real};
+
+/// The index that stands for the pelvis tilt in a list of derivative
+/// directions (joint angles are 0..n).
+pub const TILT: usize = usize::MAX;
+
+/// R(phi_s) w(q_k): segment `seg`'s rotation, `coord` the joint angle w
+/// depends on (None: constant), `w` its value and first three derivatives
+/// in that angle, in the segment's frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Term<T> {
+    pub seg: usize,
+    pub coord: Option<usize>,
+    pub w: [V2<T>; 4],
+}
+
+#[inline(always)]
+fn rotate<T: Real>(cs: T, sn: T, w: V2<T>) -> V2<T> {
+    [cs * w[0] - sn * w[1], sn * w[0] + cs * w[1]]
+}
+
+/// J^p v, J the rotation by +90 deg.
+#[inline(always)]
+fn j_power<T: Real>(v: V2<T>, p: usize) -> V2<T> {
+    match p % 4 {
+        0 => v,
+        1 => [-v[1], v[0]],
+        2 => [-v[0], -v[1]],
+        _ => [v[1], -v[0]],
+    }
+}
+
+impl<T: Real> Term<T> {
+    /// A vector fixed in segment `seg`'s frame.
+    pub fn fixed(seg: usize, w: V2<T>) -> Term<T> {
+        let z = c::<T>(0.0);
+        Term {
+            seg,
+            coord: None,
+            w: [w, [z, z], [z, z], [z, z]],
+        }
+    }
+
+    /// The derivative of the term along the directions `idx` (joint
+    /// indices or [`TILT`], any order, at most 3 of them), in the ground
+    /// frame of `kin` (relative to the hip centre).
+    pub fn derivative(&self, kin: &Kinematics<T>, idx: &[usize]) -> V2<T> {
+        let (cs, sn) = (kin.cos[self.seg], kin.sin[self.seg]);
+        let zero = c::<T>(0.0);
+        let mut acc = [zero, zero];
+        for mask in 0..(1u32 << idx.len()) {
+            let (mut nj, mut nd) = (0usize, 0usize);
+            let mut ok = true;
+            for (t, &m) in idx.iter().enumerate() {
+                if mask >> t & 1 == 1 {
+                    if self.coord == Some(m) {
+                        nd += 1;
+                    } else {
+                        ok = false;
+                        break;
+                    }
+                } else if m == TILT || m <= self.seg {
+                    nj += 1;
+                } else {
+                    ok = false;
+                    break;
+                }
+            }
+            if ok {
+                let v = j_power(rotate(cs, sn, self.w[nd]), nj);
+                acc[0] += v[0];
+                acc[1] += v[1];
+            }
+        }
+        acc
+    }
+}
+
+/// The terms whose sum is the origin of moving segment `seg` (its proximal
+/// joint) relative to the hip centre: R(phi_j) w_j(q_(j+1)) for j < seg,
+/// w_j the vector from joint j to joint j+1 in segment j's frame. Written
+/// into `out`, their number returned.
+pub fn origin_terms<T: Real>(kin: &Kinematics<T>, seg: usize, out: &mut [Term<T>]) -> usize {
+    for j in 0..seg {
+        out[j] = Term {
+            seg: j,
+            coord: kin.translates[j + 1].then_some(j + 1),
+            w: kin.joint_offset[j + 1],
+        };
+    }
+    seg
+}
+
+/// Position, first and second derivatives in the joint angles of a point
+/// of moving segment `seg` at `w` (and its derivatives in `coord`), in the
+/// ground frame relative to the hip.
+pub struct PointJet<T> {
+    pub p: V2<T>,
+    pub d1: [V2<T>; MAX_JOINTS],
+    pub d2: [[V2<T>; MAX_JOINTS]; MAX_JOINTS],
+}
+
+pub fn point_jet<T: Real>(kin: &Kinematics<T>, seg: usize, own: Term<T>) -> PointJet<T> {
+    let n = kin.n;
+    let zero = c::<T>(0.0);
+    let mut terms = [Term::fixed(0, [zero, zero]); MAX_JOINTS + 1];
+    let k = origin_terms(kin, seg, &mut terms);
+    terms[k] = own;
+    let terms = &terms[..=k];
+    let sum = |idx: &[usize]| -> V2<T> {
+        let mut a = [zero, zero];
+        for t in terms {
+            let v = t.derivative(kin, idx);
+            a[0] += v[0];
+            a[1] += v[1];
+        }
+        a
+    };
+    let mut out = PointJet {
+        p: sum(&[]),
+        d1: [[zero; 2]; MAX_JOINTS],
+        d2: [[[zero; 2]; MAX_JOINTS]; MAX_JOINTS],
+    };
+    for m in 0..n {
+        out.d1[m] = sum(&[m]);
+        for l in 0..=m {
+            let v = sum(&[m, l]);
+            out.d2[m][l] = v;
+            out.d2[l][m] = v;
+        }
+    }
+    out
+}
