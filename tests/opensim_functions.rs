@@ -123,7 +123,8 @@ fn curves_agree_with_opensim() {
                 compared[k] += 1;
                 if e > worst[k] {
                     worst[k] = e;
-                    worst_at[k] = format!("{label} at x = {x}: colloc {} OpenSim {theirs}", ours[k]);
+                    worst_at[k] =
+                        format!("{label} at x = {x}: colloc {} OpenSim {theirs}", ours[k]);
                 }
             }
         }
@@ -145,11 +146,22 @@ fn curves_agree_with_opensim() {
         "MultiplierFunction of MultiplierFunction",
         "PolynomialFunction degree 6",
     ] {
-        assert!(labels.iter().any(|l| l == want), "no case {want}: {labels:?}");
+        assert!(
+            labels.iter().any(|l| l == want),
+            "no case {want}: {labels:?}"
+        );
     }
     assert!(labels.iter().any(|l| l.starts_with("NaturalCubicSpline")));
-    assert!(compared[0] > 5000 && compared[2] > 5000 && compared[3] > 1000, "{compared:?}");
+    assert!(
+        compared[0] > 5000 && compared[2] > 5000 && compared[3] > 1000,
+        "{compared:?}"
+    );
     for k in 0..4 {
-        assert!(worst[k] <= 1e-12, "derivative {k}: {}: relative {:e}", worst_at[k], worst[k]);
+        assert!(
+            worst[k] <= 1e-12,
+            "derivative {k}: {}: relative {:e}",
+            worst_at[k],
+            worst[k]
+        );
     }
 }

@@ -91,10 +91,7 @@ fn check_points(x: &[f64], y: &[f64]) -> Result<(), String> {
         ));
     }
     if x.len() < 2 {
-        return Err(format!(
-            "a spline needs at least 2 points, got {}",
-            x.len()
-        ));
+        return Err(format!("a spline needs at least 2 points, got {}", x.len()));
     }
     for (i, (&xi, &yi)) in x.iter().zip(y).enumerate() {
         if !xi.is_finite() {
@@ -416,11 +413,13 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// The knee's tibia translation splines of subject01.osim
-    /// (knee_r/SpatialTransform/translation1 and translation2, x in rad).
-    pub(crate) const KNEE_X: [f64; 12] = [
-        -2.0944, -1.74533, -1.39626, -1.0472, -0.698132, -0.349066, -0.174533, 0.197344,
-        0.337395, 0.490178, 1.52146, 2.0944,
+    /// The knee's tibia translation spline of subject01.osim
+    /// (knee_r/SpatialTransform/translation1, x in rad; -1.0472 is the
+    /// file's rounded -pi/3).
+    #[allow(clippy::approx_constant)]
+    const KNEE_X: [f64; 12] = [
+        -2.0944, -1.74533, -1.39626, -1.0472, -0.698132, -0.349066, -0.174533, 0.197344, 0.337395,
+        0.490178, 1.52146, 2.0944,
     ];
     const KNEE_TX: [f64; 12] = [
         -0.0032, 0.00179, 0.00411, 0.0041, 0.00212, -0.001, -0.0031, -0.005227, -0.005435,
@@ -456,10 +455,7 @@ mod tests {
         ];
         for n in [2, 3, 4, 5, 9] {
             let (x, y) = random_spline(rng, n);
-            out.push((
-                format!("spline{n}"),
-                Curve::simm_spline(&x, &y).unwrap(),
-            ));
+            out.push((format!("spline{n}"), Curve::simm_spline(&x, &y).unwrap()));
         }
         out
     }
@@ -558,9 +554,12 @@ mod tests {
             // that of the cubic through the four end points (6 times their
             // third divided difference).
             let dd3 = |p: &[f64], q: &[f64]| {
-                let dd1: Vec<f64> = (0..3).map(|i| (q[i + 1] - q[i]) / (p[i + 1] - p[i])).collect();
-                let dd2: Vec<f64> =
-                    (0..2).map(|i| (dd1[i + 1] - dd1[i]) / (p[i + 2] - p[i])).collect();
+                let dd1: Vec<f64> = (0..3)
+                    .map(|i| (q[i + 1] - q[i]) / (p[i + 1] - p[i]))
+                    .collect();
+                let dd2: Vec<f64> = (0..2)
+                    .map(|i| (dd1[i + 1] - dd1[i]) / (p[i + 2] - p[i]))
+                    .collect();
                 (dd2[1] - dd2[0]) / (p[3] - p[0])
             };
             let first = 6.0 * dd3(&x[..4], &y[..4]);
@@ -639,7 +638,9 @@ mod tests {
         assert!(Curve::linear(0.0, 1.0).is_constant());
         assert!(!Curve::linear(1.0, 1.0).is_constant());
         assert!(Curve::polynomial(&[0.0, 0.0, 3.0]).unwrap().is_constant());
-        assert!(Curve::simm_spline(&[0.0, 1.0, 2.0], &[4.0; 3]).unwrap().is_constant());
+        assert!(Curve::simm_spline(&[0.0, 1.0, 2.0], &[4.0; 3])
+            .unwrap()
+            .is_constant());
         let s = Curve::simm_spline(&KNEE_X, &KNEE_TX).unwrap();
         assert!(!s.is_constant());
         assert!(Curve::multiplier(0.0, s.clone()).is_constant());
@@ -662,7 +663,10 @@ mod tests {
         let e = Curve::simm_spline(&[0.0, 1.0], &[1.0]).unwrap_err();
         assert!(e.contains("2 values and y 1"), "{e}");
         let e = Curve::simm_spline(&[0.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).unwrap_err();
-        assert!(e.contains("not strictly increasing") && e.contains("x[2]"), "{e}");
+        assert!(
+            e.contains("not strictly increasing") && e.contains("x[2]"),
+            "{e}"
+        );
         let e = Curve::natural_cubic_spline(&[0.0, 2.0, 1.0], &[1.0, 2.0, 3.0]).unwrap_err();
         assert!(e.contains("not strictly increasing"), "{e}");
         let e = Curve::simm_spline(&[0.0, f64::NAN], &[1.0, 2.0]).unwrap_err();
