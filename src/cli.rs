@@ -95,6 +95,10 @@ pub enum Command {
     /// Parameter study: solve variants of a problem (`--set PATH=VALUES`)
     /// here in parallel or as a Slurm job array, and tabulate them.
     Sweep(crate::sweep::SweepArgs),
+    /// Build a problem file from an OpenSim model and a trial: the
+    /// sagittal leg of one side, its muscles, the measured motion and the
+    /// swing window (docs/import.md).
+    Import(crate::import::ImportArgs),
     /// Write the problem's model as an OpenSim model (.osim); every run
     /// also writes it beside its solution as model.osim.
     ExportOsim {

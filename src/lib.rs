@@ -10,6 +10,7 @@ mod console;
 pub mod backend;
 pub(crate) mod choice;
 pub mod cli;
+pub mod import;
 pub mod interop;
 pub mod model;
 pub mod ocp;

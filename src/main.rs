@@ -54,6 +54,7 @@ fn main() -> ExitCode {
         } => cmd_run(&problem, &flags, out, plot),
         Command::Sweep(args) => colloc::sweep::main(&args),
         Command::ExportOsim { problem, out } => colloc::interop::osim::main(&problem, &out),
+        Command::Import(args) => colloc::import::main(&args),
     }
 }
 

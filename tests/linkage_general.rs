@@ -4,6 +4,9 @@
 //! differences of its own values, and against an independent D'Alembert
 //! sum built from finite differences of the segments' positions in time.
 
+// The knee splines are the model file's numbers (-1.0472 is its rounded -pi/3).
+#![allow(clippy::approx_constant)]
+
 mod common;
 
 use colloc::model::function::Curve;

@@ -204,14 +204,41 @@ impl OsimModel {
     }
 
     /// Values and speeds of the pelvis coordinates (tilt, tx, ty) at time t:
-    /// what their prescribed functions give.
+    /// what their prescribed functions give (the exported pelvis' origin
+    /// is the hip centre).
     pub fn pelvis_state(&self, t: f64) -> [(f64, f64); 3] {
-        let l = &self.model.linkage;
+        let p = self.model.linkage.pelvis_at(t);
         [
-            (l.pelvis_tilt, 0.0),
-            (l.hip.forward(t), l.hip.forward_speed),
-            (l.hip.height(t), l.hip.vertical_velocity(t)),
+            (p.tilt[0], p.tilt[1]),
+            (p.hip[0][0], p.hip[1][0]),
+            (p.hip[0][1], p.hip[1][1]),
         ]
+    }
+
+    /// What of the model this export does not write yet, or None: a
+    /// prescribed pelvis, a translating joint, a moving or conditional
+    /// path point (an imported OpenSim model's; its own .osim is the
+    /// model to use in OpenSim meanwhile).
+    pub fn unexported(&self) -> Option<String> {
+        let l = &self.model.linkage;
+        if l.pelvis_motion.is_some() {
+            return Some("a pelvis prescribed by functions of time (linkage.pelvis_motion)".into());
+        }
+        if let Some(j) = l.joint_translation.iter().position(|t| t.is_some()) {
+            return Some(format!(
+                "joint {} translates with its angle (joint_translation_m)",
+                self.model.joint_names[j]
+            ));
+        }
+        for m in &self.model.muscles {
+            if !m.path.is_plain() {
+                return Some(format!(
+                    "muscle {}'s path has moving or conditional points",
+                    m.params.name
+                ));
+            }
+        }
+        None
     }
 
     /// Muscle `name`'s optimal fibre length (colloc's L_CE0), m.
@@ -584,6 +611,13 @@ pub fn main(problem: &Path, out: &Path) -> ExitCode {
         return ExitCode::from(2);
     }
     let m = OsimModel::from_problem(&p);
+    if let Some(what) = m.unexported() {
+        crate::errln!(
+            "error: {}: the OpenSim export does not write {what} yet; nothing written (an imported problem's own .osim is its model in OpenSim)",
+            problem.display()
+        );
+        return ExitCode::from(2);
+    }
     if let Err(e) = crate::output::write_file_atomically(out, m.xml().as_bytes()) {
         crate::errln!("error: cannot write {}: {e}", out.display());
         return ExitCode::from(1);

@@ -19,6 +19,10 @@ use super::real::{c, Real};
 pub struct PathPoint {
     pub segment: usize,
     pub local: [f64; 2],
+    /// The point's lateral (z) coordinate, m: constant under motion in the
+    /// sagittal plane, so a piece between two points is
+    /// sqrt(|D_xy|^2 + dz^2) long (an OpenSim path is 3-D).
+    pub lateral: f64,
     /// A point that moves in its segment's frame with a joint angle
     /// (OpenSim's `MovingPathPoint`): `local` is then unused.
     pub moving: Option<MovingLocation>,
@@ -49,6 +53,7 @@ impl PathPoint {
         PathPoint {
             segment,
             local,
+            lateral: 0.0,
             moving: None,
             active_when: None,
         }
@@ -167,7 +172,8 @@ impl MusclePath {
         for pt in &self.points[1..] {
             let p = kin.point(pt.segment, pt.local);
             let d: V2<T> = [p[0] - p_prev[0], p[1] - p_prev[1]];
-            let l = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            let dz = pt.lateral - prev.lateral;
+            let l = (d[0] * d[0] + d[1] * d[1] + dz * dz).sqrt();
             let u = [d[0] / l, d[1] / l];
             out.length += l;
             // dD/dq_j: J (P - O_j) [j < segment] for each end.
@@ -209,15 +215,16 @@ impl MusclePath {
             dlength: [zero; MAX_JOINTS],
             d2length: [[zero; MAX_JOINTS]; MAX_JOINTS],
         };
-        let mut prev: Option<PointJet<T>> = None;
+        let mut prev: Option<(PointJet<T>, f64)> = None;
         for pt in &self.points {
             if !pt.is_active(kin) {
                 continue;
             }
             let b = pt.jet(kin);
-            if let Some(a) = &prev {
+            if let Some((a, z)) = &prev {
                 let d: V2<T> = [b.p[0] - a.p[0], b.p[1] - a.p[1]];
-                let l = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                let dz = pt.lateral - z;
+                let l = (d[0] * d[0] + d[1] * d[1] + dz * dz).sqrt();
                 let u = [d[0] / l, d[1] / l];
                 out.length += l;
                 let mut dd = [[zero; 2]; MAX_JOINTS];
@@ -240,7 +247,7 @@ impl MusclePath {
                     }
                 }
             }
-            prev = Some(b);
+            prev = Some((b, pt.lateral));
         }
         out
     }

@@ -539,12 +539,16 @@ fn muscle_path(
         if pt.moving.is_none()
             && pt.active_when.is_none()
             && points.last().is_some_and(|q: &PathPoint| {
-                q.segment == seg && q.local == pt.point_m && q.moving.is_none()
+                q.segment == seg
+                    && q.local == pt.point_m
+                    && q.lateral == pt.lateral_m
+                    && q.moving.is_none()
             })
         {
             return Err(err(pp, "expected a point different from the previous one on the same segment (a zero-length path piece has no direction)"));
         }
         let mut point = PathPoint::fixed(seg, pt.point_m);
+        point.lateral = finite(&format!("{pp}.lateral_m"), pt.lateral_m)?;
         if let Some(mv) = &pt.moving {
             if seg == 0 {
                 return Err(err(

@@ -244,6 +244,10 @@ pub struct PathPointSpec {
     /// The point in the segment's frame, m (for a moving point: where it is
     /// at the joint angle 0, for reference only).
     pub point_m: [f64; 2],
+    /// The point's lateral (z) coordinate in the ground frame, m (constant
+    /// in sagittal motion; a path piece is sqrt(|dxy|^2 + dz^2) long).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lateral_m: f64,
     /// A point that moves in its segment with a joint angle (OpenSim's
     /// MovingPathPoint): x and y in the segment's frame as functions of
     /// that joint's angle (rad -> m).
@@ -256,6 +260,10 @@ pub struct PathPointSpec {
     /// Where the point came from (an OpenSim path point's element).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub source: Option<String>,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -186,11 +186,15 @@ pub fn write_all(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Resu
         t.push(m.clone(), &ms.force);
     }
     written.push(write_storage(&t, out, "forces.sto", "colloc_forces")?);
-    let p = out.join(osim::FILE_NAME);
-    let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
-    f.write_all(model.xml().as_bytes())?;
-    finish(f)?;
-    written.push(p);
+    // model.osim: only where the export writes the whole model (not yet
+    // for an imported model's translating knee, moving points or pelvis).
+    if model.unexported().is_none() {
+        let p = out.join(osim::FILE_NAME);
+        let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
+        f.write_all(model.xml().as_bytes())?;
+        finish(f)?;
+        written.push(p);
+    }
     Ok(written)
 }
 

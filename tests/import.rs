@@ -1,0 +1,277 @@
+//! `colloc import` (issue 21): an OpenSim model and trial become a problem
+//! file that `check` accepts and `run` solves, with the model's own geometry.
+//!
+//! - The shipped problems/gait10dof18musc_subject01_right_swing.json is what
+//!   `colloc import` writes from the public subject01 files in data/opensim/
+//!   (byte for byte: the import is deterministic and the file is not edited).
+//! - It solves with Ipopt at 101 nodes, and OpenSim itself, on the original
+//!   subject01.osim at the solution's angles (50 poses), gives the same
+//!   muscle-tendon lengths and moment arms to 1e-6 m (translating knee,
+//!   moving and conditional points, 3-D lateral offsets included) and the
+//!   same leg mass (tests/opensim/import_check.py; skipped without the
+//!   OpenSim virtual environment except under CI=true, as tests/opensim.rs).
+//! - Bad input exits 2 naming the element, column or window, and writes nothing.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use common::cli::{colloc, read_json, stdout_and_stderr};
+
+const SHIPPED: &str = "problems/gait10dof18musc_subject01_right_swing.json";
+
+fn import_args(out: &str) -> Vec<String> {
+    [
+        "import",
+        "data/opensim/subject01.osim",
+        "--motion",
+        "data/opensim/subject01_walk_IK.mot",
+        "--grf",
+        "data/opensim/subject01_walk_grf.mot",
+        "--out",
+        out,
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+fn run_import(args: &[String]) -> std::process::Output {
+    let a: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    colloc(&a, &common::path("."))
+}
+
+#[test]
+fn import_writes_the_shipped_problem_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.json");
+    let r = run_import(&import_args(out.to_str().unwrap()));
+    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
+    let log = stdout_and_stderr(&r);
+    assert!(log.contains("9 muscles"), "{log}");
+    assert!(log.contains("lumped into it: calcn_r, toes_r"), "{log}");
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        std::fs::read_to_string(common::path(SHIPPED)).unwrap(),
+        "{SHIPPED} is not what `colloc import` writes now; regenerate it with the command in docs/import.md"
+    );
+    // The window the GRF gives: right toe-off near 0.165 s to heel strike near 0.618 s.
+    let p = read_json(&out);
+    let tf = p["grid"]["tf_s"].as_f64().unwrap();
+    assert!((tf - 0.453).abs() < 0.002, "{tf}");
+    // The subject's own numbers, with their sources.
+    let vasti = p["muscles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == "vasti_r")
+        .unwrap();
+    assert!(vasti["source"]
+        .as_str()
+        .unwrap()
+        .contains("/forceset/vasti_r"));
+    assert!(p["linkage"]["segments"][1]["joint_translation_m"]["y"]["kind"] == "multiplier");
+    let r = colloc(
+        &["check", common::path(SHIPPED).to_str().unwrap()],
+        dir.path(),
+    );
+    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
+}
+
+fn python() -> Option<PathBuf> {
+    let p = std::env::var_os("COLLOC_OPENSIM_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| common::path(".venv-opensim/bin/python"));
+    p.exists().then_some(p)
+}
+
+#[test]
+fn the_imported_problem_solves_and_opensim_agrees_on_its_geometry() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let problem = common::path(SHIPPED);
+    let r = colloc(
+        &[
+            "run",
+            problem.to_str().unwrap(),
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
+    let sol = read_json(&out.join("solution.json"));
+    assert_eq!(sol["status"], "solved", "{}", sol["message"]);
+    assert_eq!(sol["nodes"], 101);
+    let Some(py) = python() else {
+        let msg =
+            "no OpenSim virtual environment (.venv-opensim/bin/python or $COLLOC_OPENSIM_PYTHON)";
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("CI=true and {msg} (.ci/run creates it)");
+        }
+        eprintln!("skipped the OpenSim part: {msg}");
+        return;
+    };
+    let r = Command::new(&py)
+        .arg(common::path("tests/opensim/import_check.py"))
+        .args([
+            "--osim",
+            common::path("data/opensim/subject01.osim")
+                .to_str()
+                .unwrap(),
+        ])
+        .args(["--problem", problem.to_str().unwrap()])
+        .args(["--solution", out.to_str().unwrap()])
+        .current_dir(dir.path())
+        .output()
+        .expect("run the OpenSim import check");
+    let log = stdout_and_stderr(&r);
+    println!("{log}");
+    assert!(
+        r.status.success(),
+        "the OpenSim import check failed:\n{log}"
+    );
+    assert!(log.contains("poses: 50 of 101 nodes"), "{log}");
+}
+
+/// `colloc import` with `args` (relative to the repository) exits 2 with a
+/// message containing `expect`, and writes nothing.
+fn refused(args: &[&str], expect: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.json");
+    let mut a: Vec<String> = vec!["import".into()];
+    a.extend(args.iter().map(|s| s.to_string()));
+    a.extend(["--out".into(), out.to_str().unwrap().to_string()]);
+    let r = run_import(&a);
+    let log = stdout_and_stderr(&r);
+    assert_eq!(r.status.code(), Some(2), "{args:?}: {log}");
+    assert!(
+        log.contains(expect),
+        "{args:?}: expected `{expect}` in: {log}"
+    );
+    assert!(!out.exists(), "{args:?}: wrote {}", out.display());
+}
+
+/// A copy of a data file with `edit` applied, in `dir`.
+fn edited(dir: &std::path::Path, name: &str, edit: impl Fn(&str) -> String) -> String {
+    let text = std::fs::read_to_string(common::path(&format!("data/opensim/{name}"))).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, edit(&text)).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn bad_models_and_trials_exit_2_naming_what_is_wrong() {
+    let model = "data/opensim/subject01.osim";
+    let motion = "data/opensim/subject01_walk_IK.mot";
+    let grf = "data/opensim/subject01_walk_grf.mot";
+    // A window outside the motion.
+    refused(
+        &[model, "--motion", motion, "--window", "2.0:3.0"],
+        "lies outside",
+    );
+    // A 3-D model: its hip rotates about other axes too.
+    refused(
+        &[
+            "data/opensim/gait2354_simbody.osim",
+            "--motion",
+            motion,
+            "--window",
+            "0.2:0.6",
+        ],
+        "/jointset/hip_r/SpatialTransform/rotation2",
+    );
+    // No window at all.
+    refused(&[model, "--motion", motion], "--grf GRF.mot or --window");
+    // A swing that is not there.
+    refused(
+        &[model, "--motion", motion, "--grf", grf, "--swing", "7"],
+        "complete swing(s)",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    // A coordinate missing from the motion.
+    let no_knee = edited(dir.path(), "subject01_walk_IK.mot", |t| {
+        t.replace("knee_angle_r", "knee_angle_x")
+    });
+    refused(
+        &[model, "--motion", &no_knee, "--window", "0.2:0.6"],
+        "no column `knee_angle_r`",
+    );
+    // NaN in a column.
+    let nan = edited(dir.path(), "subject01_walk_IK.mot", |t| {
+        let mut lines: Vec<String> = t.lines().map(String::from).collect();
+        let k = lines.iter().position(|l| l.starts_with("time")).unwrap() + 5;
+        let mut cells: Vec<String> = lines[k].split('\t').map(String::from).collect();
+        cells[5] = "NaN".into();
+        lines[k] = cells.join("\t");
+        lines.join("\n")
+    });
+    refused(
+        &[model, "--motion", &nan, "--window", "0.2:0.6"],
+        "knee_angle_r",
+    );
+    // A GRF with no swing: the right foot always loaded.
+    let loaded = edited(dir.path(), "subject01_walk_grf.mot", |t| {
+        let mut out = Vec::new();
+        let mut body = false;
+        for l in t.lines() {
+            if body {
+                let mut c: Vec<String> = l.split('\t').map(String::from).collect();
+                c[2] = "700".into();
+                out.push(c.join("\t"));
+            } else {
+                out.push(l.to_string());
+                body = l.starts_with("time");
+            }
+        }
+        out.join("\n")
+    });
+    refused(
+        &[model, "--motion", motion, "--grf", &loaded],
+        "no complete swing",
+    );
+    // An unsupported joint in the leg.
+    let ball = edited(dir.path(), "subject01.osim", |t| {
+        t.replacen(
+            "<PinJoint name=\"ankle_r\">",
+            "<BallJoint name=\"ankle_r\">",
+            1,
+        )
+        .replacen(
+            "</PinJoint>\n\t\t\t\t<WeldJoint name=\"subtalar_r\">",
+            "</BallJoint>\n\t\t\t\t<WeldJoint name=\"subtalar_r\">",
+            1,
+        )
+    });
+    refused(
+        &[&ball, "--motion", motion, "--window", "0.2:0.6"],
+        "ankle_r",
+    );
+    // An unsupported muscle class.
+    let muscle = edited(dir.path(), "subject01.osim", |t| {
+        t.replacen("<Millard2012EquilibriumMuscle name=\"vasti_r\">", "<RigidTendonMuscle name=\"vasti_r\">", 1)
+            .replacen("</Millard2012EquilibriumMuscle>\n\t\t\t\t<Millard2012EquilibriumMuscle name=\"gastroc_r\">", "</RigidTendonMuscle>\n\t\t\t\t<Millard2012EquilibriumMuscle name=\"gastroc_r\">", 1)
+    });
+    refused(
+        &[&muscle, "--motion", motion, "--window", "0.2:0.6"],
+        "vasti_r",
+    );
+    // --out naming an input (a copy, so a failure cannot touch data/).
+    let copy = edited(dir.path(), "subject01_walk_IK.mot", |t| t.to_string());
+    let before = std::fs::read(&copy).unwrap();
+    let r = run_import(&[
+        "import".into(),
+        model.into(),
+        "--motion".into(),
+        copy.clone(),
+        "--window".into(),
+        "0.2:0.6".into(),
+        "--out".into(),
+        copy.clone(),
+    ]);
+    assert_eq!(r.status.code(), Some(2), "{}", stdout_and_stderr(&r));
+    assert!(stdout_and_stderr(&r).contains("it is an input"));
+    assert_eq!(std::fs::read(&copy).unwrap(), before);
+}
