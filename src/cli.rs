@@ -12,11 +12,86 @@ use crate::problem::{check_nodes, Problem};
 use crate::run::RunSettings;
 use crate::transcription::Scheme;
 
+/// Exit codes, as every command's help gives them (docs/usage.md).
+const EXIT_CODES: &str = "Exit codes: 0 success; 1 a solve or simulation ran and failed (its \
+outputs are still written); 2 bad input (the message names the JSON path or the flag); \
+130 `run` or `sweep` stopped by Ctrl-C or SIGTERM (the last iterate is written, status \
+interrupted).
+
+Each command's --help lists the files it writes. Documentation: README.md and docs/usage.md.";
+
+const RUN_HELP: &str = "Writes into --out (default colloc-out/<problem>-<tag>, <problem> the \
+problem file's name without .json, the tag ipopt-trapezoidal, ipopt-hermite-simpson, static or \
+cg: `colloc run problems/davy_audu_1987.json` writes colloc-out/davy_audu_1987-ipopt-trapezoidal):
+  solution.json, angles.csv, controls.csv, muscle_forces.csv, joint_moments.csv, \
+energy_rate.csv, states.sto, controls.sto, forces.sto, model.osim (a static run writes no \
+controls.csv, energy_rate.csv or controls.sto); with --plot also angles, moments, \
+stimulations and forces (.svg and .png); Ipopt's output_file if one is set. The directory \
+is put in place whole when the run ends.
+
+Exit codes: 0 solved; 1 the solve did not succeed (the outputs are still written, its \
+status in solution.json) or the outputs could not be written; 2 bad input (the problem file, \
+a flag, the warm start, an --out that is refused); 130 stopped by Ctrl-C or SIGTERM (the last \
+iterate is written, status interrupted).";
+
+const SIMULATE_HELP: &str = "Writes into --out (default colloc-out/<problem>-simulate) the \
+files of `colloc run`: solution.json (status simulated), angles.csv, controls.csv, \
+muscle_forces.csv, joint_moments.csv, energy_rate.csv, states.sto, controls.sto, forces.sto, \
+model.osim.
+
+Exit codes: 0 simulated; 1 the simulation stopped (the outputs are still written) or the \
+outputs could not be written; 2 bad input (the problem file, --stimulation outside [0, 1], \
+a stimulation CSV that is malformed or does not cover the grid).";
+
+const CHECK_HELP: &str = "Writes nothing.
+
+Exit codes: 0 the file is valid and the model finite at the start point and along the \
+reference; 2 otherwise (the message names the JSON path, or the quantity, time and state \
+where a non-finite value arose).";
+
+const COMPARE_HELP: &str = "Prints the table; writes nothing else unless --out is given (the \
+rows as CSV).
+
+Exit codes: 0 compared; 1 the CSV could not be written; 2 a solution cannot be read or the \
+two cannot be compared.";
+
+const BENCH_HELP: &str = "Writes into --out (default colloc-out/<problem>-bench): bench.csv \
+(every column unrounded), bench.md (the table and its notes), history.csv (every run's \
+iterations) and runs/<run>/ (each run's `colloc run` outputs; <run> like ipopt-trapezoidal-101, \
+static-101, cg-101).
+
+Exit codes: 0 every solve succeeded; 1 one did not (a cg run stopped by its time limit \
+included; every output is still written); 2 bad input.";
+
+const PLOT_HELP: &str = "Writes into --out (created if missing), each as .svg and .png: from \
+solutions angles, moments, stimulations (dynamic solutions) and forces; from a bench directory \
+convergence and mesh.
+
+Exit codes: 0 figures written; 1 they could not be written; 2 bad input.";
+
+const SWEEP_HELP: &str = "Writes into --out (default colloc-out/<problem>-sweep): sweep.json \
+(the manifest), problem.json (the base problem), variants/NNNN.json (one problem file per \
+variant), runs/NNNN/ (each variant's `colloc run` outputs), records/NNNN.json (how each ran, \
+its exact command), logs/NNNN.log, sweep.csv and sweep.md (the table), figures/, and with \
+--slurm slurm/ (sweep.sbatch, job ids, the tasks' logs). Running the same command again \
+resumes it.
+
+Exit codes: 0 every variant solved; 1 a run failed or is missing (everything else is still \
+written), or sbatch failed; 2 bad input, an invalid variant (the others still run) or another \
+sweep running in the directory; 130 stopped by Ctrl-C, SIGTERM or SIGHUP (run the same command \
+again to resume). See docs/sweeps.md.";
+
+const EXPORT_OSIM_HELP: &str = "Writes the --out file only.
+
+Exit codes: 0 written; 1 it could not be written; 2 bad input (the problem file, an --out \
+that is the problem file or a directory).";
+
 #[derive(Parser, Debug)]
 #[command(
     name = "colloc",
     version,
-    about = "Direct-collocation optimal control of the swing phase of gait (Davy & Audu 1987)"
+    about = "Direct-collocation optimal control of the swing phase of gait (Davy & Audu 1987)",
+    after_help = EXIT_CODES
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -26,13 +101,14 @@ pub struct Cli {
 /// The flags of `colloc run` that override the problem file.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct RunFlags {
-    /// Back-end: ipopt, static, cg.
+    /// Back-end: ipopt, static, cg (default: the file's solver.name).
     #[arg(long)]
     pub solver: Option<String>,
-    /// Collocation scheme: trapezoidal, hermite-simpson.
+    /// Collocation scheme: trapezoidal, hermite-simpson (default: the file's
+    /// solver.scheme).
     #[arg(long)]
     pub scheme: Option<String>,
-    /// Number of grid nodes.
+    /// Number of grid nodes, 3 to 100000 (default: the file's grid.nodes).
     #[arg(long)]
     pub nodes: Option<usize>,
     /// Where a cold collocation solve starts: constant, static, trapezoidal
@@ -46,7 +122,7 @@ pub struct RunFlags {
     /// point and multipliers, conjugate gradients from its controls.
     #[arg(long, value_name = "SOLUTION.json")]
     pub warm_start: Option<PathBuf>,
-    /// Quiet: no Ipopt log, no progress table.
+    /// Quiet: no Ipopt log, no progress table (the summary lines stay).
     #[arg(long, short)]
     pub quiet: bool,
 }
@@ -54,11 +130,14 @@ pub struct RunFlags {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Solve a problem with the back-end its file names (or --solver).
+    #[command(after_help = RUN_HELP)]
     Run {
+        /// The problem file (JSON; its fields are in problems/README.md).
         problem: PathBuf,
         #[command(flatten)]
         flags: RunFlags,
-        /// Output directory (default: colloc-out/<problem>-<solver>).
+        /// Output directory (default: colloc-out/<problem>-<tag>, the tag
+        /// ipopt-trapezoidal, ipopt-hermite-simpson, static or cg).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Also draw the four main figures (SVG and PNG) next to the solution.
@@ -66,7 +145,9 @@ pub enum Command {
         plot: bool,
     },
     /// Integrate the state equations forward for given stimulation histories.
+    #[command(after_help = SIMULATE_HELP)]
     Simulate {
+        /// The problem file (JSON).
         problem: PathBuf,
         /// Constant stimulation of every muscle, in [0, 1].
         #[arg(long, conflicts_with = "stimulation_csv")]
@@ -74,30 +155,44 @@ pub enum Command {
         /// CSV with a `time` column and one column per muscle.
         #[arg(long)]
         stimulation_csv: Option<PathBuf>,
+        /// Output directory (default: colloc-out/<problem>-simulate).
         #[arg(long)]
         out: Option<PathBuf>,
     },
     /// Check a problem file, evaluate its model at the start point and along
     /// the reference, and print a summary.
-    Check { problem: PathBuf },
+    #[command(after_help = CHECK_HELP)]
+    Check {
+        /// The problem file (JSON).
+        problem: PathBuf,
+    },
     /// Compare two solution.json files side by side (any back-ends).
+    #[command(after_help = COMPARE_HELP)]
     Compare {
+        /// The first solution.json (its grid is the table's).
         a: PathBuf,
+        /// The second solution.json (interpolated linearly onto A's nodes if
+        /// the grids differ).
         b: PathBuf,
         /// Also write the table's rows as CSV to this file.
         #[arg(long)]
         out: Option<PathBuf>,
     },
     /// Benchmark back-ends x schemes x meshes: a table, CSVs and every run's solution.
+    #[command(after_help = BENCH_HELP)]
     Bench(crate::report::bench::BenchArgs),
     /// Draw the paper's figures from solutions, or a bench directory's convergence plots.
+    #[command(after_help = PLOT_HELP)]
     Plot(crate::plot::PlotArgs),
     /// Parameter study: solve variants of a problem (`--set PATH=VALUES`)
     /// here in parallel or as a Slurm job array, and tabulate them.
+    #[command(after_help = SWEEP_HELP)]
     Sweep(crate::sweep::SweepArgs),
     /// Write the problem's model as an OpenSim model (.osim); every run
     /// also writes it beside its solution as model.osim.
+    #[command(after_help = EXPORT_OSIM_HELP)]
     ExportOsim {
+        /// The problem file (JSON).
         problem: PathBuf,
         /// The .osim file to write.
         #[arg(long)]

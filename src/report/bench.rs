@@ -47,6 +47,7 @@ use crate::transcription::Scheme;
 /// Arguments of `colloc bench`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchArgs {
+    /// The problem file (JSON).
     pub problem: PathBuf,
     /// Back-ends, comma separated: ipopt, cg, static (default: ipopt).
     #[arg(long, alias = "solver", value_delimiter = ',', num_args = 1..)]
