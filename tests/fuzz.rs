@@ -14,8 +14,8 @@
 //!   files, with a timeout, checking the exit code and that nothing panicked.
 //!
 //! `COLLOC_FUZZ_CASES=100000 COLLOC_FUZZ_BINARY_CASES=300 cargo test
-//! --release --test fuzz -- --nocapture` runs the full count (README,
-//! "Robustness").
+//! --release --test fuzz -- --nocapture` runs the full count
+//! (docs/robustness.md).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's bench table (colloc-out/bench/bench.md) and the
+# Regenerates docs/results.md's bench table (colloc-out/bench/bench.md) and the
 # figures in docs/figures/ from the flagship problem:
 #
 #     bash tools/figures.sh            # ipopt (both schemes) and static, 26-201 nodes

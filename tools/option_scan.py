@@ -3,7 +3,7 @@
 
 Solves each shipped problem with both schemes at several meshes, cold,
 once per alternative set of Ipopt options, and prints the iterations as a
-Markdown table (the README's table of `mu_max`). Each alternative is a
+Markdown table (docs/performance.md's table of `mu_max`). Each alternative is a
 label and options, `LABEL:NAME=VALUE,NAME=VALUE` (`LABEL:` alone: colloc's
 defaults); an entry `--FLAG=VALUE` is passed to `colloc run` as that flag
 (`--start=constant`). A staged run (Hermite-Simpson from the trapezoidal
@@ -45,7 +45,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from solve_table import PROBLEMS, SCHEMES  # noqa: E402  the same problems and schemes
-# The README's table of barrier caps, from the constant start (it was
+# docs/performance.md's table of barrier caps, from the constant start (it was
 # measured before Hermite-Simpson started from the trapezoidal solution).
 ALTERNATIVES = [
     "Ipopt's own (mu_max 1e5, min_refinement_steps 1):mu_max=1e5,min_refinement_steps=1,--start=constant",

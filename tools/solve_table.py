@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The README's table of cold and warm solves (issue 9).
+"""docs/performance.md's table of cold and warm solves (issue 9).
 
 For every shipped problem, both schemes and several meshes: a cold
 `colloc run` and a re-solve warm-started from its own solution, each
