@@ -39,6 +39,11 @@ fn opensim_agrees_with_colloc() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
+    // OpenSim writes opensim.log into the working directory when it loads a
+    // model and its file sink is on: the check runs in the temporary
+    // directory (and check.py removes the sink), never in the repository.
+    let stray_log = common::path("opensim.log");
+    let log_before = stray_log.exists();
     // The flagship with both kinds of solution, and the one-joint problem.
     let cases = [
         ("davy_audu_1987", "ipopt"),
@@ -105,4 +110,9 @@ fn opensim_agrees_with_colloc() {
         assert!(largest("moment_arm_m") <= 1e-9, "{s}");
         assert!(largest("moment_N_m") <= 1e-6, "{s}");
     }
+    assert!(
+        log_before || !stray_log.exists(),
+        "the OpenSim check left {} in the repository",
+        stray_log.display()
+    );
 }
