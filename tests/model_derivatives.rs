@@ -1,5 +1,7 @@
 //! Every hand-derived derivative of the model against central finite
-//! differences, at 1000 random states and controls of the flagship model.
+//! differences, at 1000 random states and controls of the flagship model
+//! (and of the imported subject01 model, whose knee translates, whose
+//! quadriceps points move with the knee and whose pelvis is prescribed).
 
 mod common;
 
@@ -10,7 +12,15 @@ const TOL: f64 = 1e-6;
 
 #[test]
 fn state_equation_jacobian_matches_finite_differences() {
-    let p = common::flagship();
+    state_jacobian_check(&common::flagship());
+}
+
+#[test]
+fn imported_state_equation_jacobian_matches_finite_differences() {
+    state_jacobian_check(&common::imported());
+}
+
+fn state_jacobian_check(p: &colloc::problem::Problem) {
     let model = &p.ocp.model;
     let l = model.layout();
     let nx = l.num_states();
@@ -200,7 +210,15 @@ fn a_deliberately_wrong_derivative_fails_the_check() {
 
 #[test]
 fn exact_hessian_matches_finite_differences_of_the_exact_jacobian() {
-    let p = common::flagship();
+    hessian_check(&common::flagship());
+}
+
+#[test]
+fn imported_exact_hessian_matches_finite_differences_of_the_exact_jacobian() {
+    hessian_check(&common::imported());
+}
+
+fn hessian_check(p: &colloc::problem::Problem) {
     let model = &p.ocp.model;
     let l = model.layout();
     let nx = l.num_states();
@@ -269,6 +287,7 @@ fn optimized_hessian_equals_the_full_dual_pass_per_direction() {
     for (name, p, seed) in [
         ("flagship", common::flagship(), 21),
         ("knee_small", common::small(), 23),
+        ("imported subject01", common::imported(), 25),
     ] {
         for implicit in [false, true] {
             let model = common::with_ce_dynamics(&p.ocp.model, implicit);

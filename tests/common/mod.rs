@@ -44,6 +44,13 @@ pub fn flagship() -> Problem {
     Problem::load(&flagship_path()).expect("flagship problem loads")
 }
 
+/// problems/gait10dof18musc_subject01_right_swing.json: an imported OpenSim
+/// model (translating knee, moving and conditional points, prescribed pelvis).
+pub fn imported() -> Problem {
+    Problem::load(&path("problems/gait10dof18musc_subject01_right_swing.json"))
+        .expect("imported problem loads")
+}
+
 pub fn small() -> Problem {
     Problem::load(&small_path()).expect("small problem loads")
 }
