@@ -1,13 +1,15 @@
 //! colloc's OpenSim functions (`model::function::Curve`) against OpenSim
 //! itself: tests/opensim/functions.py, with the `opensim` package from PyPI,
-//! evaluates every CustomJoint function of data/opensim/subject01.osim (the
-//! knee's MultiplierFunction of SimmSpline among them), random SimmSplines of
+//! evaluates every CustomJoint function and every MovingPathPoint function of
+//! data/opensim/subject01.osim (the knee's MultiplierFunctions of SimmSpline
+//! among them), random SimmSplines of
 //! 2 to 15 points, MultiplierFunctions (nested too), PolynomialFunctions of
 //! degree 0 to 6, a LinearFunction, a Constant and a `NaturalCubicSpline`
 //! element, inside and outside the knots, at the knots and around SimmSpline's
 //! round-off distance of the end knots. colloc's value and first and second
 //! derivatives (and the third, where OpenSim has it) must equal OpenSim's to
-//! 1e-12 relative.
+//! 1e-12 relative; and colloc's reader (`interop::opensim::read_osim`) must
+//! read the model's functions as OpenSim read them.
 //!
 //! The Python is `$COLLOC_OPENSIM_PYTHON`, else `.venv-opensim/bin/python`
 //! in the repository. Without it the test is skipped, except under
@@ -16,6 +18,7 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+use colloc::interop::opensim::{read_osim, OsimPath, OsimPathPoint};
 use colloc::model::function::Curve;
 use serde_json::Value;
 
@@ -91,8 +94,53 @@ fn curves_agree_with_opensim() {
         String::from_utf8_lossy(&r.stderr)
     );
     assert!(r.status.success(), "functions.py failed:\n{log}");
+    // OpenSim would write its log (with this machine's paths) beside the
+    // model; functions.py sends it to a temporary directory.
+    assert!(
+        !repo("data/opensim/opensim.log").exists(),
+        "data/opensim/opensim.log: OpenSim's log beside the model; delete it"
+    );
     let json: Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
     let cases = json["cases"].as_array().unwrap();
+
+    // The model's functions as colloc's reader reads them from the file are
+    // the ones OpenSim read (same class, same numbers to the last bit).
+    let model = read_osim(&repo("data/opensim/subject01.osim")).unwrap();
+    let mut from_file = 0;
+    for case in cases {
+        let label = case["label"].as_str().unwrap();
+        let parts: Vec<&str> = label.split('/').collect();
+        let ours = match parts.as_slice() {
+            [joint, axis] => model
+                .joints
+                .iter()
+                .find(|j| j.name == *joint)
+                .and_then(|j| j.transform.as_ref())
+                .and_then(|t| t.iter().find(|a| a.name == *axis))
+                .map(|a| a.function.clone()),
+            [muscle, point, axis] => {
+                let OsimPath::Geometry { points, .. } = &model.muscle(muscle).unwrap().path else {
+                    panic!("{label}")
+                };
+                points.iter().find_map(|p| match p {
+                    OsimPathPoint::Moving { name, x, y, z, .. } if name == point => {
+                        Some(match *axis {
+                            "x_location" => x.function.clone(),
+                            "y_location" => y.function.clone(),
+                            _ => z.function.clone(),
+                        })
+                    }
+                    _ => None,
+                })
+            }
+            _ => continue,
+        };
+        let ours = ours.unwrap_or_else(|| panic!("{label}: not in colloc's reading of the model"));
+        assert_eq!(ours.curve().unwrap(), curve(&case["definition"]), "{label}");
+        from_file += 1;
+    }
+    // 3 custom joints x 6 axes, 4 moving points x 3 components.
+    assert_eq!(from_file, 30);
 
     let mut worst = [0.0f64; 4];
     let mut worst_at = [String::new(), String::new(), String::new(), String::new()];
@@ -140,6 +188,8 @@ fn curves_agree_with_opensim() {
         "knee_r/translation1",
         "knee_r/translation2",
         "knee_l/translation1",
+        "rect_fem_r/rect_fem_r-P3/x_location",
+        "vasti_r/vas_int_r-P4/y_location",
         "SimmSpline n=2",
         "SimmSpline n=3",
         "SimmSpline n=15",

@@ -9,8 +9,10 @@ Needs the `opensim` package (PyPI, 4.6). Evaluates, with `calcValue` and
 `calcDerivative` (orders 1, 2 and, where OpenSim has it, 3):
 
 - every function of every CustomJoint TransformAxis of the model (the knee's
-  MultiplierFunction of SimmSpline, LinearFunction, Constant), read by
-  OpenSim from the file;
+  MultiplierFunction of SimmSpline, LinearFunction, Constant) and every
+  MovingPathPoint location function (MultiplierFunction of SimmSpline),
+  read by OpenSim from the file (labels `joint/axis` and
+  `muscle/point/x_location`);
 - random SimmSplines of 2 to 15 points, random PolynomialFunctions of degree
   0 to 6, LinearFunctions, MultiplierFunctions (also nested);
 - a `NaturalCubicSpline` element loaded from XML (OpenSim reads it as a
@@ -139,6 +141,11 @@ def main():
     ap.add_argument("--model", required=True)
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
+    # OpenSim opens opensim.log lazily, in the current directory at the first
+    # message, which is the model's directory while the model loads: the log
+    # goes to a temporary directory instead (the messages still go to the
+    # console).
+    osim.Logger.addFileSink(os.path.join(tempfile.mkdtemp(), "opensim.log"))
     rng = random.Random(2121)
     keep = []  # the Python objects must outlive their use (SWIG ownership)
     cases = []
@@ -153,6 +160,16 @@ def main():
             ta = st.getTransformAxis(i)
             label = f"{cj.getName()}/{ta.getName()}"
             cases.append(evaluate(label, ta.get_function(), rng))
+    for muscle in model.getMuscles():
+        points = muscle.getGeometryPath().getPathPointSet()
+        for i in range(points.getSize()):
+            mp = osim.MovingPathPoint.safeDownCast(points.get(i))
+            if mp is None:
+                continue
+            for axis, f in (("x", mp.get_x_location()), ("y", mp.get_y_location()),
+                            ("z", mp.get_z_location())):
+                label = f"{muscle.getName()}/{mp.getName()}/{axis}_location"
+                cases.append(evaluate(label, f, rng))
 
     tmp = tempfile.mkdtemp()
     defs = []
