@@ -922,3 +922,54 @@ fn missing_file_is_an_error() {
     let e = read_storage(&data("no_such.mot")).unwrap_err();
     assert!(e.message.contains("cannot read"), "{e}");
 }
+
+/// Corrupted files give errors, never panics: 3000 deterministic mutations
+/// of the small model and of a table (a span deleted, duplicated, or a byte
+/// replaced by one of the characters that matter to the readers).
+#[test]
+fn corrupted_files_never_panic() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2121);
+    let table = "Coordinates\nversion=1\ninDegrees=yes\nendheader\ntime\tknee\thip\n0\t1\t2\n0.5\t3\t4\n1\t5\t6\n";
+    let loads = std::fs::read_to_string(data("subject01_walk_grf.xml")).unwrap();
+    let junk = b"<>/\"= \t\n-.0e9xN:";
+    let (mut errors, mut oks) = (0, 0);
+    for k in 0..3000 {
+        let base = match k % 3 {
+            0 => BASE,
+            1 => table,
+            _ => loads.as_str(),
+        };
+        let mut b = base.as_bytes().to_vec();
+        for _ in 0..rng.random_range(1..4) {
+            let i = rng.random_range(0..b.len());
+            let j = (i + rng.random_range(1..40)).min(b.len());
+            match rng.random_range(0..3) {
+                0 => {
+                    b.drain(i..j);
+                }
+                1 => {
+                    let span = b[i..j].to_vec();
+                    b.splice(i..i, span);
+                }
+                _ => b[i] = junk[rng.random_range(0..junk.len())],
+            }
+            if b.is_empty() {
+                b.push(b'<');
+            }
+        }
+        let text = String::from_utf8_lossy(&b);
+        let ok = match k % 3 {
+            0 => parse_osim(&text, "m.osim").is_ok(),
+            1 => parse_storage(&text, "m.mot").is_ok(),
+            _ => parse_external_loads(&text, "g.xml").is_ok(),
+        };
+        if ok {
+            oks += 1
+        } else {
+            errors += 1
+        }
+    }
+    println!("{errors} errors, {oks} accepted");
+    assert!(errors > 1000, "{errors} errors, {oks} accepted");
+}

@@ -291,12 +291,14 @@ pub fn monomial_exponents(dimension: usize, order: usize) -> Vec<Vec<usize>> {
     out
 }
 
-fn binomial(n: usize, k: usize) -> usize {
+/// C(n, k), or None past usize.
+fn binomial(n: usize, k: usize) -> Option<usize> {
     let mut r: usize = 1;
-    for i in 0..k {
-        r = r.saturating_mul(n - i) / (i + 1);
+    for i in 0..k.min(n) {
+        // r * (n - i) / (i + 1) is C(n, i + 1), an integer.
+        r = r.checked_mul(n - i)? / (i + 1);
     }
-    r
+    (k <= n).then_some(r)
 }
 
 /// A point of a GeometryPath.
@@ -1164,8 +1166,11 @@ impl<'a, 'i> ModelReader<'a, 'i> {
                 ),
             ));
         }
-        let want = binomial(dimension + order, order);
-        if coefficients.len() != want {
+        let want = dimension
+            .checked_add(order)
+            .and_then(|n| binomial(n, order));
+        if want != Some(coefficients.len()) {
+            let want = want.map_or("more than can be stored".to_string(), |w| w.to_string());
             return Err(cx.err(
                 f,
                 &format!("{fpath}/coefficients"),
@@ -1399,7 +1404,9 @@ mod tests {
         // The table of MultivariatePolynomialFunction.h (3 variables, order 3).
         let e = monomial_exponents(3, 3);
         assert_eq!(e.len(), 20);
-        assert_eq!(binomial(6, 3), 20);
+        assert_eq!(binomial(6, 3), Some(20));
+        assert_eq!(binomial(5, 0), Some(1));
+        assert_eq!(binomial(usize::MAX, 3), None);
         assert_eq!(e[0], vec![0, 0, 0]);
         assert_eq!(e[1], vec![0, 0, 1]);
         assert_eq!(e[3], vec![0, 0, 3]);
