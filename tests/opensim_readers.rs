@@ -772,9 +772,8 @@ fn dangling_references_are_errors() {
         "<socket_parent_frame>/bodyset/tibia_r</socket_parent_frame>\n            <socket_x",
         "<socket_parent_frame>/bodyset/fibula_r</socket_parent_frame>\n            <socket_x",
     );
-    assert!(
-        e.element
-            .starts_with("/forceset/vasti_r/GeometryPath/PathPointSet/"),
+    assert_eq!(
+        e.element, "/forceset/vasti_r/GeometryPath/PathPointSet/MovingPathPoint[vas_int_r-P4]",
         "{e}"
     );
     assert!(
@@ -784,6 +783,10 @@ fn dangling_references_are_errors() {
     let e = bad(
         "<socket_coordinate>/jointset/knee_r/knee_angle_r</socket_coordinate>",
         "<socket_coordinate>/jointset/knee_r/knee_flexion</socket_coordinate>",
+    );
+    assert_eq!(
+        e.element, "/forceset/vasti_r/GeometryPath/PathPointSet/ConditionalPathPoint[vas_int_r-P3]",
+        "{e}"
     );
     assert!(
         e.message

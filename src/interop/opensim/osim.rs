@@ -826,7 +826,7 @@ impl<'a, 'i> ModelReader<'a, 'i> {
                 c.rotational = axes[..3].iter().any(|a| a.coordinates.contains(&c.name));
                 c.motion_type = custom_motion_type(&axes, &c.name);
             }
-            for (i, a) in axes.iter().enumerate() {
+            for a in &axes {
                 for name in &a.coordinates {
                     if !coordinates.iter().any(|c| &c.name == name) {
                         return Err(cx.err(
@@ -836,7 +836,6 @@ impl<'a, 'i> ModelReader<'a, 'i> {
                         ));
                     }
                 }
-                let _ = i;
             }
             transform = Some(axes);
         } else if let Some(rot) = class_rotations(class, coordinates.len()) {
@@ -1327,14 +1326,14 @@ fn check_references(m: &OsimModel, file: &str) -> R<()> {
     for mu in &m.muscles {
         if let OsimPath::Geometry { points, .. } = &mu.path {
             for p in points {
-                let (name, body, coords): (&str, &str, Vec<&str>) = match p {
-                    OsimPathPoint::Fixed { name, body, .. } => (name, body, vec![]),
+                let (class, name, body, coords): (&str, &str, &str, Vec<&str>) = match p {
+                    OsimPathPoint::Fixed { name, body, .. } => ("PathPoint", name, body, vec![]),
                     OsimPathPoint::Conditional {
                         name,
                         body,
                         coordinate,
                         ..
-                    } => (name, body, vec![coordinate]),
+                    } => ("ConditionalPathPoint", name, body, vec![coordinate]),
                     OsimPathPoint::Moving {
                         name,
                         body,
@@ -1342,6 +1341,7 @@ fn check_references(m: &OsimModel, file: &str) -> R<()> {
                         y,
                         z,
                     } => (
+                        "MovingPathPoint",
                         name,
                         body,
                         [x, y, z]
@@ -1350,7 +1350,7 @@ fn check_references(m: &OsimModel, file: &str) -> R<()> {
                             .collect(),
                     ),
                 };
-                let el = format!("{}/GeometryPath/PathPointSet/{name}", mu.element);
+                let el = format!("{}/GeometryPath/PathPointSet/{class}[{name}]", mu.element);
                 if !body_ok(body) {
                     return Err(error(
                         file,
