@@ -70,7 +70,10 @@ fn el<'a, 'i>(n: roxmltree::Node<'a, 'i>) -> impl Iterator<Item = roxmltree::Nod
 }
 
 /// Reads an ExternalLoads `.xml` file (any OpenSimDocument version: the
-/// ExternalForce properties read are the same in 3.x and 4.x).
+/// ExternalForce properties read are the same in 3.x and 4.x). Defaults as
+/// `Simulation/Model/ExternalForce.cpp`: both frames "ground". OpenSim lets
+/// a force have no point (then it acts at the body origin); here
+/// `point_identifier` is required, since a ground reaction always has one.
 pub fn read_external_loads(path: &Path) -> Result<Vec<ExternalForce>, OsimError> {
     let (text, label) = read_text(path)?;
     parse_external_loads(&text, &label)
