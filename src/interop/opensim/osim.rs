@@ -291,12 +291,14 @@ pub fn monomial_exponents(dimension: usize, order: usize) -> Vec<Vec<usize>> {
     out
 }
 
-fn binomial(n: usize, k: usize) -> usize {
+/// C(n, k), or None past usize.
+fn binomial(n: usize, k: usize) -> Option<usize> {
     let mut r: usize = 1;
-    for i in 0..k {
-        r = r.saturating_mul(n - i) / (i + 1);
+    for i in 0..k.min(n) {
+        // r * (n - i) / (i + 1) is C(n, i + 1), an integer.
+        r = r.checked_mul(n - i)? / (i + 1);
     }
-    r
+    (k <= n).then_some(r)
 }
 
 /// A point of a GeometryPath.
@@ -824,7 +826,7 @@ impl<'a, 'i> ModelReader<'a, 'i> {
                 c.rotational = axes[..3].iter().any(|a| a.coordinates.contains(&c.name));
                 c.motion_type = custom_motion_type(&axes, &c.name);
             }
-            for (i, a) in axes.iter().enumerate() {
+            for a in &axes {
                 for name in &a.coordinates {
                     if !coordinates.iter().any(|c| &c.name == name) {
                         return Err(cx.err(
@@ -834,7 +836,6 @@ impl<'a, 'i> ModelReader<'a, 'i> {
                         ));
                     }
                 }
-                let _ = i;
             }
             transform = Some(axes);
         } else if let Some(rot) = class_rotations(class, coordinates.len()) {
@@ -1164,8 +1165,11 @@ impl<'a, 'i> ModelReader<'a, 'i> {
                 ),
             ));
         }
-        let want = binomial(dimension + order, order);
-        if coefficients.len() != want {
+        let want = dimension
+            .checked_add(order)
+            .and_then(|n| binomial(n, order));
+        if want != Some(coefficients.len()) {
+            let want = want.map_or("more than can be stored".to_string(), |w| w.to_string());
             return Err(cx.err(
                 f,
                 &format!("{fpath}/coefficients"),
@@ -1322,14 +1326,14 @@ fn check_references(m: &OsimModel, file: &str) -> R<()> {
     for mu in &m.muscles {
         if let OsimPath::Geometry { points, .. } = &mu.path {
             for p in points {
-                let (name, body, coords): (&str, &str, Vec<&str>) = match p {
-                    OsimPathPoint::Fixed { name, body, .. } => (name, body, vec![]),
+                let (class, name, body, coords): (&str, &str, &str, Vec<&str>) = match p {
+                    OsimPathPoint::Fixed { name, body, .. } => ("PathPoint", name, body, vec![]),
                     OsimPathPoint::Conditional {
                         name,
                         body,
                         coordinate,
                         ..
-                    } => (name, body, vec![coordinate]),
+                    } => ("ConditionalPathPoint", name, body, vec![coordinate]),
                     OsimPathPoint::Moving {
                         name,
                         body,
@@ -1337,6 +1341,7 @@ fn check_references(m: &OsimModel, file: &str) -> R<()> {
                         y,
                         z,
                     } => (
+                        "MovingPathPoint",
                         name,
                         body,
                         [x, y, z]
@@ -1345,7 +1350,7 @@ fn check_references(m: &OsimModel, file: &str) -> R<()> {
                             .collect(),
                     ),
                 };
-                let el = format!("{}/GeometryPath/PathPointSet/{name}", mu.element);
+                let el = format!("{}/GeometryPath/PathPointSet/{class}[{name}]", mu.element);
                 if !body_ok(body) {
                     return Err(error(
                         file,
@@ -1399,7 +1404,9 @@ mod tests {
         // The table of MultivariatePolynomialFunction.h (3 variables, order 3).
         let e = monomial_exponents(3, 3);
         assert_eq!(e.len(), 20);
-        assert_eq!(binomial(6, 3), 20);
+        assert_eq!(binomial(6, 3), Some(20));
+        assert_eq!(binomial(5, 0), Some(1));
+        assert_eq!(binomial(usize::MAX, 3), None);
         assert_eq!(e[0], vec![0, 0, 0]);
         assert_eq!(e[1], vec![0, 0, 1]);
         assert_eq!(e[3], vec![0, 0, 3]);
