@@ -32,6 +32,10 @@ pub struct PathPoint {
     pub active_when: Option<ActiveRange>,
 }
 
+/// How far beyond its range a conditional point stays active, rad
+/// (OpenSim's `ConditionalPathPoint::isActive`).
+pub const ACTIVE_RANGE_MARGIN: f64 = 1e-5;
+
 /// The position of a moving point in its segment's frame, x(q_j) and y(q_j), m.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MovingLocation {
@@ -40,7 +44,8 @@ pub struct MovingLocation {
     pub y: Curve,
 }
 
-/// A conditional point is active while lo <= q_joint <= hi (rad).
+/// A conditional point is active while lo - 1e-5 <= q_joint <= hi + 1e-5
+/// (rad): OpenSim's ConditionalPathPoint::isActive widens the range so.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ActiveRange {
     pub joint: usize,
@@ -64,7 +69,7 @@ impl PathPoint {
             None => true,
             Some(a) => {
                 let q = kin.angle[a.joint].re();
-                q >= a.range[0] && q <= a.range[1]
+                q >= a.range[0] - ACTIVE_RANGE_MARGIN && q <= a.range[1] + ACTIVE_RANGE_MARGIN
             }
         }
     }
