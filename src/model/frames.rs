@@ -58,36 +58,68 @@ impl<T: Real> Term<T> {
         }
     }
 
+    /// The term in the ground frame of `kin` (relative to the hip centre)
+    /// with its rotated derivatives R w^(r), ready for [`Rotated::derivative`].
+    pub fn rotated(&self, kin: &Kinematics<T>) -> Rotated<T> {
+        let (cs, sn) = (kin.cos[self.seg], kin.sin[self.seg]);
+        Rotated {
+            seg: self.seg,
+            coord: self.coord,
+            rw: self.w.map(|w| rotate(cs, sn, w)),
+        }
+    }
+
     /// The derivative of the term along the directions `idx` (joint
     /// indices or [`TILT`], any order, at most 3 of them), in the ground
     /// frame of `kin` (relative to the hip centre).
     pub fn derivative(&self, kin: &Kinematics<T>, idx: &[usize]) -> V2<T> {
-        let (cs, sn) = (kin.cos[self.seg], kin.sin[self.seg]);
+        self.rotated(kin).derivative(idx)
+    }
+}
+
+/// A [`Term`] turned into the ground frame: R w^(r) for r = 0..3.
+#[derive(Debug, Clone, Copy)]
+pub struct Rotated<T> {
+    pub seg: usize,
+    pub coord: Option<usize>,
+    pub rw: [V2<T>; 4],
+}
+
+impl<T: Real> Rotated<T> {
+    /// The derivative along `idx` (see the module comment): with a
+    /// directions that only turn R, b that only differentiate w and c that
+    /// may do either (the joint w depends on, when R turns with it too), it is
+    /// sum_k C(c, k) J^(a + c - k) R w^(b + k), and 0 if a direction does
+    /// neither.
+    #[inline]
+    pub fn derivative(&self, idx: &[usize]) -> V2<T> {
+        let (mut a, mut b, mut cc) = (0usize, 0usize, 0usize);
+        for &m in idx {
+            let turns = m == TILT || m <= self.seg;
+            let moves = self.coord == Some(m);
+            match (turns, moves) {
+                (true, true) => cc += 1,
+                (true, false) => a += 1,
+                (false, true) => b += 1,
+                (false, false) => return [c(0.0), c(0.0)],
+            }
+        }
+        const BINOMIAL: [[f64; 4]; 4] = [
+            [1.0, 0.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0, 0.0],
+            [1.0, 2.0, 1.0, 0.0],
+            [1.0, 3.0, 3.0, 1.0],
+        ];
+        if cc == 0 {
+            return j_power(self.rw[b], a);
+        }
         let zero = c::<T>(0.0);
         let mut acc = [zero, zero];
-        for mask in 0..(1u32 << idx.len()) {
-            let (mut nj, mut nd) = (0usize, 0usize);
-            let mut ok = true;
-            for (t, &m) in idx.iter().enumerate() {
-                if mask >> t & 1 == 1 {
-                    if self.coord == Some(m) {
-                        nd += 1;
-                    } else {
-                        ok = false;
-                        break;
-                    }
-                } else if m == TILT || m <= self.seg {
-                    nj += 1;
-                } else {
-                    ok = false;
-                    break;
-                }
-            }
-            if ok {
-                let v = j_power(rotate(cs, sn, self.w[nd]), nj);
-                acc[0] += v[0];
-                acc[1] += v[1];
-            }
+        for k in 0..=cc {
+            let v = j_power(self.rw[b + k], a + cc - k);
+            let w = BINOMIAL[cc][k];
+            acc[0] += v[0] * w;
+            acc[1] += v[1] * w;
         }
         acc
     }
@@ -123,11 +155,15 @@ pub fn point_jet<T: Real>(kin: &Kinematics<T>, seg: usize, own: Term<T>) -> Poin
     let mut terms = [Term::fixed(0, [zero, zero]); MAX_JOINTS + 1];
     let k = origin_terms(kin, seg, &mut terms);
     terms[k] = own;
-    let terms = &terms[..=k];
+    let mut rotated = [terms[0].rotated(kin); MAX_JOINTS + 1];
+    for (r, t) in rotated.iter_mut().zip(&terms[..=k]) {
+        *r = t.rotated(kin);
+    }
+    let rotated = &rotated[..=k];
     let sum = |idx: &[usize]| -> V2<T> {
         let mut a = [zero, zero];
-        for t in terms {
-            let v = t.derivative(kin, idx);
+        for t in rotated {
+            let v = t.derivative(idx);
             a[0] += v[0];
             a[1] += v[1];
         }

@@ -531,11 +531,15 @@ impl Linkage {
             let seg = &self.segments[i];
             let k = super::frames::origin_terms(kin, i, &mut terms);
             terms[k] = Term::fixed(i, [c(seg.com[0]), c(seg.com[1])]);
-            let ts = &terms[..=k];
+            let mut rotated = [terms[0].rotated(kin); MAX_JOINTS + 1];
+            for (r, t) in rotated.iter_mut().zip(&terms[..=k]) {
+                *r = t.rotated(kin);
+            }
+            let ts = &rotated[..=k];
             let sum = |idx: &[usize]| -> V2<T> {
                 let mut a = [zero, zero];
                 for tm in ts {
-                    let v = tm.derivative(kin, idx);
+                    let v = tm.derivative(idx);
                     a[0] += v[0];
                     a[1] += v[1];
                 }
