@@ -5,7 +5,9 @@
 //! A [`Curve`] is built once (the spline coefficients are computed then) and
 //! evaluated per node by [`Curve::eval`], which returns the value and the
 //! first three derivatives, allocates nothing and is generic over [`Real`]
-//! (`f64`, or dual numbers for exact directional derivatives).
+//! (`f64`, or dual numbers for exact directional derivatives). It keeps its
+//! definition ([`Curve::definition`], a [`CurveDef`]: the constructor's
+//! inputs), which the OpenSim export writes number for number.
 //!
 //! The semantics, each from the OpenSim (opensim-org/opensim-core) or
 //! Simbody (simbody/simbody) source named where it is used:
@@ -36,10 +38,54 @@ const TINY_NUMBER: f64 = 0.0000001;
 /// end knot's value within this distance of it (`EQUAL_WITHIN_ERROR`).
 const ROUNDOFF_ERROR: f64 = 0.0000000000002;
 
-/// A compiled OpenSim function of one variable.
+/// A compiled OpenSim function of one variable, with the definition it was
+/// built from (what an OpenSim model writes: [`Curve::definition`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curve {
     kind: Kind,
+    def: CurveDef,
+}
+
+/// A curve as it was defined: the inputs of the constructor that built it,
+/// as OpenSim writes the function (`Constant`, `LinearFunction`,
+/// `PolynomialFunction`, `SimmSpline`, `NaturalCubicSpline`,
+/// `MultiplierFunction`). [`CurveDef::curve`] builds the same curve again.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CurveDef {
+    Constant(f64),
+    Linear {
+        slope: f64,
+        intercept: f64,
+    },
+    /// Highest power first.
+    Polynomial(Vec<f64>),
+    SimmSpline {
+        x: Vec<f64>,
+        y: Vec<f64>,
+    },
+    /// Evaluated as a SimmSpline (see [`Curve::natural_cubic_spline`]).
+    NaturalCubicSpline {
+        x: Vec<f64>,
+        y: Vec<f64>,
+    },
+    Multiplier {
+        scale: f64,
+        inner: Box<CurveDef>,
+    },
+}
+
+impl CurveDef {
+    /// The curve of this definition (the constructor it names).
+    pub fn curve(&self) -> Result<Curve, String> {
+        Ok(match self {
+            CurveDef::Constant(v) => Curve::constant(*v),
+            CurveDef::Linear { slope, intercept } => Curve::linear(*slope, *intercept),
+            CurveDef::Polynomial(c) => Curve::polynomial(c)?,
+            CurveDef::SimmSpline { x, y } => Curve::simm_spline(x, y)?,
+            CurveDef::NaturalCubicSpline { x, y } => Curve::natural_cubic_spline(x, y)?,
+            CurveDef::Multiplier { scale, inner } => Curve::multiplier(*scale, inner.curve()?),
+        })
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -264,6 +310,7 @@ impl Curve {
     pub fn constant(value: f64) -> Curve {
         Curve {
             kind: Kind::Constant(value),
+            def: CurveDef::Constant(value),
         }
     }
 
@@ -273,6 +320,7 @@ impl Curve {
     pub fn linear(slope: f64, intercept: f64) -> Curve {
         Curve {
             kind: Kind::Linear { slope, intercept },
+            def: CurveDef::Linear { slope, intercept },
         }
     }
 
@@ -311,6 +359,7 @@ impl Curve {
             kind: Kind::Polynomial {
                 derivatives: [derivative(0), derivative(1), derivative(2), derivative(3)],
             },
+            def: CurveDef::Polynomial(coefficients.to_vec()),
         })
     }
 
@@ -337,6 +386,10 @@ impl Curve {
         check_points(x, y)?;
         Ok(Curve {
             kind: Kind::Spline(Spline::new(x, y)),
+            def: CurveDef::SimmSpline {
+                x: x.to_vec(),
+                y: y.to_vec(),
+            },
         })
     }
 
@@ -348,18 +401,33 @@ impl Curve {
     /// natural cubic spline"). Its end conditions are SimmSpline's, not
     /// zero second derivatives.
     pub fn natural_cubic_spline(x: &[f64], y: &[f64]) -> Result<Curve, String> {
-        Curve::simm_spline(x, y)
+        let mut c = Curve::simm_spline(x, y)?;
+        c.def = CurveDef::NaturalCubicSpline {
+            x: x.to_vec(),
+            y: y.to_vec(),
+        };
+        Ok(c)
     }
 
     /// OpenSim `MultiplierFunction` (`OpenSim/Common/MultiplierFunction.cpp`):
     /// the inner function's value and each derivative times `scale`.
     pub fn multiplier(scale: f64, inner: Curve) -> Curve {
         Curve {
+            def: CurveDef::Multiplier {
+                scale,
+                inner: Box::new(inner.def.clone()),
+            },
             kind: Kind::Multiplier {
                 scale,
                 inner: Box::new(inner),
             },
         }
+    }
+
+    /// The definition the curve was built from: what an OpenSim model
+    /// writes for it, number for number.
+    pub fn definition(&self) -> &CurveDef {
+        &self.def
     }
 
     /// Value, first, second and third derivative at `x`, with OpenSim's
@@ -650,10 +718,57 @@ mod tests {
 
     #[test]
     fn natural_cubic_spline_is_simm_spline() {
+        let n = Curve::natural_cubic_spline(&KNEE_X, &KNEE_TX).unwrap();
+        let s = Curve::simm_spline(&KNEE_X, &KNEE_TX).unwrap();
+        assert_eq!(n.kind, s.kind);
+        // Its definition stays a natural cubic spline (OpenSim reads the
+        // element as a SimmSpline).
+        assert!(matches!(n.definition(), CurveDef::NaturalCubicSpline { .. }));
+        assert!(matches!(s.definition(), CurveDef::SimmSpline { .. }));
+    }
+
+    #[test]
+    fn definitions_are_the_constructors_inputs_and_rebuild_the_curve() {
+        let mut rng = ChaCha8Rng::seed_from_u64(24);
+        let mut all = curves(&mut rng);
+        all.push((
+            "natural".into(),
+            Curve::natural_cubic_spline(&KNEE_X, &KNEE_TX).unwrap(),
+        ));
+        for (name, f) in &all {
+            let again = f.definition().curve().unwrap();
+            assert_eq!(&again, f, "{name}");
+        }
+        assert_eq!(Curve::constant(0.7).definition(), &CurveDef::Constant(0.7));
         assert_eq!(
-            Curve::natural_cubic_spline(&KNEE_X, &KNEE_TX),
-            Curve::simm_spline(&KNEE_X, &KNEE_TX)
+            Curve::linear(-1.5, 0.25).definition(),
+            &CurveDef::Linear {
+                slope: -1.5,
+                intercept: 0.25
+            }
         );
+        assert_eq!(
+            Curve::polynomial(&[0.3, -1.2]).unwrap().definition(),
+            &CurveDef::Polynomial(vec![0.3, -1.2])
+        );
+        assert_eq!(
+            Curve::multiplier(0.96, Curve::simm_spline(&KNEE_X, &KNEE_TX).unwrap()).definition(),
+            &CurveDef::Multiplier {
+                scale: 0.96,
+                inner: Box::new(CurveDef::SimmSpline {
+                    x: KNEE_X.to_vec(),
+                    y: KNEE_TX.to_vec()
+                })
+            }
+        );
+        // A definition that cannot be built says why.
+        let e = CurveDef::SimmSpline {
+            x: vec![0.0],
+            y: vec![1.0],
+        }
+        .curve()
+        .unwrap_err();
+        assert!(e.contains("at least 2 points"), "{e}");
     }
 
     #[test]
