@@ -8,18 +8,33 @@
 //! - `ground`, gravity (0, -g, 0);
 //! - `pelvis`, massless, its origin at the hip centre, on a `PlanarJoint`
 //!   `ground_pelvis` whose three coordinates are prescribed functions of
-//!   time: `pelvis_tilt` the constant tilt (`Constant`), `pelvis_tx` the
-//!   constant forward speed (`LinearFunction` v t) and `pelvis_ty` the hip
-//!   path (18) y = h sin(4 pi f t + b) (`Sine`, omega = 4 pi f);
+//!   time: with the paper's hip path, `pelvis_tilt` the constant tilt
+//!   (`Constant`), `pelvis_tx` the constant forward speed (`LinearFunction`
+//!   v t) and `pelvis_ty` the hip path (18) y = h sin(4 pi f t + b) (`Sine`,
+//!   omega = 4 pi f); with a prescribed `pelvis_motion` (an imported
+//!   trial's), the joint's child is the frame `pelvis_origin` on the pelvis
+//!   at -hip_in_pelvis and the coordinates are the motion's own functions
+//!   (`PolynomialFunction`s from `colloc import`), written number for number;
 //! - one body per moving segment (thigh, shank, foot), its origin at its
 //!   proximal joint, with the problem's mass, centre of mass and moment of
 //!   inertia about z; each hangs on a `PinJoint` named as the problem's joint
 //!   (`hip`, `knee`, `ankle`) whose coordinate `<joint>_angle` is colloc's
 //!   joint angle (rotation of the distal segment about z relative to the
 //!   proximal one), so the absolute segment angle is tilt plus the sum of the
-//!   joint angles, as in colloc;
+//!   joint angles, as in colloc; a joint that translates with its angle
+//!   (`joint_translation_m`) is a `CustomJoint` instead: rotation1 about z
+//!   the coordinate (`LinearFunction` 1 0), translation1 and translation2
+//!   along the parent frame's x and y the translation functions, the other
+//!   axes `Constant` 0;
 //! - one `Thelen2003Muscle` per muscle, its path the problem's points in
-//!   their segments' frames (pelvis points relative to the hip centre).
+//!   their segments' frames (pelvis points relative to the hip centre), each
+//!   at z = its lateral coordinate: `PathPoint`s, `ConditionalPathPoint`s
+//!   (`active_when`: the joint's coordinate and range) and
+//!   `MovingPathPoint`s (`moving`: x and y the functions of the joint's
+//!   coordinate, z a `Constant`).
+//!
+//! Every function is written from the model's [`Curve::definition`], every
+//! number by [`num`], the shortest decimal that reads back to the same f64.
 //!
 //! A planar model has only the z moment of inertia. OpenSim needs all three:
 //! x and y get the same value as z, which keeps the body physical (the
@@ -34,6 +49,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
 
+use crate::model::function::{Curve, CurveDef};
+use crate::model::geometry::PathPoint;
 use crate::model::muscle::MuscleParams;
 use crate::model::Model;
 use crate::problem::Problem;
@@ -44,6 +61,10 @@ pub const GROUND: &str = "ground";
 pub const PELVIS: &str = "pelvis";
 /// The joint between ground and pelvis.
 pub const PELVIS_JOINT: &str = "ground_pelvis";
+/// With a prescribed pelvis: the frame on the pelvis body at the OpenSim
+/// pelvis origin (-hip_in_pelvis from the hip centre), which the pelvis
+/// joint moves.
+pub const PELVIS_ORIGIN: &str = "pelvis_origin";
 /// Its coordinates: rotation about z, translations along x and y.
 pub const PELVIS_COORDINATES: [&str; 3] = ["pelvis_tilt", "pelvis_tx", "pelvis_ty"];
 /// The OpenSim muscle class the muscles are written as.
@@ -204,37 +225,43 @@ impl OsimModel {
     }
 
     /// Values and speeds of the pelvis coordinates (tilt, tx, ty) at time t:
-    /// what their prescribed functions give (the exported pelvis' origin
-    /// is the hip centre).
+    /// what their prescribed functions give. With the paper's hip path (18)
+    /// the pelvis joint moves the hip centre (the pelvis body's origin);
+    /// with a prescribed `pelvis_motion` it moves the OpenSim pelvis origin
+    /// (`origin_x`, `origin_y`), the frame [`PELVIS_ORIGIN`] on the pelvis
+    /// body.
     pub fn pelvis_state(&self, t: f64) -> [(f64, f64); 3] {
-        let p = self.model.linkage.pelvis_at(t);
-        [
-            (p.tilt[0], p.tilt[1]),
-            (p.hip[0][0], p.hip[1][0]),
-            (p.hip[0][1], p.hip[1][1]),
-        ]
+        match &self.model.linkage.pelvis_motion {
+            Some(m) => {
+                let [a, x, y] = [&m.tilt, &m.origin_x, &m.origin_y].map(|c| c.eval(t));
+                [(a[0], a[1]), (x[0], x[1]), (y[0], y[1])]
+            }
+            None => {
+                let p = self.model.linkage.pelvis_at(t);
+                [
+                    (p.tilt[0], p.tilt[1]),
+                    (p.hip[0][0], p.hip[1][0]),
+                    (p.hip[0][1], p.hip[1][1]),
+                ]
+            }
+        }
     }
 
-    /// What of the model this export does not write yet, or None: a
-    /// prescribed pelvis, a translating joint, a moving or conditional
-    /// path point (an imported OpenSim model's; its own .osim is the
-    /// model to use in OpenSim meanwhile).
+    /// What of the model this export cannot write, or None: a path point
+    /// that both moves and is conditional (OpenSim has no such point: a
+    /// MovingPathPoint is always in the path).
     pub fn unexported(&self) -> Option<String> {
-        let l = &self.model.linkage;
-        if l.pelvis_motion.is_some() {
-            return Some("a pelvis prescribed by functions of time (linkage.pelvis_motion)".into());
-        }
-        if let Some(j) = l.joint_translation.iter().position(|t| t.is_some()) {
-            return Some(format!(
-                "joint {} translates with its angle (joint_translation_m)",
-                self.model.joint_names[j]
-            ));
-        }
         for m in &self.model.muscles {
-            if !m.path.is_plain() {
+            if let Some(i) = m
+                .path
+                .points
+                .iter()
+                .position(|p| p.moving.is_some() && p.active_when.is_some())
+            {
                 return Some(format!(
-                    "muscle {}'s path has moving or conditional points",
-                    m.params.name
+                    "muscle {}'s path point {} both moves and is conditional (OpenSim's MovingPathPoint has no range)",
+                    m.params.name,
+                    i + 1
                 ));
             }
         }
@@ -366,42 +393,19 @@ impl OsimModel {
         let l = &self.model.linkage;
         x.open(r#"JointSet name="jointset""#);
         x.open("objects");
-        x.open(&format!(r#"PlanarJoint name="{PELVIS_JOINT}""#));
-        x.leaf("socket_parent_frame", &format!("/{GROUND}"));
-        x.leaf("socket_child_frame", &format!("/bodyset/{PELVIS}"));
-        x.open("coordinates");
-        let s0 = self.pelvis_state(0.0);
-        let funcs = [
-            format!("<Constant><value>{}</value></Constant>", num(l.pelvis_tilt)),
-            format!(
-                "<LinearFunction><coefficients>{} 0</coefficients></LinearFunction>",
-                num(l.hip.forward_speed)
-            ),
-            format!(
-                "<Sine><amplitude>{}</amplitude><omega>{}</omega><phase>{}</phase><offset>0</offset></Sine>",
-                num(l.hip.amplitude),
-                num(l.hip.omega()),
-                num(l.hip.phase)
-            ),
-        ];
-        let ranges = ["-1.5707963267948966 1.5707963267948966", "-5 5", "-1 1"];
-        for (c, name) in PELVIS_COORDINATES.iter().enumerate() {
-            x.open(&format!(r#"Coordinate name="{name}""#));
-            x.leaf("default_value", &num(s0[c].0));
-            x.leaf("default_speed_value", &num(s0[c].1));
-            x.leaf("range", ranges[c]);
-            x.leaf("clamped", "false");
-            x.leaf("locked", "false");
-            x.open("prescribed_function");
-            x.raw(&funcs[c]);
-            x.close("prescribed_function");
-            x.leaf("prescribed", "true");
-            x.close("Coordinate");
+        if let Some(m) = &l.pelvis_motion {
+            self.prescribed_pelvis(x, m);
+        } else {
+            self.sine_pelvis(x);
         }
-        x.close("coordinates");
-        x.close("PlanarJoint");
         for (j, joint) in self.model.joint_names.iter().enumerate() {
-            x.open(&format!(r#"PinJoint name="{}""#, escape(joint)));
+            let translation = l.joint_translation.get(j).and_then(|t| t.as_ref());
+            let class = if translation.is_some() {
+                "CustomJoint"
+            } else {
+                "PinJoint"
+            };
+            x.open(&format!(r#"{class} name="{}""#, escape(joint)));
             let parent = self.body_name(j).to_string();
             let child = self.body_name(j + 1);
             // Joint j sits at the parent's origin (the hip, at the pelvis
@@ -436,11 +440,116 @@ impl OsimModel {
                 x.close("PhysicalOffsetFrame");
                 x.close("frames");
             }
-            x.close("PinJoint");
+            if let Some([tx, ty]) = translation {
+                // OpenSim's CustomJoint: the child frame turns by the
+                // coordinate about z and its origin moves by the translation
+                // functions of it along the parent frame's x and y (which is
+                // colloc's joint_translation, added to distal_joint).
+                let q = coordinate_name(joint);
+                let zero = Curve::constant(0.0);
+                x.open("SpatialTransform");
+                for (axis, axis_dir, coord, f) in [
+                    ("rotation1", "0 0 1", Some(&q), &Curve::linear(1.0, 0.0)),
+                    ("rotation2", "0 1 0", None, &zero),
+                    ("rotation3", "1 0 0", None, &zero),
+                    ("translation1", "1 0 0", Some(&q), tx),
+                    ("translation2", "0 1 0", Some(&q), ty),
+                    ("translation3", "0 0 1", None, &zero),
+                ] {
+                    x.open(&format!(r#"TransformAxis name="{axis}""#));
+                    x.leaf("coordinates", coord.map(|c| c.as_str()).unwrap_or(""));
+                    x.leaf("axis", axis_dir);
+                    function(x, f.definition(), Some("function"));
+                    x.close("TransformAxis");
+                }
+                x.close("SpatialTransform");
+            }
+            x.close(class);
         }
         x.close("objects");
         x.leaf_empty("groups");
         x.close("JointSet");
+    }
+
+    /// The pelvis joint of the paper's hip path (18): the pelvis body's
+    /// origin, the hip centre, moves on the sine at the constant tilt.
+    fn sine_pelvis(&self, x: &mut Xml) {
+        let l = &self.model.linkage;
+        x.open(&format!(r#"PlanarJoint name="{PELVIS_JOINT}""#));
+        x.leaf("socket_parent_frame", &format!("/{GROUND}"));
+        x.leaf("socket_child_frame", &format!("/bodyset/{PELVIS}"));
+        x.open("coordinates");
+        let s0 = self.pelvis_state(0.0);
+        let funcs = [
+            format!("<Constant><value>{}</value></Constant>", num(l.pelvis_tilt)),
+            format!(
+                "<LinearFunction><coefficients>{} 0</coefficients></LinearFunction>",
+                num(l.hip.forward_speed)
+            ),
+            format!(
+                "<Sine><amplitude>{}</amplitude><omega>{}</omega><phase>{}</phase><offset>0</offset></Sine>",
+                num(l.hip.amplitude),
+                num(l.hip.omega()),
+                num(l.hip.phase)
+            ),
+        ];
+        let ranges = ["-1.5707963267948966 1.5707963267948966", "-5 5", "-1 1"];
+        for (c, name) in PELVIS_COORDINATES.iter().enumerate() {
+            x.open(&format!(r#"Coordinate name="{name}""#));
+            x.leaf("default_value", &num(s0[c].0));
+            x.leaf("default_speed_value", &num(s0[c].1));
+            x.leaf("range", ranges[c]);
+            x.leaf("clamped", "false");
+            x.leaf("locked", "false");
+            x.open("prescribed_function");
+            x.raw(&funcs[c]);
+            x.close("prescribed_function");
+            x.leaf("prescribed", "true");
+            x.close("Coordinate");
+        }
+        x.close("coordinates");
+        x.close("PlanarJoint");
+    }
+
+    /// The pelvis joint of a prescribed `pelvis_motion`: the PlanarJoint's
+    /// child is the frame [`PELVIS_ORIGIN`] on the pelvis body at
+    /// -hip_in_pelvis (the OpenSim pelvis origin; the body's own origin
+    /// stays the hip centre, so the pelvis path points are written as
+    /// colloc has them), and its coordinates are the motion's functions of
+    /// time, written as they are: the tilt turns the frame about z, and tx,
+    /// ty place its origin in ground (the hip centre is then origin +
+    /// R(tilt) hip_in_pelvis, as `PelvisMotion::at`).
+    fn prescribed_pelvis(&self, x: &mut Xml, m: &crate::model::linkage::PelvisMotion) {
+        x.open(&format!(r#"PlanarJoint name="{PELVIS_JOINT}""#));
+        x.leaf("socket_parent_frame", &format!("/{GROUND}"));
+        x.leaf("socket_child_frame", PELVIS_ORIGIN);
+        x.open("coordinates");
+        let s0 = self.pelvis_state(0.0);
+        let funcs = [&m.tilt, &m.origin_x, &m.origin_y];
+        let ranges = ["-3.1415926535897931 3.1415926535897931", "-100 100", "-100 100"];
+        for (c, name) in PELVIS_COORDINATES.iter().enumerate() {
+            x.open(&format!(r#"Coordinate name="{name}""#));
+            x.leaf("default_value", &num(s0[c].0));
+            x.leaf("default_speed_value", &num(s0[c].1));
+            x.leaf("range", ranges[c]);
+            x.leaf("clamped", "false");
+            x.leaf("locked", "false");
+            x.open("prescribed_function");
+            function(x, funcs[c].definition(), None);
+            x.close("prescribed_function");
+            x.leaf("prescribed", "true");
+            x.close("Coordinate");
+        }
+        x.close("coordinates");
+        x.open("frames");
+        x.open(&format!(r#"PhysicalOffsetFrame name="{PELVIS_ORIGIN}""#));
+        x.leaf("socket_parent", &format!("/bodyset/{PELVIS}"));
+        let h = m.hip_in_pelvis;
+        x.leaf("translation", &vec3(-h[0], -h[1]));
+        x.leaf("orientation", "0 0 0");
+        x.close("PhysicalOffsetFrame");
+        x.close("frames");
+        x.close("PlanarJoint");
     }
 
     fn forces(&self, x: &mut Xml) {
@@ -457,13 +566,7 @@ impl OsimModel {
             x.open("PathPointSet");
             x.open("objects");
             for (i, pt) in m.path.points.iter().enumerate() {
-                x.open(&format!(r#"PathPoint name="{}-P{}""#, escape(name), i + 1));
-                x.leaf(
-                    "socket_parent_frame",
-                    &format!("/bodyset/{}", self.body_name(pt.segment)),
-                );
-                x.leaf("location", &vec3(pt.local[0], pt.local[1]));
-                x.close("PathPoint");
+                self.path_point(x, &format!("{name}-P{}", i + 1), pt);
             }
             x.close("objects");
             x.leaf_empty("groups");
@@ -495,6 +598,98 @@ impl OsimModel {
         x.leaf_empty("groups");
         x.close("ForceSet");
     }
+
+    /// One path point: a `PathPoint` at (x, y, lateral) in its body; a
+    /// `ConditionalPathPoint` there with its joint's coordinate and range;
+    /// a `MovingPathPoint` whose x and y are the point's functions of its
+    /// joint's coordinate and whose z is the constant lateral coordinate
+    /// (the three sockets name that coordinate, as OpenSim requires).
+    fn path_point(&self, x: &mut Xml, name: &str, pt: &PathPoint) {
+        let frame = format!("/bodyset/{}", self.body_name(pt.segment));
+        let coord = |j: usize| coordinate_path(&self.model.joint_names[j]);
+        if let Some(mv) = &pt.moving {
+            x.open(&format!(r#"MovingPathPoint name="{}""#, escape(name)));
+            x.leaf("socket_parent_frame", &frame);
+            for s in ["x", "y", "z"] {
+                x.leaf(&format!("socket_{s}_coordinate"), &coord(mv.joint));
+            }
+            for (tag, def) in [
+                ("x_location", mv.x.definition()),
+                ("y_location", mv.y.definition()),
+                ("z_location", &CurveDef::Constant(pt.lateral)),
+            ] {
+                x.open(tag);
+                function(x, def, None);
+                x.close(tag);
+            }
+            x.close("MovingPathPoint");
+            return;
+        }
+        let class = if pt.active_when.is_some() {
+            "ConditionalPathPoint"
+        } else {
+            "PathPoint"
+        };
+        x.open(&format!(r#"{class} name="{}""#, escape(name)));
+        x.leaf("socket_parent_frame", &frame);
+        x.leaf(
+            "location",
+            &format!("{} {} {}", num(pt.local[0]), num(pt.local[1]), num(pt.lateral)),
+        );
+        if let Some(a) = &pt.active_when {
+            x.leaf("socket_coordinate", &coord(a.joint));
+            x.leaf("range", &format!("{} {}", num(a.range[0]), num(a.range[1])));
+        }
+        x.close(class);
+    }
+}
+
+/// An OpenSim function element for a curve's definition, every number as
+/// written in the problem (`name`: the element's name attribute, as a
+/// TransformAxis's `function` property is written).
+fn function(x: &mut Xml, def: &CurveDef, name: Option<&str>) {
+    let open = |x: &mut Xml, class: &str| match name {
+        Some(n) => x.open(&format!(r#"{class} name="{n}""#)),
+        None => x.open(class),
+    };
+    let list = |v: &[f64]| v.iter().map(|&a| num(a)).collect::<Vec<_>>().join(" ");
+    let class = match def {
+        CurveDef::Constant(v) => {
+            open(x, "Constant");
+            x.leaf("value", &num(*v));
+            "Constant"
+        }
+        CurveDef::Linear { slope, intercept } => {
+            open(x, "LinearFunction");
+            x.leaf("coefficients", &list(&[*slope, *intercept]));
+            "LinearFunction"
+        }
+        CurveDef::Polynomial(c) => {
+            open(x, "PolynomialFunction");
+            x.leaf("coefficients", &list(c));
+            "PolynomialFunction"
+        }
+        CurveDef::SimmSpline { x: xs, y } | CurveDef::NaturalCubicSpline { x: xs, y } => {
+            let class = if matches!(def, CurveDef::SimmSpline { .. }) {
+                "SimmSpline"
+            } else {
+                "NaturalCubicSpline"
+            };
+            open(x, class);
+            x.leaf("x", &list(xs));
+            x.leaf("y", &list(y));
+            class
+        }
+        CurveDef::Multiplier { scale, inner } => {
+            open(x, "MultiplierFunction");
+            x.open("function");
+            function(x, inner, None);
+            x.close("function");
+            x.leaf("scale", &num(*scale));
+            "MultiplierFunction"
+        }
+    };
+    x.close(class);
 }
 
 /// An OpenSim component name from a problem's name: OpenSim refuses
@@ -529,8 +724,8 @@ fn sphere(x: &mut Xml, name: &str, r: f64) {
 }
 
 /// A number as OpenSim reads it back to the same f64 (Rust's shortest
-/// round-trip form).
-fn num(v: f64) -> String {
+/// round-trip form, never an exponent: `{}` of f64).
+pub fn num(v: f64) -> String {
     format!("{v}")
 }
 
@@ -613,7 +808,7 @@ pub fn main(problem: &Path, out: &Path) -> ExitCode {
     let m = OsimModel::from_problem(&p);
     if let Some(what) = m.unexported() {
         crate::errln!(
-            "error: {}: the OpenSim export does not write {what} yet; nothing written (an imported problem's own .osim is its model in OpenSim)",
+            "error: {}: the OpenSim export cannot write {what}; nothing written",
             problem.display()
         );
         return ExitCode::from(2);

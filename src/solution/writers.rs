@@ -186,8 +186,8 @@ pub fn write_all(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Resu
         t.push(m.clone(), &ms.force);
     }
     written.push(write_storage(&t, out, "forces.sto", "colloc_forces")?);
-    // model.osim: only where the export writes the whole model (not yet
-    // for an imported model's translating knee, moving points or pelvis).
+    // model.osim: wherever the export writes the whole model (every
+    // problem but one with a point that both moves and is conditional).
     if model.unexported().is_none() {
         let p = out.join(osim::FILE_NAME);
         let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
