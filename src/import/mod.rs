@@ -480,24 +480,44 @@ pub fn build(
         ));
     };
     let pelvis = pelvis_joint.child.body.clone();
+    planar_frame(pelvis_joint, &pelvis_joint.parent, "parent")?;
+    planar_frame(pelvis_joint, &pelvis_joint.child, "child")?;
     let suffix = format!("_{side}");
     let mut chain: Vec<ChainJoint> = Vec::new();
     let mut parent = pelvis.clone();
+    // The pelvis joint moves its child frame: the pelvis "origin" of the
+    // motion is that frame's, and the pelvis body's points are placed
+    // relative to it, as every other body's to its joint's child frame.
     let mut placements: Vec<(String, Placement)> = vec![(
         pelvis.clone(),
         Placement {
             segment: "pelvis".into(),
-            offset: [0.0, 0.0],
-            lateral: 0.0,
+            offset: [
+                -pelvis_joint.child.translation[0],
+                -pelvis_joint.child.translation[1],
+            ],
+            lateral: -pelvis_joint.child.translation[2],
         },
     )];
     const SEGMENTS: [&str; 3] = ["thigh", "shank", "foot"];
     for seg in SEGMENTS {
-        let next: Vec<&OsimJoint> = model
+        let mut next: Vec<&OsimJoint> = model
             .joints
             .iter()
             .filter(|j| j.parent.body == parent && j.child.body.ends_with(&suffix))
             .collect();
+        if next.is_empty() {
+            // A model of one leg whose bodies carry no side suffix (such as
+            // colloc's own export): the one joint that leaves the parent.
+            let only: Vec<&OsimJoint> = model
+                .joints
+                .iter()
+                .filter(|j| j.parent.body == parent)
+                .collect();
+            if only.len() == 1 {
+                next = only;
+            }
+        }
         let j = match next.as_slice() {
             [j] => *j,
             [] => {
@@ -600,9 +620,14 @@ pub fn build(
             return fail(format!("{model_label}: the {seg}'s bodies have no mass"));
         }
         let mut com = [0.0, 0.0];
-        for (b, p) in &members {
-            com[0] += b.mass * (b.mass_center[0] + p.offset[0]) / mass;
-            com[1] += b.mass * (b.mass_center[1] + p.offset[1]) / mass;
+        if let [(b, p)] = members.as_slice() {
+            // One body: its own centre of mass, exactly.
+            com = [b.mass_center[0] + p.offset[0], b.mass_center[1] + p.offset[1]];
+        } else {
+            for (b, p) in &members {
+                com[0] += b.mass * (b.mass_center[0] + p.offset[0]) / mass;
+                com[1] += b.mass * (b.mass_center[1] + p.offset[1]) / mass;
+            }
         }
         let mut inertia = 0.0;
         for (b, p) in &members {
@@ -743,8 +768,17 @@ pub fn build(
         })
     };
     let (tilt, tilt_rms) = fit(&tilt_c, true)?;
-    let (ox, ox_rms) = fit(&tx_c, false)?;
-    let (oy, oy_rms) = fit(&ty_c, false)?;
+    let (mut ox, ox_rms) = fit(&tx_c, false)?;
+    let (mut oy, oy_rms) = fit(&ty_c, false)?;
+    // The joint's parent frame on ground shifts the origin (its orientation
+    // is checked zero above).
+    for (c, t) in [&mut ox, &mut oy].into_iter().zip(pelvis_joint.parent.translation) {
+        if t != 0.0 {
+            if let Some(last) = c.last_mut() {
+                *last += t;
+            }
+        }
+    }
     let hip_joint = chain[0].joint;
     let pelvis_place = place(&pelvis).expect("the pelvis is placed");
     let hip_in_pelvis = [
@@ -997,16 +1031,34 @@ pub fn build(
 /// on the pelvis relative to the hip centre (colloc's convention).
 fn local_point(p: &Placement, loc: [f64; 2], hip: &[f64; 2]) -> [f64; 2] {
     if p.segment == "pelvis" {
-        [loc[0] + p.offset[0] - hip[0], loc[1] + p.offset[1] - hip[1]]
+        // loc + (offset - hip): exact when the body's origin is the hip
+        // centre (offset = hip, as colloc's export writes the pelvis), and
+        // loc - hip bit for bit when offset is 0.
+        [
+            loc[0] + (p.offset[0] - hip[0]),
+            loc[1] + (p.offset[1] - hip[1]),
+        ]
     } else {
         [loc[0] + p.offset[0], loc[1] + p.offset[1]]
     }
 }
 
 fn pelvis_coordinates(j: &OsimJoint) -> Result<(String, String, String), ImportError> {
+    if j.kind == JointKind::Other("PlanarJoint".into()) {
+        // A PlanarJoint's coordinates are, in order, the rotation about z
+        // and the translations along the parent frame's x and y.
+        return match j.coordinates.as_slice() {
+            [a, b, c] => Ok((a.name.clone(), b.name.clone(), c.name.clone())),
+            _ => fail(format!(
+                "{}: a PlanarJoint with {} coordinates; expected 3 (tilt, tx, ty)",
+                j.element,
+                j.coordinates.len()
+            )),
+        };
+    }
     let axes = j.transform.as_ref().ok_or_else(|| {
         ImportError(format!(
-            "{}: the pelvis joint must be a CustomJoint (tilt, tx, ty)",
+            "{}: the pelvis joint must be a CustomJoint or a PlanarJoint (tilt, tx, ty)",
             j.element
         ))
     })?;
