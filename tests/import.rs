@@ -105,6 +105,13 @@ fn the_imported_problem_solves_and_opensim_agrees_on_its_geometry() {
     let sol = read_json(&out.join("solution.json"));
     assert_eq!(sol["status"], "solved", "{}", sol["message"]);
     assert_eq!(sol["nodes"], 101);
+    // The run writes the imported model as OpenSim's beside its solution
+    // (tests/opensim.rs runs OpenSim on it).
+    let p = colloc::problem::Problem::load(&problem).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(out.join("model.osim")).unwrap(),
+        colloc::interop::osim::OsimModel::from_problem(&p).xml()
+    );
     let Some(py) = python() else {
         let msg =
             "no OpenSim virtual environment (.venv-opensim/bin/python or $COLLOC_OPENSIM_PYTHON)";

@@ -1,7 +1,9 @@
 //! OpenSim as an independent check (issue 13): tests/opensim/check.py, run
 //! with the `opensim` package from PyPI on the exported flagship model and a
-//! flagship solution (Ipopt, and static optimization; and the one-joint
-//! knee_small problem), must find OpenSim's
+//! flagship solution (Ipopt, and static optimization; the one-joint
+//! knee_small problem; and the imported subject01 swing, whose exported
+//! model has the trial's polynomial pelvis, a CustomJoint knee and moving,
+//! conditional and lateral path points), must find OpenSim's
 //! muscle-tendon lengths and moment arms equal to colloc's to 1e-9 m, its
 //! inverse dynamics equal to colloc's A q'' + b to 1e-6 N m, the masses and
 //! inertias the problem's, and states.sto accepted by
@@ -44,11 +46,14 @@ fn opensim_agrees_with_colloc() {
     // directory (and check.py removes the sink), never in the repository.
     let stray_log = common::path("opensim.log");
     let log_before = stray_log.exists();
-    // The flagship with both kinds of solution, and the one-joint problem.
+    // The flagship with both kinds of solution, the one-joint problem, and
+    // the imported problem (OpenSim's inverse dynamics of its planar model,
+    // translating knee and prescribed pelvis, against colloc's A q'' + b).
     let cases = [
         ("davy_audu_1987", "ipopt"),
         ("davy_audu_1987", "static"),
         ("knee_small", "ipopt"),
+        ("gait10dof18musc_subject01_right_swing", "ipopt"),
     ];
     for (name, solver) in cases {
         let case = format!("{name}-{solver}");

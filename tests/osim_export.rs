@@ -5,6 +5,8 @@
 //! path points (an independent forward kinematics) equal colloc's; every
 //! label of states.sto names a state of the model; names OpenSim cannot take
 //! are refused with the problem file; the subcommand refuses bad targets.
+//! The imported subject01 problem exports its prescribed pelvis, CustomJoint
+//! knee, moving, conditional and lateral path points number for number.
 
 mod common;
 
@@ -453,5 +455,249 @@ fn export_osim_writes_the_file_and_refuses_bad_targets() {
     let fresh = dir.path().join("n.osim");
     let r = run(&fresh);
     assert_eq!(r.status.code(), Some(2));
+    assert!(!fresh.exists());
+}
+
+/// The numbers of an OpenSim function element, as the curve definition
+/// they must equal.
+fn curve_def(f: Node) -> colloc::model::function::CurveDef {
+    use colloc::model::function::CurveDef;
+    match f.tag_name().name() {
+        "Constant" => CurveDef::Constant(nums(f, "value")[0]),
+        "LinearFunction" => {
+            let c = nums(f, "coefficients");
+            assert_eq!(c.len(), 2);
+            CurveDef::Linear {
+                slope: c[0],
+                intercept: c[1],
+            }
+        }
+        "PolynomialFunction" => CurveDef::Polynomial(nums(f, "coefficients")),
+        "SimmSpline" => CurveDef::SimmSpline {
+            x: nums(f, "x"),
+            y: nums(f, "y"),
+        },
+        "NaturalCubicSpline" => CurveDef::NaturalCubicSpline {
+            x: nums(f, "x"),
+            y: nums(f, "y"),
+        },
+        "MultiplierFunction" => CurveDef::Multiplier {
+            scale: nums(f, "scale")[0],
+            inner: Box::new(curve_def(
+                child(f, "function").first_element_child().unwrap(),
+            )),
+        },
+        other => panic!("function class {other}"),
+    }
+}
+
+const IMPORTED: &str = "problems/gait10dof18musc_subject01_right_swing.json";
+
+#[test]
+fn the_imported_problem_exports_its_pelvis_knee_and_points_exactly() {
+    let p = Problem::load(&common::path(IMPORTED)).unwrap();
+    let m = OsimModel::from_problem(&p);
+    assert_eq!(m.unexported(), None);
+    let xml = m.xml();
+    let doc = Document::parse(&xml).expect("model.osim is XML");
+    let model = child(doc.root_element(), "Model");
+    for class in [
+        "CustomJoint",
+        "MovingPathPoint",
+        "ConditionalPathPoint",
+        "PolynomialFunction",
+        "SimmSpline",
+        "MultiplierFunction",
+    ] {
+        assert!(
+            doc.descendants().any(|d| d.has_tag_name(class)),
+            "no <{class}>"
+        );
+    }
+    let l = &p.ocp.model.linkage;
+    let motion = l.pelvis_motion.as_ref().expect("a prescribed pelvis");
+
+    // The pelvis joint: the motion's own polynomials, moving the frame at
+    // -hip_in_pelvis on the pelvis (whose origin is the hip centre).
+    let joints = objects(child(model, "JointSet"));
+    let planar = joints[0];
+    assert!(planar.has_tag_name("PlanarJoint"));
+    assert_eq!(text(planar, "socket_child_frame"), "pelvis_origin");
+    let origin = planar
+        .descendants()
+        .find(|d| d.has_tag_name("PhysicalOffsetFrame") && name(*d) == "pelvis_origin")
+        .expect("the pelvis_origin frame");
+    assert_eq!(text(origin, "socket_parent"), "/bodyset/pelvis");
+    let to = nums(origin, "translation");
+    assert_eq!(
+        to,
+        vec![-motion.hip_in_pelvis[0], -motion.hip_in_pelvis[1], 0.0]
+    );
+    assert_eq!(nums(origin, "orientation"), vec![0.0; 3]);
+    let coords = objects_of(child(planar, "coordinates"));
+    let funcs: Vec<_> = coords
+        .iter()
+        .map(|c| {
+            curve_def(
+                child(*c, "prescribed_function")
+                    .first_element_child()
+                    .unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(funcs[0], *motion.tilt.definition());
+    assert_eq!(funcs[1], *motion.origin_x.definition());
+    assert_eq!(funcs[2], *motion.origin_y.definition());
+    assert!(matches!(
+        funcs[0],
+        colloc::model::function::CurveDef::Polynomial(_)
+    ));
+    // The hip centre the XML places, origin(t) + R(tilt(t)) (-translation),
+    // is colloc's prescribed hip; the coordinates' values are what
+    // states.sto writes (OsimModel::pelvis_state).
+    let curves: Vec<_> = funcs.iter().map(|d| d.curve().unwrap()).collect();
+    for t in p.grid_times() {
+        let [a, ox, oy] = [0, 1, 2].map(|k| curves[k].eval(t));
+        let (s, c) = a[0].sin_cos();
+        let hip = [
+            ox[0] + c * -to[0] - s * -to[1],
+            oy[0] + s * -to[0] + c * -to[1],
+        ];
+        let want = l.pelvis_at(t);
+        assert!(
+            (hip[0] - want.hip[0][0]).abs() <= 1e-15 && (hip[1] - want.hip[0][1]).abs() <= 1e-15,
+            "hip at {t}: {hip:?} vs {:?}",
+            want.hip[0]
+        );
+        assert_eq!(a[0], want.tilt[0]);
+        let st = m.pelvis_state(t);
+        assert_eq!(st, [(a[0], a[1]), (ox[0], ox[1]), (oy[0], oy[1])]);
+    }
+
+    // The knee: a CustomJoint whose translations are the problem's functions.
+    let knee = joints[2];
+    assert!(knee.has_tag_name("CustomJoint"));
+    assert_eq!(name(knee), "knee_r");
+    assert_eq!(text(knee, "socket_parent_frame"), "thigh_offset");
+    let axes: Vec<_> = objects_of(child(knee, "SpatialTransform"));
+    let axis_names: Vec<&str> = axes.iter().map(|a| name(*a)).collect();
+    assert_eq!(
+        axis_names,
+        ["rotation1", "rotation2", "rotation3", "translation1", "translation2", "translation3"]
+    );
+    let fun = |a: Node| curve_def(a.children().find(|c| name(*c) == "function").unwrap());
+    use colloc::model::function::CurveDef;
+    assert_eq!(text(axes[0], "coordinates"), "knee_r_angle");
+    assert_eq!(nums(axes[0], "axis"), vec![0.0, 0.0, 1.0]);
+    assert_eq!(
+        fun(axes[0]),
+        CurveDef::Linear {
+            slope: 1.0,
+            intercept: 0.0
+        }
+    );
+    let [tx, ty] = l.joint_translation[1].as_ref().expect("the knee translates");
+    assert_eq!(nums(axes[3], "axis"), vec![1.0, 0.0, 0.0]);
+    assert_eq!(nums(axes[4], "axis"), vec![0.0, 1.0, 0.0]);
+    assert_eq!(fun(axes[3]), *tx.definition());
+    assert_eq!(fun(axes[4]), *ty.definition());
+    for k in [1, 2, 5] {
+        assert_eq!(text(axes[k], "coordinates"), "");
+        assert_eq!(fun(axes[k]), CurveDef::Constant(0.0));
+    }
+    assert!(joints[1].has_tag_name("PinJoint") && joints[3].has_tag_name("PinJoint"));
+
+    // Every path point: its class, frame, (x, y, lateral) or functions.
+    let forces = objects(child(model, "ForceSet"));
+    let (mut moving, mut conditional) = (0, 0);
+    for (f, mu) in forces.iter().zip(&p.ocp.model.muscles) {
+        let points = objects(child(child(*f, "GeometryPath"), "PathPointSet"));
+        assert_eq!(points.len(), mu.path.points.len());
+        for (x, pt) in points.iter().zip(&mu.path.points) {
+            let seg = ["pelvis", "thigh", "shank", "foot"][pt.segment];
+            assert_eq!(text(*x, "socket_parent_frame"), format!("/bodyset/{seg}"));
+            if let Some(mv) = &pt.moving {
+                moving += 1;
+                assert!(x.has_tag_name("MovingPathPoint"));
+                let c = format!("/jointset/{0}/{0}_angle", p.joint_names()[mv.joint]);
+                for s in ["x", "y", "z"] {
+                    assert_eq!(text(*x, &format!("socket_{s}_coordinate")), c);
+                }
+                let loc = |t: &str| curve_def(child(*x, t).first_element_child().unwrap());
+                assert_eq!(loc("x_location"), *mv.x.definition());
+                assert_eq!(loc("y_location"), *mv.y.definition());
+                assert_eq!(loc("z_location"), CurveDef::Constant(pt.lateral));
+                continue;
+            }
+            assert_eq!(
+                nums(*x, "location"),
+                vec![pt.local[0], pt.local[1], pt.lateral]
+            );
+            match &pt.active_when {
+                Some(a) => {
+                    conditional += 1;
+                    assert!(x.has_tag_name("ConditionalPathPoint"));
+                    assert_eq!(
+                        text(*x, "socket_coordinate"),
+                        format!("/jointset/{0}/{0}_angle", p.joint_names()[a.joint])
+                    );
+                    assert_eq!(nums(*x, "range"), a.range.to_vec());
+                }
+                None => assert!(x.has_tag_name("PathPoint")),
+            }
+        }
+    }
+    assert_eq!((moving, conditional), (2, 4));
+}
+
+#[test]
+fn export_osim_writes_the_imported_model_and_refuses_a_moving_conditional_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.osim");
+    let problem = common::path(IMPORTED);
+    let r = colloc(
+        &[
+            "export-osim",
+            problem.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
+    let p = Problem::load(&problem).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        OsimModel::from_problem(&p).xml()
+    );
+    // A point that both moves and is conditional: OpenSim has no such
+    // point, so the export refuses it, exit 2, nothing written.
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&problem).unwrap()).unwrap();
+    let rf = v["muscles"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|m| m["name"] == "rect_fem_r")
+        .unwrap();
+    rf["path"][2]["active_when"] = serde_json::json!({"joint": "knee_r", "range_rad": [-2.0, 0.5]});
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, v.to_string()).unwrap();
+    let fresh = dir.path().join("n.osim");
+    let r = colloc(
+        &[
+            "export-osim",
+            bad.to_str().unwrap(),
+            "--out",
+            fresh.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert_eq!(r.status.code(), Some(2), "{}", stdout_and_stderr(&r));
+    assert!(
+        stdout_and_stderr(&r).contains("rect_fem_r's path point 3 both moves and is conditional"),
+        "{}",
+        stdout_and_stderr(&r)
+    );
     assert!(!fresh.exists());
 }

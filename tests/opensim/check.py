@@ -12,7 +12,9 @@ node of the solution:
 - the model's total mass and each body's mass, centre of mass and z moment
   of inertia equal the problem file's;
 - `StatesTrajectory.createFromStatesTable` accepts states.sto with the model,
-  and the pelvis states in it are what the model's prescribed functions give;
+  and the pelvis states in it are what the model's prescribed functions give
+  (any OpenSim function: the paper's Sine, or an imported trial's
+  PolynomialFunctions);
 - OpenSim's muscle-tendon lengths and moment arms (`computeMomentArm`, which
   is -dL/dq like colloc's) equal colloc's (solution.json `muscles.<m>.length`
   and `moment_arm`; 0 at joints a muscle does not cross), to 1e-9 m;
