@@ -364,6 +364,11 @@ fn leg6dof9musc_coupler_and_thelen_muscles() {
     assert!(m.coordinate("knee_angle_pat_r").is_some());
     assert_eq!(m.muscles.len(), 9);
     assert!(m.muscles.iter().all(|mu| mu.class == "Thelen2003Muscle"));
+    // Thelen's own tendon strain at the maximum isometric force.
+    assert_eq!(
+        m.muscle("bifemlh_r").unwrap().fmax_tendon_strain,
+        Some(0.033000000000000002)
+    );
     assert_eq!(
         m.joints
             .iter()
@@ -543,6 +548,7 @@ fn base_model_reads_with_defaults() {
     assert_eq!(mu.max_isometric_force, 5000.0);
     // Thelen2003Muscle's defaults.
     assert_eq!(mu.tendon_slack_length, 0.2);
+    assert_eq!(mu.fmax_tendon_strain, Some(0.04));
     assert_eq!(mu.pennation_angle_at_optimal, 0.0);
     assert_eq!(mu.max_contraction_velocity, 10.0);
     assert_eq!(mu.activation_time_constant, Some(0.015));
@@ -556,6 +562,7 @@ fn base_model_reads_with_defaults() {
             "max_contraction_velocity",
             "activation_time_constant",
             "deactivation_time_constant",
+            "FmaxTendonStrain",
             "appliesForce"
         ]
     );

@@ -127,13 +127,20 @@ fn group(name: &str) -> (String, [f64; 11]) {
     )
 }
 
-/// Tendon strain at the maximum isometric force: OpenSim's defaults for the
-/// class (Millard2012 and DeGrooteFregly2016 0.049, Thelen2003 0.04).
-fn tendon_strain(class: &str) -> f64 {
-    if class == "Thelen2003Muscle" {
-        0.04
-    } else {
-        0.049
+/// Tendon strain at the maximum isometric force and where it came from: a
+/// Thelen2003Muscle's own `FmaxTendonStrain` (0.04 when missing), else the
+/// class's default (Millard2012 and DeGrooteFregly2016 0.049; their tendon
+/// curves are not read).
+fn tendon_strain(m: &OsimMuscle) -> (f64, String) {
+    match m.fmax_tendon_strain {
+        Some(s) => (s, format!("{}/FmaxTendonStrain", m.element)),
+        None => (
+            0.049,
+            format!(
+                "{}'s tendon strain at the maximum isometric force",
+                m.class
+            ),
+        ),
     }
 }
 
@@ -142,7 +149,7 @@ pub fn muscle(m: &OsimMuscle, path: Vec<PathPointSpec>, notes: &mut Vec<String>)
     let pen = m.pennation_angle_at_optimal;
     let lce0 = m.optimal_fiber_length * pen.cos();
     let lsr = m.tendon_slack_length;
-    let strain = tendon_strain(&m.class);
+    let (strain, strain_src) = tendon_strain(m);
     let b13 = v[3];
     // The fastest shortening is b11/b13 optimum CE lengths per second; the
     // model's is max_contraction_velocity optimal fibre lengths per second
@@ -181,10 +188,10 @@ pub fn muscle(m: &OsimMuscle, path: Vec<PathPointSpec>, notes: &mut Vec<String>)
         path,
         source: Some(format!(
             "{} {e}: P = {e}/max_isometric_force; L_CE0 = optimal_fiber_length {} m x cos(pennation_angle_at_optimal {pen}); L_SR = tendon_slack_length; \
-             SE stretch at P = {strain} L_SR ({}'s tendon strain at the maximum isometric force); b11 = b13 x max_contraction_velocity {} / cos^2(pennation) \
+             SE stretch at P = {strain} L_SR ({strain_src}); b11 = b13 x max_contraction_velocity {} / cos^2(pennation) \
              (the same fastest shortening), b12 = 0.33 b11 / (1 + b13); L0 = L_CE0 + L_SR; A = P / 0.3 MPa. \
              b1, b2, b9, b13, yield ratio, k5, k6, c, density and heat rates: {gsrc} (no counterpart in OpenSim's muscle)",
-            m.class, m.optimal_fiber_length, m.class, m.max_contraction_velocity
+            m.class, m.optimal_fiber_length, m.max_contraction_velocity
         )),
     }
 }

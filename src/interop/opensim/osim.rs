@@ -236,6 +236,10 @@ pub struct OsimMuscle {
     pub activation_time_constant: Option<f64>,
     /// s.
     pub deactivation_time_constant: Option<f64>,
+    /// Thelen2003Muscle's `FmaxTendonStrain`, the tendon strain at the
+    /// maximum isometric force (default 0.04, `Actuators/Thelen2003Muscle.cpp`);
+    /// None for the other classes, whose tendon curve is not read.
+    pub fmax_tendon_strain: Option<f64>,
     pub path: OsimPath,
     /// `appliesForce`.
     pub applies: bool,
@@ -973,6 +977,11 @@ impl<'a, 'i> ModelReader<'a, 'i> {
             Some(self.number_or(f, "activation_time_constant", path, act)?);
         let deactivation_time_constant =
             Some(self.number_or(f, "deactivation_time_constant", path, deact)?);
+        let fmax_tendon_strain = if class == "Thelen2003Muscle" {
+            Some(self.number_or(f, "FmaxTendonStrain", path, 0.04)?)
+        } else {
+            None
+        };
         let applies = self.bool_or(f, "appliesForce", path, true)?;
         let defaulted = self.defaulted[start..]
             .iter()
@@ -1001,6 +1010,7 @@ impl<'a, 'i> ModelReader<'a, 'i> {
             max_contraction_velocity,
             activation_time_constant,
             deactivation_time_constant,
+            fmax_tendon_strain,
             path: mpath,
             applies,
             defaulted,
