@@ -178,3 +178,89 @@ fn export_then_import_gives_the_same_problem() {
     assert_eq!(pa.ocp.model, pb.ocp.model);
     assert_eq!(pa.grid_times(), pb.grid_times());
 }
+
+#[test]
+fn a_translated_pelvis_parent_frame_shifts_the_imported_origin() {
+    // The exported model with its pelvis joint's parent frame moved to
+    // (0.5, 0.25) on ground: the imported origin polynomials' constant
+    // terms move by exactly that, and nothing else changes.
+    let dir = tempfile::tempdir().unwrap();
+    let p = colloc::problem::Problem::load(&common::path(SHIPPED)).unwrap();
+    let xml = colloc::interop::osim::OsimModel::from_problem(&p).xml();
+    let shifted = xml
+        .replacen(
+            "<socket_parent_frame>/ground</socket_parent_frame>",
+            "<socket_parent_frame>ground_offset</socket_parent_frame>",
+            1,
+        )
+        .replacen(
+            "<frames>",
+            "<frames><PhysicalOffsetFrame name=\"ground_offset\"><socket_parent>/ground</socket_parent>\
+             <translation>0.5 0.25 0</translation><orientation>0 0 0</orientation></PhysicalOffsetFrame>",
+            1,
+        );
+    assert_ne!(shifted, xml);
+    let osim = dir.path().join("shifted.osim");
+    std::fs::write(&osim, shifted).unwrap();
+    let motion = dir.path().join("walk_IK.mot");
+    let mot = std::fs::read_to_string(common::path("data/opensim/subject01_walk_IK.mot")).unwrap();
+    std::fs::write(
+        &motion,
+        mot.replace("\thip_flexion_r\t", "\thip_r_angle\t")
+            .replace("\tknee_angle_r\t", "\tknee_r_angle\t")
+            .replace("\tankle_angle_r\t", "\tankle_r_angle\t"),
+    )
+    .unwrap();
+    let out = dir.path().join("p.json");
+    let r = colloc(
+        &[
+            "import",
+            osim.to_str().unwrap(),
+            "--motion",
+            motion.to_str().unwrap(),
+            "--window",
+            "0.2:0.6",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
+    // The same import of the unshifted model.
+    let plain = dir.path().join("plain.osim");
+    std::fs::write(&plain, &xml).unwrap();
+    let out0 = dir.path().join("p0.json");
+    let r = colloc(
+        &[
+            "import",
+            plain.to_str().unwrap(),
+            "--motion",
+            motion.to_str().unwrap(),
+            "--window",
+            "0.2:0.6",
+            "--out",
+            out0.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
+    let (a, mut b) = (read_json(&out0), read_json(&out));
+    let pm = |v: &Value, k: &str| -> Vec<f64> {
+        v["linkage"]["pelvis_motion"][k]["coefficients"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    for (k, shift) in [("origin_x_m", 0.5), ("origin_y_m", 0.25)] {
+        let (ca, cb) = (pm(&a, k), pm(&b, k));
+        let n = ca.len() - 1;
+        assert_eq!(ca[..n], cb[..n], "{k}");
+        assert_eq!(cb[n], ca[n] + shift, "{k}");
+        b["linkage"]["pelvis_motion"][k] = a["linkage"]["pelvis_motion"][k].clone();
+    }
+    let mut diffs = Vec::new();
+    differences(&a, &b, "", &mut diffs);
+    assert!(diffs.is_empty(), "{diffs:?}");
+}

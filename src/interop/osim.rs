@@ -828,3 +828,44 @@ pub fn main(problem: &Path, out: &Path) -> ExitCode {
     );
     ExitCode::SUCCESS
 }
+
+#[cfg(test)]
+mod tests {
+    use super::num;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn numbers_read_back_to_the_same_f64() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let mut values = vec![
+            0.0,
+            -0.0,
+            1.0,
+            0.1,
+            -0.0724378,
+            1.14724,
+            std::f64::consts::PI,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            f64::MIN,
+            f64::EPSILON,
+        ];
+        for _ in 0..20000 {
+            values.push(f64::from_bits(rng.random::<u64>()));
+            let e: i32 = rng.random_range(-30..30);
+            values.push(rng.random_range(-1.0..1.0) * 10f64.powi(e));
+        }
+        for v in values.into_iter().filter(|v| v.is_finite()) {
+            let s = num(v);
+            let back: f64 = s.parse().unwrap();
+            assert_eq!(back.to_bits(), v.to_bits(), "{v:e} written as {s}");
+            assert!(!s.contains(['e', 'E']), "{s}");
+        }
+        // Shortest: no digit more than needed.
+        assert_eq!(num(0.1), "0.1");
+        assert_eq!(num(-0.0724378), "-0.0724378");
+        assert_eq!(num(0.049 * 0.369759011831837), "0.018118191579760013");
+    }
+}
