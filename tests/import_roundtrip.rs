@@ -155,8 +155,13 @@ fn export_then_import_gives_the_same_problem() {
         .flat_map(|m| m["path"].as_array().unwrap())
         .collect();
     assert_eq!(paths.iter().filter(|p| !p["moving"].is_null()).count(), 2);
-    assert_eq!(paths.iter().filter(|p| !p["active_when"].is_null()).count(), 4);
-    assert!(paths.iter().all(|p| p["lateral_m"].as_f64().unwrap() != 0.0));
+    assert_eq!(
+        paths.iter().filter(|p| !p["active_when"].is_null()).count(),
+        4
+    );
+    assert!(paths
+        .iter()
+        .all(|p| p["lateral_m"].as_f64().unwrap() != 0.0));
 
     // What differs, and why: the export holds the leg only.
     let leg: f64 = a["linkage"]["segments"]

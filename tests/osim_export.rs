@@ -583,7 +583,14 @@ fn the_imported_problem_exports_its_pelvis_knee_and_points_exactly() {
     let axis_names: Vec<&str> = axes.iter().map(|a| name(*a)).collect();
     assert_eq!(
         axis_names,
-        ["rotation1", "rotation2", "rotation3", "translation1", "translation2", "translation3"]
+        [
+            "rotation1",
+            "rotation2",
+            "rotation3",
+            "translation1",
+            "translation2",
+            "translation3"
+        ]
     );
     let fun = |a: Node| curve_def(a.children().find(|c| name(*c) == "function").unwrap());
     use colloc::model::function::CurveDef;
@@ -596,7 +603,9 @@ fn the_imported_problem_exports_its_pelvis_knee_and_points_exactly() {
             intercept: 0.0
         }
     );
-    let [tx, ty] = l.joint_translation[1].as_ref().expect("the knee translates");
+    let [tx, ty] = l.joint_translation[1]
+        .as_ref()
+        .expect("the knee translates");
     assert_eq!(nums(axes[3], "axis"), vec![1.0, 0.0, 0.0]);
     assert_eq!(nums(axes[4], "axis"), vec![0.0, 1.0, 0.0]);
     assert_eq!(fun(axes[3]), *tx.definition());

@@ -622,7 +622,10 @@ pub fn build(
         let mut com = [0.0, 0.0];
         if let [(b, p)] = members.as_slice() {
             // One body: its own centre of mass, exactly.
-            com = [b.mass_center[0] + p.offset[0], b.mass_center[1] + p.offset[1]];
+            com = [
+                b.mass_center[0] + p.offset[0],
+                b.mass_center[1] + p.offset[1],
+            ];
         } else {
             for (b, p) in &members {
                 com[0] += b.mass * (b.mass_center[0] + p.offset[0]) / mass;
@@ -772,7 +775,10 @@ pub fn build(
     let (mut oy, oy_rms) = fit(&ty_c, false)?;
     // The joint's parent frame on ground shifts the origin (its orientation
     // is checked zero above).
-    for (c, t) in [&mut ox, &mut oy].into_iter().zip(pelvis_joint.parent.translation) {
+    for (c, t) in [&mut ox, &mut oy]
+        .into_iter()
+        .zip(pelvis_joint.parent.translation)
+    {
         if t != 0.0 {
             if let Some(last) = c.last_mut() {
                 *last += t;

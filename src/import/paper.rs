@@ -136,10 +136,7 @@ fn tendon_strain(m: &OsimMuscle) -> (f64, String) {
         Some(s) => (s, format!("{}/FmaxTendonStrain", m.element)),
         None => (
             0.049,
-            format!(
-                "{}'s tendon strain at the maximum isometric force",
-                m.class
-            ),
+            format!("{}'s tendon strain at the maximum isometric force", m.class),
         ),
     }
 }

@@ -526,7 +526,11 @@ impl OsimModel {
         x.open("coordinates");
         let s0 = self.pelvis_state(0.0);
         let funcs = [&m.tilt, &m.origin_x, &m.origin_y];
-        let ranges = ["-3.1415926535897931 3.1415926535897931", "-100 100", "-100 100"];
+        let ranges = [
+            "-3.1415926535897931 3.1415926535897931",
+            "-100 100",
+            "-100 100",
+        ];
         for (c, name) in PELVIS_COORDINATES.iter().enumerate() {
             x.open(&format!(r#"Coordinate name="{name}""#));
             x.leaf("default_value", &num(s0[c].0));
@@ -634,7 +638,12 @@ impl OsimModel {
         x.leaf("socket_parent_frame", &frame);
         x.leaf(
             "location",
-            &format!("{} {} {}", num(pt.local[0]), num(pt.local[1]), num(pt.lateral)),
+            &format!(
+                "{} {} {}",
+                num(pt.local[0]),
+                num(pt.local[1]),
+                num(pt.lateral)
+            ),
         );
         if let Some(a) = &pt.active_when {
             x.leaf("socket_coordinate", &coord(a.joint));

@@ -723,7 +723,10 @@ mod tests {
         assert_eq!(n.kind, s.kind);
         // Its definition stays a natural cubic spline (OpenSim reads the
         // element as a SimmSpline).
-        assert!(matches!(n.definition(), CurveDef::NaturalCubicSpline { .. }));
+        assert!(matches!(
+            n.definition(),
+            CurveDef::NaturalCubicSpline { .. }
+        ));
         assert!(matches!(s.definition(), CurveDef::SimmSpline { .. }));
     }
 
