@@ -61,10 +61,34 @@ pub struct ImportArgs {
     /// Grid nodes of the problem.
     #[arg(long, default_value_t = 101)]
     pub nodes: usize,
+    /// Planarise a 3-D model: hold the coordinates that rotate the leg out
+    /// of the sagittal plane (hip adduction and rotation, pelvis list and
+    /// rotation, pelvis_tz) at `zero`. Default: refuse them, naming the
+    /// element. (Only zero: any other constant tilts the leg out of the
+    /// plane.)
+    #[arg(long, value_enum)]
+    pub hold: Option<Hold>,
+    /// Take a joint's oblique rotation axis (the ankle of Delp's models,
+    /// about 11.8 degrees from z) as z, the angle unchanged. The foot's
+    /// points then move in the plane; the error against OpenSim is in
+    /// docs/import.md. Default: refuse, naming the element.
+    #[arg(long)]
+    pub oblique_as_z: bool,
     /// The problem file to write.
     #[arg(long)]
     pub out: PathBuf,
 }
+
+/// What `--hold` holds the out-of-plane coordinates at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Hold {
+    /// At 0: the leg stays in the plane if the held rotations come after
+    /// the sagittal one (or their frames are aligned).
+    Zero,
+}
+
+/// Largest angle between an oblique axis and z that `--oblique-as-z` takes.
+const OBLIQUE_MAX_DEG: f64 = 30.0;
 
 fn parse_window(s: &str) -> Result<(f64, f64), String> {
     let (a, b) = s
@@ -338,9 +362,135 @@ struct ChainJoint<'a> {
     lateral_shift: f64,
 }
 
+/// A joint lumped at its coordinates' default values must not move its
+/// child there: every transform axis gives 0 (a pin at 0).
+fn identity_at_defaults(j: &OsimJoint) -> Result<(), ImportError> {
+    let default_of = |c: &str| {
+        j.coordinates
+            .iter()
+            .find(|k| k.name == c)
+            .map(|k| k.default_value)
+    };
+    match (&j.kind, &j.transform) {
+        (JointKind::Custom, Some(axes)) => {
+            for a in axes {
+                let el = format!("{}/SpatialTransform/{}", j.element, a.name);
+                let x = match a.coordinates.as_slice() {
+                    [] => 0.0,
+                    [c] => default_of(c).ok_or_else(|| {
+                        ImportError(format!("{el}: no coordinate {c} in the joint"))
+                    })?,
+                    _ => return fail(format!("{el}: a function of several coordinates below the foot")),
+                };
+                let v = a
+                    .function
+                    .curve()
+                    .map_err(|e| ImportError(format!("{el}: {e}")))?
+                    .eval(x)[0];
+                if v.abs() > PLANAR_TOL {
+                    return fail(format!("{el}: at the default values of its coordinates it moves by {v} (rad or m); colloc lumps bodies below the foot only where their joint is at rest"));
+                }
+            }
+            Ok(())
+        }
+        (JointKind::Pin, _) => match j.coordinates.first() {
+            Some(c) if c.default_value.abs() > PLANAR_TOL => fail(format!(
+                "{}: {} defaults to {} rad; colloc lumps bodies below the foot only where their joint is at rest",
+                j.element, c.name, c.default_value
+            )),
+            _ => Ok(()),
+        },
+        _ => fail(format!(
+            "{}: a {:?} joint below the foot; colloc lumps welded bodies, and CustomJoints or pins at rest",
+            j.element, j.kind
+        )),
+    }
+}
+
+/// The angle between `axis` and z, rad.
+fn angle_from_z(axis: &[f64; 3]) -> f64 {
+    let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+    (axis[2] / n).clamp(-1.0, 1.0).acos()
+}
+
+/// Which of a CustomJoint's rotations (0..3) is its sagittal angle: the one
+/// about z driven by a coordinate or, with `--oblique-as-z`, the driven one
+/// nearest z within OBLIQUE_MAX_DEG. A joint whose only candidate is oblique
+/// is refused without the flag, naming the element and the angle.
+fn sagittal_rotation(
+    j: &OsimJoint,
+    axes: &[crate::interop::opensim::osim::TransformAxis],
+    args: &ImportArgs,
+) -> Result<Option<usize>, ImportError> {
+    let driven = |k: &usize| constant_of(&axes[*k].function).is_none();
+    let n = axes.len().min(3);
+    if let Some(k) = (0..n).filter(driven).find(|&k| is_z(&axes[k].axis)) {
+        return Ok(Some(k));
+    }
+    let nearest = (0..n)
+        .filter(driven)
+        .map(|k| (k, angle_from_z(&axes[k].axis)))
+        .filter(|(_, a)| a.to_degrees() < OBLIQUE_MAX_DEG)
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    match nearest {
+        None => Ok(None),
+        Some((k, _)) if args.oblique_as_z => Ok(Some(k)),
+        Some((k, a)) => fail(format!(
+            "{}/SpatialTransform/{}: the sagittal rotation of {} is about the oblique axis {:?}, {:.2} deg from z: not planar; --oblique-as-z takes it as z (the error against OpenSim is reported in docs/import.md)",
+            j.element,
+            axes[k].name,
+            axes[k].coordinates.join(", "),
+            axes[k].axis,
+            a.to_degrees()
+        )),
+    }
+}
+
+/// A rotation driven by a coordinate other than the joint's sagittal angle:
+/// with `--hold zero` it is held at 0 (its function must give 0 there) and
+/// noted; without, refused naming the element.
+fn hold_rotation(
+    el: &str,
+    a: &crate::interop::opensim::osim::TransformAxis,
+    args: &ImportArgs,
+    notes: &mut Vec<String>,
+) -> Result<(), ImportError> {
+    if args.hold != Some(Hold::Zero) {
+        return fail(format!(
+            "{el}: a rotation about {:?} driven by {}: 3-D joints are not planarised by default (the sagittal import reads rotations about z); --hold zero holds such coordinates at 0",
+            a.axis,
+            a.coordinates.join(", ")
+        ));
+    }
+    if a.coordinates.len() != 1 {
+        return fail(format!(
+            "{el}: a rotation driven by {} coordinates ({}); --hold zero holds a rotation of one coordinate",
+            a.coordinates.len(),
+            a.coordinates.join(", ")
+        ));
+    }
+    let v: f64 = a
+        .function
+        .curve()
+        .map_err(|e| ImportError(format!("{el}: {e}")))?
+        .eval(0.0)[0];
+    if v.abs() > PLANAR_TOL {
+        return fail(format!(
+            "{el}: {} held at 0 still rotates by {v} rad about {:?}: not planar",
+            a.coordinates[0], a.axis
+        ));
+    }
+    notes.push(format!(
+        "{el}: {} held at 0 (--hold zero): its rotation about {:?} is left out",
+        a.coordinates[0], a.axis
+    ));
+    Ok(())
+}
+
 fn chain_joint<'a>(
     j: &'a OsimJoint,
-    _notes: &mut Vec<String>,
+    notes: &mut Vec<String>,
+    args: &ImportArgs,
 ) -> Result<ChainJoint<'a>, ImportError> {
     planar_frame(j, &j.parent, "parent")?;
     planar_frame(j, &j.child, "child")?;
@@ -361,6 +511,7 @@ fn chain_joint<'a>(
             let axes = j.transform.as_ref().ok_or_else(|| {
                 ImportError(format!("{}: a CustomJoint without a SpatialTransform", j.element))
             })?;
+            let sagittal = sagittal_rotation(j, axes, args)?;
             let mut coordinate = None;
             let mut tx = None;
             let mut ty = None;
@@ -376,12 +527,12 @@ fn chain_joint<'a>(
                         }
                         continue;
                     }
-                    if !is_z(&a.axis) {
-                        return fail(format!(
-                            "{el}: a rotation about {:?} driven by {}: 3-D joints are not planarised yet (the sagittal import reads rotations about z)",
-                            a.axis,
-                            a.coordinates.join(", ")
-                        ));
+                    if Some(k) != sagittal {
+                        if is_z(&a.axis) && coordinate.is_some() {
+                            return fail(format!("{el}: a second rotation about z"));
+                        }
+                        hold_rotation(&el, a, args, notes)?;
+                        continue;
                     }
                     match (&a.function, a.coordinates.as_slice()) {
                         (OsimFunction::Linear { slope, intercept }, [c])
@@ -396,6 +547,14 @@ fn chain_joint<'a>(
                                 "{el}: expected the rotation about z to be its coordinate itself (LinearFunction 1 0 of one coordinate)"
                             ))
                         }
+                    }
+                    if !is_z(&a.axis) {
+                        notes.push(format!(
+                            "{el}: the axis {:?} of {} is {:.2} deg from z, taken as z with the same angle (--oblique-as-z): the distal bodies turn in the sagittal plane instead of about the oblique axis; the error of the muscle lengths and moment arms against OpenSim is in docs/import.md",
+                            a.axis,
+                            a.coordinates.join(", "),
+                            angle_from_z(&a.axis).to_degrees()
+                        ));
                     }
                 } else {
                     let comp = if a.axis == [1.0, 0.0, 0.0] {
@@ -512,7 +671,7 @@ pub fn build(
                 ))
             }
         };
-        let cj = chain_joint(j, &mut notes)?;
+        let cj = chain_joint(j, &mut notes, args)?;
         let parent_lateral = placements
             .iter()
             .find(|(b, _)| *b == parent)
@@ -552,6 +711,7 @@ pub fn build(
                     "{}: a {:?} joint below the foot, lumped into the foot with its coordinates at their default values",
                     j.element, j.kind
                 ));
+                identity_at_defaults(j)?;
             }
             planar_frame(j, &j.parent, "parent")?;
             planar_frame(j, &j.child, "child")?;
@@ -723,7 +883,7 @@ pub fn build(
         );
     }
     // The pelvis: tilt about z, translations along x and y.
-    let (tilt_c, tx_c, ty_c) = pelvis_coordinates(pelvis_joint)?;
+    let (tilt_c, tx_c, ty_c) = pelvis_coordinates(pelvis_joint, args, &mut notes)?;
     let fit = |name: &str, angle: bool| -> Result<(Vec<f64>, f64), ImportError> {
         let col = column(name)?;
         let y: Vec<f64> = rows
@@ -1003,7 +1163,11 @@ fn local_point(p: &Placement, loc: [f64; 2], hip: &[f64; 2]) -> [f64; 2] {
     }
 }
 
-fn pelvis_coordinates(j: &OsimJoint) -> Result<(String, String, String), ImportError> {
+fn pelvis_coordinates(
+    j: &OsimJoint,
+    args: &ImportArgs,
+    notes: &mut Vec<String>,
+) -> Result<(String, String, String), ImportError> {
     let axes = j.transform.as_ref().ok_or_else(|| {
         ImportError(format!(
             "{}: the pelvis joint must be a CustomJoint (tilt, tx, ty)",
@@ -1022,6 +1186,19 @@ fn pelvis_coordinates(j: &OsimJoint) -> Result<(String, String, String), ImportE
         } else if k >= 3 && a.axis == [0.0, 1.0, 0.0] {
             2
         } else {
+            // Pelvis list, rotation, tz: out of the plane.
+            let el = format!("{}/SpatialTransform/{}", j.element, a.name);
+            if args.hold != Some(Hold::Zero) {
+                return fail(format!(
+                    "{el}: {c} moves the pelvis out of the sagittal plane (along or about {:?}); --hold zero holds it at 0",
+                    a.axis
+                ));
+            }
+            notes.push(format!(
+                "{el}: {c} held at 0 (--hold zero): the pelvis' {} {:?} is left out",
+                if k < 3 { "rotation about" } else { "translation along" },
+                a.axis
+            ));
             continue;
         };
         if !matches!(a.function, OsimFunction::Linear { slope, intercept } if slope == 1.0 && intercept == 0.0)
