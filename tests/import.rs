@@ -10,6 +10,16 @@
 //!   moving and conditional points, 3-D lateral offsets included) and the
 //!   same leg mass (tests/opensim/import_check.py; skipped without the
 //!   OpenSim virtual environment except under CI=true, as tests/opensim.rs).
+//! - The second model, Gait2354's scaled subject01 (3-D), planarised with
+//!   `--hold zero --oblique-as-z` on its own walk1 IK (left swing: the only
+//!   complete swing inside that trial): problems/gait2354_subject01_left_swing.json
+//!   is what the import writes, it solves at 101 nodes, and OpenSim on the
+//!   original model gives the same lengths and moment arms to 1e-6 m for
+//!   the 20 muscles that do not cross the ankle, and, muscle by muscle, the
+//!   errors documented in docs/import.md (tests/opensim/
+//!   gait2354_subject01_left_swing_errors.json, 10 %) for the four that do
+//!   (the oblique ankle axis taken as z) and at the trial's own hip
+//!   adduction, rotation and subtalar angles.
 //! - Bad input exits 2 naming the element, column or window, and writes nothing.
 
 mod common;
@@ -29,6 +39,33 @@ fn import_args(out: &str) -> Vec<String> {
         "data/opensim/subject01_walk_IK.mot",
         "--grf",
         "data/opensim/subject01_walk_grf.mot",
+        "--out",
+        out,
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+const SHIPPED_3D: &str = "problems/gait2354_subject01_left_swing.json";
+const MODEL_3D: &str = "data/opensim/gait2354_subject01_simbody.osim";
+const MOTION_3D: &str = "data/opensim/gait2354_subject01_walk1_ik.mot";
+const ERRORS_3D: &str = "tests/opensim/gait2354_subject01_left_swing_errors.json";
+
+/// The command of docs/import.md for the planarised Gait2354 subject01.
+fn import_args_3d(out: &str) -> Vec<String> {
+    [
+        "import",
+        MODEL_3D,
+        "--motion",
+        MOTION_3D,
+        "--grf",
+        "data/opensim/subject01_walk_grf.mot",
+        "--side",
+        "l",
+        "--hold",
+        "zero",
+        "--oblique-as-z",
         "--out",
         out,
     ]
@@ -134,6 +171,133 @@ fn the_imported_problem_solves_and_opensim_agrees_on_its_geometry() {
         "the OpenSim import check failed:\n{log}"
     );
     assert!(log.contains("poses: 50 of 101 nodes"), "{log}");
+}
+
+#[test]
+fn the_planarised_3d_model_imports_to_the_shipped_problem_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.json");
+    let r = run_import(&import_args_3d(out.to_str().unwrap()));
+    let log = stdout_and_stderr(&r);
+    assert!(r.status.success(), "{log}");
+    assert!(log.contains("24 muscles"), "{log}");
+    for held in [
+        "hip_adduction_l held at 0",
+        "hip_rotation_l held at 0",
+        "pelvis_list held at 0",
+        "pelvis_rotation held at 0",
+        "pelvis_tz held at 0",
+        "ankle_angle_l is 11.73 deg from z, taken as z",
+        "not imported: ercspn_l (a point on torso)",
+    ] {
+        assert!(log.contains(held), "expected `{held}` in: {log}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        std::fs::read_to_string(common::path(SHIPPED_3D)).unwrap(),
+        "{SHIPPED_3D} is not what `colloc import` writes now; regenerate it with the command in docs/import.md"
+    );
+    let p = read_json(&out);
+    let tf = p["grid"]["tf_s"].as_f64().unwrap();
+    assert!((tf - 0.457).abs() < 0.002, "{tf}");
+    // Each planarisation is asked for: without the flags, refused by name.
+    refused(
+        &[
+            MODEL_3D,
+            "--motion",
+            MOTION_3D,
+            "--window",
+            "0.8:1.2",
+            "--side",
+            "l",
+        ],
+        "/jointset/hip_l/SpatialTransform/rotation2: a rotation about [-1.0, 0.0, 0.0] driven by hip_adduction_l: 3-D joints are not planarised by default (the sagittal import reads rotations about z); --hold zero",
+    );
+    refused(
+        &[
+            MODEL_3D,
+            "--motion",
+            MOTION_3D,
+            "--window",
+            "0.8:1.2",
+            "--side",
+            "l",
+            "--hold",
+            "zero",
+        ],
+        "/jointset/ankle_l/SpatialTransform/rotation1: the sagittal rotation of ankle_angle_l is about the oblique axis [0.10501355, 0.17402245, 0.97912632], 11.73 deg from z: not planar; --oblique-as-z",
+    );
+    // Leg6Dof9Musc's constant hip rotations are not held: refused.
+    refused(
+        &[
+            "data/opensim/leg6dof9musc.osim",
+            "--motion",
+            "data/opensim/subject01_walk_IK.mot",
+            "--window",
+            "0.2:0.6",
+            "--hold",
+            "zero",
+            "--oblique-as-z",
+        ],
+        "/jointset/hip_r/SpatialTransform/rotation2: a constant rotation of -0.01555646 rad",
+    );
+}
+
+#[test]
+fn the_planarised_3d_problem_solves_and_opensim_gives_the_documented_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let problem = common::path(SHIPPED_3D);
+    let r = colloc(
+        &[
+            "run",
+            problem.to_str().unwrap(),
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
+    let sol = read_json(&out.join("solution.json"));
+    assert_eq!(sol["status"], "solved", "{}", sol["message"]);
+    assert_eq!(sol["nodes"], 101);
+    let Some(py) = python() else {
+        let msg =
+            "no OpenSim virtual environment (.venv-opensim/bin/python or $COLLOC_OPENSIM_PYTHON)";
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!("CI=true and {msg} (.ci/run creates it)");
+        }
+        eprintln!("skipped the OpenSim part: {msg}");
+        return;
+    };
+    let r = Command::new(&py)
+        .arg(common::path("tests/opensim/import_check.py"))
+        .args(["--osim", common::path(MODEL_3D).to_str().unwrap()])
+        .args(["--problem", problem.to_str().unwrap()])
+        .args(["--solution", out.to_str().unwrap()])
+        .args(["--motion", common::path(MOTION_3D).to_str().unwrap()])
+        .args(["--expect", common::path(ERRORS_3D).to_str().unwrap()])
+        .current_dir(dir.path())
+        .output()
+        .expect("run the OpenSim import check");
+    let log = stdout_and_stderr(&r);
+    println!("{log}");
+    assert!(
+        r.status.success(),
+        "the OpenSim import check failed:\n{log}"
+    );
+    assert!(log.contains("poses: 50 of 101 nodes"), "{log}");
+    assert!(log.contains("per-muscle errors checked against"), "{log}");
+    // The exact muscles are documented as exact: at most 1e-6 m.
+    let errors = read_json(&common::path(ERRORS_3D));
+    let exact = errors["held"]
+        .as_object()
+        .unwrap()
+        .values()
+        .filter(|e| e["length_m"].as_f64().unwrap() <= 1e-6 && e["moment_arm_m"].as_f64().unwrap() <= 1e-6)
+        .count();
+    assert_eq!(exact, 20, "{errors}");
 }
 
 /// `colloc import` with `args` (relative to the repository) exits 2 with a
