@@ -189,6 +189,10 @@ fn the_planarised_3d_model_imports_to_the_shipped_problem_byte_for_byte() {
         "pelvis_tz held at 0",
         "ankle_angle_l is 11.73 deg from z, taken as z",
         "not imported: ercspn_l (a point on torso)",
+        // The muscles each approximation touches, named in the notes.
+        "for the muscles crossing it (4): med_gas_l, soleus_l, tib_post_l, tib_ant_l",
+        "for the muscles crossing it (18): glut_med1_l",
+        "subtalar_angle_l held at its default value",
     ] {
         assert!(log.contains(held), "expected `{held}` in: {log}");
     }

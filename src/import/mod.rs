@@ -297,6 +297,9 @@ struct Placement {
     offset: [f64; 2],
     /// The body origin's lateral (z) coordinate, relative to the pelvis'.
     lateral: f64,
+    /// The coordinates of the non-welded joints lumped above it (held at
+    /// their default values).
+    lumped_at_default: Vec<String>,
 }
 
 fn xy(v: &[f64; 3]) -> [f64; 2] {
@@ -360,6 +363,9 @@ struct ChainJoint<'a> {
     translation: Option<(OsimFunction, OsimFunction)>,
     constant_shift: [f64; 2],
     lateral_shift: f64,
+    /// What the import approximates at this joint (--hold, --oblique-as-z),
+    /// for the note that names the muscles crossing it.
+    approximated: Vec<String>,
 }
 
 /// A joint lumped at its coordinates' default values must not move its
@@ -454,7 +460,7 @@ fn hold_rotation(
     a: &crate::interop::opensim::osim::TransformAxis,
     args: &ImportArgs,
     notes: &mut Vec<String>,
-) -> Result<(), ImportError> {
+) -> Result<String, ImportError> {
     if args.hold != Some(Hold::Zero) {
         return fail(format!(
             "{el}: a rotation about {:?} driven by {}: 3-D joints are not planarised by default (the sagittal import reads rotations about z); --hold zero holds such coordinates at 0",
@@ -484,7 +490,7 @@ fn hold_rotation(
         "{el}: {} held at 0 (--hold zero): its rotation about {:?} is left out",
         a.coordinates[0], a.axis
     ));
-    Ok(())
+    Ok(a.coordinates[0].clone())
 }
 
 fn chain_joint<'a>(
@@ -505,6 +511,7 @@ fn chain_joint<'a>(
                 translation: None,
                 constant_shift: [0.0, 0.0],
                 lateral_shift: 0.0,
+                approximated: Vec::new(),
             })
         }
         JointKind::Custom => {
@@ -512,6 +519,7 @@ fn chain_joint<'a>(
                 ImportError(format!("{}: a CustomJoint without a SpatialTransform", j.element))
             })?;
             let sagittal = sagittal_rotation(j, axes, args)?;
+            let mut approximated = Vec::new();
             let mut coordinate = None;
             let mut tx = None;
             let mut ty = None;
@@ -531,7 +539,8 @@ fn chain_joint<'a>(
                         if is_z(&a.axis) && coordinate.is_some() {
                             return fail(format!("{el}: a second rotation about z"));
                         }
-                        hold_rotation(&el, a, args, notes)?;
+                        let c = hold_rotation(&el, a, args, notes)?;
+                        approximated.push(format!("{c} held at 0 (--hold zero; exact where the trial's {c} is 0)"));
                         continue;
                     }
                     match (&a.function, a.coordinates.as_slice()) {
@@ -549,6 +558,10 @@ fn chain_joint<'a>(
                         }
                     }
                     if !is_z(&a.axis) {
+                        approximated.push(format!(
+                            "its oblique axis taken as z (--oblique-as-z; exact only at {} = 0)",
+                            a.coordinates.join(", ")
+                        ));
                         notes.push(format!(
                             "{el}: the axis {:?} of {} is {:.2} deg from z, taken as z with the same angle (--oblique-as-z): the distal bodies turn in the sagittal plane instead of about the oblique axis; the error of the muscle lengths and moment arms against OpenSim is in docs/import.md",
                             a.axis,
@@ -606,6 +619,7 @@ fn chain_joint<'a>(
                 translation,
                 constant_shift: shift,
                 lateral_shift,
+                approximated,
             })
         }
         other => fail(format!(
@@ -648,6 +662,7 @@ pub fn build(
             segment: "pelvis".into(),
             offset: [0.0, 0.0],
             lateral: 0.0,
+            lumped_at_default: Vec::new(),
         },
     )];
     const SEGMENTS: [&str; 3] = ["thigh", "shank", "foot"];
@@ -686,6 +701,7 @@ pub fn build(
                 segment: seg.into(),
                 offset: [-j.child.translation[0], -j.child.translation[1]],
                 lateral,
+                lumped_at_default: Vec::new(),
             },
         ));
         parent = j.child.body.clone();
@@ -706,6 +722,10 @@ pub fn build(
             }
             let welded = j.kind == JointKind::Weld
                 || (!j.coordinates.is_empty() && j.coordinates.iter().all(|c| c.locked));
+            let mut below = p.lumped_at_default.clone();
+            if !welded {
+                below.extend(j.coordinates.iter().map(|c| c.name.clone()));
+            }
             if !welded {
                 notes.push(format!(
                     "{}: a {:?} joint below the foot, lumped into the foot with its coordinates at their default values",
@@ -727,6 +747,7 @@ pub fn build(
                     segment: "foot".into(),
                     offset,
                     lateral,
+                    lumped_at_default: below,
                 },
             ));
             grew = true;
@@ -934,6 +955,7 @@ pub fn build(
     let joint_of_coordinate = |c: &str| chain.iter().position(|j| j.coordinate == c);
     let mut muscles = Vec::new();
     let mut skipped = Vec::new();
+    let mut crossing: Vec<(String, Vec<usize>, Vec<String>)> = Vec::new();
     for m in &model.muscles {
         if let Some(w) = wanted {
             if !w.contains(&m.name) {
@@ -961,6 +983,8 @@ pub fn build(
         }
         let mut path = Vec::new();
         let mut off_chain = None;
+        let mut on_segments = Vec::new();
+        let mut on_lumped = Vec::new();
         for (k, pt) in points.iter().enumerate() {
             let (name, body) = match pt {
                 OsimPathPoint::Fixed { name, body, .. }
@@ -971,6 +995,13 @@ pub fn build(
                 off_chain = Some(body.clone());
                 break;
             };
+            on_segments.push(
+                ["pelvis", "thigh", "shank", "foot"]
+                    .iter()
+                    .position(|s| *s == p.segment)
+                    .expect("a placed body is on a segment"),
+            );
+            on_lumped.extend(p.lumped_at_default.iter().cloned());
             let el = format!("{}/path point {} ({name})", m.element, k + 1);
             let mut spec = match pt {
                 OsimPathPoint::Fixed { location, .. }
@@ -1057,6 +1088,43 @@ pub fn build(
             continue;
         }
         muscles.push(paper::muscle(m, path, &mut notes));
+        crossing.push((m.name.clone(), on_segments, on_lumped));
+    }
+    // Which muscles each approximation touches (--hold, --oblique-as-z, joints
+    // lumped below the foot at their defaults): named, measured in docs/import.md.
+    for (k, c) in chain.iter().enumerate() {
+        if c.approximated.is_empty() {
+            continue;
+        }
+        let names: Vec<&str> = crossing
+            .iter()
+            .filter(|(_, segs, _)| {
+                segs.iter().any(|&s| s <= k) && segs.iter().any(|&s| s > k)
+            })
+            .map(|(n, _, _)| n.as_str())
+            .collect();
+        notes.push(format!(
+            "{}: {}: the lengths and moment arms differ from OpenSim's for the muscles crossing it ({}): {}",
+            c.joint.element,
+            c.approximated.join("; "),
+            names.len(),
+            if names.is_empty() { "none".to_string() } else { names.join(", ") }
+        ));
+    }
+    let mut lumped_coords: Vec<&String> = crossing.iter().flat_map(|(_, _, l)| l).collect();
+    lumped_coords.sort();
+    lumped_coords.dedup();
+    for coord in lumped_coords {
+        let names: Vec<&str> = crossing
+            .iter()
+            .filter(|(_, _, l)| l.contains(coord))
+            .map(|(n, _, _)| n.as_str())
+            .collect();
+        notes.push(format!(
+            "{coord} held at its default value (a joint lumped into the foot): exact where the trial's {coord} equals it; the muscles with points beyond it ({}): {}",
+            names.len(),
+            names.join(", ")
+        ));
     }
     if !skipped.is_empty() {
         notes.push(format!(
