@@ -559,7 +559,7 @@ fn chain_joint<'a>(
                     }
                     if !is_z(&a.axis) {
                         approximated.push(format!(
-                            "its oblique axis taken as z (--oblique-as-z; exact only at {} = 0)",
+                            "its oblique axis taken as z (--oblique-as-z: lengths equal OpenSim's only at {} = 0, moment arms are about z instead of the axis)",
                             a.coordinates.join(", ")
                         ));
                         notes.push(format!(
