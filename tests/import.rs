@@ -299,7 +299,9 @@ fn the_planarised_3d_problem_solves_and_opensim_gives_the_documented_errors() {
         .as_object()
         .unwrap()
         .values()
-        .filter(|e| e["length_m"].as_f64().unwrap() <= 1e-6 && e["moment_arm_m"].as_f64().unwrap() <= 1e-6)
+        .filter(|e| {
+            e["length_m"].as_f64().unwrap() <= 1e-6 && e["moment_arm_m"].as_f64().unwrap() <= 1e-6
+        })
         .count();
     assert_eq!(exact, 20, "{errors}");
 }

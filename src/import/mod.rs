@@ -1098,9 +1098,7 @@ pub fn build(
         }
         let names: Vec<&str> = crossing
             .iter()
-            .filter(|(_, segs, _)| {
-                segs.iter().any(|&s| s <= k) && segs.iter().any(|&s| s > k)
-            })
+            .filter(|(_, segs, _)| segs.iter().any(|&s| s <= k) && segs.iter().any(|&s| s > k))
             .map(|(n, _, _)| n.as_str())
             .collect();
         notes.push(format!(
@@ -1264,7 +1262,11 @@ fn pelvis_coordinates(
             }
             notes.push(format!(
                 "{el}: {c} held at 0 (--hold zero): the pelvis' {} {:?} is left out",
-                if k < 3 { "rotation about" } else { "translation along" },
+                if k < 3 {
+                    "rotation about"
+                } else {
+                    "translation along"
+                },
                 a.axis
             ));
             continue;
