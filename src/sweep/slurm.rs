@@ -57,9 +57,10 @@ pub fn chunks(m: &Manifest, chunk_size: usize) -> Vec<Vec<usize>> {
 /// sbatch reads word by word, without shell quoting).
 pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> {
     let shown = dir.root.display().to_string();
-    if shown.contains(char::is_whitespace) || shown.contains('%') {
+    if !sbatch_word(&shown) || shown.contains('%') {
         return Err(format!(
-            "--slurm: the sweep directory {shown} has a space or `%`, which sbatch's --output cannot hold; choose another --out"
+            "--slurm: the sweep directory {} has a space, a quote, a backslash, a control character or `%`, which an `#SBATCH --output` line cannot hold; choose another --out",
+            escape_controls(&shown)
         ));
     }
     for (flag, v) in [
@@ -69,15 +70,19 @@ pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> 
         ("--account", &opts.account),
     ] {
         if let Some(v) = v {
-            if v.is_empty() || v.contains(char::is_whitespace) {
-                return Err(format!("{flag} `{v}`: expected one word, without spaces"));
+            if !sbatch_word(v) {
+                return Err(format!(
+                    "{flag} `{}`: expected one word, without spaces, quotes, backslashes or control characters",
+                    escape_controls(v)
+                ));
             }
         }
     }
     for o in &opts.sbatch_option {
-        if !o.starts_with('-') || o.contains(['\n', '\r']) {
+        if !o.starts_with('-') || o.contains(char::is_control) {
             return Err(format!(
-                "--sbatch-option `{o}`: expected an sbatch option on one line, e.g. --sbatch-option=--qos=short"
+                "--sbatch-option `{}`: expected an sbatch option on one line, without control characters, e.g. --sbatch-option=--qos=short",
+                escape_controls(o)
             ));
         }
         let name = o.split(['=', ' ']).next().unwrap_or("");
@@ -101,9 +106,35 @@ pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> 
     Ok(())
 }
 
-/// Single-quotes a word for the shell.
-fn quote(s: &str) -> String {
+/// Single-quotes a word for the shell: inside single quotes bash gives no
+/// character a meaning (not `$`, `` ` ``, `\\`, `;` nor a newline); a
+/// single quote itself is closed, escaped and reopened.
+pub fn quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', r"'\''"))
+}
+
+/// Text for a `#` comment line of the script: control characters (a
+/// newline would end the comment, and what follows would run) written as
+/// escapes (`\n`, `\u{1b}`).
+pub fn escape_controls(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// A value an `#SBATCH` line holds as one word: sbatch splits its lines at
+/// white space and gives quotes and backslashes a meaning of its own.
+fn sbatch_word(s: &str) -> bool {
+    !s.is_empty()
+        && !s
+            .chars()
+            .any(|c| c.is_whitespace() || c.is_control() || matches!(c, '"' | '\'' | '\\'))
 }
 
 /// Writes `DIR/slurm/sweep.sbatch`; returns its path and the task count.
@@ -125,7 +156,7 @@ pub fn write_script(
     let _ = writeln!(
         s,
         "# colloc sweep of {}: {} valid variants in {tasks} array tasks of up to {chunk_size}.",
-        m.problem,
+        escape_controls(&m.problem),
         m.valid().len()
     );
     let _ = writeln!(s, "# Submit: sbatch {shown}/slurm/sweep.sbatch");
@@ -201,7 +232,9 @@ pub fn submit(dir: &SweepDir, script: &Path) -> Result<String, String> {
         ));
     }
     let jobs = dir.slurm().join("jobs");
-    let mut prev = std::fs::read_to_string(&jobs).unwrap_or_default();
+    // (Not a FIFO or device: that is refused by the write below.)
+    let mut prev =
+        crate::problem::read_text_limited(&jobs, 1 << 20, "job list").unwrap_or_default();
     prev.push_str(&id);
     prev.push('\n');
     crate::output::write_file_atomically(&jobs, prev.as_bytes())
