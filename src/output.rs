@@ -1,8 +1,11 @@
 //! Where outputs go: refusing a target that is one of the user's inputs,
 //! and putting a run's output directory in place as a whole ([`staged`]).
 
+pub mod digest;
+pub mod kind;
 mod staged;
 
+pub use kind::{check_output_file, check_owned_dir, read_regular, InputError, MAX_SOLUTION_BYTES};
 pub use staged::{test_delay, OutputTarget};
 
 use std::fs;
@@ -69,9 +72,44 @@ pub fn check_output_dir(out: &Path, files: &[&str], inputs: &[&Path]) -> Result<
 
 /// Writes `bytes` to `path` through a temporary file beside it (fsynced,
 /// then renamed over `path`): a reader sees the old file or the new one,
-/// never a truncated one.
+/// never a truncated one. Refuses (InvalidInput) a `path` that is anything
+/// but a regular file or nothing ([`check_output_file`]): renaming over a
+/// device, a FIFO or a symbolic link would replace the node itself.
 pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_file_inner(path, bytes, true)
+}
+
+/// [`write_file_atomically`] without the fsync: still all or nothing for a
+/// reader and for a killed process, not across a power loss. For the many
+/// small files of a sweep's plan, which the caller flushes at once
+/// ([`sync_filesystem`]).
+pub fn write_file_atomically_unsynced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_file_inner(path, bytes, false)
+}
+
+/// Flushes the file system holding `dir` (`syncfs`): one flush for many
+/// files written unsynced.
+pub fn sync_filesystem(dir: &Path) -> std::io::Result<()> {
+    let f = fs::File::open(dir)?;
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::io::AsRawFd;
+        // SAFETY: syncfs on a valid, open descriptor.
+        if unsafe { libc::syncfs(f.as_raw_fd()) } != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        Ok(())
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        f.sync_all()
+    }
+}
+
+fn write_file_inner(path: &Path, bytes: &[u8], sync: bool) -> std::io::Result<()> {
     use std::io::Write;
+    check_output_file(path)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
     let name = path
         .file_name()
         .ok_or_else(|| std::io::Error::other("expected a file name"))?;
@@ -80,10 +118,18 @@ pub fn write_file_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         name.to_string_lossy(),
         std::process::id()
     ));
+    // Our own name (the pid): a leftover of a killed process with the same
+    // pid goes first; create_new never follows a link someone put there.
+    let _ = fs::remove_file(&tmp);
     let result = (|| {
-        let mut f = fs::File::create(&tmp)?;
+        let mut f = fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
+        if sync {
+            f.sync_all()?;
+        }
         fs::rename(&tmp, path)
     })();
     if result.is_err() {

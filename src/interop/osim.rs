@@ -583,6 +583,11 @@ pub fn main(problem: &Path, out: &Path) -> ExitCode {
         );
         return ExitCode::from(2);
     }
+    // A device, FIFO or symbolic link at --out is refused, not replaced.
+    if let Err(e) = crate::output::check_output_file(out) {
+        crate::errln!("error: --out {e}");
+        return ExitCode::from(2);
+    }
     let m = OsimModel::from_problem(&p);
     if let Err(e) = crate::output::write_file_atomically(out, m.xml().as_bytes()) {
         crate::errln!("error: cannot write {}: {e}", out.display());

@@ -191,6 +191,15 @@ impl OutputTarget {
         if !canonical.is_dir() {
             return Err(OutputError::NotADirectory(dir));
         }
+        // The swap would move the working directory of whoever started the
+        // run (`--out .`, `--out ..`) out from under it.
+        if let Ok(cwd) = std::env::current_dir().and_then(fs::canonicalize) {
+            if cwd.starts_with(&canonical) {
+                return Err(unusable(
+                    "it is the working directory or holds it; a run swaps its output directory in place as a whole: choose a directory below it, e.g. --out out".into(),
+                ));
+            }
+        }
         let (Some(parent), Some(name)) = (canonical.parent(), canonical.file_name()) else {
             return Err(unusable(
                 "expected a directory with a parent (a run swaps its output directory into place)"

@@ -676,12 +676,16 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
+    crate::output::check_output_file(path)
+        .map_err(|e| PlotError::Write(path.display().to_string(), e))?;
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    // Removed on every failure (a full disk must not leave a partial
+    // temporary file behind).
+    let r = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
+    if r.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        err(e)
-    })
+    }
+    r.map_err(err)
 }
 
 #[cfg(test)]

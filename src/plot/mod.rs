@@ -50,6 +50,16 @@ pub enum Source {
 /// Resolves an input path: a file is a solution; a directory with
 /// `bench.csv` a bench directory; one with `solution.json` a run's.
 pub fn source(path: &Path) -> Result<Source, PlotError> {
+    // A FIFO, a device or a socket is named for what it is, not read.
+    if let Ok(m) = std::fs::metadata(path) {
+        if !m.is_file() && !m.is_dir() {
+            return Err(PlotError::Input(format!(
+                "{}: it is {}; expected a solution.json, a run's output directory or a bench directory",
+                path.display(),
+                crate::output::kind::describe(&m)
+            )));
+        }
+    }
     if path.is_file() {
         return Ok(Source::Solution(path.to_path_buf()));
     }
@@ -93,6 +103,22 @@ fn labels(paths: &[PathBuf], sols: &[Solution], given: &[String]) -> Vec<String>
 
 /// Draws every figure the inputs allow into `out`; returns the files.
 pub fn plot(inputs: &[PathBuf], out: &Path, given: &[String]) -> Result<Vec<PathBuf>, PlotError> {
+    // --out is a directory (made if missing): anything else is bad input,
+    // refused before any figure is drawn.
+    if let Ok(m) = std::fs::metadata(out) {
+        if !m.is_dir() {
+            return Err(PlotError::Input(format!(
+                "--out {}: it is {}; expected a directory for the figures",
+                out.display(),
+                crate::output::kind::describe(&m)
+            )));
+        }
+    } else if std::fs::symlink_metadata(out).is_ok() {
+        return Err(PlotError::Input(format!(
+            "--out {}: it is a symbolic link to nothing; expected a directory for the figures",
+            out.display()
+        )));
+    }
     let mut sol_paths = Vec::new();
     let mut benches = Vec::new();
     for p in inputs {

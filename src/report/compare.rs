@@ -127,9 +127,26 @@ fn json_path(p: &serde_path_to_error::Path) -> String {
 
 /// Reads a `solution.json` as the typed [`Solution`]; errors name the key.
 pub fn read_solution(path: &Path) -> Result<Solution, CompareError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CompareError::new(path, None, format!("cannot read: {e}")))?;
-    let doc: Value = serde_json::from_str(&text)
+    // A regular file of bounded size only (a FIFO or /dev/zero is named,
+    // not read).
+    let bytes = crate::output::read_regular(path, crate::output::MAX_SOLUTION_BYTES, "solution")
+        .map_err(|e| CompareError::new(path, None, e.to_string()))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        CompareError::new(
+            path,
+            None,
+            format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })?;
+    solution_from_text(path, &text)
+}
+
+/// Parses a `solution.json` already read from `path` (named in errors).
+pub fn solution_from_text(path: &Path, text: &str) -> Result<Solution, CompareError> {
+    let doc: Value = serde_json::from_str(text)
         .map_err(|e| CompareError::new(path, None, format!("not valid JSON: {e}")))?;
     if !doc.is_object() {
         return Err(CompareError::new(
@@ -610,6 +627,7 @@ fn num(x: f64) -> String {
 /// could not be written).
 pub fn run(a: &Path, b: &Path, out: Option<&Path>) -> Result<Comparison, (u8, String)> {
     if let Some(o) = out {
+        crate::output::check_output_file(o).map_err(|e| (2, format!("--out {e}")))?;
         for input in [a, b] {
             if crate::output::same_file(o, input) {
                 return Err((
