@@ -72,6 +72,10 @@ pub(super) fn build_reference(
 }
 
 /// The grid, which the reference must cover.
+/// Smallest accepted time between two grid nodes, s (the flagship's
+/// swing of 0.4 s on the largest grid, 100 000 nodes, has 4e-6 s).
+pub const MIN_NODE_SPACING_S: f64 = 1e-6;
+
 pub(super) fn build_grid(file: &ProblemFile) -> Result<Grid, ProblemError> {
     let t = &file.reference.time_s;
     let g = &file.grid;
@@ -87,6 +91,19 @@ pub(super) fn build_grid(file: &ProblemFile) -> Result<Grid, ProblemError> {
         ));
     }
     super::check_nodes(g.nodes).map_err(|m| err("grid.nodes", m))?;
+    // A degenerate grid (tf_s = 1e-9) would pass every check of the model
+    // and leave the post-processing with steps of no duration. (The
+    // spacing is a number: t0 and tf are finite and tf > t0.)
+    let spacing = (g.tf_s - g.t0_s) / (g.nodes - 1) as f64;
+    if spacing < MIN_NODE_SPACING_S {
+        return Err(err(
+            "grid.tf_s",
+            format!(
+                "the grid [{}, {}] s with {} nodes has nodes {spacing:e} s apart; expected at least {MIN_NODE_SPACING_S:e} s (a longer horizon or fewer nodes)",
+                g.t0_s, g.tf_s, g.nodes
+            ),
+        ));
+    }
     if g.t0_s < t[0] || g.tf_s > t[t.len() - 1] {
         return Err(err(
             "reference.time_s",

@@ -48,13 +48,20 @@ pub fn lag_by_correlation(time: &[f64], s: &[f64], f: &[f64]) -> f64 {
         return 0.0;
     }
     let dt = (time[n - 1] - time[0]) / (n - 1) as f64;
+    if !(dt.is_finite() && dt > 0.0) || s.len() < n || f.len() < n {
+        return 0.0;
+    }
     let centred = |v: &[f64]| -> Vec<f64> {
-        let m = mean(v);
-        v.iter().map(|x| x - m).collect()
+        let m = mean(&v[..n]);
+        v[..n].iter().map(|x| x - m).collect()
     };
     let (sc, fc) = (centred(s), centred(f));
-    let lo = -(0.1 / dt).round() as isize;
-    let hi = (0.15 / dt).round() as isize;
+    // Shifts beyond the series share no node: the loop runs over at most
+    // 2n - 1 shifts whatever the node spacing (a grid of 1e-9 s would
+    // otherwise ask for 1e8 of them, 1e-300 s for an endless range).
+    let most = (n - 1) as f64;
+    let lo = -(0.1 / dt).round().min(most) as isize;
+    let hi = (0.15 / dt).round().min(most) as isize;
     let mut best = (f64::NEG_INFINITY, 0isize);
     for k in lo..=hi {
         let (mut num, mut ss, mut ff) = (0.0, 0.0, 0.0);
