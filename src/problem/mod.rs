@@ -17,6 +17,7 @@ use std::path::Path;
 use crate::backend::SolverSettings;
 use crate::ocp::{Grid, Ocp};
 use crate::simulate::SimulationSettings;
+pub use reference::MIN_NODE_SPACING_S;
 pub use schema::*;
 
 /// What a JSON value is, for messages: `null`, `a number`, `an object`, ...
@@ -69,6 +70,9 @@ pub struct Problem {
     pub body_mass_kg: Option<f64>,
     /// The file as parsed (read only inside this module, and by tests).
     pub file: ProblemFile,
+    /// SHA-256 of the file's text as read ([`Problem::load`]; None when
+    /// built from text): a solution names the file it solved.
+    pub file_sha256: Option<String>,
 }
 
 /// Largest accepted number of grid nodes, from the file (`grid.nodes`) or
@@ -96,26 +100,8 @@ pub fn check_nodes(n: usize) -> Result<usize, String> {
 /// whole), without a UTF-8 byte-order mark. Errors say what went wrong
 /// (the caller names the file).
 pub fn read_text_limited(path: &Path, limit: u64, what: &str) -> Result<String, String> {
-    use std::io::Read;
-    let f = std::fs::File::open(path).map_err(|e| format!("cannot read the {what}: {e}"))?;
-    let too_big = |n: u64| {
-        format!(
-            "the {what} is too large ({n} bytes); expected at most {limit} bytes ({} MiB)",
-            limit >> 20
-        )
-    };
-    if let Ok(meta) = f.metadata() {
-        if meta.is_file() && meta.len() > limit {
-            return Err(too_big(meta.len()));
-        }
-    }
-    let mut bytes = Vec::new();
-    f.take(limit + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| format!("cannot read the {what}: {e}"))?;
-    if bytes.len() as u64 > limit {
-        return Err(too_big(bytes.len() as u64));
-    }
+    // A regular file only: a FIFO, a device or a directory is named, not read.
+    let bytes = crate::output::read_regular(path, limit, what).map_err(|e| e.to_string())?;
     let text = String::from_utf8(bytes).map_err(|e| {
         format!(
             "cannot read the {what}: it is not UTF-8 text (invalid byte at offset {})",
@@ -137,7 +123,9 @@ impl Problem {
         // The caller names the file; the message says what went wrong.
         let text = read_text_limited(path, MAX_PROBLEM_BYTES, "problem file")
             .map_err(|e| checks::err("", e))?;
-        Self::from_json(&text)
+        let mut p = Self::from_json(&text)?;
+        p.file_sha256 = Some(crate::output::digest::sha256_hex(text.as_bytes()));
+        Ok(p)
     }
 
     /// Parses and validates a problem from JSON text. Errors name the JSON
@@ -196,6 +184,7 @@ impl Problem {
             simulation,
             body_mass_kg: file.subject.as_ref().map(|s| s.mass_kg),
             file,
+            file_sha256: None,
         })
     }
 

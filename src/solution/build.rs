@@ -31,6 +31,7 @@ pub fn from_outcome(problem: &Problem, outcome: &Outcome) -> Solution {
         solver: outcome.backend.name().to_string(),
         scheme: outcome.scheme.map(|s| s.name().to_string()),
         problem: Some(problem.name.clone()),
+        problem_sha256: problem.file_sha256.clone(),
         objective: Objective::from(outcome.objective),
         iterations: outcome.iterations,
         solve_time_s: outcome.solve_time_s,
@@ -65,6 +66,7 @@ pub fn simulated(
         message,
         solver: "simulate".into(),
         problem: Some(problem.name.clone()),
+        problem_sha256: problem.file_sha256.clone(),
         objective: Objective::from(Some(ocp.objective_on_nodes(traj))),
         solve_time_s,
         ..Solution::default()

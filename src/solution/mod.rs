@@ -199,6 +199,10 @@ pub struct Solution {
     /// The problem's name.
     #[serde(default)]
     pub problem: Option<String>,
+    /// SHA-256 of the problem file's text the run read (a sweep ties each
+    /// result to its variant's file by it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub problem_sha256: Option<String>,
     #[serde(default)]
     pub nodes: usize,
     #[serde(default)]

@@ -15,6 +15,7 @@ pub mod runner;
 pub mod slurm;
 pub mod spec;
 pub mod table;
+pub mod verify;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -22,8 +22,12 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::spec::{Spec, Variant};
-use crate::output::write_file_atomically;
+use crate::output::{read_regular, write_file_atomically};
 use crate::problem::{read_text_limited, Problem, MAX_PROBLEM_BYTES};
+
+/// Largest manifest read, bytes (100 000 variants of a few parameters take
+/// about 30 MB).
+pub const MAX_MANIFEST_BYTES: u64 = 256 << 20;
 
 /// The manifest's format tag.
 pub const FORMAT: &str = "colloc-sweep/1";
@@ -46,6 +50,10 @@ pub struct Entry {
     pub variant: Variant,
     /// The validation error (JSON path and message), as `check` gives it.
     pub invalid: Option<String>,
+    /// SHA-256 of the variant's problem file (`variants/ID.json`): a run's
+    /// result counts only if its record names this digest (`verify`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sha256: Option<String>,
 }
 
 /// The paths inside a sweep directory.
@@ -96,10 +104,34 @@ impl SweepDir {
         self.root.join("slurm")
     }
 
+    /// Checks that the directories colloc writes into inside the sweep
+    /// directory are real directories (a symbolic link, e.g. `figures`
+    /// pointing elsewhere, would lead the writes outside), and that the
+    /// files it replaces there are regular files.
+    pub fn check_layout(&self) -> Result<(), String> {
+        for sub in ["variants", "runs", "records", "logs", "figures", "slurm"] {
+            crate::output::check_owned_dir(&self.root.join(sub))?;
+        }
+        crate::output::check_owned_dir(&self.slurm().join("logs"))?;
+        for f in [
+            self.manifest(),
+            self.base_problem(),
+            self.table_csv(),
+            self.table_md(),
+            self.root.join(".lock"),
+            self.slurm().join("sweep.sbatch"),
+            self.slurm().join("jobs"),
+        ] {
+            crate::output::check_output_file(&f)?;
+        }
+        Ok(())
+    }
+
     /// Reads the manifest of an existing sweep.
     pub fn read_manifest(&self) -> Result<Manifest, String> {
         let f = self.manifest();
-        let text = read_text_limited(&f, 256 << 20, "sweep manifest")
+        self.check_layout()?;
+        let text = read_text_limited(&f, MAX_MANIFEST_BYTES, "sweep manifest")
             .map_err(|e| format!("{}: {e}", f.display()))?;
         let m: Manifest = serde_json::from_str(&text).map_err(|e| {
             format!(
@@ -116,11 +148,35 @@ impl SweepDir {
             ));
         }
         let n = m.spec.parameters.len();
+        if let Some((i, p)) = m
+            .spec
+            .parameters
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.path.parse::<super::path::JsonPath>().is_err())
+        {
+            return Err(format!(
+                "{}: parameters[{i}].path `{}` is not a JSON path of a problem file; the manifest was edited?",
+                f.display(),
+                p.path
+            ));
+        }
+        if m.variants.len() > super::spec::MAX_VARIANTS {
+            return Err(format!(
+                "{}: {} variants; expected at most {}; the manifest was edited?",
+                f.display(),
+                m.variants.len(),
+                super::spec::MAX_VARIANTS
+            ));
+        }
+        // An id names files and directories (`runs/ID`): digits only, as
+        // the plan writes them (no `..`, no `/`).
         if let Some((k, e)) = m.variants.iter().enumerate().find(|(_, e)| {
             e.variant.values.len() != n
                 || e.variant.position.len() != n
                 || e.variant.id.is_empty()
-                || e.variant.id.contains(['/', '\\'])
+                || e.variant.id.len() > 12
+                || !e.variant.id.bytes().all(|b| b.is_ascii_digit())
         }) {
             return Err(format!(
                 "{}: variants[{k}] (id `{}`) does not fit the {n} parameters; the manifest was edited?",
@@ -152,6 +208,18 @@ impl Manifest {
             .collect::<Vec<_>>()
             .join(", ")
     }
+}
+
+/// The sweep directory `out` is a run directory of (`DIR/runs/ID` where
+/// `DIR/sweep.json` exists), if any.
+pub fn sweep_of_run_dir(out: &Path) -> Option<PathBuf> {
+    let out = std::path::absolute(out).ok()?;
+    let runs = out.parent()?;
+    if runs.file_name()? != "runs" {
+        return None;
+    }
+    let root = runs.parent()?;
+    root.join("sweep.json").exists().then(|| root.to_path_buf())
 }
 
 /// Locks the sweep directory for this process (`DIR/.lock`, flock): a
@@ -209,9 +277,9 @@ pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, S
             }
         }
     }
-    let mut entries = Vec::new();
-    let mut texts = Vec::new();
-    for v in spec.variants() {
+    let variants = spec.variants();
+    // A variant's problem file: the base with the variant's values set.
+    let make = |v: &Variant| -> (String, Option<String>, Value) {
         let mut value = base.clone();
         let mut invalid = None;
         for (p, x) in spec.parameters.iter().zip(&v.values) {
@@ -221,12 +289,46 @@ pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, S
             }
         }
         let text = serde_json::to_string_pretty(&value).expect("a Value serializes") + "\n";
+        (text, invalid, value)
+    };
+    // Checked as `check` does, on every core (100 000 variants in seconds);
+    // only the digests and errors are kept (the texts are made again to be
+    // written, rather than held: a gigabyte for 100 000 flagship variants).
+    let checked: Vec<(String, Option<String>, Option<String>)> = par_map(variants.len(), |k| {
+        let (text, mut invalid, value) = make(&variants[k]);
         if invalid.is_none() {
             invalid = Problem::from_json(&text).err().map(|e| e.to_string());
         }
-        texts.push(text);
+        let warm = match value.pointer("/solver/warm_start") {
+            Some(Value::String(f)) if invalid.is_none() => Some(f.clone()),
+            _ => None,
+        };
+        (
+            crate::output::digest::sha256_hex(text.as_bytes()),
+            invalid,
+            warm,
+        )
+    });
+    // Each distinct warm start read once: the run would refuse it (exit 2)
+    // after the sweep started; the plan says so first.
+    let mut warm_checked: std::collections::HashMap<String, Option<String>> = Default::default();
+    let mut entries = Vec::with_capacity(variants.len());
+    for (v, (digest, mut invalid, warm)) in variants.iter().zip(checked) {
+        if let Some(f) = warm {
+            invalid = warm_checked
+                .entry(f.clone())
+                .or_insert_with(|| {
+                    // Relative: to the variant's file, as `colloc run` reads it.
+                    let file = dir.root.join("variants").join(&f);
+                    crate::report::compare::read_solution(&file)
+                        .err()
+                        .map(|e| format!("solver.warm_start: {e}"))
+                })
+                .clone();
+        }
         entries.push(Entry {
-            variant: v,
+            variant: v.clone(),
+            sha256: Some(digest),
             invalid,
         });
     }
@@ -238,11 +340,40 @@ pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, S
     let manifest = Manifest {
         format: FORMAT.into(),
         problem: problem.display().to_string(),
-        spec,
+        spec: spec.clone(),
         variants: entries,
     };
-    write_dir(dir, &manifest, &text, &texts)?;
+    write_dir(dir, &manifest, &text, &|k| make(&variants[k]).0)?;
     Ok(manifest)
+}
+
+/// `f(0), ..., f(n - 1)` on every core, in order.
+pub fn par_map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let threads = std::thread::available_parallelism()
+        .map(|t| t.get())
+        .unwrap_or(1)
+        .clamp(1, 16)
+        .min(n.max(1));
+    if threads <= 1 || n < 64 {
+        return (0..n).map(f).collect();
+    }
+    let chunk = n.div_ceil(threads);
+    let f = &f;
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                s.spawn(move || {
+                    (t * chunk..((t + 1) * chunk).min(n))
+                        .map(f)
+                        .collect::<Vec<T>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    })
 }
 
 /// A relative `solver.warm_start` is relative to the problem file; the
@@ -261,8 +392,14 @@ fn absolute_warm_start(base: &mut Value, problem: &Path) -> Result<(), String> {
     Ok(())
 }
 
-fn write_dir(dir: &SweepDir, m: &Manifest, base: &str, texts: &[String]) -> Result<(), String> {
+fn write_dir(
+    dir: &SweepDir,
+    m: &Manifest,
+    base: &str,
+    text_of: &(dyn Fn(usize) -> String + Sync),
+) -> Result<(), String> {
     let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+    dir.check_layout()?;
     let occupied = std::fs::read_dir(&dir.root)
         .map(|mut d| d.next().is_some())
         .unwrap_or(false);
@@ -274,7 +411,8 @@ fn write_dir(dir: &SweepDir, m: &Manifest, base: &str, texts: &[String]) -> Resu
     }
     if dir.manifest().exists() {
         let old = dir.read_manifest()?;
-        let old_base = std::fs::read_to_string(dir.base_problem()).unwrap_or_default();
+        let old_base = read_text_limited(&dir.base_problem(), MAX_PROBLEM_BYTES, "base problem")
+            .unwrap_or_default();
         if old.spec != m.spec || old_base != base {
             return Err(format!(
                 "{} holds another sweep ({}); give a new --out, or the same problem and --set to resume it",
@@ -291,19 +429,33 @@ fn write_dir(dir: &SweepDir, m: &Manifest, base: &str, texts: &[String]) -> Resu
         let p = dir.root.join(sub);
         std::fs::create_dir_all(&p).map_err(|e| io(&p, e))?;
     }
-    write_if_changed(&dir.base_problem(), base.as_bytes())?;
-    for (e, text) in m.variants.iter().zip(texts) {
-        write_if_changed(&dir.variant_file(&e.variant.id), text.as_bytes())?;
-    }
-    let json = serde_json::to_string_pretty(m).expect("the manifest serializes") + "\n";
-    write_if_changed(&dir.manifest(), json.as_bytes())
+    write_if_changed(&dir.base_problem(), base.as_bytes(), true)?;
+    // The variants' files unsynced, on every core, then one flush of the
+    // file system before the manifest (written last, synced) names them: a
+    // power loss leaves no manifest over missing variants. (An fsync per
+    // file made 20 000 variants take minutes.)
+    let written = par_map(m.variants.len(), |k| {
+        let path = dir.variant_file(&m.variants[k].variant.id);
+        write_if_changed(&path, text_of(k).as_bytes(), false)
+    });
+    written.into_iter().collect::<Result<Vec<()>, String>>()?;
+    crate::output::sync_filesystem(&dir.root).map_err(|e| io(&dir.root, e))?;
+    let json = serde_json::to_string(m).expect("the manifest serializes") + "\n";
+    write_if_changed(&dir.manifest(), json.as_bytes(), true)
 }
 
 /// Writes a file atomically unless it already holds these bytes (a resumed
-/// sweep leaves its files, and their times, alone).
-fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    if std::fs::read(path).ok().as_deref() == Some(bytes) {
+/// sweep leaves its files, and their times, alone); `sync`: fsynced.
+fn write_if_changed(path: &Path, bytes: &[u8], sync: bool) -> Result<(), String> {
+    // (A FIFO or device there is not read: write_file_atomically refuses it.)
+    let limit = bytes.len() as u64;
+    if read_regular(path, limit, "file").ok().as_deref() == Some(bytes) {
         return Ok(());
     }
-    write_file_atomically(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+    let r = if sync {
+        write_file_atomically(path, bytes)
+    } else {
+        crate::output::write_file_atomically_unsynced(path, bytes)
+    };
+    r.map_err(|e| format!("{}: {e}", path.display()))
 }

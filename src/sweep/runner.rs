@@ -17,8 +17,10 @@ use serde::{Deserialize, Serialize};
 
 use super::plan::{Manifest, SweepDir};
 use super::spec::Variant;
+use super::verify;
 use crate::backend::Status;
-use crate::output::write_file_atomically;
+use crate::output::digest::sha256_hex;
+use crate::output::{read_regular, write_file_atomically, MAX_SOLUTION_BYTES};
 
 /// How the sweep ran one variant (`DIR/records/ID.json`).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -34,6 +36,13 @@ pub struct Record {
     /// Wall time of the `colloc run` process(es), s.
     pub wall_s: f64,
     pub exit_code: Option<i32>,
+    /// SHA-256 of the variant's problem file the run was given (the
+    /// manifest's, unless the file was changed; see `verify`).
+    #[serde(default)]
+    pub problem_sha256: Option<String>,
+    /// SHA-256 of the `solution.json` the run wrote (None: it wrote none).
+    #[serde(default)]
+    pub solution_sha256: Option<String>,
     /// The `colloc` arguments of the run that gave the result (its warm
     /// start included), to reproduce it alone.
     pub command: Vec<String>,
@@ -81,37 +90,46 @@ pub struct Tally {
     pub interrupted: bool,
 }
 
-/// The status of a variant's run on disk, if it has one.
-pub fn status_on_disk(dir: &SweepDir, id: &str) -> Option<Status> {
-    #[derive(Deserialize)]
-    struct Head {
-        status: Status,
-    }
-    let text = std::fs::read_to_string(dir.solution(id)).ok()?;
-    serde_json::from_str::<Head>(&text).ok().map(|h| h.status)
-}
-
 /// (inode, modification time) of a file, if it exists.
 fn file_identity(path: &Path) -> Option<(u64, SystemTime)> {
     use std::os::unix::fs::MetadataExt;
-    let m = std::fs::metadata(path).ok()?;
+    let m = std::fs::symlink_metadata(path).ok()?;
     Some((m.ino(), m.modified().ok()?))
 }
 
-/// The status of the solution a run just wrote; None if it wrote none (the
-/// file is still the one from before it started, or there is none).
-fn fresh_status(dir: &SweepDir, id: &str, before: Option<(u64, SystemTime)>) -> Option<Status> {
+/// The status and SHA-256 of the solution a run just wrote; None if it
+/// wrote none (the file is still the one from before it started, or there
+/// is none, or it is not a regular file of bounded size).
+fn fresh_solution(
+    dir: &SweepDir,
+    id: &str,
+    before: Option<(u64, SystemTime)>,
+) -> Option<(Status, String)> {
     let now = file_identity(&dir.solution(id))?;
     if Some(now) == before {
         return None;
     }
-    status_on_disk(dir, id)
+    let bytes = read_regular(&dir.solution(id), MAX_SOLUTION_BYTES, "solution").ok()?;
+    let status = std::str::from_utf8(&bytes)
+        .ok()
+        .and_then(verify::solution_status)
+        .and_then(|s| serde_json::from_value::<Status>(serde_json::Value::String(s)).ok())?;
+    Some((status, sha256_hex(&bytes)))
 }
 
-/// A variant's record (`DIR/records/ID.json`), if the sweep wrote one.
-pub fn read_record(dir: &SweepDir, id: &str) -> Option<Record> {
-    let text = std::fs::read_to_string(dir.record(id)).ok()?;
-    serde_json::from_str(&text).ok()
+/// A variant's record (`DIR/records/ID.json`): None if the sweep wrote
+/// none; an error if it is not a regular file of bounded size holding a
+/// record.
+pub fn read_record(dir: &SweepDir, id: &str) -> Result<Option<Record>, String> {
+    let path = dir.record(id);
+    if std::fs::symlink_metadata(&path).is_err() {
+        return Ok(None);
+    }
+    let bytes = read_regular(&path, verify::MAX_RECORD_BYTES, "record")
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_slice(&bytes)
+        .map(Some)
+        .map_err(|e| format!("{}: not a run record: {e}", path.display()))
 }
 
 struct Running {
@@ -120,6 +138,8 @@ struct Running {
     /// The run's solution.json before it started (inode, modification
     /// time): a run that writes none must not pass for the previous one's.
     before: Option<(u64, SystemTime)>,
+    /// SHA-256 of the variant's problem file when the run was started.
+    problem_sha256: Option<String>,
     warm: Option<usize>,
     started: Instant,
     /// Wall time of an earlier, failed warm attempt.
@@ -190,9 +210,12 @@ impl<'a> Scheduler<'a> {
         settings: &'a RunnerSettings,
     ) -> Self {
         let variants: Vec<&Variant> = manifest.variants.iter().map(|e| &e.variant).collect();
-        let solved: Vec<bool> = variants
+        // Solved only as far as it checks (a foreign or tampered result is
+        // run again).
+        let solved: Vec<bool> = manifest
+            .variants
             .iter()
-            .map(|v| status_on_disk(dir, &v.id) == Some(Status::Solved))
+            .map(|e| e.invalid.is_none() && verify::check(dir, e).solved())
             .collect();
         let mut tally = Tally::default();
         let mut pending = Vec::new();
@@ -245,7 +268,7 @@ impl<'a> Scheduler<'a> {
 
     /// Starts the next run (a cold retry first); false if none is left.
     fn start_next(&mut self) -> Result<bool, String> {
-        refresh_solved(self.dir, &self.variants, &mut self.solved);
+        refresh_solved(self.dir, self.manifest, &mut self.solved);
         let (k, warm, earlier_s, warm_failed) = if let Some((k, s)) = self.cold_retry.pop() {
             (k, None, s, true)
         } else {
@@ -262,11 +285,13 @@ impl<'a> Scheduler<'a> {
             (k, warm, 0.0, false)
         };
         let before = file_identity(&self.dir.solution(&self.variants[k].id));
+        let problem_sha256 = verify::variant_digest(self.dir, &self.variants[k].id);
         let (child, args) = spawn(self.dir, &self.variants, k, warm, self.settings)?;
         self.running.push(Running {
             k,
             child,
             before,
+            problem_sha256,
             args,
             warm,
             started: Instant::now(),
@@ -328,7 +353,7 @@ impl<'a> Scheduler<'a> {
             };
             let r = self.running.swap_remove(i);
             let v = self.variants[r.k];
-            let status = fresh_status(self.dir, &v.id, r.before);
+            let status = fresh_solution(self.dir, &v.id, r.before).map(|(s, _)| s);
             // Exit 2 is bad input or a run directory another run holds:
             // a cold start would not change it.
             let unsolved = status != Some(Status::Solved)
@@ -374,7 +399,8 @@ fn finish(
 ) -> Result<String, String> {
     let id = &variants[r.k].id;
     let wall = r.earlier_s + r.started.elapsed().as_secs_f64();
-    let status = fresh_status(dir, id, r.before);
+    let fresh = fresh_solution(dir, id, r.before);
+    let status = fresh.as_ref().map(|(s, _)| *s);
     let record = Record {
         id: id.clone(),
         status: status
@@ -384,6 +410,8 @@ fn finish(
         warm_start_failed: r.warm_failed,
         wall_s: wall,
         exit_code: code,
+        problem_sha256: r.problem_sha256.clone(),
+        solution_sha256: fresh.map(|(_, d)| d),
         command: r.args.clone(),
     };
     let json = serde_json::to_string_pretty(&record).expect("a record serializes") + "\n";
@@ -466,10 +494,16 @@ fn nearest_solved(k: usize, solved: &[bool], variants: &[&Variant]) -> Option<us
 }
 
 /// Marks what other processes (Slurm tasks of the same sweep) solved since:
-/// their records, written once a run's outputs are in place.
-fn refresh_solved(dir: &SweepDir, variants: &[&Variant], solved: &mut [bool]) {
-    for (k, v) in variants.iter().enumerate() {
-        if !solved[k] && read_record(dir, &v.id).is_some_and(|r| r.status == "solved") {
+/// their records, written once a run's outputs are in place, and only as
+/// far as the result checks.
+fn refresh_solved(dir: &SweepDir, m: &Manifest, solved: &mut [bool]) {
+    for (k, e) in m.variants.iter().enumerate() {
+        if !solved[k]
+            && e.invalid.is_none()
+            && read_record(dir, &e.variant.id)
+                .is_ok_and(|r| r.is_some_and(|r| r.status == "solved"))
+            && verify::check(dir, e).solved()
+        {
             solved[k] = true;
         }
     }
@@ -485,11 +519,28 @@ fn spawn(
     let id = &variants[k].id;
     let log_path = dir.log(id);
     // Appended: a cold retry keeps the failed warm attempt's log above it.
-    let mut log = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&log_path)
-        .map_err(|e| format!("{}: {e}", log_path.display()))?;
+    // Neither a link out of the sweep (O_NOFOLLOW) nor a FIFO (O_NONBLOCK,
+    // then refused) nor a device: a regular file of the sweep's.
+    let mut log = {
+        use std::os::unix::fs::OpenOptionsExt;
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+            .open(&log_path)
+            .map_err(|e| format!("{}: {e}", log_path.display()))?
+    };
+    match log.metadata() {
+        Ok(m) if m.is_file() => {}
+        Ok(m) => {
+            return Err(format!(
+                "{}: it is {}; expected a log file colloc writes",
+                log_path.display(),
+                crate::output::kind::describe(&m)
+            ))
+        }
+        Err(e) => return Err(format!("{}: {e}", log_path.display())),
+    }
     let err = log
         .try_clone()
         .map_err(|e| format!("{}: {e}", log_path.display()))?;
@@ -498,6 +549,7 @@ fn spawn(
         dir.variant_file(id).display().to_string(),
         "--out".into(),
         dir.run_dir(id).display().to_string(),
+        "--sweep-run".into(),
     ];
     if let Some(w) = warm {
         args.push("--warm-start".into());

@@ -294,7 +294,7 @@ impl Variant {
             .iter()
             .zip(&other.position)
             .map(|(a, b)| a.abs_diff(*b))
-            .sum()
+            .fold(0usize, usize::saturating_add)
     }
 }
 

@@ -9,8 +9,8 @@ use indexmap::IndexMap;
 use serde_json::Value;
 
 use super::plan::{Manifest, SweepDir};
-use super::runner::read_record;
-use crate::report::compare::read_solution;
+use super::verify::{self, Check};
+use crate::report::compare::solution_from_text;
 use crate::solution::Objective;
 
 /// One finding of one run.
@@ -113,36 +113,47 @@ impl SweepTable {
                     row.message = why.clone();
                     return row;
                 }
-                let record = read_record(dir, &v.id);
-                if let Some(r) = &record {
-                    row.wall_s = Some(r.wall_s);
-                    row.warm_start_from = r.warm_start_from.clone();
-                }
-                let file = dir.solution(&v.id);
-                if !file.exists() {
-                    row.status = match &record {
-                        Some(r) => r.status.clone(),
-                        None => "not run".into(),
-                    };
-                    if record.is_some() {
-                        row.message = format!("no solution; see {}", dir.log(&v.id).display());
+                // Only as far as it checks (see `verify`): a missing,
+                // foreign or tampered result is reported as such.
+                match verify::check(dir, e) {
+                    Check::NoSolution(record) => {
+                        row.status = match &record {
+                            Some(r) => r.status.clone(),
+                            None => "not run".into(),
+                        };
+                        if let Some(r) = &record {
+                            row.wall_s = Some(r.wall_s);
+                            row.warm_start_from = r.warm_start_from.clone();
+                            row.message = format!("no solution; see {}", dir.log(&v.id).display());
+                        }
                     }
-                    return row;
-                }
-                match read_solution(&file) {
-                    Ok(sol) => fill(&mut row, &sol),
-                    Err(e) => {
-                        row.status = "unreadable".into();
-                        row.message = e.to_string();
+                    Check::Bad { status, why } => {
+                        row.status = status.into();
+                        row.message = why;
+                    }
+                    Check::Good { record, text } => {
+                        row.wall_s = Some(record.wall_s);
+                        row.warm_start_from = record.warm_start_from.clone();
+                        match solution_from_text(&dir.solution(&v.id), &text) {
+                            Ok(sol) => fill(&mut row, &sol),
+                            Err(e) => {
+                                row.status = "unreadable".into();
+                                row.message = e.to_string();
+                            }
+                        }
                     }
                 }
                 row
             })
             .collect();
-        let base: Value = std::fs::read_to_string(dir.base_problem())
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok())
-            .unwrap_or(Value::Null);
+        let base: Value = crate::problem::read_text_limited(
+            &dir.base_problem(),
+            crate::problem::MAX_PROBLEM_BYTES,
+            "base problem",
+        )
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(Value::Null);
         SweepTable {
             parameters: m.spec.parameters.iter().map(|p| p.path.clone()).collect(),
             labels: m

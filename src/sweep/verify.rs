@@ -1,0 +1,162 @@
+//! How far a sweep directory is trusted: a variant's result counts only if
+//! it checks. The plan records the SHA-256 of each variant's problem file
+//! in the manifest; the runner records, in `records/ID.json`, the digest of
+//! the problem file it ran and of the `solution.json` the run wrote. A
+//! result is the variant's if the run directory is a real directory, the
+//! solution is a regular file of bounded size whose digest is the
+//! record's, and the record's problem digest is the manifest's (and the
+//! variant's file still has it). Anything else is reported for what it is:
+//! `missing`, `foreign`, `tampered`, `unrecorded` or `unreadable`, never as
+//! the status the file claims.
+
+use super::plan::{Entry, SweepDir};
+use super::runner::{read_record, Record};
+use crate::output::digest::sha256_hex;
+use crate::output::{check_owned_dir, read_regular, MAX_SOLUTION_BYTES};
+
+/// Largest record file read, bytes (a record is a few hundred bytes).
+pub const MAX_RECORD_BYTES: u64 = 1 << 20;
+
+/// What a variant's run directory holds, as far as it checks.
+#[derive(Debug)]
+pub enum Check {
+    /// No solution: not run, or a run that wrote none (its record, if any).
+    NoSolution(Option<Record>),
+    /// A result that does not check: its status (`missing`, `foreign`, ...)
+    /// and why.
+    Bad { status: &'static str, why: String },
+    /// The variant's own result: its record and the solution's text.
+    Good { record: Record, text: String },
+}
+
+impl Check {
+    /// Whether this is a good result whose status is `solved`.
+    pub fn solved(&self) -> bool {
+        match self {
+            Check::Good { text, .. } => solution_status(text).as_deref() == Some("solved"),
+            _ => false,
+        }
+    }
+}
+
+/// The `status` field of a solution's text, if it has one.
+pub fn solution_status(text: &str) -> Option<String> {
+    #[derive(serde::Deserialize)]
+    struct Head {
+        status: String,
+    }
+    serde_json::from_str::<Head>(text).ok().map(|h| h.status)
+}
+
+/// The `problem_sha256` field of a solution's text, if it has one.
+pub fn solution_problem_digest(text: &str) -> Option<String> {
+    #[derive(serde::Deserialize)]
+    struct Head {
+        problem_sha256: Option<String>,
+    }
+    serde_json::from_str::<Head>(text)
+        .ok()
+        .and_then(|h| h.problem_sha256)
+}
+
+/// The digest of a variant's problem file as it is now, if it can be read.
+pub fn variant_digest(dir: &SweepDir, id: &str) -> Option<String> {
+    read_regular(
+        &dir.variant_file(id),
+        crate::problem::MAX_PROBLEM_BYTES,
+        "variant",
+    )
+    .ok()
+    .map(|b| sha256_hex(&b))
+}
+
+/// Checks a (valid) variant's run directory.
+pub fn check(dir: &SweepDir, e: &Entry) -> Check {
+    let id = &e.variant.id;
+    let bad = |status, why: String| Check::Bad { status, why };
+    let run = dir.run_dir(id);
+    if let Err(why) = check_owned_dir(&run) {
+        return bad("tampered", why);
+    }
+    let file = dir.solution(id);
+    let record = match read_record(dir, id) {
+        Ok(r) => r,
+        Err(why) => return bad("tampered", why),
+    };
+    let present = std::fs::symlink_metadata(&file).is_ok();
+    if !present {
+        return match record {
+            Some(r) if r.solution_sha256.is_some() => bad(
+                "missing",
+                format!(
+                    "{}: missing, though {} records a `{}` result of the run",
+                    file.display(),
+                    dir.record(id).display(),
+                    r.status
+                ),
+            ),
+            r => Check::NoSolution(r),
+        };
+    }
+    let bytes = match read_regular(&file, MAX_SOLUTION_BYTES, "solution") {
+        Ok(b) => b,
+        Err(err) => return bad("unreadable", format!("{}: {err}", file.display())),
+    };
+    let Some(record) = record else {
+        return bad(
+            "unrecorded",
+            format!(
+                "{}: no record of the sweep running it ({} is missing); it may come from anywhere",
+                file.display(),
+                dir.record(id).display()
+            ),
+        );
+    };
+    let digest = sha256_hex(&bytes);
+    if record.solution_sha256.as_deref() != Some(digest.as_str()) {
+        return bad(
+            "foreign",
+            format!(
+                "{}: not the result the sweep's run wrote (its SHA-256 {digest} differs from the one in {})",
+                file.display(),
+                dir.record(id).display()
+            ),
+        );
+    }
+    let expected = e.sha256.as_deref();
+    let named = std::str::from_utf8(&bytes)
+        .ok()
+        .and_then(solution_problem_digest);
+    if expected.is_none() || named.as_deref() != expected {
+        return bad(
+            "foreign",
+            format!(
+                "{}: the result of another problem file than this variant's (its `problem_sha256` is not the manifest's)",
+                file.display()
+            ),
+        );
+    }
+    if record.problem_sha256.as_deref() != expected {
+        return bad(
+            "foreign",
+            format!(
+                "{}: the run solved another problem file than this variant's (the SHA-256 in {} is not the manifest's)",
+                file.display(),
+                dir.record(id).display()
+            ),
+        );
+    }
+    if variant_digest(dir, id).as_deref() != expected {
+        return bad(
+            "tampered",
+            format!(
+                "{}: changed since the sweep was planned (its SHA-256 is not the manifest's)",
+                dir.variant_file(id).display()
+            ),
+        );
+    }
+    match String::from_utf8(bytes) {
+        Ok(text) => Check::Good { record, text },
+        Err(_) => bad("unreadable", format!("{}: not UTF-8 text", file.display())),
+    }
+}
