@@ -62,25 +62,27 @@ impl Axis {
             };
         }
         let mut seen: Vec<&Value> = Vec::new();
+        let mut index: std::collections::HashMap<String, usize> = Default::default();
         let x = t
             .rows
             .iter()
             .map(|r| {
                 let v = &r.values[p];
-                match seen.iter().position(|s| *s == v) {
-                    Some(i) => i as f64,
-                    None => {
-                        seen.push(v);
-                        (seen.len() - 1) as f64
-                    }
-                }
+                *index.entry(v.to_string()).or_insert_with(|| {
+                    seen.push(v);
+                    seen.len() - 1
+                }) as f64
             })
             .collect();
-        let names: Vec<String> = seen
+        let mut names: Vec<String> = seen
             .iter()
+            .take(MAX_LEGEND)
             .enumerate()
             .map(|(i, v)| format!("{i}: {}", plain(v)))
             .collect();
+        if seen.len() > MAX_LEGEND {
+            names.push(format!("... {} values in all", seen.len()));
+        }
         Axis {
             label: format!("{} ({})", t.labels[p], names.join(", ")),
             x,
@@ -91,7 +93,9 @@ impl Axis {
 /// The rows grouped by the values of every parameter but `p`, each group's
 /// rows in the order of `p`'s value; with the group's legend label.
 fn groups<'a>(t: &'a SweepTable, p: usize, axis: &Axis) -> Vec<(String, Vec<(f64, &'a Row)>)> {
-    let mut out: Vec<(String, Vec<(f64, &Row)>)> = Vec::new();
+    // By label in a map: a linear search made 100 000 rows in thousands of
+    // groups quadratic.
+    let mut out: indexmap::IndexMap<String, Vec<(f64, &Row)>> = indexmap::IndexMap::new();
     for (i, r) in t.rows.iter().enumerate() {
         let label = t
             .parameters
@@ -102,16 +106,18 @@ fn groups<'a>(t: &'a SweepTable, p: usize, axis: &Axis) -> Vec<(String, Vec<(f64
             .map(|(_, (name, v))| format!("{name}={}", plain(v)))
             .collect::<Vec<_>>()
             .join(", ");
-        match out.iter_mut().find(|(l, _)| *l == label) {
-            Some((_, v)) => v.push((axis.x[i], r)),
-            None => out.push((label, vec![(axis.x[i], r)])),
-        }
+        out.entry(label).or_default().push((axis.x[i], r));
     }
+    let mut out: Vec<(String, Vec<(f64, &Row)>)> = out.into_iter().collect();
     for (_, v) in &mut out {
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
     }
     out
 }
+
+/// At most this many legend entries (beyond, a legend is unreadable and
+/// its drawing alone took seconds).
+const MAX_LEGEND: usize = 12;
 
 fn legend(groups: &[(String, Vec<(f64, &Row)>)]) -> Vec<LegendEntry> {
     if groups.len() < 2 {
@@ -119,6 +125,7 @@ fn legend(groups: &[(String, Vec<(f64, &Row)>)]) -> Vec<LegendEntry> {
     }
     groups
         .iter()
+        .take(MAX_LEGEND)
         .enumerate()
         .map(|(k, (label, _))| LegendEntry {
             label: label.clone(),
