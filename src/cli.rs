@@ -49,6 +49,10 @@ pub struct RunFlags {
     /// Quiet: no Ipopt log, no progress table.
     #[arg(long, short)]
     pub quiet: bool,
+    /// A sweep's own run into its run directory (`colloc sweep` passes
+    /// it); without it, `--out DIR/runs/ID` of a sweep is refused.
+    #[arg(long, hide = true)]
+    pub sweep_run: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -151,6 +155,13 @@ pub fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, 
     }
     if flags.quiet {
         settings.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
+        // Quiet is about the console: an `output_file` asked for still gets
+        // Ipopt's log, at its default level unless one is given.
+        let c = &settings.solver.collocation;
+        if c.ipopt_output_file().is_some() && !c.ipopt.iter().any(|(k, _)| k == "file_print_level")
+        {
+            settings.set_ipopt("file_print_level", colloc_ipopt::OptionValue::Int(5));
+        }
     }
     if let Some(f) = &flags.warm_start {
         let sol =

@@ -24,6 +24,15 @@ use colloc::{errln, outln};
 const INTERRUPTED: u8 = 130;
 
 fn main() -> ExitCode {
+    // `colloc run` catches Ctrl-C and SIGTERM first of all, before it even
+    // parses its command line: a signal while the problem loads must not be
+    // lost, nor ignored when the run was started with SIGINT ignored (a
+    // shell's background job). The solve then stops at its first
+    // iteration and writes that iterate, status `interrupted`, exit 130.
+    let run_flag = std::env::args_os()
+        .nth(1)
+        .is_some_and(|a| a == "run")
+        .then(interrupt_flag);
     // A closed pipe (`colloc run ... | head -1`) must not end a run before
     // it writes its outputs: ignore SIGPIPE (writes to the pipe then fail
     // with EPIPE, which every print of the CLI ignores, see colloc::console;
@@ -51,7 +60,13 @@ fn main() -> ExitCode {
             flags,
             out,
             plot,
-        } => cmd_run(&problem, &flags, out, plot),
+        } => cmd_run(
+            &problem,
+            &flags,
+            out,
+            plot,
+            run_flag.unwrap_or_else(interrupt_flag),
+        ),
         Command::Sweep(args) => colloc::sweep::main(&args),
         Command::ExportOsim { problem, out } => colloc::interop::osim::main(&problem, &out),
     }
@@ -74,6 +89,13 @@ fn cmd_check(path: &Path) -> ExitCode {
     };
     if let Err(e) = check_evaluations(&p) {
         return bad_input(path, &e);
+    }
+    // The previous solution a run would start from must be one.
+    if let Some(f) = &p.solver.warm_start_file {
+        let file = path.parent().unwrap_or(Path::new(".")).join(f);
+        if let Err(e) = colloc::report::compare::read_solution(&file) {
+            return bad_input(path, &format!("solver.warm_start: {e}"));
+        }
     }
     let l = p.ocp.model.layout();
     outln!(
@@ -254,7 +276,15 @@ impl colloc::backend::Observer for ProgressTable {
     }
 }
 
-fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>, plot: bool) -> ExitCode {
+/// `colloc run`; `flag` is set by Ctrl-C or SIGTERM (see `interrupt_flag`,
+/// installed before anything else).
+fn cmd_run(
+    path: &Path,
+    flags: &RunFlags,
+    out: Option<PathBuf>,
+    plot: bool,
+    flag: Arc<AtomicBool>,
+) -> ExitCode {
     let problem = match Problem::load(path) {
         Ok(p) => p,
         Err(e) => return bad_input(path, &e.to_string()),
@@ -275,18 +305,28 @@ fn cmd_run(path: &Path, flags: &RunFlags, out: Option<PathBuf>, plot: bool) -> E
             warm_file = Some(file);
         }
     }
+    let out = out.unwrap_or_else(|| default_out(path, &settings.tag()));
+    // A sweep's run directory belongs to the sweep (its record ties the
+    // result to the variant); only the sweep's own runs write there.
+    if !flags.sweep_run {
+        if let Some(sweep) = colloc::sweep::plan::sweep_of_run_dir(&out) {
+            return usage(format!(
+                "--out {}: it is a run directory of the sweep in {}; the sweep writes its results there itself (colloc sweep ... resumes it); choose another --out",
+                out.display(),
+                sweep.display()
+            ));
+        }
+    }
     let mut inputs = vec![path];
     if let Some(f) = &warm_file {
         inputs.push(f);
     }
-    let out = out.unwrap_or_else(|| default_out(path, &settings.tag()));
     // Locked, checked and with its staging directory before any solve.
     let target = match OutputTarget::prepare(&out, &run_output_files(&settings, plot), &inputs) {
         Ok(t) => t,
         Err(e) => return usage(e),
     };
     settings.solver.collocation.ipopt_output_dir = Some(target.staging().to_path_buf());
-    let flag = interrupt_flag();
     let mut table = ProgressTable::default();
     let observer: &mut dyn colloc::backend::Observer =
         if flags.quiet { &mut Silent } else { &mut table };
