@@ -132,8 +132,10 @@ impl SweepTable {
                         row.message = why;
                     }
                     Check::Good { record, text } => {
-                        row.wall_s = Some(record.wall_s);
-                        row.warm_start_from = record.warm_start_from.clone();
+                        if let Some(r) = record {
+                            row.wall_s = Some(r.wall_s);
+                            row.warm_start_from = r.warm_start_from.clone();
+                        }
                         match solution_from_text(&dir.solution(&v.id), &text) {
                             Ok(sol) => fill(&mut row, &sol),
                             Err(e) => {

@@ -25,8 +25,12 @@ pub enum Check {
     /// A result that does not check: its status (`missing`, `foreign`, ...)
     /// and why.
     Bad { status: &'static str, why: String },
-    /// The variant's own result: its record and the solution's text.
-    Good { record: Record, text: String },
+    /// The variant's own result: its record (if the sweep wrote one) and
+    /// the solution's text.
+    Good {
+        record: Option<Record>,
+        text: String,
+    },
 }
 
 impl Check {
@@ -85,8 +89,10 @@ pub fn check(dir: &SweepDir, e: &Entry) -> Check {
     };
     let present = std::fs::symlink_metadata(&file).is_ok();
     if !present {
+        // A record of a run that wrote a result (a digest, or a status
+        // only a solution has) without the result is a missing one.
         return match record {
-            Some(r) if r.solution_sha256.is_some() => bad(
+            Some(r) if r.solution_sha256.is_some() || r.status != "error" => bad(
                 "missing",
                 format!(
                     "{}: missing, though {} records a `{}` result of the run",
@@ -102,27 +108,9 @@ pub fn check(dir: &SweepDir, e: &Entry) -> Check {
         Ok(b) => b,
         Err(err) => return bad("unreadable", format!("{}: {err}", file.display())),
     };
-    let Some(record) = record else {
-        return bad(
-            "unrecorded",
-            format!(
-                "{}: no record of the sweep running it ({} is missing); it may come from anywhere",
-                file.display(),
-                dir.record(id).display()
-            ),
-        );
-    };
     let digest = sha256_hex(&bytes);
-    if record.solution_sha256.as_deref() != Some(digest.as_str()) {
-        return bad(
-            "foreign",
-            format!(
-                "{}: not the result the sweep's run wrote (its SHA-256 {digest} differs from the one in {})",
-                file.display(),
-                dir.record(id).display()
-            ),
-        );
-    }
+    // The result's own tie to its problem file: the digest the run wrote
+    // into it must be the manifest's for this variant.
     let expected = e.sha256.as_deref();
     let named = std::str::from_utf8(&bytes)
         .ok()
@@ -136,15 +124,32 @@ pub fn check(dir: &SweepDir, e: &Entry) -> Check {
             ),
         );
     }
-    if record.problem_sha256.as_deref() != expected {
-        return bad(
-            "foreign",
-            format!(
-                "{}: the run solved another problem file than this variant's (the SHA-256 in {} is not the manifest's)",
-                file.display(),
-                dir.record(id).display()
-            ),
-        );
+    // The record, if the sweep wrote one (it is written after the run's
+    // result is in place: a sweep killed in between leaves none), must
+    // name this very file and the same problem.
+    if let Some(r) = &record {
+        if r.solution_sha256.as_deref().is_some_and(|d| d != digest) {
+            return bad(
+                "foreign",
+                format!(
+                    "{}: not the result the sweep's run wrote (its SHA-256 {digest} differs from the one in {})",
+                    file.display(),
+                    dir.record(id).display()
+                ),
+            );
+        }
+        if r.problem_sha256
+            .as_deref()
+            .is_some_and(|d| Some(d) != expected)
+        {
+            return bad(
+                "foreign",
+                format!(
+                    "{}: records a run of another problem file than this variant's",
+                    dir.record(id).display()
+                ),
+            );
+        }
     }
     if variant_digest(dir, id).as_deref() != expected {
         return bad(
