@@ -698,7 +698,7 @@ fn unreadable_problem_paths_are_refused() {
         assert_bad(
             &args.join(" "),
             &colloc(&args, dir.path()),
-            &["cannot read"],
+            &["a directory; expected a regular file"],
         );
     }
     assert!(!out_dir.exists());
@@ -1109,7 +1109,8 @@ fn out_is_refused_where_it_would_overwrite_an_input() {
             "--out",
             other.path().to_str().unwrap(),
         ],
-        other.path(),
+        // (From elsewhere: the working directory itself is refused as --out.)
+        dir.path(),
     );
     assert!(r.status.success(), "{}", text(&r.stderr));
     assert_eq!(std::fs::read(&p2).unwrap(), before);
