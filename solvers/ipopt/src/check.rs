@@ -12,7 +12,9 @@ use crate::registry::{self, OptionKind, OptionSpec};
 /// the option's type, finite, and inside its range or among its settings.
 /// (The file and linear-solver rules of [`Options::check`] come on top.)
 pub fn check_option(name: &str, value: &OptionValue) -> Result<&'static OptionSpec, OptionFault> {
-    let spec = registry::option_spec(name).ok_or(OptionFault::UnknownName {
+    // (Lazily: the suggestion's edit distances to every name in the table
+    // took a third of the time of checking a sweep's variants.)
+    let spec = registry::option_spec(name).ok_or_else(|| OptionFault::UnknownName {
         suggestion: registry::closest_option_name(name),
     })?;
     let expected = spec.kind;
