@@ -279,41 +279,44 @@ pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, S
     }
     let variants = spec.variants();
     // A variant's problem file: the base with the variant's values set.
-    let make = |v: &Variant| -> (String, Option<String>, Value) {
+    // A variant's problem file: the base with the variant's values set.
+    let value_of = |v: &Variant| -> (Value, Option<String>) {
         let mut value = base.clone();
-        let mut invalid = None;
         for (p, x) in spec.parameters.iter().zip(&v.values) {
             if let Err(e) = p.json_path().set(&mut value, x.clone()) {
-                invalid = Some(e);
-                break;
+                return (value, Some(e));
             }
         }
-        let text = serde_json::to_string_pretty(&value).expect("a Value serializes") + "\n";
-        (text, invalid, value)
+        (value, None)
     };
-    // Checked as `check` does, on every core (100 000 variants in seconds);
-    // only the digests and errors are kept (the texts are made again to be
-    // written, rather than held: a gigabyte for 100 000 flagship variants).
-    let checked: Vec<(String, Option<String>, Option<String>)> = par_map(variants.len(), |k| {
-        let (text, mut invalid, value) = make(&variants[k]);
+    let pretty =
+        |value: &Value| serde_json::to_string_pretty(value).expect("a Value serializes") + "\n";
+    // Checked as `check` does, on every core, from compact text (faster to
+    // make and read; an invalid variant is checked again from its file's
+    // text, for the line and column of the message). Only the errors are
+    // kept: the files are made again to be written rather than held (a
+    // gigabyte for 100 000 flagship variants).
+    let checked: Vec<(Option<String>, Option<String>)> = par_map(variants.len(), |k| {
+        let (value, mut invalid) = value_of(&variants[k]);
         if invalid.is_none() {
-            invalid = Problem::from_json(&text).err().map(|e| e.to_string());
+            let compact = serde_json::to_string(&value).expect("a Value serializes");
+            if Problem::from_json(&compact).is_err() {
+                invalid = Problem::from_json(&pretty(&value))
+                    .err()
+                    .map(|e| e.to_string());
+            }
         }
         let warm = match value.pointer("/solver/warm_start") {
             Some(Value::String(f)) if invalid.is_none() => Some(f.clone()),
             _ => None,
         };
-        (
-            crate::output::digest::sha256_hex(text.as_bytes()),
-            invalid,
-            warm,
-        )
+        (invalid, warm)
     });
     // Each distinct warm start read once: the run would refuse it (exit 2)
     // after the sweep started; the plan says so first.
     let mut warm_checked: std::collections::HashMap<String, Option<String>> = Default::default();
     let mut entries = Vec::with_capacity(variants.len());
-    for (v, (digest, mut invalid, warm)) in variants.iter().zip(checked) {
+    for (v, (mut invalid, warm)) in variants.iter().zip(checked) {
         if let Some(f) = warm {
             invalid = warm_checked
                 .entry(f.clone())
@@ -328,7 +331,7 @@ pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, S
         }
         entries.push(Entry {
             variant: v.clone(),
-            sha256: Some(digest),
+            sha256: None,
             invalid,
         });
     }
@@ -337,13 +340,16 @@ pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, S
             return Err(format!("no variant of the sweep is a valid problem: {e}"));
         }
     }
-    let manifest = Manifest {
+    let mut manifest = Manifest {
         format: FORMAT.into(),
         problem: problem.display().to_string(),
         spec: spec.clone(),
         variants: entries,
     };
-    write_dir(dir, &manifest, &text, &|k| make(&variants[k]).0)?;
+    // The files are written, and their digests taken, in one pass.
+    write_dir(dir, &mut manifest, &text, &|k| {
+        pretty(&value_of(&variants[k]).0)
+    })?;
     Ok(manifest)
 }
 
@@ -392,9 +398,11 @@ fn absolute_warm_start(base: &mut Value, problem: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// Writes the sweep directory: the base problem, every variant's file
+/// (their digests go into `m`), then the manifest.
 fn write_dir(
     dir: &SweepDir,
-    m: &Manifest,
+    m: &mut Manifest,
     base: &str,
     text_of: &(dyn Fn(usize) -> String + Sync),
 ) -> Result<(), String> {
@@ -436,9 +444,13 @@ fn write_dir(
     // file made 20 000 variants take minutes.)
     let written = par_map(m.variants.len(), |k| {
         let path = dir.variant_file(&m.variants[k].variant.id);
-        write_if_changed(&path, text_of(k).as_bytes(), false)
+        let text = text_of(k);
+        write_if_changed(&path, text.as_bytes(), false)
+            .map(|_| crate::output::digest::sha256_hex(text.as_bytes()))
     });
-    written.into_iter().collect::<Result<Vec<()>, String>>()?;
+    for (e, digest) in m.variants.iter_mut().zip(written) {
+        e.sha256 = Some(digest?);
+    }
     crate::output::sync_filesystem(&dir.root).map_err(|e| io(&dir.root, e))?;
     let json = serde_json::to_string(m).expect("the manifest serializes") + "\n";
     write_if_changed(&dir.manifest(), json.as_bytes(), true)
@@ -455,7 +467,28 @@ fn write_if_changed(path: &Path, bytes: &[u8], sync: bool) -> Result<(), String>
     let r = if sync {
         write_file_atomically(path, bytes)
     } else {
-        crate::output::write_file_atomically_unsynced(path, bytes)
+        write_new_or_replace(path, bytes)
     };
     r.map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// An unsynced write of a file nobody can be reading yet (a new sweep's
+/// variant, named by no manifest until the plan is flushed): created new
+/// (`O_EXCL`, never through a link) and written in place, which saves the
+/// temporary file and the rename per variant; an existing file is replaced
+/// atomically. A partial file a killed plan leaves is rewritten by the next
+/// (its bytes differ).
+fn write_new_or_replace(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+    {
+        Ok(mut f) => f.write_all(bytes),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            crate::output::write_file_atomically_unsynced(path, bytes)
+        }
+        Err(e) => Err(e),
+    }
 }
