@@ -958,7 +958,8 @@ fn write_outputs(
         ("history.csv", history_csv(results)),
     ] {
         let p = out.join(name);
-        std::fs::write(&p, text).map_err(|e| err(&p, e))?;
+        // (Never into a FIFO, a device or through a link: refused.)
+        crate::output::write_file_atomically(&p, text.as_bytes()).map_err(|e| err(&p, e))?;
         n += 1;
     }
     for r in results {
