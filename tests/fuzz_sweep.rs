@@ -466,18 +466,24 @@ fn mutated_sweep_directories_never_panic_or_hang_and_never_pass_a_changed_result
     let mut binary_codes = std::collections::BTreeMap::new();
     for i in 0..cases {
         let mut rng = ChaCha8Rng::seed_from_u64(0xd1_0000 + i as u64);
-        let mut changed = Vec::new();
         for _ in 0..rng.random_range(1..=3) {
             let (p, orig) = f.files.choose(&mut rng).unwrap();
             mutate(p, orig, &f.files, &mut rng);
-            let now = std::fs::symlink_metadata(p)
-                .ok()
-                .filter(|m| m.is_file())
-                .and_then(|_| std::fs::read(p).ok());
-            if now.as_deref() != Some(orig.as_slice()) {
-                changed.push(p.clone());
-            }
         }
+        // What differs from the fixture once every mutation is done (a
+        // second mutation of a file may give back its bytes).
+        let changed: Vec<PathBuf> = f
+            .files
+            .iter()
+            .filter(|(p, orig)| {
+                let now = std::fs::symlink_metadata(p)
+                    .ok()
+                    .filter(|m| m.is_file())
+                    .and_then(|_| std::fs::read(p).ok());
+                now.as_deref() != Some(orig.as_slice())
+            })
+            .map(|(p, _)| p.clone())
+            .collect();
         let t = Instant::now();
         let r = catch_unwind(AssertUnwindSafe(|| match dir.read_manifest() {
             Err(e) => {
