@@ -43,8 +43,9 @@ impl Table {
     }
 
     pub fn read(path: &Path) -> Result<Table, PlotError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| PlotError::Input(format!("{}: cannot read: {e}", path.display())))?;
+        // A regular file under the cap only (a FIFO would block the read).
+        let text = crate::problem::read_text_limited(path, 256 << 20, "bench table")
+            .map_err(|e| PlotError::Input(format!("{}: {e}", path.display())))?;
         Table::parse(&text, &path.display().to_string())
     }
 
