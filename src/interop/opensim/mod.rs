@@ -52,15 +52,22 @@ pub(crate) fn error(file: &str, element: &str, message: impl Into<String>) -> Os
     }
 }
 
-/// A file's text, or an error naming it.
+/// The largest OpenSim file read, bytes (models with many muscles are a
+/// few MB; a minute of 1000 Hz force-plate data about 20 MB).
+pub const MAX_FILE_BYTES: u64 = 256 << 20;
+
+/// A file's text, or an error naming it: a regular file (not a FIFO or a
+/// device) of at most [`MAX_FILE_BYTES`], in UTF-8.
 pub(crate) fn read_text(path: &Path) -> Result<(String, String), OsimError> {
     let label = path.display().to_string();
-    match std::fs::read_to_string(path) {
+    let bytes = crate::output::kind::read_regular(path, MAX_FILE_BYTES, "OpenSim file")
+        .map_err(|e| error(&label, "(file)", format!("cannot read the file: {e}")))?;
+    match String::from_utf8(bytes) {
         Ok(t) => Ok((t, label)),
         Err(e) => Err(error(
             &label,
             "(file)",
-            format!("cannot read the file: {e}"),
+            format!("cannot read the file: not UTF-8 text ({e})"),
         )),
     }
 }
