@@ -10,7 +10,11 @@
 mod common;
 
 use colloc::model::function::Curve;
-use colloc::model::geometry::{ActiveRange, MovingLocation, MusclePath, PathPoint};
+use colloc::interop::opensim::osim::monomial_exponents;
+use colloc::model::geometry::{
+    ActiveRange, MovingLocation, MusclePath, PathPoint, PolynomialLength,
+};
+use num_dual::Dual64;
 use colloc::model::linkage::{Kinematics, LinkTerms, Linkage, PelvisMotion, MAX_JOINTS};
 use rand::Rng;
 
@@ -306,7 +310,10 @@ fn knee_muscle(moving: bool, conditional: bool) -> MusclePath {
     }
     points.push(p);
     points.push(PathPoint::fixed(3, [0.1, -0.02]));
-    MusclePath { points }
+    MusclePath {
+        points,
+        polynomial: None,
+    }
 }
 
 #[test]
@@ -387,4 +394,93 @@ fn a_conditional_point_joins_the_path_inside_its_range_only() {
     let q = [0.3, -0.3, 0.1];
     let kin = l.kinematics(&q[..n]);
     assert_eq!(with.evaluate(&kin).length, without.evaluate(&kin).length);
+}
+
+/// The polynomial's value summed monomial by monomial from `powi`, apart
+/// from the code under test.
+fn polynomial_value(p: &PolynomialLength, q: &[f64]) -> f64 {
+    p.exponents
+        .iter()
+        .zip(&p.coefficients)
+        .map(|(e, c)| {
+            c * p
+                .joints
+                .iter()
+                .zip(e)
+                .map(|(&j, &k)| q[j].powi(k as i32))
+                .product::<f64>()
+        })
+        .sum()
+}
+
+#[test]
+fn polynomial_path_derivatives_match_finite_differences() {
+    let l = flagship_linkage();
+    let n = l.num_joints();
+    let mut rng = common::rng(21);
+    // Three joints of order 4 in the model's order, and two out of order
+    // (the knee before the hip) of order 5, as OpenSim's fitter writes them.
+    for (joints, order) in [(vec![0, 1, 2], 4), (vec![1, 0], 5), (vec![2], 3)] {
+        let exponents = monomial_exponents(joints.len(), order);
+        let coefficients = (0..exponents.len())
+            .map(|_| rng.random_range(-0.05..0.05))
+            .collect();
+        let poly = PolynomialLength {
+            joints: joints.clone(),
+            exponents,
+            coefficients,
+        };
+        let path = MusclePath {
+            points: Vec::new(),
+            polynomial: Some(poly.clone()),
+        };
+        assert!(!path.is_plain());
+        for j in 0..n {
+            assert_eq!(path.crosses(j), joints.contains(&j), "crosses({j})");
+        }
+        let h = 1e-5;
+        for _ in 0..500 {
+            let (q, _, _) = random_state(&mut rng, n);
+            let len = |qq: &[f64; MAX_JOINTS]| path.evaluate(&l.kinematics(&qq[..n]));
+            let base = len(&q);
+            let direct = polynomial_value(&poly, &q);
+            assert!(
+                (base.length - direct).abs() <= 1e-14 * (1.0 + direct.abs()),
+                "L {} vs {direct}",
+                base.length
+            );
+            for j in 0..n {
+                let (mut qp, mut qm) = (q, q);
+                qp[j] += h;
+                qm[j] -= h;
+                let (p, m) = (len(&qp), len(&qm));
+                let fd = (p.length - m.length) / (2.0 * h);
+                assert!(
+                    close(base.dlength[j], fd, 1.0, 1e-9),
+                    "dL/dq{j}: {} vs {fd}",
+                    base.dlength[j]
+                );
+                for k in 0..n {
+                    let fd = (p.dlength[k] - m.dlength[k]) / (2.0 * h);
+                    assert!(
+                        close(base.d2length[j][k], fd, 1.0, 1e-9),
+                        "d2L/dq{j}dq{k}: {} vs {fd}",
+                        base.d2length[j][k]
+                    );
+                }
+            }
+            // Over dual numbers: the length's derivative along a direction
+            // is the gradient's projection (the same code, generic).
+            let dir: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let qd: Vec<Dual64> = (0..n).map(|j| Dual64::new(q[j], dir[j])).collect();
+            let dual = path.evaluate(&l.kinematics(&qd[..]));
+            let proj: f64 = (0..n).map(|j| base.dlength[j] * dir[j]).sum();
+            assert!((dual.length.re - base.length).abs() <= 1e-15);
+            assert!(
+                (dual.length.eps - proj).abs() <= 1e-13,
+                "dual {} vs {proj}",
+                dual.length.eps
+            );
+        }
+    }
 }

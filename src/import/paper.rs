@@ -183,6 +183,7 @@ pub fn muscle(m: &OsimMuscle, path: Vec<PathPointSpec>, notes: &mut Vec<String>)
         activation_heat_W_per_kg: v[9],
         maintenance_heat_W_per_kg: v[10],
         path,
+        path_polynomial: None,
         source: Some(format!(
             "{} {e}: P = {e}/max_isometric_force; L_CE0 = optimal_fiber_length {} m x cos(pennation_angle_at_optimal {pen}); L_SR = tendon_slack_length; \
              SE stretch at P = {strain} L_SR ({strain_src}); b11 = b13 x max_contraction_velocity {} / cos^2(pennation) \

@@ -104,6 +104,109 @@ impl PathPoint {
 #[derive(Debug, Clone, PartialEq)]
 pub struct MusclePath {
     pub points: Vec<PathPoint>,
+    /// A length given as a polynomial of joint angles (OpenSim's
+    /// FunctionBasedPath with a MultivariatePolynomialFunction): when set,
+    /// `points` is unused (empty).
+    pub polynomial: Option<PolynomialLength>,
+}
+
+/// L(q) = sum_i c_i prod_d q_(joints[d])^(exponents[i][d]), m: a
+/// polynomial of the angles of some joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolynomialLength {
+    /// The joint each argument is (argument d is the angle of joint
+    /// `joints[d]`), distinct.
+    pub joints: Vec<usize>,
+    /// One exponent tuple per coefficient, each of `joints.len()` entries.
+    pub exponents: Vec<Vec<usize>>,
+    pub coefficients: Vec<f64>,
+}
+
+impl PolynomialLength {
+    /// P(q), its gradient and its Hessian, exactly (each monomial and its
+    /// derivatives from the powers of the angles).
+    pub fn evaluate<T: Real>(&self, kin: &Kinematics<T>) -> PathState<T> {
+        let zero = c::<T>(0.0);
+        let mut out = PathState {
+            length: zero,
+            dlength: [zero; MAX_JOINTS],
+            d2length: [[zero; MAX_JOINTS]; MAX_JOINTS],
+        };
+        let d = self.joints.len();
+        // pow[a][e] = q_a^e for e up to the largest exponent.
+        let top = self.exponents.iter().flatten().copied().max().unwrap_or(0);
+        let pow: Vec<Vec<T>> = self
+            .joints
+            .iter()
+            .map(|&j| {
+                let x = kin.angle[j];
+                let mut v = vec![c::<T>(1.0)];
+                for e in 1..=top {
+                    v.push(v[e - 1] * x);
+                }
+                v
+            })
+            .collect();
+        // x^e, (x^e)' = e x^(e-1), (x^e)'' = e (e-1) x^(e-2).
+        let p0 = |a: usize, e: usize| pow[a][e];
+        let p1 = |a: usize, e: usize| {
+            if e == 0 {
+                zero
+            } else {
+                pow[a][e - 1] * (e as f64)
+            }
+        };
+        let p2 = |a: usize, e: usize| {
+            if e < 2 {
+                zero
+            } else {
+                pow[a][e - 2] * ((e * (e - 1)) as f64)
+            }
+        };
+        for (ex, &coef) in self.exponents.iter().zip(&self.coefficients) {
+            if coef == 0.0 {
+                continue;
+            }
+            let term = |f: &dyn Fn(usize) -> T| {
+                let mut t = c::<T>(coef);
+                for a in 0..d {
+                    t *= f(a);
+                }
+                t
+            };
+            out.length += term(&|a| p0(a, ex[a]));
+            for a in 0..d {
+                let ja = self.joints[a];
+                out.dlength[ja] += term(&|b| if b == a { p1(b, ex[b]) } else { p0(b, ex[b]) });
+                for b in 0..d {
+                    let jb = self.joints[b];
+                    out.d2length[ja][jb] += term(&|k| {
+                        if a == b && k == a {
+                            p2(k, ex[k])
+                        } else if k == a || k == b {
+                            p1(k, ex[k])
+                        } else {
+                            p0(k, ex[k])
+                        }
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// Whether the length depends on joint j's angle (j is an argument
+    /// with a nonzero coefficient on a monomial containing it).
+    pub fn depends_on(&self, joint: usize) -> bool {
+        self.joints.iter().enumerate().any(|(a, &j)| {
+            j == joint
+                && self
+                    .exponents
+                    .iter()
+                    .zip(&self.coefficients)
+                    .any(|(e, &c)| e[a] > 0 && c != 0.0)
+        })
+    }
 }
 
 /// L and its derivatives at one configuration.
@@ -148,6 +251,9 @@ impl MusclePath {
     /// Joints the path crosses: joint j connects segment j and j+1, so it is
     /// crossed when points lie on both sides.
     pub fn crosses(&self, joint: usize) -> bool {
+        if let Some(p) = &self.polynomial {
+            return p.depends_on(joint);
+        }
         let lo = self.points.iter().map(|p| p.segment).min().unwrap_or(0);
         let hi = self.points.iter().map(|p| p.segment).max().unwrap_or(0);
         lo <= joint && hi > joint
@@ -155,13 +261,18 @@ impl MusclePath {
 
     /// Whether every point is fixed in its segment and always active.
     pub fn is_plain(&self) -> bool {
-        self.points
+        self.polynomial.is_none()
+            && self
+                .points
             .iter()
             .all(|p| p.moving.is_none() && p.active_when.is_none())
     }
 
     /// Length and its first and second derivatives in q.
     pub fn evaluate<T: Real>(&self, kin: &Kinematics<T>) -> PathState<T> {
+        if let Some(p) = &self.polynomial {
+            return p.evaluate(kin);
+        }
         if kin.general || !self.is_plain() {
             return self.evaluate_general(kin);
         }
@@ -213,6 +324,9 @@ impl MusclePath {
     /// conditional points: each point's position and derivatives from
     /// [`super::frames`], through the points active at this configuration.
     pub fn evaluate_general<T: Real>(&self, kin: &Kinematics<T>) -> PathState<T> {
+        if let Some(p) = &self.polynomial {
+            return p.evaluate(kin);
+        }
         let n = kin.n;
         let zero = c::<T>(0.0);
         let mut out = PathState {

@@ -3,7 +3,8 @@
 
 use crate::model::energy::{Lengthening, LengtheningEnergy, MassLength};
 use crate::model::function::Curve;
-use crate::model::geometry::{ActiveRange, MovingLocation, MusclePath, PathPoint};
+use crate::interop::opensim::osim::monomial_exponents;
+use crate::model::geometry::{ActiveRange, MovingLocation, MusclePath, PathPoint, PolynomialLength};
 use crate::model::linkage::{HipPath, Linkage, PelvisMotion, Segment, MAX_JOINTS};
 use crate::model::muscle::{MuscleParams, Smoothing};
 use crate::model::passive::PassiveJoint;
@@ -509,6 +510,9 @@ fn muscle_path(
     p: &str,
     m: &super::MuscleSpec,
 ) -> Result<MusclePath, ProblemError> {
+    if let Some(poly) = &m.path_polynomial {
+        return polynomial_path(file, p, m, poly);
+    }
     if m.path.len() < 2 {
         return Err(err(
             format!("{p}.path"),
@@ -581,11 +585,81 @@ fn muscle_path(
         }
         points.push(point);
     }
-    let path = MusclePath { points };
+    let path = MusclePath {
+        points,
+        polynomial: None,
+    };
     if !(0..file.linkage.segments.len()).any(|j| path.crosses(j)) {
         return Err(err(
             format!("{p}.path"),
             "the path crosses no joint: its points all lie on one segment",
+        ));
+    }
+    Ok(path)
+}
+
+/// A muscle whose length is a polynomial of joint angles (`path_polynomial`,
+/// with `path` empty): joints known and distinct, one finite coefficient per
+/// monomial of OpenSim's order.
+fn polynomial_path(
+    file: &ProblemFile,
+    p: &str,
+    m: &super::MuscleSpec,
+    poly: &super::PathPolynomialSpec,
+) -> Result<MusclePath, ProblemError> {
+    let pp = format!("{p}.path_polynomial");
+    if !m.path.is_empty() {
+        return Err(err(
+            format!("{p}.path"),
+            "expected no path points with path_polynomial (the polynomial is the length)",
+        ));
+    }
+    if poly.joints.is_empty() {
+        return Err(err(format!("{pp}.joints"), "expected at least one joint"));
+    }
+    let mut joints = Vec::new();
+    for (i, name) in poly.joints.iter().enumerate() {
+        let jp = format!("{pp}.joints[{i}]");
+        let j = joint_index(file, &jp, name)?;
+        if joints.contains(&j) {
+            return Err(err(jp, format!("joint `{name}` named twice")));
+        }
+        joints.push(j);
+    }
+    if poly.order > 20 {
+        return Err(err(
+            format!("{pp}.order"),
+            format!("expected an order of at most 20, got {}", poly.order),
+        ));
+    }
+    let exponents = monomial_exponents(joints.len(), poly.order);
+    if poly.coefficients.len() != exponents.len() {
+        return Err(err(
+            format!("{pp}.coefficients"),
+            format!(
+                "expected {} coefficients (the monomials of {} joints up to order {}), got {}",
+                exponents.len(),
+                joints.len(),
+                poly.order,
+                poly.coefficients.len()
+            ),
+        ));
+    }
+    for (i, v) in poly.coefficients.iter().enumerate() {
+        finite(&format!("{pp}.coefficients[{i}]"), *v)?;
+    }
+    let path = MusclePath {
+        points: Vec::new(),
+        polynomial: Some(PolynomialLength {
+            joints,
+            exponents,
+            coefficients: poly.coefficients.clone(),
+        }),
+    };
+    if !(0..file.linkage.segments.len()).any(|j| path.crosses(j)) {
+        return Err(err(
+            pp,
+            "the polynomial depends on no joint angle (every non-constant coefficient is 0)",
         ));
     }
     Ok(path)

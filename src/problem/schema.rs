@@ -224,9 +224,34 @@ pub struct MuscleSpec {
     pub activation_heat_W_per_kg: f64,
     /// f_m, W/kg.
     pub maintenance_heat_W_per_kg: f64,
+    /// Origin, via points and insertion; empty (or absent) when the length
+    /// is `path_polynomial`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub path: Vec<PathPointSpec>,
+    /// The muscle-tendon length as a polynomial of joint angles (OpenSim's
+    /// FunctionBasedPath with a MultivariatePolynomialFunction) instead of
+    /// path points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path_polynomial: Option<PathPolynomialSpec>,
     #[serde(default)]
     pub source: Option<String>,
+}
+
+/// L(q) = sum_i c_i prod_d q_(joints[d])^(e_i,d), m, with q in rad: the
+/// exponent tuples e_i are all those of `joints.len()` entries summing to
+/// at most `order`, in OpenSim's MultivariatePolynomialFunction order
+/// (lexicographic, the first joint's exponent varying slowest: for joints
+/// X, Y of order 2, 1, Y, Y^2, X, XY, X^2), so there are
+/// C(joints + order, order) coefficients.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathPolynomialSpec {
+    /// The joints whose angles are the arguments, in argument order.
+    pub joints: Vec<String>,
+    /// The largest sum of exponents in a term.
+    pub order: usize,
+    /// One per monomial, m (per rad^(sum of exponents)).
+    pub coefficients: Vec<f64>,
 }
 
 fn default_yield() -> f64 {
