@@ -1004,15 +1004,45 @@ pub fn build(
         } else if !m.name.ends_with(&suffix) {
             continue;
         }
-        let OsimPath::Geometry {
-            points,
-            wrap_objects,
-        } = &m.path
-        else {
-            return fail(format!(
-                "{}: a FunctionBasedPath; colloc reads GeometryPath points so far",
-                m.element
-            ));
+        let (points, wrap_objects) = match &m.path {
+            OsimPath::Geometry {
+                points,
+                wrap_objects,
+            } => (points, wrap_objects),
+            OsimPath::FunctionBased {
+                coordinates,
+                order,
+                coefficients,
+            } => {
+                let el = format!("{}/FunctionBasedPath", m.element);
+                let mut joints = Vec::new();
+                let mut on_segments = Vec::new();
+                for c in coordinates {
+                    let Some(ji) = joint_of_coordinate(c) else {
+                        return fail(format!(
+                            "{el}: a function of {c}, which is not the angle of a joint of the leg ({})",
+                            chain.iter().map(|j| j.coordinate.as_str()).collect::<Vec<_>>().join(", ")
+                        ));
+                    };
+                    joints.push(chain[ji].joint.name.clone());
+                    on_segments.extend([ji, ji + 1]);
+                }
+                let mut spec = paper::muscle(m, Vec::new(), &mut notes);
+                spec.path_polynomial = Some(PathPolynomialSpec {
+                    joints,
+                    order: *order,
+                    coefficients: coefficients.clone(),
+                });
+                if let Some(s) = &mut spec.source {
+                    s.push_str(&format!(
+                        "; length: {el}, a MultivariatePolynomialFunction of {} of order {order}",
+                        coordinates.join(", ")
+                    ));
+                }
+                muscles.push(spec);
+                crossing.push((m.name.clone(), on_segments, Vec::new()));
+                continue;
+            }
         };
         if !wrap_objects.is_empty() {
             notes.push(format!(

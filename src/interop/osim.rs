@@ -249,9 +249,15 @@ impl OsimModel {
 
     /// What of the model this export cannot write, or None: a path point
     /// that both moves and is conditional (OpenSim has no such point: a
-    /// MovingPathPoint is always in the path).
+    /// MovingPathPoint is always in the path), or a polynomial path.
     pub fn unexported(&self) -> Option<String> {
         for m in &self.model.muscles {
+            if m.path.polynomial.is_some() {
+                return Some(format!(
+                    "muscle {}'s path, its length a polynomial of joint angles (this export writes no FunctionBasedPath)",
+                    m.params.name
+                ));
+            }
             if let Some(i) = m
                 .path
                 .points
