@@ -2,7 +2,7 @@
 """OpenSim's own model against the problem `colloc import` made from it.
 
 Usage:
-    python import_check.py --osim MODEL.osim --problem PROBLEM.json --solution DIR [--poses N]
+    python import_check.py --osim MODEL.osim --problem PROBLEM.json --solution DIR [--poses N] [--tol M]
 
 DIR is a colloc output directory of a solution of PROBLEM (solution.json).
 At N poses (default 50) spread over the solution's nodes, the original
@@ -16,6 +16,9 @@ coordinate at its default value) and checks:
   colloc's) equals colloc's (0 where colloc's path does not cross) to 1e-6 m;
 - the problem's segment masses add up to the model's bodies on the leg
   (sum to 1e-9 kg).
+
+`--tol M` replaces the 1e-6 m of the first two (1e-9 m for a model whose
+paths are FunctionBasedPaths: colloc's length is the same polynomial).
 
 Prints the largest differences and exits 1 if a check fails.
 
@@ -57,6 +60,8 @@ def main():
     ap.add_argument("--motion")
     ap.add_argument("--expect")
     ap.add_argument("--write-expect")
+    ap.add_argument("--tol", type=float, default=LENGTH_TOL,
+                    help="the length and moment-arm tolerance, m (1e-9 for polynomial paths)")
     a = ap.parse_args()
     # OpenSim logs to opensim.log in the working directory too: not here.
     osim.Logger.removeFileSink()
@@ -132,8 +137,8 @@ def main():
         for key in ("length", "moment_arm"):
             d, where = worst[key]
             print(f"largest |{key} difference|: {d:.3e} m (node, muscle[, joint] {where})")
-            if d > LENGTH_TOL:
-                print(f"FAIL: {key} differs by {d:.3e} m > {LENGTH_TOL} m at {where}")
+            if d > a.tol:
+                print(f"FAIL: {key} differs by {d:.3e} m > {a.tol} m at {where}")
                 ok = False
     # Masses: the leg's bodies (each segment's source names them).
     seg_mass = sum(s["mass_kg"] for s in problem["linkage"]["segments"])
