@@ -9,13 +9,13 @@
 
 mod common;
 
-use colloc::model::function::Curve;
 use colloc::interop::opensim::osim::monomial_exponents;
+use colloc::model::function::Curve;
 use colloc::model::geometry::{
     ActiveRange, MovingLocation, MusclePath, PathPoint, PolynomialLength,
 };
-use num_dual::Dual64;
 use colloc::model::linkage::{Kinematics, LinkTerms, Linkage, PelvisMotion, MAX_JOINTS};
+use num_dual::Dual64;
 use rand::Rng;
 
 fn flagship_linkage() -> Linkage {

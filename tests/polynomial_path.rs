@@ -54,9 +54,12 @@ fn a_path_polynomial_is_the_muscles_length() {
     assert!((s.d2length[1][1] - 0.004).abs() < 1e-15);
 }
 
+/// A change to the problem file.
+type Mutation = Box<dyn FnOnce(&mut Value)>;
+
 #[test]
 fn bad_path_polynomials_are_refused_with_their_json_path() {
-    let cases: Vec<(Box<dyn FnOnce(&mut Value)>, &str)> = vec![
+    let cases: Vec<(Mutation, &str)> = vec![
         (
             Box::new(|p| p["muscles"][0]["path_polynomial"]["coefficients"] = json!([0.3, 0.01])),
             "muscles[0].path_polynomial.coefficients: expected 6 coefficients",
@@ -116,9 +119,13 @@ fn imported_function_based_paths_solve_and_opensim_agrees_within_1e_9_m() {
             "import",
             common::path(MODEL).to_str().unwrap(),
             "--motion",
-            common::path("data/opensim/subject01_walk_IK.mot").to_str().unwrap(),
+            common::path("data/opensim/subject01_walk_IK.mot")
+                .to_str()
+                .unwrap(),
             "--grf",
-            common::path("data/opensim/subject01_walk_grf.mot").to_str().unwrap(),
+            common::path("data/opensim/subject01_walk_grf.mot")
+                .to_str()
+                .unwrap(),
             "--out",
             problem.to_str().unwrap(),
         ],
@@ -130,7 +137,11 @@ fn imported_function_based_paths_solve_and_opensim_agrees_within_1e_9_m() {
     let p = read_json(&problem);
     for m in p["muscles"].as_array().unwrap() {
         assert!(m.get("path").is_none(), "{}", m["name"]);
-        assert!(m["path_polynomial"]["order"].as_u64().is_some(), "{}", m["name"]);
+        assert!(
+            m["path_polynomial"]["order"].as_u64().is_some(),
+            "{}",
+            m["name"]
+        );
         assert!(
             m["source"]
                 .as_str()
@@ -193,6 +204,9 @@ fn imported_function_based_paths_solve_and_opensim_agrees_within_1e_9_m() {
         .expect("run the OpenSim import check");
     let log = stdout_and_stderr(&r);
     println!("{log}");
-    assert!(r.status.success(), "the OpenSim import check failed:\n{log}");
+    assert!(
+        r.status.success(),
+        "the OpenSim import check failed:\n{log}"
+    );
     assert!(log.contains("poses: 50 of 101 nodes"), "{log}");
 }

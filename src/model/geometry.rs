@@ -264,8 +264,8 @@ impl MusclePath {
         self.polynomial.is_none()
             && self
                 .points
-            .iter()
-            .all(|p| p.moving.is_none() && p.active_when.is_none())
+                .iter()
+                .all(|p| p.moving.is_none() && p.active_when.is_none())
     }
 
     /// Length and its first and second derivatives in q.

@@ -1,10 +1,12 @@
 //! The model from a problem file: linkage, passive joints, muscles, with
 //! every value checked where it is read (errors name its JSON path).
 
+use crate::interop::opensim::osim::monomial_exponents;
 use crate::model::energy::{Lengthening, LengtheningEnergy, MassLength};
 use crate::model::function::Curve;
-use crate::interop::opensim::osim::monomial_exponents;
-use crate::model::geometry::{ActiveRange, MovingLocation, MusclePath, PathPoint, PolynomialLength};
+use crate::model::geometry::{
+    ActiveRange, MovingLocation, MusclePath, PathPoint, PolynomialLength,
+};
 use crate::model::linkage::{HipPath, Linkage, PelvisMotion, Segment, MAX_JOINTS};
 use crate::model::muscle::{MuscleParams, Smoothing};
 use crate::model::passive::PassiveJoint;
