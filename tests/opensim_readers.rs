@@ -824,6 +824,7 @@ fn function_based_path() {
         coordinates,
         order,
         coefficients,
+        ..
     } = &m.muscles[0].path
     else {
         panic!("{:?}", m.muscles[0].path)
@@ -842,6 +843,21 @@ fn function_based_path() {
             vec![1, 1],
             vec![2, 0]
         ]
+    );
+    let unread_of = |m: &colloc::interop::opensim::osim::OsimModel| match &m.muscles[0].path {
+        OsimPath::FunctionBased { unread, .. } => unread.clone(),
+        p => panic!("{p:?}"),
+    };
+    assert!(unread_of(&m).is_empty());
+    // Its own moment-arm functions are noted as not read (colloc
+    // differentiates the length); an empty list is nothing.
+    let with_arms = text.replace(
+        "</length_function>",
+        "</length_function><moment_arm_functions><LinearFunction><coefficients>1 0</coefficients></LinearFunction></moment_arm_functions><lengthening_speed_function></lengthening_speed_function>",
+    );
+    assert_eq!(
+        unread_of(&parse_osim(&with_arms, "fbp.osim").unwrap()),
+        ["moment_arm_functions"]
     );
     let short = text.replace("0.001 0.004</coefficients>", "0.001</coefficients>");
     let e = parse_osim(&short, "fbp.osim").unwrap_err();

@@ -4,7 +4,8 @@
 //! motion prescribed from the trial), the thigh, the shank and the foot
 //! (bodies welded below it lumped in), the joints between them (pins, or
 //! CustomJoints whose translations are functions of the joint angle), and
-//! the muscles whose paths lie on those bodies, with their own forces and
+//! the muscles whose paths lie on those bodies (or are polynomials of the
+//! leg's joint angles, OpenSim's FunctionBasedPath), with their own forces and
 //! lengths. What OpenSim's muscles have no counterpart for (the paper's
 //! activation, Hill and heat constants, the passive joints) takes Davy &
 //! Audu (1987)'s values, and every number says where it came from.
@@ -1013,8 +1014,15 @@ pub fn build(
                 coordinates,
                 order,
                 coefficients,
+                unread,
             } => {
                 let el = format!("{}/FunctionBasedPath", m.element);
+                if !unread.is_empty() {
+                    notes.push(format!(
+                        "{el}: its {} not read: colloc's moment arms and lengthening speed are the length function's derivatives, where OpenSim uses those functions",
+                        unread.join(" and ")
+                    ));
+                }
                 let mut joints = Vec::new();
                 let mut on_segments = Vec::new();
                 for c in coordinates {

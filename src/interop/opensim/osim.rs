@@ -272,6 +272,10 @@ pub enum OsimPath {
         coordinates: Vec<String>,
         order: usize,
         coefficients: Vec<f64>,
+        /// The path's own derivative functions that are present and not
+        /// read (`moment_arm_functions`, `lengthening_speed_function`):
+        /// OpenSim uses them where colloc differentiates the length.
+        unread: Vec<String>,
     },
 }
 
@@ -1189,10 +1193,16 @@ impl<'a, 'i> ModelReader<'a, 'i> {
                 ),
             ));
         }
+        let unread = ["moment_arm_functions", "lengthening_speed_function"]
+            .into_iter()
+            .filter(|t| cx.child(p, t).is_some_and(|e| elements(e).next().is_some()))
+            .map(String::from)
+            .collect();
         Ok(OsimPath::FunctionBased {
             coordinates,
             order,
             coefficients,
+            unread,
         })
     }
 }
