@@ -276,7 +276,11 @@ fn decode(s: &str) -> String {
 /// "page:line: target: why".
 fn broken_links(page: &Path, text: &str) -> Vec<String> {
     let dir = page.parent().unwrap_or(Path::new("."));
-    let shown = page.strip_prefix(root()).unwrap_or(page).display().to_string();
+    let shown = page
+        .strip_prefix(root())
+        .unwrap_or(page)
+        .display()
+        .to_string();
     let mut out = Vec::new();
     for Link { target, line } in links(&prose(text)) {
         if target.is_empty() {
@@ -337,7 +341,10 @@ fn every_relative_link_in_the_readme_and_docs_resolves() {
         checked += links(&prose(&text)).len();
         broken.extend(broken_links(&page, &text));
     }
-    assert!(checked > 50, "only {checked} links found: is the parser broken?");
+    assert!(
+        checked > 50,
+        "only {checked} links found: is the parser broken?"
+    );
     assert!(
         broken.is_empty(),
         "{} broken link(s):\n{}",
@@ -371,7 +378,8 @@ fn github_slugs() {
 #[test]
 fn the_checker_finds_broken_links_and_skips_code() {
     let page = root().join("docs").join("usage.md");
-    let text = "# Title\n\n## Exit codes\n\nSee [the codes](#exit-codes), [the\nREADME](../README.md), \
+    let text =
+        "# Title\n\n## Exit codes\n\nSee [the codes](#exit-codes), [the\nREADME](../README.md), \
                 [results](results.md#energy) and ![a figure](figures/angles.png).\n\n\
                 Broken: [gone](no-such-page.md), [bad anchor](#no-such-heading),\n\
                 [elsewhere](results.md#no-such-heading).\n\n\
@@ -379,9 +387,15 @@ fn the_checker_finds_broken_links_and_skips_code() {
                 ```text\n[z](missing-three.md)\n```\n\n[web](https://example.org/x.md)\n";
     let broken = broken_links(&page, text);
     assert_eq!(broken.len(), 3, "{broken:#?}");
-    assert!(broken[0].contains("no-such-page.md: no such file"), "{broken:#?}");
+    assert!(
+        broken[0].contains("no-such-page.md: no such file"),
+        "{broken:#?}"
+    );
     assert!(broken[0].starts_with("docs/usage.md:8:"), "{broken:#?}");
     assert!(broken[1].contains("#no-such-heading"), "{broken:#?}");
-    assert!(broken[2].contains("results.md#no-such-heading"), "{broken:#?}");
+    assert!(
+        broken[2].contains("results.md#no-such-heading"),
+        "{broken:#?}"
+    );
     assert_eq!(links(&prose(text)).len(), 8);
 }

@@ -439,7 +439,16 @@ fn bad_models_and_trials_exit_2_naming_what_is_wrong() {
     let fifo = dir.path().join("model.osim");
     let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
     assert!(made.success());
-    refused(&[fifo.to_str().unwrap(), "--motion", motion, "--window", "0.2:0.6"], "FIFO");
+    refused(
+        &[
+            fifo.to_str().unwrap(),
+            "--motion",
+            motion,
+            "--window",
+            "0.2:0.6",
+        ],
+        "FIFO",
+    );
     // --out naming an input (a copy, so a failure cannot touch data/).
     let copy = edited(dir.path(), "subject01_walk_IK.mot", |t| t.to_string());
     let before = std::fs::read(&copy).unwrap();

@@ -41,11 +41,13 @@ pub struct SweepArgs {
 pub enum SweepAction {
     /// Gather a sweep's results (whenever they are there): the table
     /// (sweep.csv, sweep.md, Markdown on stdout) and the figures.
-    #[command(after_help = "Writes into DIR: sweep.csv, sweep.md and figures/ (from whatever \
+    #[command(
+        after_help = "Writes into DIR: sweep.csv, sweep.md and figures/ (from whatever \
 runs are there).
 
 Exit codes: 0 every valid variant is solved; 1 one is not (failed, interrupted or not run \
-yet), or the table could not be written; 2 DIR is not a sweep directory.")]
+yet), or the table could not be written; 2 DIR is not a sweep directory."
+    )]
     Collect {
         /// The sweep directory (the sweep's --out).
         dir: PathBuf,
