@@ -30,7 +30,7 @@ fn spline(f: &OsimFunction) -> (&[f64], &[f64]) {
 
 fn multiplier(f: &OsimFunction) -> (f64, &OsimFunction) {
     match f {
-        OsimFunction::Multiplier { scale, function } => (*scale, function),
+        OsimFunction::Multiplier { scale, inner } => (*scale, inner),
         other => panic!("not a MultiplierFunction: {other:?}"),
     }
 }

@@ -339,9 +339,9 @@ fn function_spec(f: &OsimFunction) -> FunctionSpec {
             x: x.clone(),
             y: y.clone(),
         },
-        OsimFunction::Multiplier { scale, function } => FunctionSpec::Multiplier {
+        OsimFunction::Multiplier { scale, inner } => FunctionSpec::Multiplier {
             scale: *scale,
-            function: Box::new(function_spec(function)),
+            function: Box::new(function_spec(inner)),
         },
     }
 }
@@ -350,7 +350,7 @@ fn function_spec(f: &OsimFunction) -> FunctionSpec {
 fn constant_of(f: &OsimFunction) -> Option<f64> {
     match f {
         OsimFunction::Constant(v) => Some(*v),
-        OsimFunction::Multiplier { scale, function } => constant_of(function).map(|v| v * scale),
+        OsimFunction::Multiplier { scale, inner } => constant_of(inner).map(|v| v * scale),
         OsimFunction::Linear { slope, intercept } if *slope == 0.0 => Some(*intercept),
         _ => None,
     }

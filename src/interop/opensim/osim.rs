@@ -31,7 +31,6 @@ use std::path::Path;
 use roxmltree::Node;
 
 use super::{error, opensim_tag_names, parse_xml, read_text, OsimError};
-use crate::model::function::Curve;
 
 /// A model read from an `.osim` file.
 #[derive(Debug, Clone)]
@@ -151,51 +150,14 @@ pub struct TransformAxis {
     pub function: OsimFunction,
 }
 
-/// An OpenSim function of one variable, as written in the file. `curve()`
-/// compiles it (see `crate::model::function` for the semantics).
-#[derive(Debug, Clone, PartialEq)]
-pub enum OsimFunction {
-    Constant(f64),
-    Linear {
-        slope: f64,
-        intercept: f64,
-    },
-    /// Highest power first (`PolynomialFunction.h`).
-    Polynomial(Vec<f64>),
-    SimmSpline {
-        x: Vec<f64>,
-        y: Vec<f64>,
-    },
-    /// OpenSim 4 reads this element as a SimmSpline.
-    NaturalCubicSpline {
-        x: Vec<f64>,
-        y: Vec<f64>,
-    },
-    Multiplier {
-        scale: f64,
-        function: Box<OsimFunction>,
-    },
-}
+/// An OpenSim function of one variable, as written in the file: the
+/// model's own definition of a curve (`curve()` compiles it; see
+/// `crate::model::function` for the semantics).
+pub use crate::model::function::CurveDef as OsimFunction;
 
 /// The function classes read.
 pub const FUNCTION_CLASSES: &str = "Constant, LinearFunction, PolynomialFunction, SimmSpline, \
      NaturalCubicSpline, MultiplierFunction";
-
-impl OsimFunction {
-    /// The compiled curve.
-    pub fn curve(&self) -> Result<Curve, String> {
-        Ok(match self {
-            OsimFunction::Constant(v) => Curve::constant(*v),
-            OsimFunction::Linear { slope, intercept } => Curve::linear(*slope, *intercept),
-            OsimFunction::Polynomial(c) => Curve::polynomial(c)?,
-            OsimFunction::SimmSpline { x, y } => Curve::simm_spline(x, y)?,
-            OsimFunction::NaturalCubicSpline { x, y } => Curve::natural_cubic_spline(x, y)?,
-            OsimFunction::Multiplier { scale, function } => {
-                Curve::multiplier(*scale, function.curve()?)
-            }
-        })
-    }
-}
 
 /// The muscle classes read.
 pub const MUSCLE_CLASSES: [&str; 3] = [
@@ -1307,7 +1269,7 @@ fn function<'a, 'i>(cx: Cx<'a, 'i>, f: Node<'a, 'i>, parent: &str) -> R<OsimFunc
             let inner = function(cx, single_element(cx, w, &inner_path)?, &inner_path)?;
             OsimFunction::Multiplier {
                 scale: num("scale", 1.0)?,
-                function: Box::new(inner),
+                inner: Box::new(inner),
             }
         }
         other => {
