@@ -24,7 +24,6 @@
 
 mod common;
 
-use std::path::PathBuf;
 use std::process::Command;
 
 use common::cli::{colloc, read_json, stdout_and_stderr};
@@ -116,13 +115,6 @@ fn import_writes_the_shipped_problem_byte_for_byte() {
     assert!(r.status.success(), "{}", stdout_and_stderr(&r));
 }
 
-fn python() -> Option<PathBuf> {
-    let p = std::env::var_os("COLLOC_OPENSIM_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| common::path(".venv-opensim/bin/python"));
-    p.exists().then_some(p)
-}
-
 #[test]
 fn the_imported_problem_solves_and_opensim_agrees_on_its_geometry() {
     let dir = tempfile::tempdir().unwrap();
@@ -149,13 +141,7 @@ fn the_imported_problem_solves_and_opensim_agrees_on_its_geometry() {
         std::fs::read_to_string(out.join("model.osim")).unwrap(),
         colloc::interop::osim::OsimModel::from_problem(&p).xml()
     );
-    let Some(py) = python() else {
-        let msg =
-            "no OpenSim virtual environment (.venv-opensim/bin/python or $COLLOC_OPENSIM_PYTHON)";
-        if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("CI=true and {msg} (.ci/run creates it)");
-        }
-        eprintln!("skipped the OpenSim part: {msg}");
+    let Some(py) = common::opensim_python() else {
         return;
     };
     let r = Command::new(&py)
@@ -273,13 +259,7 @@ fn the_planarised_3d_problem_solves_and_opensim_gives_the_documented_errors() {
     let sol = read_json(&out.join("solution.json"));
     assert_eq!(sol["status"], "solved", "{}", sol["message"]);
     assert_eq!(sol["nodes"], 101);
-    let Some(py) = python() else {
-        let msg =
-            "no OpenSim virtual environment (.venv-opensim/bin/python or $COLLOC_OPENSIM_PYTHON)";
-        if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("CI=true and {msg} (.ci/run creates it)");
-        }
-        eprintln!("skipped the OpenSim part: {msg}");
+    let Some(py) = common::opensim_python() else {
         return;
     };
     let r = Command::new(&py)

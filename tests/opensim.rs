@@ -16,28 +16,13 @@
 
 mod common;
 
-use std::path::PathBuf;
 use std::process::Command;
 
 use common::cli::{colloc, read_json, stdout_and_stderr};
 
-fn python() -> Option<PathBuf> {
-    let p = std::env::var_os("COLLOC_OPENSIM_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| common::path(".venv-opensim/bin/python"));
-    p.exists().then_some(p)
-}
-
 #[test]
 fn opensim_agrees_with_colloc() {
-    let Some(py) = python() else {
-        let msg = "no OpenSim virtual environment (.venv-opensim/bin/python or \
-                   $COLLOC_OPENSIM_PYTHON); create it with `python3 -m venv .venv-opensim && \
-                   .venv-opensim/bin/pip install opensim==4.6`";
-        if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("CI=true and {msg} (.ci/run creates it)");
-        }
-        eprintln!("skipped: {msg}");
+    let Some(py) = common::opensim_python() else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();

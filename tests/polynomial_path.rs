@@ -6,7 +6,6 @@
 
 mod common;
 
-use std::path::PathBuf;
 use std::process::Command;
 
 use serde_json::{json, Value};
@@ -103,13 +102,6 @@ fn bad_path_polynomials_are_refused_with_their_json_path() {
     }
 }
 
-fn python() -> Option<PathBuf> {
-    let p = std::env::var_os("COLLOC_OPENSIM_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| common::path(".venv-opensim/bin/python"));
-    p.exists().then_some(p)
-}
-
 #[test]
 fn imported_function_based_paths_solve_and_opensim_agrees_within_1e_9_m() {
     let dir = tempfile::tempdir().unwrap();
@@ -184,13 +176,7 @@ fn imported_function_based_paths_solve_and_opensim_agrees_within_1e_9_m() {
         "{}",
         stdout_and_stderr(&r)
     );
-    let Some(py) = python() else {
-        let msg =
-            "no OpenSim virtual environment (.venv-opensim/bin/python or $COLLOC_OPENSIM_PYTHON)";
-        if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("CI=true and {msg} (.ci/run creates it)");
-        }
-        eprintln!("skipped the OpenSim part: {msg}");
+    let Some(py) = common::opensim_python() else {
         return;
     };
     let r = Command::new(&py)

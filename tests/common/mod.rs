@@ -30,6 +30,28 @@ pub const MUSCLES: [&str; 9] = [
     "gluteus_maximus",
 ];
 
+/// The Python with OpenSim 4.6 for the OpenSim checks:
+/// `$COLLOC_OPENSIM_PYTHON`, else `.venv-opensim/bin/python` in the
+/// repository (`.ci/run` creates it). None, and a note on stderr, when it is
+/// missing, so the caller skips its OpenSim part; under `CI=true` a missing
+/// environment is a failure (a panic).
+pub fn opensim_python() -> Option<PathBuf> {
+    let p = std::env::var_os("COLLOC_OPENSIM_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| path(".venv-opensim/bin/python"));
+    if p.exists() {
+        return Some(p);
+    }
+    let msg = "no OpenSim virtual environment (.venv-opensim/bin/python or \
+               $COLLOC_OPENSIM_PYTHON); create it with `python3 -m venv .venv-opensim && \
+               .venv-opensim/bin/pip install opensim==4.6`";
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("CI=true and {msg} (.ci/run creates it)");
+    }
+    eprintln!("skipped the OpenSim part: {msg}");
+    None
+}
+
 /// problems/davy_audu_1987.json.
 pub fn flagship_path() -> PathBuf {
     path("problems/davy_audu_1987.json")
