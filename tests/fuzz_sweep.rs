@@ -18,7 +18,6 @@ mod common;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use clap::Parser;
@@ -29,8 +28,6 @@ use colloc::sweep::table::SweepTable;
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-use common::cli::BIN;
 
 fn count(var: &str, default: usize) -> usize {
     std::env::var(var)
@@ -44,38 +41,11 @@ const CASE_LIMIT: Duration = Duration::from_secs(20);
 
 /// Runs the binary with a timeout; its exit code (a hang or a signal fails).
 fn binary(args: &[&str], cwd: &Path) -> i32 {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = child.stderr.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = std::io::Read::read_to_string(&mut err, &mut s);
-        s
-    });
-    let started = Instant::now();
-    loop {
-        if let Some(st) = child.try_wait().unwrap() {
-            let err = reader.join().unwrap();
-            assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-            let code = st
-                .code()
-                .unwrap_or_else(|| panic!("{args:?} died by a signal: {err}"));
-            assert!(matches!(code, 0..=2), "{args:?} exited {code}: {err}");
-            return code;
-        }
-        if started.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{args:?} did not finish in 120 s: a hang");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let (code, err) = common::cli::colloc_within(args, cwd, Duration::from_secs(120));
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    let code = code.unwrap_or_else(|| panic!("{args:?} died by a signal: {err}"));
+    assert!(matches!(code, 0..=2), "{args:?} exited {code}: {err}");
+    code
 }
 
 const PIECES: &[&str] = &[

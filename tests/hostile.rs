@@ -29,34 +29,9 @@ fn problem(name: &str) -> PathBuf {
 /// Runs `colloc args` in `cwd`; a run longer than `limit` is a hang (killed,
 /// and the test fails). Returns the exit code and stderr.
 fn colloc_within(args: &[&str], cwd: &Path, limit: Duration) -> (Option<i32>, String) {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = child.stderr.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = std::io::Read::read_to_string(&mut err, &mut s);
-        s
-    });
-    let started = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            let err = reader.join().unwrap();
-            assert!(!err.contains("panicked"), "colloc {args:?} panicked: {err}");
-            return (status.code(), err);
-        }
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("colloc {args:?} did not finish in {limit:?}: a hang");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let (code, err) = common::cli::colloc_within(args, cwd, limit);
+    assert!(!err.contains("panicked"), "colloc {args:?} panicked: {err}");
+    (code, err)
 }
 
 /// Exit 2 within 30 s, stderr naming every needle.

@@ -1,7 +1,8 @@
 //! Running the `colloc` binary from the command-line tests.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
@@ -31,4 +32,36 @@ pub fn stdout_and_stderr(o: &Output) -> String {
 pub fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap())
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Runs `colloc args...` in `cwd` (no stdin, stdout discarded) and waits at
+/// most `limit`: past it the process is killed and the caller's test fails
+/// (a hang). The exit code (None: ended by a signal) and stderr.
+pub fn colloc_within(args: &[&str], cwd: &Path, limit: Duration) -> (Option<i32>, String) {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run colloc");
+    let mut err = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut err, &mut s);
+        s
+    });
+    let started = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return (status.code(), reader.join().unwrap());
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("colloc {args:?} did not finish in {limit:?}: a hang");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
 }
