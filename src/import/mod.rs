@@ -24,6 +24,7 @@ use crate::interop::opensim::mot::{read_storage, Storage};
 use crate::interop::opensim::osim::{
     read_osim, FrameRef, JointKind, OsimFunction, OsimJoint, OsimModel, OsimPath, OsimPathPoint,
 };
+use crate::model::function::Curve;
 use crate::problem::schema::*;
 
 /// The flags of `colloc import`.
@@ -829,18 +830,14 @@ pub fn build(
             }
         }
         let names: Vec<String> = members.iter().map(|(b, _)| b.element.clone()).collect();
-        let (distal, translation) = if i + 1 < SEGMENTS.len() {
+        let distal = (i + 1 < SEGMENTS.len()).then(|| {
             let cj = &chain[i + 1];
             let own = place(&cj.joint.parent.body).expect("chain bodies are placed");
-            let d = [
+            [
                 own.offset[0] + cj.joint.parent.translation[0] + cj.constant_shift[0],
                 own.offset[1] + cj.joint.parent.translation[1] + cj.constant_shift[1],
-            ];
-            (Some(d), cj.translation.clone())
-        } else {
-            (None, None)
-        };
-        let _ = translation;
+            ]
+        });
         segments.push(SegmentSpec {
             name: seg.to_string(),
             mass_kg: mass,
@@ -973,7 +970,8 @@ pub fn build(
         pelvis_place.offset[0] + hip_joint.parent.translation[0],
         pelvis_place.offset[1] + hip_joint.parent.translation[1],
     ];
-    let tilt0 = horner(&tilt, 0.0);
+    // The tilt at t = 0: the polynomial's constant term.
+    let tilt0 = *tilt.last().expect("a fitted polynomial has coefficients");
     let tf = window.t1 - window.t0;
 
     // -- muscles ---------------------------------------------------------------
@@ -1391,19 +1389,16 @@ fn polyfit(t: &[f64], y: &[f64], degree: usize) -> Option<(Vec<f64>, f64)> {
     let n = t.len();
     let a = DMatrix::from_fn(n, degree + 1, |r, c| t[r].powi((degree - c) as i32));
     let b = DVector::from_column_slice(y);
-    let svd = a.clone().svd(true, true);
+    let svd = a.svd(true, true);
     let x = svd.solve(&b, 1e-14).ok()?;
     let coef: Vec<f64> = x.iter().copied().collect();
+    let fitted = Curve::polynomial(&coef).ok()?;
     let rms = (t
         .iter()
         .zip(y)
-        .map(|(&ti, &yi)| (horner(&coef, ti) - yi).powi(2))
+        .map(|(&ti, &yi)| (fitted.eval(ti)[0] - yi).powi(2))
         .sum::<f64>()
         / n as f64)
         .sqrt();
     Some((coef, rms))
-}
-
-fn horner(c: &[f64], t: f64) -> f64 {
-    c.iter().fold(0.0, |acc, &a| acc * t + a)
 }
