@@ -68,13 +68,6 @@ impl<T: Real> Term<T> {
             rw: self.w.map(|w| rotate(cs, sn, w)),
         }
     }
-
-    /// The derivative of the term along the directions `idx` (joint
-    /// indices or [`TILT`], any order, at most 3 of them), in the ground
-    /// frame of `kin` (relative to the hip centre).
-    pub fn derivative(&self, kin: &Kinematics<T>, idx: &[usize]) -> V2<T> {
-        self.rotated(kin).derivative(idx)
-    }
 }
 
 /// A [`Term`] turned into the ground frame: R w^(r) for r = 0..3.
@@ -86,7 +79,8 @@ pub struct Rotated<T> {
 }
 
 impl<T: Real> Rotated<T> {
-    /// The derivative along `idx` (see the module comment): with a
+    /// The derivative along the directions `idx` (joint indices or
+    /// [`TILT`], any order, at most 3 of them; see the module comment): with a
     /// directions that only turn R, b that only differentiate w and c that
     /// may do either (the joint w depends on, when R turns with it too), it is
     /// sum_k C(c, k) J^(a + c - k) R w^(b + k), and 0 if a direction does
