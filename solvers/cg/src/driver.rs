@@ -4,7 +4,9 @@
 
 use crate::bounds::{breakpoints, project_gradient};
 use crate::line_search::{self, LineSearch, Outcome};
-use crate::{BoundStrategy, CgError, CgSolution, Problem, Progress, Restart, Settings, Status};
+use crate::{
+    evaluate, BoundStrategy, CgError, CgSolution, Problem, Progress, Restart, Settings, Status,
+};
 use std::mem::swap;
 use std::time::{Duration, Instant};
 
@@ -71,16 +73,6 @@ pub fn minimize_with_observer<P: Problem + ?Sized>(
         run.next_direction(pg_sq_old, changed);
     };
     Ok(run.finish(status))
-}
-
-/// The cost and gradient at `x`, or `None` if either is not finite.
-pub(crate) fn evaluate<P: Problem + ?Sized>(
-    problem: &mut P,
-    x: &[f64],
-    g: &mut [f64],
-) -> Option<f64> {
-    let f = problem.cost_gradient(x, g)?;
-    (f.is_finite() && g.iter().all(|v| v.is_finite())).then_some(f)
 }
 
 /// The box `lo <= x <= hi` of a run.

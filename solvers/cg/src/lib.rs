@@ -206,6 +206,17 @@ pub trait Problem {
     fn cost_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> Option<f64>;
 }
 
+/// The cost and gradient at `x`, or `None` if either is not finite (the
+/// driver and the line search both evaluate through this).
+pub(crate) fn evaluate<P: Problem + ?Sized>(
+    problem: &mut P,
+    x: &[f64],
+    g: &mut [f64],
+) -> Option<f64> {
+    let f = problem.cost_gradient(x, g)?;
+    (f.is_finite() && g.iter().all(|v| v.is_finite())).then_some(f)
+}
+
 impl<P: Problem + ?Sized> Problem for &mut P {
     fn dimension(&self) -> usize {
         (**self).dimension()

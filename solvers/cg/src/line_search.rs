@@ -1,8 +1,7 @@
 //! The extrapolation / regula-falsi line search on the directional
 //! derivative (see the crate documentation, "Line search").
 
-use crate::driver::evaluate;
-use crate::{Problem, Settings};
+use crate::{evaluate, Problem, Settings};
 use std::mem::swap;
 
 /// One line search from `x` along `d`, over the projected path or the
