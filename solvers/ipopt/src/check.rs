@@ -5,8 +5,9 @@
 use std::path::{Component, Path, PathBuf};
 
 use crate::error::{FileOptionFault, IpoptError, OptionFault};
-use crate::options::{OptionValue, Options};
+use crate::options::Options;
 use crate::registry::{self, OptionKind, OptionSpec};
+use crate::value::OptionValue;
 
 /// Checks one option against Ipopt's option table: a known name, a value of
 /// the option's type, finite, and inside its range or among its settings.
@@ -56,10 +57,7 @@ pub(crate) fn checked_options(
     effective
         .iter()
         .map(|(name, value)| {
-            let spec = check_option(name, value).map_err(|_| IpoptError::RejectedOption {
-                name: name.to_string(),
-                value: value.clone(),
-            })?;
+            let spec = check_option(name, value).map_err(|_| rejected(name, value))?;
             let value = match (spec.kind, value) {
                 (OptionKind::AnyString { .. }, OptionValue::Str(s)) => {
                     OptionValue::Str(file_option(spec.name, s, effective.output_dir()).map_err(
@@ -209,5 +207,28 @@ mod tests {
             file_option("some_new_file_option", "f", Some(&dir)),
             Err(FileOptionFault::NotSupported)
         );
+    }
+}
+
+/// The error for an option that the check or Ipopt refused, with what is
+/// wrong with it (from the same option table the check uses).
+pub(crate) fn rejected(name: &str, value: &OptionValue) -> IpoptError {
+    IpoptError::RejectedOption {
+        name: name.to_string(),
+        value: value.clone(),
+        fault: check_option(name, value)
+            .err()
+            .unwrap_or(OptionFault::RefusedByIpopt),
+    }
+}
+
+impl Options {
+    /// Checks every option, defaults included, as a solve would before it
+    /// starts Ipopt: the name, the type and the range or setting against
+    /// Ipopt's option table; finite numbers; `linear_solver mumps` only; the
+    /// file rules above. Touches no Ipopt (only the file system, to look at
+    /// the output directory).
+    pub fn check(&self) -> Result<(), crate::IpoptError> {
+        checked_options(&self.effective()).map(|_| ())
     }
 }

@@ -11,11 +11,12 @@ use ipopt_sys as sys;
 use crate::callbacks::{self as cb, Ctx, Observer};
 use crate::check::checked_options;
 use crate::error::{CreationFault, IpoptError};
-use crate::options::{OptionValue, Options};
+use crate::options::Options;
 use crate::problem::ProblemData;
 use crate::solution::IpoptSolution;
 use crate::start::Start;
 use crate::status::SolveStatus;
+use crate::value::OptionValue;
 
 /// MUMPS (and so Ipopt here) is not thread-safe: one solve at a time per process.
 static IPOPT_LOCK: Mutex<()> = Mutex::new(());
@@ -145,10 +146,7 @@ fn create_problem<P: Nlp + ?Sized>() -> Result<ProblemGuard, IpoptError> {
 
 /// Hands one (checked) option to Ipopt, whose own check must agree.
 fn add_option(problem: &ProblemGuard, name: &str, value: &OptionValue) -> Result<(), IpoptError> {
-    let rejected = || IpoptError::RejectedOption {
-        name: name.to_string(),
-        value: value.clone(),
-    };
+    let rejected = || crate::check::rejected(name, value);
     let key = CString::new(name).map_err(|_| rejected())?;
     // SAFETY: the problem is live; the strings outlive the calls (Ipopt copies them).
     let ok = unsafe {

@@ -4,9 +4,8 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
-use crate::check::check_option;
-use crate::options::OptionValue;
 use crate::registry::{OptionKind, ValueType, IPOPT_REGISTRY_VERSION};
+use crate::value::OptionValue;
 
 /// Why a solve could not run Ipopt. Every variant is found before Ipopt
 /// iterates (most before Ipopt is touched).
@@ -15,8 +14,12 @@ pub enum IpoptError {
     /// An option with an unknown name, or a value of the wrong type, out of
     /// range, not finite or not a valid setting; [`IpoptError::option_fault`]
     /// says which, and what was expected.
-    #[error("Ipopt option {name} = {value}: {}", option_fault(.name, .value))]
-    RejectedOption { name: String, value: OptionValue },
+    #[error("Ipopt option {name} = {value}: {fault}")]
+    RejectedOption {
+        name: String,
+        value: OptionValue,
+        fault: OptionFault,
+    },
     /// A `linear_solver` other than `mumps` (the only one in this Ipopt build).
     #[error("linear_solver {0} is not available in this Ipopt build; only mumps is supported")]
     UnsupportedLinearSolver(String),
@@ -44,16 +47,10 @@ impl IpoptError {
     /// used). `None` for the other variants.
     pub fn option_fault(&self) -> Option<OptionFault> {
         match self {
-            IpoptError::RejectedOption { name, value } => Some(option_fault(name, value)),
+            IpoptError::RejectedOption { fault, .. } => Some(*fault),
             _ => None,
         }
     }
-}
-
-fn option_fault(name: &str, value: &OptionValue) -> OptionFault {
-    check_option(name, value)
-        .err()
-        .unwrap_or(OptionFault::RefusedByIpopt)
 }
 
 /// What is wrong with one option: its name ([`OptionFault::UnknownName`]) or

@@ -45,6 +45,7 @@ mod registry;
 mod solution;
 mod start;
 mod status;
+mod value;
 
 pub use check::check_option;
 pub use driver::Solver;
@@ -52,7 +53,7 @@ pub use error::{
     BoundArray, CreationFault, FileOptionFault, IpoptError, OptionFault, ProblemFault, StartFault,
     StartPart, StructureKind,
 };
-pub use options::{OptionValue, Options, INTEGER_OPTIONS};
+pub use options::Options;
 pub use registry::{
     closest_option_name, option_spec, option_specs, Bound, OptionKind, OptionSpec, ValueType,
     IPOPT_REGISTRY_VERSION,
@@ -60,6 +61,7 @@ pub use registry::{
 pub use solution::IpoptSolution;
 pub use start::Start;
 pub use status::SolveStatus;
+pub use value::{OptionValue, INTEGER_OPTIONS};
 
 /// Solves `nlp` with Ipopt from its own initial point. See [`Solver`].
 pub fn solve<P: Nlp + ?Sized>(nlp: &mut P, options: &Options) -> Result<IpoptSolution, IpoptError> {

@@ -1,84 +1,9 @@
 //! Ipopt options as the caller gives them: typed values, an ordered list, the
 //! wrapper's defaults, and the directory (if any) Ipopt may write a file into.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 
-use crate::registry::{self, OptionKind};
-use crate::start::Start;
-
-/// The value of one Ipopt option. Ipopt options are typed: an integer option
-/// (such as `max_iter`) must be given as [`OptionValue::Int`], a numeric one
-/// (such as `tol`) as [`OptionValue::Num`]; see [`OptionValue::from_number`].
-#[derive(Debug, Clone, PartialEq)]
-pub enum OptionValue {
-    Str(String),
-    Num(f64),
-    Int(i32),
-}
-
-/// Ipopt's integer options (those of the Ipopt the option table was made
-/// from, see [`crate::IPOPT_REGISTRY_VERSION`]), sorted.
-pub const INTEGER_OPTIONS: &[&str] = registry::INTEGER_NAMES;
-
-impl OptionValue {
-    /// The value for a number read from, say, JSON: [`OptionValue::Int`] when
-    /// `name` is an integer option and `value` is a whole number that fits an
-    /// `i32`, [`OptionValue::Num`] otherwise (so `max_iter 2.5` is passed as
-    /// a number, and the option check refuses it by name).
-    pub fn from_number(name: &str, value: f64) -> OptionValue {
-        let whole = value.fract() == 0.0 && value.abs() <= i32::MAX as f64;
-        let integer = matches!(
-            registry::option_spec(name).map(|s| s.kind),
-            Some(OptionKind::Integer { .. })
-        );
-        if whole && integer {
-            OptionValue::Int(value as i32)
-        } else {
-            OptionValue::Num(value)
-        }
-    }
-
-    /// The type of this value.
-    pub fn value_type(&self) -> registry::ValueType {
-        match self {
-            OptionValue::Str(_) => registry::ValueType::String,
-            OptionValue::Num(_) => registry::ValueType::Number,
-            OptionValue::Int(_) => registry::ValueType::Integer,
-        }
-    }
-}
-
-impl fmt::Display for OptionValue {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            OptionValue::Str(s) => write!(f, "\"{s}\""),
-            OptionValue::Num(v) => write!(f, "{v:e}"),
-            OptionValue::Int(v) => write!(f, "{v}"),
-        }
-    }
-}
-
-impl From<&str> for OptionValue {
-    fn from(s: &str) -> Self {
-        OptionValue::Str(s.to_string())
-    }
-}
-impl From<String> for OptionValue {
-    fn from(s: String) -> Self {
-        OptionValue::Str(s)
-    }
-}
-impl From<f64> for OptionValue {
-    fn from(v: f64) -> Self {
-        OptionValue::Num(v)
-    }
-}
-impl From<i32> for OptionValue {
-    fn from(v: i32) -> Self {
-        OptionValue::Int(v)
-    }
-}
+use crate::value::OptionValue;
 
 /// An ordered list of Ipopt options set by the user. A solve applies
 /// [`Options::defaults`] first and these on top (a name set here replaces the
@@ -163,32 +88,20 @@ impl Options {
     /// Ipopt (before the `nlp_scaling_method` it adds for an NLP with
     /// scaling, and with `output_file` still a bare name).
     pub fn effective(&self) -> Options {
-        self.effective_with_start(None)
+        self.overlay(None)
     }
 
-    /// As [`Options::effective`], for a solve from `start`: when the start
-    /// carries multipliers, [`Start::warm_start_options`] come between the
-    /// defaults and these options (so a caller's own setting wins).
-    pub fn effective_with_start(&self, start: Option<&Start>) -> Options {
+    /// The defaults, then `between` (if any), then these options: a name set
+    /// later replaces the earlier value (so a caller's own setting wins).
+    pub(crate) fn overlay(&self, between: Option<&Options>) -> Options {
         let mut all = Options::defaults();
         all.output_dir.clone_from(&self.output_dir);
-        if start.is_some_and(Start::has_multipliers) {
-            for (name, value) in Start::warm_start_options().iter() {
-                all.set(name, value.clone());
-            }
+        for (name, value) in between.into_iter().flat_map(|b| b.entries.iter()) {
+            all.set(name, value.clone());
         }
         for (name, value) in &self.entries {
             all.set(name, value.clone());
         }
         all
-    }
-
-    /// Checks every option, defaults included, as a solve would before it
-    /// starts Ipopt: the name, the type and the range or setting against
-    /// Ipopt's option table; finite numbers; `linear_solver mumps` only; the
-    /// file rules above. Touches no Ipopt (only the file system, to look at
-    /// the output directory).
-    pub fn check(&self) -> Result<(), crate::IpoptError> {
-        crate::check::checked_options(&self.effective()).map(|_| ())
     }
 }

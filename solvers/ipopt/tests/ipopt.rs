@@ -201,12 +201,10 @@ fn rejected_options_name_the_option() {
         ("mu_strategy", OptionValue::Str("sideways".into())),
     ] {
         let err = solve(&mut Hs071::default(), &quiet().with(name, value.clone())).unwrap_err();
-        assert_eq!(
-            err,
-            IpoptError::RejectedOption {
-                name: name.into(),
-                value
-            }
+        assert!(
+            matches!(&err, IpoptError::RejectedOption { name: n, value: v, fault }
+                if n == name && *v == value && Some(*fault) == err.option_fault()),
+            "{err:?}"
         );
         assert!(err.to_string().contains(name), "{err}");
     }
