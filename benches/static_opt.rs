@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 use colloc::backend::static_opt::{self, smoothed_kinematics};
-use colloc::model::linkage::MAX_JOINTS as JOINTS;
+use colloc::model::frames::MAX_JOINTS as JOINTS;
 use colloc::problem::Problem;
 use colloc_force_sharing::{Matrix, Settings, Solver, WeightedPNorm};
 

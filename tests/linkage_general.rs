@@ -10,11 +10,12 @@
 mod common;
 
 use colloc::interop::opensim::osim::monomial_exponents;
+use colloc::model::frames::{Kinematics, MAX_JOINTS};
 use colloc::model::function::Curve;
 use colloc::model::geometry::{
     ActiveRange, MovingLocation, MusclePath, PathPoint, PolynomialLength,
 };
-use colloc::model::linkage::{Kinematics, LinkTerms, Linkage, PelvisMotion, MAX_JOINTS};
+use colloc::model::linkage::{LinkTerms, Linkage, PelvisMotion};
 use num_dual::Dual64;
 use rand::Rng;
 

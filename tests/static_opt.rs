@@ -14,7 +14,7 @@ use serde_json::Value;
 use colloc::backend::static_opt::nerd::DcNormalisation;
 use colloc::backend::static_opt::{self, StaticError};
 use colloc::backend::{Outcome, Status};
-use colloc::model::linkage::MAX_JOINTS as JOINTS;
+use colloc::model::frames::MAX_JOINTS as JOINTS;
 use colloc::problem::Problem;
 use colloc::solution;
 use colloc_force_sharing::{Matrix, Settings, Solver, Status as SharingStatus, WeightedPNorm};

@@ -9,8 +9,8 @@
 //! dl = u . dD and d2l = (dD_j . dD_k - (u . dD_j)(u . dD_k)) / l + u . d2D_jk.
 
 use super::frames::{point_jet, PointJet, Term};
+use super::frames::{Kinematics, MAX_JOINTS, V2};
 use super::function::Curve;
-use super::linkage::{Kinematics, MAX_JOINTS, V2};
 use super::real::{c, Real};
 
 /// A path point: segment index (0 pelvis, 1 thigh, 2 shank, 3 foot) and

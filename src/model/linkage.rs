@@ -23,15 +23,9 @@
 //!     A = S' M S,  b = S' h.
 //! ```
 
-use super::frames::{Term, TILT};
+use super::frames::{Kinematics, Term, MAX_JOINTS, TILT, V2};
 use super::function::Curve;
 use super::real::{c, Real};
-
-/// Most joints the linkage has (hip, knee, ankle).
-pub const MAX_JOINTS: usize = 3;
-
-/// 2-vector.
-pub type V2<T> = [T; 2];
 
 #[inline(always)]
 fn cross<T: Real>(a: V2<T>, b: V2<T>) -> T {
@@ -157,53 +151,6 @@ pub struct Linkage {
     pub joint_translation: Vec<Option<[Curve; 2]>>,
 }
 
-/// Positions and orientations at one configuration, relative to the hip
-/// centre, in the ground frame.
-#[derive(Debug, Clone, Copy)]
-pub struct Kinematics<T> {
-    pub n: usize,
-    /// cos and sin of the absolute angle of each moving segment.
-    pub cos: [T; MAX_JOINTS],
-    pub sin: [T; MAX_JOINTS],
-    /// Joint centres (hip = origin), m.
-    pub joint: [V2<T>; MAX_JOINTS],
-    pub pelvis_cos: f64,
-    pub pelvis_sin: f64,
-    /// For segment j >= 1: the vector from joint j-1 to joint j in segment
-    /// j-1's frame and its first three derivatives in q_j (nonzero only
-    /// where the joint translates).
-    pub joint_offset: [[V2<T>; 4]; MAX_JOINTS],
-    /// Whether joint j translates with its angle.
-    pub translates: [bool; MAX_JOINTS],
-    /// Whether any joint translates (paths then use [`super::frames`]).
-    pub general: bool,
-    /// The joint angles, rad.
-    pub angle: [T; MAX_JOINTS],
-}
-
-impl<T: Real> Kinematics<T> {
-    /// A point fixed in a segment frame, in the ground frame relative to
-    /// the hip. `segment` 0 is the pelvis (point relative to the hip
-    /// centre), 1.. the moving segments.
-    #[inline]
-    pub fn point(&self, segment: usize, local: [f64; 2]) -> V2<T> {
-        if segment == 0 {
-            let (cs, sn) = (self.pelvis_cos, self.pelvis_sin);
-            [
-                c(cs * local[0] - sn * local[1]),
-                c(sn * local[0] + cs * local[1]),
-            ]
-        } else {
-            let j = segment - 1;
-            let o = self.joint[j];
-            [
-                o[0] + self.cos[j] * local[0] - self.sin[j] * local[1],
-                o[1] + self.sin[j] * local[0] + self.cos[j] * local[1],
-            ]
-        }
-    }
-}
-
 /// A and b of (31)-(32) and their derivatives.
 #[derive(Debug, Clone, Copy)]
 pub struct LinkTerms<T> {
@@ -216,24 +163,6 @@ pub struct LinkTerms<T> {
     pub dbias_dq: [[T; MAX_JOINTS]; MAX_JOINTS],
     /// d b / d q'_c, indexed [c][row].
     pub dbias_dqd: [[T; MAX_JOINTS]; MAX_JOINTS],
-}
-
-impl<T: Copy> Kinematics<T> {
-    /// The same quantities converted one by one (e.g. lifted to dual numbers).
-    pub fn map<U>(&self, f: impl Fn(T) -> U + Copy) -> Kinematics<U> {
-        Kinematics {
-            n: self.n,
-            cos: self.cos.map(f),
-            sin: self.sin.map(f),
-            joint: self.joint.map(|p| p.map(f)),
-            pelvis_cos: self.pelvis_cos,
-            pelvis_sin: self.pelvis_sin,
-            joint_offset: self.joint_offset.map(|w| w.map(|v| v.map(f))),
-            translates: self.translates,
-            general: self.general,
-            angle: self.angle.map(f),
-        }
-    }
 }
 
 impl<T: Copy> LinkTerms<T> {

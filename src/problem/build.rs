@@ -3,11 +3,12 @@
 
 use crate::interop::opensim::osim::monomial_exponents;
 use crate::model::energy::{Lengthening, LengtheningEnergy, MassLength};
+use crate::model::frames::MAX_JOINTS;
 use crate::model::function::Curve;
 use crate::model::geometry::{
     ActiveRange, MovingLocation, MusclePath, PathPoint, PolynomialLength,
 };
-use crate::model::linkage::{HipPath, Linkage, PelvisMotion, Segment, MAX_JOINTS};
+use crate::model::linkage::{HipPath, Linkage, PelvisMotion, Segment};
 use crate::model::muscle::{MuscleParams, Smoothing};
 use crate::model::passive::PassiveJoint;
 use crate::model::system::CeDynamics;

@@ -150,8 +150,8 @@ impl Dynamics for ModelDynamics {
 /// inactive muscle whose CE yields). Explicit integration is stable only
 /// for steps below a multiple of its inverse.
 pub fn stiffness_bound(ocp: &crate::ocp::Ocp, time: &[f64]) -> f64 {
+    use crate::model::frames::MAX_JOINTS;
     use crate::model::geometry::PathState;
-    use crate::model::linkage::MAX_JOINTS;
     let mut model = ocp.model.clone();
     model.ce_dynamics = CeDynamics::Explicit;
     let l = model.layout();

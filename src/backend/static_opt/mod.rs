@@ -12,7 +12,7 @@ pub mod start;
 use std::time::Instant;
 
 use super::{BackendKind, Outcome, Produced, Report, Status};
-use crate::model::linkage::MAX_JOINTS;
+use crate::model::frames::MAX_JOINTS;
 use crate::model::Model;
 use crate::ocp::{Grid, Ocp};
 use colloc_force_sharing::{

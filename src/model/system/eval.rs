@@ -2,7 +2,8 @@
 //! instant; the partial re-evaluations the Hessian uses; inverse dynamics.
 
 use super::super::energy::{energy_terms, EnergyTerms};
-use super::super::linkage::{cholesky, cholesky_solve, MAX_JOINTS};
+use super::super::frames::MAX_JOINTS;
+use super::super::linkage::{cholesky, cholesky_solve};
 use super::super::real::{c, Real};
 use super::state::{set_muscle_force, JacobianLayout};
 use super::{CeDynamics, EvalError, Model, MuscleState, NodeEval};

@@ -3,7 +3,7 @@
 
 use num_dual::{Dual64, DualSVec64};
 
-use super::super::linkage::MAX_JOINTS;
+use super::super::frames::MAX_JOINTS;
 use super::{EvalError, Model, NodeEval};
 
 /// A dual number with three derivative parts: one pass carries the

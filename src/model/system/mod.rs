@@ -25,8 +25,9 @@ pub use hessian::HessianEvaluator;
 pub use state::{MuscleState, NodeEval, NonFinite, Quantity};
 
 use super::energy::Lengthening;
+use super::frames::MAX_JOINTS;
 use super::geometry::MusclePath;
-use super::linkage::{Linkage, MAX_JOINTS};
+use super::linkage::Linkage;
 use super::muscle::{MuscleParams, Smoothing};
 use super::passive::{DampingVelocity, PassiveJoint};
 

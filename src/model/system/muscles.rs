@@ -1,8 +1,8 @@
 //! One muscle's quantities at an instant, piece by piece, so the partial
 //! passes of the Hessian recompute only the pieces a direction changes.
 
+use super::super::frames::{Kinematics, MAX_JOINTS};
 use super::super::geometry::PathState;
-use super::super::linkage::{Kinematics, MAX_JOINTS};
 use super::super::muscle::{
     active_state, ce_velocity, force_velocity_ratio, isometric_force_of, length_tension,
     parallel_force, tendon_force,

@@ -3,8 +3,9 @@
 //! the partial passes of the Hessian reuse.
 
 use super::super::energy::EnergyTerms;
+use super::super::frames::{Kinematics, MAX_JOINTS};
 use super::super::geometry::PathState;
-use super::super::linkage::{Kinematics, LinkTerms, MAX_JOINTS};
+use super::super::linkage::LinkTerms;
 use super::super::real::{c, Real};
 use super::{Layout, Model};
 
