@@ -2,7 +2,7 @@
 //! run` applied over a problem file's settings. In the library so the tests
 //! can feed it command lines in-process; `src/main.rs` runs the commands.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
@@ -206,15 +206,6 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-}
-
-/// The default output directory: `colloc-out/<problem stem>-<tag>`.
-pub fn default_out(problem: &Path, tag: &str) -> PathBuf {
-    let stem = problem
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "problem".into());
-    PathBuf::from("colloc-out").join(format!("{stem}-{tag}"))
 }
 
 /// The problem file's settings with the flags applied; every flag checked

@@ -11,7 +11,8 @@ use std::sync::Arc;
 use clap::Parser;
 
 use colloc::backend::{BackendKind, Interruptible, Silent, Status};
-use colloc::cli::{default_out, run_output_files, run_settings, Cli, Command, RunFlags};
+use colloc::cli::{run_output_files, run_settings, Cli, Command, RunFlags};
+use colloc::output::default_out;
 use colloc::output::OutputTarget;
 use colloc::problem::{read_text_limited, Problem};
 use colloc::run::{check_evaluations, run_to_solution};

@@ -9,7 +9,16 @@ pub use kind::{check_output_file, check_owned_dir, read_regular, InputError, MAX
 pub use staged::{test_delay, OutputTarget};
 
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// The default output directory: `colloc-out/<problem stem>-<tag>`.
+pub fn default_out(problem: &Path, tag: &str) -> PathBuf {
+    let stem = problem
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "problem".into());
+    PathBuf::from("colloc-out").join(format!("{stem}-{tag}"))
+}
 
 /// Whether two paths name the same file: the same (device, inode) on Unix,
 /// so hard and symbolic links are caught too; the same canonical path

@@ -172,7 +172,7 @@ fn cmd_sweep(a: &NewSweep) -> ExitCode {
     let out = a
         .out
         .clone()
-        .unwrap_or_else(|| crate::cli::default_out(problem, "sweep"));
+        .unwrap_or_else(|| crate::output::default_out(problem, "sweep"));
     if out.exists() && !out.is_dir() {
         return usage(format!(
             "--out {}: exists and is not a directory",
