@@ -12,6 +12,7 @@ pub(crate) mod choice;
 pub mod cli;
 pub mod import;
 pub mod interop;
+pub(crate) mod json_path;
 pub mod model;
 pub mod ocp;
 pub mod output;

@@ -4,30 +4,10 @@
 use super::checks::err;
 use super::ProblemError;
 
-/// The JSON path of a serde_path_to_error path, in the loader's notation
-/// (`muscles[2].path[0].segment`); segments serde could not name are dropped.
-fn json_path(p: &serde_path_to_error::Path) -> String {
-    use serde_path_to_error::Segment;
-    let mut out = String::new();
-    for seg in p.iter() {
-        match seg {
-            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
-            Segment::Map { key } | Segment::Enum { variant: key } => {
-                if !out.is_empty() {
-                    out.push('.');
-                }
-                out.push_str(key);
-            }
-            Segment::Unknown => break,
-        }
-    }
-    out
-}
-
 /// One clear message from a serde_json error at a path.
 pub(super) fn json_error(e: serde_path_to_error::Error<serde_json::Error>) -> ProblemError {
     use serde_json::error::Category;
-    let mut path = json_path(e.path());
+    let mut path = crate::json_path::json_path(e.path());
     let inner = e.into_inner();
     let (line, column) = (inner.line(), inner.column());
     let full = inner.to_string();

@@ -106,25 +106,6 @@ pub(crate) fn order(names: Vec<String>, preferred: &[&str]) -> Vec<String> {
     out
 }
 
-/// The JSON path of a serde_path_to_error path (`muscles.vasti.force[3]`).
-fn json_path(p: &serde_path_to_error::Path) -> String {
-    use serde_path_to_error::Segment;
-    let mut out = String::new();
-    for seg in p.iter() {
-        match seg {
-            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
-            Segment::Map { key } | Segment::Enum { variant: key } => {
-                if !out.is_empty() {
-                    out.push('.');
-                }
-                out.push_str(key);
-            }
-            Segment::Unknown => break,
-        }
-    }
-    out
-}
-
 /// Reads a `solution.json` as the typed [`Solution`]; errors name the key.
 pub fn read_solution(path: &Path) -> Result<Solution, CompareError> {
     // A regular file of bounded size only (a FIFO or /dev/zero is named,
@@ -156,7 +137,7 @@ pub fn solution_from_text(path: &Path, text: &str) -> Result<Solution, CompareEr
         ));
     }
     serde_path_to_error::deserialize(doc).map_err(|e| {
-        let mut key = json_path(e.path());
+        let mut key = crate::json_path::json_path(e.path());
         let msg = e.into_inner().to_string();
         let message = match msg
             .strip_prefix("missing field `")
