@@ -18,7 +18,7 @@
 //! (docs/robustness.md).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -30,11 +30,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 
-const BIN: &str = env!("CARGO_BIN_EXE_colloc");
+mod common;
 
-fn manifest(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
+use common::cli::BIN;
 
 fn count(var: &str, default: usize) -> usize {
     std::env::var(var)
@@ -351,12 +349,12 @@ fn command_line(rng: &mut ChaCha8Rng, problem: &str) -> Vec<String> {
 #[test]
 fn mutated_problem_files_and_command_lines_never_panic() {
     let cases = count("COLLOC_FUZZ_CASES", 3000);
-    let text = std::fs::read_to_string(manifest("problems/davy_audu_1987.json")).unwrap();
+    let text = std::fs::read_to_string(common::flagship_path()).unwrap();
     let base: Value = serde_json::from_str(&text).unwrap();
     let mut all = Vec::new();
     pointers(&base, &mut String::new(), &mut all);
     let flagship = Problem::from_json(&text).unwrap();
-    let problem_path = manifest("problems/davy_audu_1987.json");
+    let problem_path = common::flagship_path();
     let problem_path = problem_path.to_str().unwrap();
     let started = Instant::now();
     let (mut loaded, mut refused, mut evaluated, mut cli_ok, mut cli_refused) = (0, 0, 0, 0, 0);
@@ -475,7 +473,7 @@ fn mutated_problem_files_through_the_binary_exit_0_1_2_only() {
     let cases = count("COLLOC_FUZZ_BINARY_CASES", 40);
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let text = std::fs::read_to_string(manifest("problems/davy_audu_1987.json")).unwrap();
+    let text = std::fs::read_to_string(common::flagship_path()).unwrap();
     let base: Value = serde_json::from_str(&text).unwrap();
     let mut all = Vec::new();
     pointers(&base, &mut String::new(), &mut all);

@@ -2,28 +2,15 @@
 //! tools/make_problems.py) load, have the paper's structure, and have sane
 //! geometry. Run with `--nocapture` to see the neutral-pose tables.
 
-use std::path::PathBuf;
+mod common;
 
 use colloc::problem::Problem;
+use common::MUSCLES as PAPER_ORDER;
 
 fn load(name: &str) -> Problem {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("problems")
-        .join(name);
+    let path = common::path("problems").join(name);
     Problem::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
-
-const PAPER_ORDER: [&str; 9] = [
-    "iliopsoas",
-    "hamstrings",
-    "rectus_femoris",
-    "gastrocnemius",
-    "biceps_femoris_sh",
-    "vasti",
-    "tibialis_anterior",
-    "soleus",
-    "gluteus_maximus",
-];
 
 /// Moment arms (hip, knee, ankle), m, at the neutral pose of the unscaled 3-D
 /// OpenSim model: data/gait10dof18musc_mtu_geometry_derived.csv, pose

@@ -13,36 +13,20 @@ use std::time::{Duration, Instant};
 use rand::{Rng, SeedableRng};
 use serde_json::{json, Value};
 
-const BIN: &str = env!("CARGO_BIN_EXE_colloc");
+mod common;
 
-fn manifest(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
+use common::cli::{colloc, read_json, text, BIN};
 
 fn flagship() -> Value {
-    let t = std::fs::read_to_string(manifest("problems/davy_audu_1987.json")).unwrap();
-    serde_json::from_str(&t).unwrap()
+    read_json(&common::flagship_path())
 }
 
 fn small() -> Value {
-    let t = std::fs::read_to_string(manifest("problems/knee_small.json")).unwrap();
-    serde_json::from_str(&t).unwrap()
+    read_json(&common::small_path())
 }
 
 fn write_json(path: &Path, v: &Value) {
     std::fs::write(path, serde_json::to_string_pretty(v).unwrap()).unwrap();
-}
-
-fn colloc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run colloc")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
 }
 
 fn show(o: &Output) -> String {
@@ -107,7 +91,7 @@ fn tables(c: &[(String, Vec<u8>)]) -> Vec<(String, Vec<u8>)> {
 fn kill_9_during_the_write_leaves_the_complete_old_or_the_complete_new_result() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::path("problems/davy_audu_1987.json");
     let p = p.to_str().unwrap();
     // The old and the new result: two simulations, 0.05 and 0.3 stimulation.
     let run_into = |out: &Path, s: &str, delay: Option<u64>| {
@@ -200,7 +184,7 @@ fn kill_9_during_the_write_leaves_the_complete_old_or_the_complete_new_result() 
 fn a_second_run_into_the_same_out_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::path("problems/davy_audu_1987.json");
     let out = d.join("shared");
     let spawn = |delay: u64| {
         Command::new(BIN)
@@ -356,7 +340,7 @@ fn ipopt_options_are_checked_with_their_path_or_flag() {
         let o = colloc(
             &[
                 "run",
-                manifest("problems/knee_small.json").to_str().unwrap(),
+                common::path("problems/knee_small.json").to_str().unwrap(),
                 "--ipopt",
                 flag,
                 "--out",
@@ -386,7 +370,7 @@ fn drain(mut r: impl Read + Send + 'static) -> std::thread::JoinHandle<Vec<u8>> 
 fn a_closed_stdout_or_stderr_does_not_stop_the_run() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let p = manifest("problems/knee_small.json");
+    let p = common::path("problems/knee_small.json");
     // `| head -1`: stdout read for one line, then closed; Ipopt logs
     // (print_level 5) after that.
     let out = d.join("head");
@@ -455,7 +439,7 @@ fn iteration_line(l: &str) -> bool {
 fn ctrl_c_writes_an_interrupted_result_that_compare_reads() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::path("problems/davy_audu_1987.json");
     let out = d.join("int");
     // The flagship on 201 nodes takes about 450 iterations.
     let mut child = Command::new(BIN)
@@ -518,7 +502,7 @@ fn ctrl_c_writes_an_interrupted_result_that_compare_reads() {
 fn huge_node_counts_are_refused_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::path("problems/davy_audu_1987.json");
     let p = p.to_str().unwrap();
     for args in [
         vec!["run", p, "--nodes", "1000000000000", "--out", "o"],
@@ -620,7 +604,7 @@ fn out_of_domain_bounds_and_repeated_keys_are_refused() {
         }
     }
     // Repeated keys in the maps of the file.
-    let t = std::fs::read_to_string(manifest("problems/davy_audu_1987.json")).unwrap();
+    let t = std::fs::read_to_string(common::path("problems/davy_audu_1987.json")).unwrap();
     let hip = t.find("\"hip\": [").expect("reference.angles_deg.hip");
     let dup = format!("{}\"hip\": [0, 1, 2],\n{}", &t[..hip], &t[hip..]);
     std::fs::write(d.join("dup.json"), dup).unwrap();
@@ -640,7 +624,7 @@ fn out_of_domain_bounds_and_repeated_keys_are_refused() {
         &["solver.ipopt", "duplicate key `tol`"],
     );
     // A byte-order mark is accepted.
-    let t = std::fs::read_to_string(manifest("problems/davy_audu_1987.json")).unwrap();
+    let t = std::fs::read_to_string(common::path("problems/davy_audu_1987.json")).unwrap();
     std::fs::write(d.join("bom.json"), format!("\u{feff}{t}")).unwrap();
     let o = colloc(&["check", "bom.json"], d);
     assert_eq!(o.status.code(), Some(0), "{}", show(&o));
@@ -702,7 +686,7 @@ fn a_nan_producing_file_names_the_quantity_in_check_and_run() {
 fn unusable_output_directories_are_refused_before_the_solve() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::path("problems/davy_audu_1987.json");
     let p = p.to_str().unwrap();
     std::os::unix::fs::symlink(d.join("nowhere"), d.join("dangling")).unwrap();
     std::fs::write(d.join("a_file"), "x").unwrap();
@@ -741,7 +725,7 @@ fn unusable_output_directories_are_refused_before_the_solve() {
 fn a_new_result_replaces_the_old_files_and_keeps_the_users() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::path("problems/davy_audu_1987.json");
     let p = p.to_str().unwrap();
     let out = d.join("o");
     let o = colloc(&["simulate", p, "--stimulation", "0.1", "--out", "o"], d);
@@ -782,7 +766,7 @@ fn reported_calcium_and_stimulation_lie_within_their_bounds() {
     use colloc::backend::Silent;
     use colloc::run::{run, RunSettings};
     let problem =
-        colloc::problem::Problem::load(&manifest("problems/davy_audu_1987.json")).unwrap();
+        colloc::problem::Problem::load(&common::path("problems/davy_audu_1987.json")).unwrap();
     let mut settings = RunSettings::from_problem(&problem);
     settings.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
     let outcome = run(&problem, &settings, &mut Silent).unwrap();
@@ -820,7 +804,8 @@ fn a_stop_flag_interrupts_the_collocation_solve_through_the_observer() {
     use colloc::backend::{BackendKind, Interruptible, IterationRecord, Observer, Status};
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
-    let problem = colloc::problem::Problem::load(&manifest("problems/knee_small.json")).unwrap();
+    let problem =
+        colloc::problem::Problem::load(&common::path("problems/knee_small.json")).unwrap();
     let mut settings = colloc::run::RunSettings::from_problem(&problem);
     settings.set_ipopt("print_level", colloc_ipopt::OptionValue::Int(0));
     // The flag set at iteration 3 (as a signal handler would): the solve
@@ -860,7 +845,7 @@ fn the_memory_estimate_uses_the_sizes_the_transcription_builds() {
     use colloc::transcription::{NlpSize, Scheme, Transcription};
     use colloc_nlp::Nlp;
     let problem =
-        colloc::problem::Problem::load(&manifest("problems/davy_audu_1987.json")).unwrap();
+        colloc::problem::Problem::load(&common::path("problems/davy_audu_1987.json")).unwrap();
     for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
         for ce in [CeDynamics::Implicit, CeDynamics::Explicit] {
             for nodes in [3, 11, 101] {
@@ -901,7 +886,7 @@ fn the_memory_estimate_uses_the_sizes_the_transcription_builds() {
 fn a_second_ctrl_c_ends_the_run_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let p = manifest("problems/davy_audu_1987.json");
+    let p = common::path("problems/davy_audu_1987.json");
     let out = d.join("twice");
     let mut child = Command::new(BIN)
         .args(["run", p.to_str().unwrap(), "--nodes", "201", "--out"])
