@@ -376,34 +376,25 @@ fn results_are_unit_independent() {
     assert!(max_rel_diff(&rescaled, &sol.x) < 1e-7);
 }
 
-/// (e) Timing over 101 instants (the paper's swing phase); printed with
-/// `--nocapture`, not asserted.
+/// (e) A swing's worth of realistic instants (101, the paper's grid): each
+/// solves, to primal and dual residuals near Clarabel's tolerance, in a
+/// bounded number of interior-point iterations (13-22 seen). The time per
+/// instant is measured by the `static_opt` benchmark (`cargo bench --bench
+/// static_opt`), not here.
 #[test]
-fn timing_per_instant() {
+fn a_swing_of_realistic_instants_each_solves_to_a_tight_residual() {
     let mut rng = ChaCha8Rng::seed_from_u64(101);
     let instants: Vec<Instance<3>> = (0..101).map(|_| realistic(&mut rng)).collect();
     let sharing = solver(3.0, &instants[0].areas, true);
-    let start = std::time::Instant::now();
-    let mut iterations = Vec::with_capacity(101);
-    let mut clarabel_time = 0.0;
-    let mut worst_residual = 0.0f64;
-    for inst in &instants {
+    for (k, inst) in instants.iter().enumerate() {
         let sol = solve(&sharing, &inst.arms, inst.moments);
-        assert_eq!(sol.status, Status::Solved);
-        iterations.push(sol.iterations);
-        clarabel_time += sol.solve_time_s;
-        worst_residual = worst_residual.max(sol.primal_residual.max(sol.dual_residual));
+        assert_eq!(sol.status, Status::Solved, "instant {k}");
+        let residual = sol.primal_residual.max(sol.dual_residual);
+        assert!(residual < 1e-8, "instant {k}: residual {residual:e}");
+        assert!(
+            sol.iterations <= 40,
+            "instant {k}: {} iterations",
+            sol.iterations
+        );
     }
-    let wall = start.elapsed().as_secs_f64();
-    let (min_it, max_it) = (
-        iterations.iter().min().unwrap(),
-        iterations.iter().max().unwrap(),
-    );
-    let mean_it = iterations.iter().sum::<u32>() as f64 / 101.0;
-    println!(
-        "101 instants, p = 3, 9 muscles: wall {:.3} ms per instant (Clarabel solve_time {:.3} ms), \
-         iterations {min_it}-{max_it} (mean {mean_it:.1}), worst primal/dual residual {worst_residual:.1e}",
-        1e3 * wall / 101.0,
-        1e3 * clarabel_time / 101.0
-    );
 }
