@@ -84,471 +84,92 @@ fn check_file(dir: &Path, name: &str, contents: &str, needles: &[&str]) {
     }
 }
 
-type Mutation = fn(&mut Value);
+/// One edit of a corpus case (tests/bad_input/problem_files.json, whose
+/// `about` gives the format), applied to `doc`; `flagship` is the file the
+/// case starts from (for `copy`). Panics naming the case on a malformed edit.
+fn apply_edit(doc: &mut Value, flagship: &Value, edit: &Value, case: &str) {
+    let ptr = |key: &str| -> &str {
+        edit[key]
+            .as_str()
+            .unwrap_or_else(|| panic!("{case}: edit {edit}: `{key}` is not a pointer"))
+    };
+    // The parent of a pointer, and the last reference token (RFC 6901).
+    fn split(p: &str) -> (&str, String) {
+        let k = p.rfind('/').expect("a pointer starts with /");
+        (&p[..k], p[k + 1..].replace("~1", "/").replace("~0", "~"))
+    }
+    let set = |doc: &mut Value, p: &str, value: Value| {
+        let (parent, key) = split(p);
+        match doc.pointer_mut(parent) {
+            Some(Value::Object(m)) => {
+                m.insert(key, value);
+            }
+            Some(Value::Array(a)) => {
+                let i: usize = key
+                    .parse()
+                    .unwrap_or_else(|_| panic!("{case}: index {key}"));
+                a[i] = value;
+            }
+            _ => panic!("{case}: no object or array at {parent}"),
+        }
+    };
+    if edit.get("set").is_some() {
+        set(doc, ptr("set"), edit["value"].clone());
+    } else if edit.get("copy").is_some() {
+        let value = flagship
+            .pointer(ptr("copy"))
+            .unwrap_or_else(|| panic!("{case}: the flagship has no {}", ptr("copy")))
+            .clone();
+        set(doc, ptr("to"), value);
+    } else if edit.get("remove").is_some() {
+        let (parent, key) = split(ptr("remove"));
+        let removed = match doc.pointer_mut(parent) {
+            Some(Value::Object(m)) => m.remove(&key).is_some(),
+            Some(Value::Array(a)) => key
+                .parse::<usize>()
+                .ok()
+                .filter(|&i| i < a.len())
+                .map(|i| a.remove(i))
+                .is_some(),
+            _ => false,
+        };
+        assert!(removed, "{case}: nothing to remove at {}", ptr("remove"));
+    } else if edit.get("truncate").is_some() {
+        let len = edit["len"]
+            .as_u64()
+            .unwrap_or_else(|| panic!("{case}: len")) as usize;
+        match doc.pointer_mut(ptr("truncate")) {
+            Some(Value::Array(a)) if len < a.len() => a.truncate(len),
+            _ => panic!("{case}: no array longer than {len} at {}", ptr("truncate")),
+        }
+    } else {
+        panic!("{case}: unknown edit {edit}");
+    }
+}
 
-/// (file name, mutation, needles in the message)
-fn corpus() -> Vec<(&'static str, Mutation, Vec<&'static str>)> {
-    fn seg1(v: &mut Value) -> &mut Value {
-        &mut v["linkage"]["segments"][1]
-    }
-    fn obj(v: &mut Value) -> &mut serde_json::Map<String, Value> {
-        v.as_object_mut().unwrap()
-    }
-    vec![
-        // Incomplete files.
-        (
-            "missing_muscles",
-            |v| {
-                obj(v).remove("muscles");
-            },
-            vec!["muscles: missing", "required"],
-        ),
-        (
-            "missing_tf",
-            |v| {
-                obj(&mut v["grid"]).remove("tf_s");
-            },
-            vec!["grid.tf_s: missing", "required"],
-        ),
-        (
-            "missing_max_force",
-            |v| {
-                obj(&mut v["muscles"][3]).remove("max_isometric_force_N");
-            },
-            vec!["muscles[3].max_isometric_force_N: missing", "required"],
-        ),
-        (
-            "missing_path_point_segment",
-            |v| {
-                obj(&mut v["muscles"][4]["path"][1]).remove("segment");
-            },
-            vec!["muscles[4].path[1].segment: missing"],
-        ),
-        // Out-of-range values.
-        (
-            "negative_mass",
-            |v| seg1(v)["mass_kg"] = json!(-3),
-            vec![
-                "linkage.segments[1].mass_kg",
-                "expected a positive mass",
-                "-3",
-            ],
-        ),
-        (
-            "zero_inertia",
-            |v| seg1(v)["inertia_kg_m2"] = json!(0.0),
-            vec!["linkage.segments[1].inertia_kg_m2", "positive"],
-        ),
-        (
-            "negative_gravity",
-            |v| v["gravity_m_per_s2"] = json!(-9.81),
-            vec!["gravity_m_per_s2", "positive"],
-        ),
-        (
-            "negative_damping",
-            |v| v["joints"][1]["damping_N_m_s_per_rad"] = json!(-1.0),
-            vec!["joints[1].damping_N_m_s_per_rad", "non-negative"],
-        ),
-        (
-            "swapped_stiffening_angles",
-            |v| {
-                let j = &mut v["joints"][0];
-                let (a, b) = (j["theta1_rad"].clone(), j["theta2_rad"].clone());
-                j["theta1_rad"] = b;
-                j["theta2_rad"] = a;
-            },
-            vec!["joints[0].theta2_rad", "theta1_rad"],
-        ),
-        (
-            "negative_tendon_slack",
-            |v| v["muscles"][7]["tendon_slack_length_m"] = json!(-0.1),
-            vec!["muscles[7].tendon_slack_length_m", "non-negative"],
-        ),
-        (
-            "low_yield_ratio",
-            |v| v["muscles"][0]["yield_force_ratio"] = json!(1.05),
-            vec!["muscles[0].yield_force_ratio", "above"],
-        ),
-        (
-            "time_not_increasing",
-            |v| {
-                let t4 = v["reference"]["time_s"][4].clone();
-                v["reference"]["time_s"][5] = t4;
-            },
-            vec!["reference.time_s[5]", "strictly increasing"],
-        ),
-        (
-            "time_decreasing",
-            |v| v["reference"]["time_s"][10] = json!(-1.0),
-            vec!["reference.time_s[10]", "strictly increasing"],
-        ),
-        // Names.
-        (
-            "unknown_segment",
-            |v| v["muscles"][2]["path"][0]["segment"] = json!("femur"),
-            vec![
-                "muscles[2].path[0].segment",
-                "unknown segment `femur`",
-                "expected one of: pelvis, thigh, shank, foot",
-            ],
-        ),
-        (
-            "duplicate_muscle",
-            |v| v["muscles"][1]["name"] = json!("iliopsoas"),
-            vec!["muscles[1].name", "twice"],
-        ),
-        (
-            "muscle_name_with_comma",
-            |v| v["muscles"][1]["name"] = json!("ham,strings"),
-            vec!["muscles[1].name", "ham,strings"],
-        ),
-        (
-            "muscle_named_time",
-            |v| v["muscles"][1]["name"] = json!("time"),
-            vec!["muscles[1].name", "reserved"],
-        ),
-        (
-            "empty_joint_name",
-            |v| v["joints"][2]["name"] = json!(""),
-            vec!["joints[2].name", "non-empty"],
-        ),
-        (
-            "segment_named_pelvis",
-            |v| seg1(v)["name"] = json!("pelvis"),
-            vec!["linkage.segments[1].name", "pelvis"],
-        ),
-        (
-            "path_on_one_segment",
-            |v| {
-                v["muscles"][4]["path"] = json!([
-                    {"segment": "thigh", "point_m": [0.0, -0.1]},
-                    {"segment": "thigh", "point_m": [0.0, -0.2]}
-                ])
-            },
-            vec!["muscles[4].path", "crosses no joint"],
-        ),
-        (
-            "one_path_point",
-            |v| {
-                v["muscles"][4]["path"].as_array_mut().unwrap().truncate(1);
-            },
-            vec!["muscles[4].path", "at least 2"],
-        ),
-        (
-            "repeated_path_point",
-            |v| {
-                let p0 = v["muscles"][0]["path"][0].clone();
-                v["muscles"][0]["path"]
-                    .as_array_mut()
-                    .unwrap()
-                    .insert(1, p0);
-            },
-            vec!["muscles[0].path[1]", "previous"],
-        ),
-        // Unknown fields.
-        (
-            "unknown_top_level",
-            |v| v["colour"] = json!("red"),
-            vec![": colour: unknown field `colour`", "expected one of"],
-        ),
-        (
-            "unknown_nested",
-            |v| v["muscles"][0]["colour"] = json!("red"),
-            vec![
-                "muscles[0].colour: unknown field `colour`",
-                "expected one of",
-            ],
-        ),
-        (
-            "unknown_deep",
-            |v| v["linkage"]["hip_path"]["amplitude"] = json!(0.1),
-            vec!["linkage.hip_path.amplitude: unknown field"],
-        ),
-        // Wrong types.
-        (
-            "string_for_number",
-            |v| seg1(v)["mass_kg"] = json!("heavy"),
-            vec![
-                "linkage.segments[1].mass_kg",
-                "invalid type: string \"heavy\", expected a number",
-                "line",
-                "column",
-            ],
-        ),
-        (
-            "null_for_number",
-            |v| v["grid"]["t0_s"] = Value::Null,
-            vec!["grid.t0_s", "expected a number"],
-        ),
-        (
-            "string_for_nodes",
-            |v| v["grid"]["nodes"] = json!("101"),
-            vec!["grid.nodes", "expected a non-negative integer"],
-        ),
-        (
-            "fractional_nodes",
-            |v| v["grid"]["nodes"] = json!(50.5),
-            vec!["grid.nodes", "expected a non-negative integer"],
-        ),
-        (
-            "negative_nodes",
-            |v| v["grid"]["nodes"] = json!(-5),
-            vec!["grid.nodes", "expected a non-negative integer"],
-        ),
-        (
-            "number_for_string",
-            |v| v["muscles"][5]["name"] = json!(5),
-            vec!["muscles[5].name", "expected a string"],
-        ),
-        (
-            "short_point",
-            |v| v["muscles"][6]["path"][0]["point_m"] = json!([0.1]),
-            vec!["muscles[6].path[0].point_m", "length 2"],
-        ),
-        (
-            "array_for_object",
-            |v| v["grid"] = json!([0.0, 0.45, 101]),
-            vec!["grid: expected an object"],
-        ),
-        (
-            "array_for_path_point",
-            |v| v["muscles"][1]["path"][0] = json!(["pelvis", [0.0, 0.0]]),
-            vec!["muscles[1].path[0]: expected an object"],
-        ),
-        (
-            "string_for_object",
-            |v| v["bounds"] = json!("default"),
-            vec!["bounds", "expected an object"],
-        ),
-        (
-            "object_for_list",
-            |v| v["muscles"] = json!({"iliopsoas": {}}),
-            vec!["muscles", "expected an array"],
-        ),
-        // Structure.
-        (
-            "empty_muscles",
-            |v| v["muscles"] = json!([]),
-            vec!["muscles: expected at least one muscle"],
-        ),
-        (
-            "no_segments",
-            |v| v["linkage"]["segments"] = json!([]),
-            vec!["linkage.segments", "1 to 3"],
-        ),
-        (
-            "joint_count",
-            |v| {
-                v["joints"].as_array_mut().unwrap().pop();
-            },
-            vec!["joints", "one joint per moving segment"],
-        ),
-        (
-            "reference_missing_joint",
-            |v| {
-                obj(&mut v["reference"]["angles_deg"]).remove("knee");
-            },
-            vec!["reference.angles_deg.knee", "missing"],
-        ),
-        (
-            "reference_unknown_joint",
-            |v| {
-                let hip = v["reference"]["angles_deg"]["hip"].clone();
-                v["reference"]["angles_deg"]["toe"] = hip;
-            },
-            vec!["reference.angles_deg.toe", "unknown joint"],
-        ),
-        (
-            "reference_length",
-            |v| {
-                v["reference"]["angles_deg"]["ankle"]
-                    .as_array_mut()
-                    .unwrap()
-                    .pop();
-            },
-            vec!["reference.angles_deg.ankle", "samples"],
-        ),
-        (
-            "weights_length",
-            |v| v["objective"]["angle_weight"] = json!([1.0, 1.0]),
-            vec!["objective.angle_weight", "3 weights"],
-        ),
-        (
-            "negative_weight",
-            |v| v["objective"]["energy_weight"] = json!(-1.0),
-            vec!["objective.energy_weight", "non-negative"],
-        ),
-        // Grid.
-        (
-            "reference_short_of_grid",
-            |v| v["grid"]["tf_s"] = json!(0.7),
-            vec!["reference.time_s", "cover the grid"],
-        ),
-        (
-            "reference_after_grid_start",
-            |v| v["grid"]["t0_s"] = json!(-0.5),
-            vec!["reference.time_s", "cover the grid"],
-        ),
-        (
-            "tf_equals_t0",
-            |v| v["grid"]["tf_s"] = json!(0.0),
-            vec!["grid.tf_s", "after t0_s"],
-        ),
-        (
-            "tf_before_t0",
-            |v| v["grid"]["tf_s"] = json!(-0.1),
-            vec!["grid.tf_s", "after t0_s"],
-        ),
-        (
-            "two_nodes",
-            |v| v["grid"]["nodes"] = json!(2),
-            vec!["grid.nodes", "got 2"],
-        ),
-        (
-            "zero_nodes",
-            |v| v["grid"]["nodes"] = json!(0),
-            vec!["grid.nodes", "got 0"],
-        ),
-        (
-            "huge_nodes",
-            |v| v["grid"]["nodes"] = json!(1_000_000_000u64),
-            vec!["grid.nodes", "got 1000000000"],
-        ),
-        // Solver.
-        (
-            "unknown_solver",
-            |v| v["solver"]["name"] = json!("snopt"),
-            vec!["solver.name", "unknown solver `snopt`", "ipopt, static, cg"],
-        ),
-        (
-            "unknown_scheme",
-            |v| v["solver"]["scheme"] = json!("euler"),
-            vec![
-                "solver.scheme",
-                "unknown scheme `euler`",
-                "trapezoidal or hermite-simpson",
-            ],
-        ),
-        (
-            "ipopt_option_array",
-            |v| v["solver"]["ipopt"]["tol"] = json!([1e-6]),
-            vec!["solver.ipopt.tol", "expected a string or a number"],
-        ),
-        (
-            "ipopt_option_bool",
-            |v| v["solver"]["ipopt"]["mu_strategy"] = json!(true),
-            vec!["solver.ipopt.mu_strategy", "expected a string or a number"],
-        ),
-        (
-            "ipopt_option_null",
-            |v| v["solver"]["ipopt"]["max_iter"] = Value::Null,
-            vec!["solver.ipopt.max_iter", "expected a string or a number"],
-        ),
-        (
-            "ipopt_option_object",
-            |v| v["solver"]["ipopt"]["tol"] = json!({"value": 1}),
-            vec!["solver.ipopt.tol", "expected a string or a number"],
-        ),
-        (
-            "start_stimulation",
-            |v| v["solver"]["start_stimulation"] = json!(2.0),
-            vec!["solver.start_stimulation", "bounds.stimulation"],
-        ),
-        (
-            "nerd_passband",
-            |v| v["solver"]["static"] = json!({"nerd_half_length": 30, "nerd_passband": 1.5, "nerd_ripple": 0.01, "exponent": 3.0, "subtract_passive": false}),
-            vec!["solver.static.nerd_passband", "(0, 1)"],
-        ),
-        (
-            "nerd_half_length",
-            |v| v["solver"]["static"] = json!({"nerd_half_length": 0, "nerd_passband": 0.08, "nerd_ripple": 0.01, "exponent": 3.0, "subtract_passive": false}),
-            vec!["solver.static.nerd_half_length"],
-        ),
-        (
-            "static_exponent",
-            |v| v["solver"]["static"] = json!({"nerd_half_length": 30, "nerd_passband": 0.08, "nerd_ripple": 0.01, "exponent": 1.0, "subtract_passive": false}),
-            vec!["solver.static.exponent", "above 1"],
-        ),
-        (
-            "cg_tol",
-            |v| v["solver"]["cg"] = json!({"max_iter": 10, "tol": 0.0}),
-            vec!["solver.cg.tol", "positive"],
-        ),
-        // Bounds and initial state.
-        (
-            "bounds_reversed",
-            |v| v["bounds"]["calcium"] = json!([1.0, 0.0]),
-            vec!["bounds.calcium", "lower < upper"],
-        ),
-        (
-            "bounds_stimulation",
-            |v| v["bounds"]["stimulation"] = json!([0.0, 1.5]),
-            vec!["bounds.stimulation", "within [0, 1]"],
-        ),
-        (
-            "bounds_ce_length",
-            |v| v["bounds"]["ce_length_norm"] = json!([0.0, 2.0]),
-            vec!["bounds.ce_length_norm", "positive lower bound"],
-        ),
-        (
-            "calcium_length",
-            |v| v["initial_state"]["calcium"] = json!(vec![0.1; 8]),
-            vec!["initial_state.calcium", "expected 9 values", "got 8"],
-        ),
-        (
-            "calcium_too_long",
-            |v| v["initial_state"]["calcium"] = json!(vec![0.1; 10]),
-            vec!["initial_state.calcium", "expected 9 values", "got 10"],
-        ),
-        (
-            "calcium_out_of_bounds",
-            |v| {
-                v["initial_state"]["calcium"] = json!([0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 1.5])
-            },
-            vec![
-                "initial_state.calcium[8]",
-                "within bounds.calcium [0, 1]",
-                "1.5",
-            ],
-        ),
-        (
-            "calcium_negative",
-            |v| {
-                v["initial_state"]["calcium"] =
-                    json!([0.1, 0.1, -0.2, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1])
-            },
-            vec!["initial_state.calcium[2]", "within bounds.calcium"],
-        ),
-        (
-            "ce_length_length",
-            |v| v["initial_state"]["ce_length_norm"] = json!(vec![1.0; 3]),
-            vec!["initial_state.ce_length_norm", "expected 9 values"],
-        ),
-        (
-            "ce_length_out_of_bounds",
-            |v| {
-                v["initial_state"]["ce_length_norm"] =
-                    json!([1.0, 1.0, 1.0, 1.0, 5.0, 1.0, 1.0, 1.0, 1.0])
-            },
-            vec!["initial_state.ce_length_norm[4]", "bounds.ce_length_norm"],
-        ),
-        (
-            "calcium_string",
-            |v| v["initial_state"]["calcium"] = json!("free"),
-            vec!["initial_state.calcium", "invalid type"],
-        ),
-        // Simulation settings.
-        (
-            "zero_substeps",
-            |v| v["simulation"]["substeps"] = json!(0),
-            vec!["simulation.substeps"],
-        ),
-        (
-            "simulation_calcium",
-            |v| v["simulation"]["calcium"] = json!(1.5),
-            vec!["simulation.calcium", "bounds.calcium"],
-        ),
-    ]
+/// The corpus: (name, the flagship with the case's edits, needles).
+fn corpus() -> Vec<(String, Value, Vec<String>)> {
+    let file = common::path("tests/bad_input/problem_files.json");
+    let data = common::cli::read_json(&file);
+    let flagship = flagship();
+    let cases = data["cases"].as_array().expect("a `cases` array");
+    cases
+        .iter()
+        .map(|c| {
+            let name = c["name"].as_str().expect("a case name").to_string();
+            let mut doc = flagship.clone();
+            for edit in c["edits"].as_array().expect("an `edits` array") {
+                apply_edit(&mut doc, &flagship, edit, &name);
+            }
+            let needles = c["needles"]
+                .as_array()
+                .expect("a `needles` array")
+                .iter()
+                .map(|n| n.as_str().expect("a needle is a string").to_string())
+                .collect();
+            (name, doc, needles)
+        })
+        .collect()
 }
 
 #[test]
@@ -564,15 +185,17 @@ fn the_flagship_itself_is_accepted() {
 fn broken_problem_files_are_refused_with_their_json_path() {
     let dir = tempfile::tempdir().unwrap();
     let cases = corpus();
-    for (name, mutate, needles) in &cases {
-        let mut v = flagship();
-        mutate(&mut v);
-        assert_ne!(v, flagship(), "{name}: the mutation changed nothing");
+    let flagship = flagship();
+    let mut names = std::collections::BTreeSet::new();
+    for (name, v, needles) in &cases {
+        assert!(names.insert(name), "{name}: two cases of that name");
+        assert_ne!(*v, flagship, "{name}: the edits changed nothing");
+        let needles: Vec<&str> = needles.iter().map(String::as_str).collect();
         check_file(
             dir.path(),
             &format!("{name}.json"),
-            &serde_json::to_string_pretty(&v).unwrap(),
-            needles,
+            &serde_json::to_string_pretty(v).unwrap(),
+            &needles,
         );
     }
     println!(
