@@ -220,6 +220,40 @@ fn invalid_variants_are_named_by_json_path_and_the_rest_still_run() {
             vec!["--set", "grid.nodes=17", "--slurm", "--partition", "a b"],
             "--partition",
         ),
+        (
+            vec![
+                "--set",
+                "grid.nodes=17",
+                "--slurm",
+                "--sbatch-setup",
+                "module load a\necho b",
+            ],
+            "--sbatch-setup `module load a\\necho b`: holds a line break",
+        ),
+        (
+            vec!["--set", "grid.nodes=17", "--slurm", "--sbatch-setup", " "],
+            "--sbatch-setup ` `: is empty",
+        ),
+        (
+            vec![
+                "--set",
+                "grid.nodes=17",
+                "--slurm",
+                "--sbatch-setup",
+                "echo 'open",
+            ],
+            "--sbatch-setup `echo 'open`: is not a complete shell line",
+        ),
+        (
+            vec![
+                "--set",
+                "grid.nodes=17",
+                "--slurm",
+                "--job-name",
+                "my sweep",
+            ],
+            "--job-name `my sweep`",
+        ),
         (vec![], "nothing to sweep"),
     ] {
         let mut a = vec!["sweep", "PROBLEM", "--out", "bad", "-q"];
@@ -409,5 +443,94 @@ fn a_second_sweep_into_the_same_directory_is_refused_and_sigterm_to_all_keeps_th
     assert!(
         statuses.iter().all(|s| s == "solved" || s == "interrupted"),
         "{statuses:?}"
+    );
+}
+
+/// `--slurm` on a sweep that is partly solved writes an array of the
+/// unfinished tasks only (compressed ranges), nothing when all are solved;
+/// the job is named after the directory, or --job-name; the set-up lines
+/// run, in order, before colloc.
+#[test]
+fn a_slurm_script_runs_only_the_unfinished_tasks_and_the_set_up() {
+    let tmp = tempfile::tempdir().unwrap();
+    let set = format!("{DAMPING}=0:3.5:6");
+    let o = colloc(
+        &[
+            "sweep",
+            &problem(),
+            "--set",
+            &set,
+            "--out",
+            "my+sweep#1",
+            "-q",
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", stdout_and_stderr(&o));
+    let dir = tmp.path().join("my+sweep#1");
+    let slurm = |extra: &[&str]| {
+        let mut a = vec![
+            "sweep",
+            "P",
+            "--set",
+            &set,
+            "--out",
+            "my+sweep#1",
+            "--slurm",
+        ];
+        let p = problem();
+        a[1] = &p;
+        a.extend_from_slice(extra);
+        let o = colloc(&a, tmp.path());
+        let all = stdout_and_stderr(&o);
+        assert!(o.status.success(), "{a:?}: {all}");
+        all
+    };
+    let all = slurm(&["--chunk-size", "1"]);
+    assert!(all.contains("is solved: nothing to submit"), "{all}");
+    assert!(!dir.join("slurm/sweep.sbatch").exists(), "{all}");
+    // Variants 1, 2 and 4 unsolved (their results gone).
+    for v in ["0001", "0002", "0004"] {
+        std::fs::remove_dir_all(dir.join(format!("runs/{v}"))).unwrap();
+        std::fs::remove_file(dir.join(format!("records/{v}.json"))).unwrap();
+    }
+    let all = slurm(&["--chunk-size", "1"]);
+    assert!(all.contains("3 of 6 array tasks, 1-2,4:"), "{all}");
+    let script = std::fs::read_to_string(dir.join("slurm/sweep.sbatch")).unwrap();
+    assert!(script.contains("#SBATCH --array=1-2,4\n"), "{script}");
+    assert!(
+        script.contains("#SBATCH --job-name=my+sweep_1\n"),
+        "{script}"
+    );
+    // Chunks of 2: tasks 0 (0000, 0001), 1 (0002, 0003) and 2 (0004, 0005).
+    let all = slurm(&["--chunk-size", "2", "--job-name", "knee.c1"]);
+    assert!(all.contains("wrote"), "{all}");
+    let script = std::fs::read_to_string(dir.join("slurm/sweep.sbatch")).unwrap();
+    assert!(script.contains("#SBATCH --array=0-2\n"), "{script}");
+    assert!(script.contains("#SBATCH --job-name=knee.c1\n"), "{script}");
+    // The set-up runs before colloc (a stand-in that only says it ran).
+    slurm(&[
+        "--chunk-size",
+        "1",
+        "--colloc",
+        "/bin/true",
+        "--sbatch-setup",
+        "echo \"first: $0\" >> setup.txt",
+        "--sbatch-setup",
+        "printf 'second %s\\n' \"it's\" >> setup.txt",
+    ]);
+    let script = dir.join("slurm/sweep.sbatch");
+    let run = std::process::Command::new("bash")
+        .arg(&script)
+        .current_dir(tmp.path())
+        .env("SLURM_ARRAY_TASK_ID", "1")
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", stdout_and_stderr(&run));
+    let said = std::fs::read_to_string(tmp.path().join("setup.txt")).unwrap();
+    assert_eq!(
+        said,
+        format!("first: {}\nsecond it's\n", script.display()),
+        "{said}"
     );
 }

@@ -256,15 +256,58 @@ fn slurm_mode(
     colloc: &Path,
     invalid: usize,
 ) -> ExitCode {
-    let (script, tasks) = match slurm::write_script(dir, m, &a.slurm_options, colloc, a.cold) {
+    let done = if invalid > 0 {
+        ExitCode::from(2)
+    } else {
+        ExitCode::SUCCESS
+    };
+    let chunk_size = a.slurm_options.chunk_size as usize;
+    let all = slurm::chunks(m, chunk_size).len();
+    // Only the tasks with a variant left to solve (a resubmission).
+    let run = slurm::unfinished_tasks(dir, m, chunk_size);
+    if run.is_empty() {
+        outln!(
+            "every valid variant in {} is solved: nothing to submit (colloc sweep collect {} gathers the table)",
+            dir.root.display(),
+            dir.root.display()
+        );
+        return done;
+    }
+    if a.submit {
+        // Tasks of an earlier submission still queued or running would run
+        // the same variants again beside the new ones.
+        match slurm::queued_jobs(dir) {
+            Ok(q) if !q.is_empty() => {
+                return usage(format!(
+                    "--submit: job {} of this sweep is still queued or running (squeue -j {}); wait for it or cancel it (scancel {}), then submit again",
+                    q.join(", "),
+                    q.join(","),
+                    q.join(" ")
+                ))
+            }
+            Ok(_) => {}
+            Err(e) => errln!("warning: cannot tell whether this sweep's earlier jobs still run: {e}"),
+        }
+    }
+    let (script, tasks) = match slurm::write_script(dir, m, &a.slurm_options, colloc, a.cold, &run)
+    {
         Ok(x) => x,
         Err(e) => return usage(e),
     };
-    outln!("wrote {} ({tasks} array tasks)", script.display());
+    if tasks < all {
+        outln!(
+            "wrote {} ({tasks} of {all} array tasks, {}: the others' variants are solved)",
+            script.display(),
+            slurm::array_ranges(&run)
+        );
+    } else {
+        outln!("wrote {} ({tasks} array tasks)", script.display());
+    }
     if a.submit {
         match slurm::submit(dir, &script) {
             Ok(id) => outln!(
-                "submitted job array {id}; gather the results with: colloc sweep collect {}",
+                "submitted job array {id} ({}); gather the results with: colloc sweep collect {}",
+                slurm::job_name(&a.slurm_options, dir),
                 dir.root.display()
             ),
             Err(e) => return failure(e),
@@ -272,11 +315,7 @@ fn slurm_mode(
     } else {
         outln!("submit it with: sbatch {}", script.display());
     }
-    if invalid > 0 {
-        ExitCode::from(2)
-    } else {
-        ExitCode::SUCCESS
-    }
+    done
 }
 
 /// Prints each invalid variant's error; returns how many.

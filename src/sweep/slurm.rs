@@ -35,6 +35,15 @@ pub struct SlurmOptions {
     /// e.g. --sbatch-option=--qos=short.
     #[arg(long, value_name = "OPTION")]
     pub sbatch_option: Vec<String>,
+    /// A shell line the job runs before colloc, e.g. 'module load ipopt'
+    /// (repeatable, in order; one line each, run by `eval`, so a line
+    /// cannot reach into the next; one that fails ends the task).
+    #[arg(long, value_name = "LINE")]
+    pub sbatch_setup: Vec<String>,
+    /// The job's name in squeue (default: the sweep directory's name,
+    /// letters, digits and `._+-` kept, anything else as `_`).
+    #[arg(long, value_name = "NAME")]
+    pub job_name: Option<String>,
 }
 
 /// The array's chunks: which valid variants (indices into the manifest's
@@ -64,6 +73,7 @@ pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> 
         ));
     }
     for (flag, v) in [
+        ("--job-name", &opts.job_name),
         ("--partition", &opts.partition),
         ("--time", &opts.time),
         ("--mem-per-cpu", &opts.mem_per_cpu),
@@ -103,7 +113,114 @@ pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> 
             ));
         }
     }
+    for line in &opts.sbatch_setup {
+        check_setup_line(line)?;
+    }
     Ok(())
+}
+
+/// A `--sbatch-setup` line: one line of shell, complete on its own. It is
+/// written into the script single-quoted, as `eval 'LINE'`, so that nothing
+/// in it (an open quote, a trailing backslash, a here-document) reaches the
+/// lines after it; what is refused is what cannot be one line (a NUL, a
+/// newline or carriage return, any other control character but a tab), an
+/// empty line and, where bash is at hand, a line `bash -n` does not accept.
+pub fn check_setup_line(line: &str) -> Result<(), String> {
+    let refuse = |why: &str| {
+        Err(format!(
+            "--sbatch-setup `{}`: {why}; give one shell line per --sbatch-setup, e.g. --sbatch-setup 'module load ipopt'",
+            escape_controls(line)
+        ))
+    };
+    if line.contains('\0') {
+        return refuse("holds a NUL character");
+    }
+    if line.contains(['\n', '\r']) {
+        return refuse("holds a line break (a newline or carriage return)");
+    }
+    if line.chars().any(|c| c.is_control() && c != '\t') {
+        return refuse("holds a control character");
+    }
+    if line.trim().is_empty() {
+        return refuse("is empty");
+    }
+    // A syntax check now rather than in the task's log hours later.
+    if let Ok(o) = Command::new("bash").arg("-n").arg("-c").arg(line).output() {
+        if !o.status.success() {
+            let why = String::from_utf8_lossy(&o.stderr);
+            return refuse(&format!(
+                "is not a complete shell line (bash -n: {})",
+                escape_controls(why.trim())
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The job's name: `--job-name`, else the sweep directory's name with
+/// every character but ASCII letters, digits and `._+-` as `_` (sbatch
+/// reads an `#SBATCH` line word by word, and `squeue` shows the first 8
+/// characters by default), at most 64 characters; `colloc-sweep` if
+/// nothing is left.
+pub fn job_name(opts: &SlurmOptions, dir: &SweepDir) -> String {
+    if let Some(n) = &opts.job_name {
+        return n.clone();
+    }
+    let base = dir
+        .root
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name: String = base
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '+' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(64)
+        .collect();
+    if name.chars().all(|c| c == '_' || c == '.') {
+        "colloc-sweep".into()
+    } else {
+        name
+    }
+}
+
+/// Task indices as Slurm's `--array` takes them: runs of consecutive
+/// indices as ranges, `0-3,7,9-12`.
+pub fn array_ranges(tasks: &[usize]) -> String {
+    let mut parts = Vec::new();
+    let mut i = 0;
+    while i < tasks.len() {
+        let mut j = i;
+        while j + 1 < tasks.len() && tasks[j + 1] == tasks[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j > i {
+            format!("{}-{}", tasks[i], tasks[j])
+        } else {
+            tasks[i].to_string()
+        });
+        i = j + 1;
+    }
+    parts.join(",")
+}
+
+/// The array tasks with a valid variant that is not solved (as far as its
+/// result checks, see `verify`): what a (re)submission runs.
+pub fn unfinished_tasks(dir: &SweepDir, m: &Manifest, chunk_size: usize) -> Vec<usize> {
+    chunks(m, chunk_size)
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| {
+            c.iter()
+                .any(|&k| !super::verify::check(dir, &m.variants[k]).solved())
+        })
+        .map(|(t, _)| t)
+        .collect()
 }
 
 /// Single-quotes a word for the shell: inside single quotes bash gives no
@@ -137,18 +254,24 @@ fn sbatch_word(s: &str) -> bool {
             .any(|c| c.is_whitespace() || c.is_control() || matches!(c, '"' | '\'' | '\\'))
 }
 
-/// Writes `DIR/slurm/sweep.sbatch`; returns its path and the task count.
+/// Writes `DIR/slurm/sweep.sbatch` for the array tasks `run` (indices
+/// into [`chunks`], ascending, not empty); returns its path and the
+/// array's task count.
 pub fn write_script(
     dir: &SweepDir,
     m: &Manifest,
     opts: &SlurmOptions,
     colloc: &Path,
     cold: bool,
+    run: &[usize],
 ) -> Result<(PathBuf, usize), String> {
     check_options(opts, dir)?;
     let shown = dir.root.display().to_string();
     let chunk_size = opts.chunk_size as usize;
     let tasks = chunks(m, chunk_size).len();
+    if run.is_empty() || run.iter().any(|&t| t >= tasks) {
+        return Err(format!("no array tasks to run of {tasks}"));
+    }
     let logs = dir.slurm().join("logs");
     std::fs::create_dir_all(&logs).map_err(|e| format!("{}: {e}", logs.display()))?;
     let mut s = String::new();
@@ -161,12 +284,19 @@ pub fn write_script(
     );
     let _ = writeln!(s, "# Submit: sbatch {shown}/slurm/sweep.sbatch");
     let _ = writeln!(s, "# Gather (any time): colloc sweep collect {shown}");
-    let _ = writeln!(s, "#SBATCH --job-name=colloc-sweep");
+    if run.len() < tasks {
+        let _ = writeln!(
+            s,
+            "# {} of the {tasks} tasks: the others' variants are all solved.",
+            run.len()
+        );
+    }
+    let _ = writeln!(s, "#SBATCH --job-name={}", job_name(opts, dir));
     let throttle = opts
         .max_running
         .map(|n| format!("%{n}"))
         .unwrap_or_default();
-    let _ = writeln!(s, "#SBATCH --array=0-{}{throttle}", tasks.saturating_sub(1));
+    let _ = writeln!(s, "#SBATCH --array={}{throttle}", array_ranges(run));
     let _ = writeln!(s, "#SBATCH --ntasks=1");
     let _ = writeln!(s, "#SBATCH --cpus-per-task=1");
     let _ = writeln!(s, "#SBATCH --output={shown}/slurm/logs/%A_%a.out");
@@ -183,9 +313,19 @@ pub fn write_script(
     for o in &opts.sbatch_option {
         let _ = writeln!(s, "#SBATCH {o}");
     }
-    let _ = writeln!(s, "set -euo pipefail");
+    let _ = writeln!(s, "set -eo pipefail");
     let _ = writeln!(s, "# One thread per solve (Ipopt with MUMPS is serial).");
     let _ = writeln!(s, "export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1");
+    if !opts.sbatch_setup.is_empty() {
+        let _ = writeln!(
+            s,
+            "# The job's set-up (--sbatch-setup), each line as given, run by eval (a failing one ends the task):"
+        );
+        for line in &opts.sbatch_setup {
+            let _ = writeln!(s, "eval {}", quote(line));
+        }
+    }
+    let _ = writeln!(s, "set -u");
     let _ = writeln!(
         s,
         "exec {} sweep task {} --task \"$SLURM_ARRAY_TASK_ID\" --chunk-size {chunk_size}{}",
@@ -201,7 +341,49 @@ pub fn write_script(
         use std::os::unix::fs::PermissionsExt;
         let _ = std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755));
     }
-    Ok((path, tasks))
+    Ok((path, run.len()))
+}
+
+/// The job ids in `DIR/slurm/jobs` that `squeue` still lists (pending,
+/// running, ...): Ok(empty) if none or there is no job list; an error if
+/// squeue cannot be asked.
+pub fn queued_jobs(dir: &SweepDir) -> Result<Vec<String>, String> {
+    let jobs = dir.slurm().join("jobs");
+    if std::fs::symlink_metadata(&jobs).is_err() {
+        return Ok(Vec::new());
+    }
+    let ours = crate::problem::read_text_limited(&jobs, 1 << 20, "job list")
+        .map_err(|e| format!("{}: {e}", jobs.display()))?;
+    let ours: Vec<&str> = ours
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    if ours.is_empty() {
+        return Ok(Vec::new());
+    }
+    // Every job's array job id (%F; a plain job's own id): a job id that
+    // has aged out of slurmctld would make `squeue -j` fail.
+    let out = Command::new("squeue")
+        .args(["-h", "-o", "%F"])
+        .output()
+        .map_err(|e| format!("cannot run squeue ({e})"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "squeue failed ({}): {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    let listed = String::from_utf8_lossy(&out.stdout);
+    let listed: std::collections::BTreeSet<&str> = listed.lines().map(str::trim).collect();
+    let mut q: Vec<String> = ours
+        .into_iter()
+        .filter(|id| listed.contains(id))
+        .map(String::from)
+        .collect();
+    q.dedup();
+    Ok(q)
 }
 
 /// `sbatch --parsable SCRIPT`: the job id. Appends it to `DIR/slurm/jobs`.
