@@ -74,7 +74,28 @@ const SWEEP_HELP: &str = "Writes into --out (default colloc-out/<problem>-sweep)
 variant), runs/NNNN/ (each variant's `colloc run` outputs), records/NNNN.json (how each ran, \
 its exact command), logs/NNNN.log, sweep.csv and sweep.md (the table), figures/, and with \
 --slurm slurm/ (sweep.sbatch, job ids, the tasks' logs). Running the same command again \
-resumes it.
+resumes it: solved variants are skipped, an interrupted one (Ctrl-C, a cancelled Slurm task, a \
+time limit) continues from its last iterate (resume/NNNN.json; not with --cold), and with \
+--submit only the array tasks with an unsolved variant are submitted (nothing if all are \
+solved; refused while a job of the sweep is still queued or running).
+
+On a cluster (from the login node; DIR on a file system the nodes share):
+
+  colloc sweep problems/davy_audu_1987.json \\
+      --set 'joints[knee].damping_N_m_s_per_rad=0:3.5:15' --out /shared/me/knee-damping \\
+      --submit --chunk-size 3 --partition short --time 00:20:00 --mem-per-cpu 1G \\
+      --account mylab --sbatch-option=--qos=normal \\
+      --sbatch-setup 'module load gcc/12 openblas' \\
+      --sbatch-setup 'export LD_LIBRARY_PATH=/shared/me/ipopt/lib:$LD_LIBRARY_PATH' \\
+      --colloc /shared/me/colloc/target/release/colloc
+  squeue --me --name knee-damping      # the job is named after DIR (or --job-name)
+  colloc sweep collect /shared/me/knee-damping
+  # cancelled or timed out? the same command again submits only what is unsolved
+
+Each --sbatch-setup is one shell line (no newline, NUL or other control character but a \
+tab), written into the script as eval 'LINE' after the #SBATCH lines and before colloc \
+runs, in order; single-quote it for your own shell so that $VARIABLES reach the job \
+unexpanded.
 
 Exit codes: 0 every variant solved; 1 a run failed or is missing (everything else is still \
 written), or sbatch failed; 2 bad input, an invalid variant (the others still run) or another \

@@ -88,6 +88,11 @@ impl SweepDir {
     pub fn record(&self, id: &str) -> PathBuf {
         self.root.join("records").join(format!("{id}.json"))
     }
+    /// The copy of a variant's interrupted result that its resumed run
+    /// starts from (kept, so that the record's command reproduces it).
+    pub fn resume(&self, id: &str) -> PathBuf {
+        self.root.join("resume").join(format!("{id}.json"))
+    }
     pub fn log(&self, id: &str) -> PathBuf {
         self.root.join("logs").join(format!("{id}.log"))
     }
@@ -109,7 +114,9 @@ impl SweepDir {
     /// pointing elsewhere, would lead the writes outside), and that the
     /// files it replaces there are regular files.
     pub fn check_layout(&self) -> Result<(), String> {
-        for sub in ["variants", "runs", "records", "logs", "figures", "slurm"] {
+        for sub in [
+            "variants", "runs", "records", "logs", "figures", "slurm", "resume",
+        ] {
             crate::output::check_owned_dir(&self.root.join(sub))?;
         }
         crate::output::check_owned_dir(&self.slurm().join("logs"))?;

@@ -46,6 +46,63 @@ pub struct Record {
     /// The `colloc` arguments of the run that gave the result (its warm
     /// start included), to reproduce it alone.
     pub command: Vec<String>,
+    /// Set when the run resumed the variant's own interrupted result (a
+    /// cancelled Slurm task, a time limit, Ctrl-C) instead of starting over.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resumed: Option<Resumed>,
+}
+
+/// Where a resumed run started: the last iterate of the variant's
+/// interrupted run (`ipopt.point`, with its multipliers), copied to
+/// `DIR/resume/ID.json`, and Ipopt's barrier parameter there.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Resumed {
+    /// Iterations of the interrupted run.
+    pub interrupted_after: usize,
+    /// Its barrier parameter at the last iterate, the resumed run's
+    /// `mu_init` (None if its history has none).
+    pub mu: Option<f64>,
+    /// The copy it started from and its SHA-256 (the interrupted
+    /// `solution.json`, byte for byte).
+    pub warm_start_file: String,
+    pub sha256: String,
+}
+
+/// The variant's own interrupted result, if it has one that checks (see
+/// `verify`) and holds Ipopt's point: what a resumed run starts from.
+fn interrupted_result(
+    dir: &SweepDir,
+    e: &super::plan::Entry,
+) -> Option<(String, usize, Option<f64>)> {
+    #[derive(Deserialize)]
+    struct Point {
+        point: Option<serde::de::IgnoredAny>,
+    }
+    #[derive(Deserialize)]
+    struct Iter {
+        mu: Option<f64>,
+    }
+    #[derive(Deserialize)]
+    struct Head {
+        status: String,
+        iterations: usize,
+        ipopt: Option<Point>,
+        #[serde(default)]
+        history: Vec<Iter>,
+    }
+    let verify::Check::Good { text, .. } = verify::check(dir, e) else {
+        return None;
+    };
+    let h: Head = serde_json::from_str(&text).ok()?;
+    if h.status != "interrupted" || h.ipopt.and_then(|p| p.point).is_none() {
+        return None;
+    }
+    let mu = h
+        .history
+        .last()
+        .and_then(|i| i.mu)
+        .filter(|m| m.is_finite() && *m > 0.0);
+    Some((text, h.iterations, mu))
 }
 
 /// The signals that stop a sweep. Ctrl-C at a terminal reaches only the
@@ -146,6 +203,7 @@ struct Running {
     earlier_s: f64,
     args: Vec<String>,
     warm_failed: bool,
+    resumed: Option<Resumed>,
 }
 
 /// Runs the given variants (indices into the manifest's), skipping solved
@@ -269,7 +327,7 @@ impl<'a> Scheduler<'a> {
     /// Starts the next run (a cold retry first); false if none is left.
     fn start_next(&mut self) -> Result<bool, String> {
         refresh_solved(self.dir, self.manifest, &mut self.solved);
-        let (k, warm, earlier_s, warm_failed) = if let Some((k, s)) = self.cold_retry.pop() {
+        let (k, mut warm, earlier_s, warm_failed) = if let Some((k, s)) = self.cold_retry.pop() {
             (k, None, s, true)
         } else {
             let Some(i) = pick_next(&self.pending, &self.running, &self.solved, &self.variants)
@@ -284,9 +342,37 @@ impl<'a> Scheduler<'a> {
             };
             (k, warm, 0.0, false)
         };
-        let before = file_identity(&self.dir.solution(&self.variants[k].id));
-        let problem_sha256 = verify::variant_digest(self.dir, &self.variants[k].id);
-        let (child, args) = spawn(self.dir, &self.variants, k, warm, self.settings)?;
+        let id = &self.variants[k].id;
+        // A variant interrupted before resumes from its last iterate
+        // (not after a failed resume, nor with --cold).
+        let mut resumed = None;
+        let mut warm_file = warm.map(|w| self.dir.solution(&self.variants[w].id));
+        let mut extra = Vec::new();
+        if !warm_failed && !self.settings.cold {
+            if let Some((text, n, mu)) = interrupted_result(self.dir, &self.manifest.variants[k]) {
+                let copy = self.dir.resume(id);
+                let parent = copy.parent().expect("a file in resume/");
+                crate::output::check_owned_dir(parent)?;
+                std::fs::create_dir_all(parent)
+                    .map_err(|e| format!("{}: {e}", parent.display()))?;
+                write_file_atomically(&copy, text.as_bytes())
+                    .map_err(|e| format!("{}: {e}", copy.display()))?;
+                if let Some(mu) = mu {
+                    extra = vec!["--ipopt".into(), format!("mu_init={mu:e}")];
+                }
+                resumed = Some(Resumed {
+                    interrupted_after: n,
+                    mu,
+                    warm_start_file: copy.display().to_string(),
+                    sha256: sha256_hex(text.as_bytes()),
+                });
+                warm_file = Some(copy);
+                warm = None;
+            }
+        }
+        let before = file_identity(&self.dir.solution(id));
+        let problem_sha256 = verify::variant_digest(self.dir, id);
+        let (child, args) = spawn(self.dir, id, warm_file.as_deref(), &extra, self.settings)?;
         self.running.push(Running {
             k,
             child,
@@ -297,6 +383,7 @@ impl<'a> Scheduler<'a> {
             started: Instant::now(),
             earlier_s,
             warm_failed,
+            resumed,
         });
         self.update();
         Ok(true)
@@ -360,12 +447,16 @@ impl<'a> Scheduler<'a> {
                 && status != Some(Status::Interrupted)
                 && code.code() != Some(2)
                 && !stop.any();
-            if let (Some(w), true) = (r.warm, unsolved) {
+            let from = match (r.warm, &r.resumed) {
+                (Some(w), _) => Some(format!("warm start from {}", self.variants[w].id)),
+                (None, Some(_)) => Some("resumed from its interrupted iterate, it".to_string()),
+                (None, None) => None,
+            };
+            if let (Some(from), true) = (from, unsolved) {
                 self.say(format!(
-                    "{} {}: warm start from {} did not solve ({}); again from the problem's own start",
+                    "{} {}: {from} did not solve ({}); again from the problem's own start",
                     v.id,
                     self.manifest.describe(v),
-                    self.variants[w].id,
                     status.map(|s| s.as_str()).unwrap_or("no solution")
                 ));
                 self.cold_retry
@@ -413,6 +504,7 @@ fn finish(
         problem_sha256: r.problem_sha256.clone(),
         solution_sha256: fresh.map(|(_, d)| d),
         command: r.args.clone(),
+        resumed: r.resumed.clone(),
     };
     let json = serde_json::to_string_pretty(&record).expect("a record serializes") + "\n";
     write_file_atomically(&dir.record(id), json.as_bytes())
@@ -425,10 +517,14 @@ fn finish(
         Some(Status::Interrupted) => {}
         _ => tally.failed += 1,
     }
-    let warm = match (&record.warm_start_from, r.warm_failed) {
-        (Some(w), _) => format!(" (warm from {w})"),
-        (None, true) => " (cold, after a failed warm start)".into(),
-        (None, false) => String::new(),
+    let warm = match (&record.warm_start_from, r.warm_failed, &record.resumed) {
+        (Some(w), _, _) => format!(" (warm from {w})"),
+        (None, true, _) => " (cold, after a failed warm start)".into(),
+        (None, false, Some(p)) => format!(
+            " (resumed from its interrupted iterate after {} iterations)",
+            p.interrupted_after
+        ),
+        (None, false, None) => String::new(),
     };
     Ok(match status {
         Some(s) => format!("{} in {wall:.2} s{warm}", s.as_str()),
@@ -511,12 +607,11 @@ fn refresh_solved(dir: &SweepDir, m: &Manifest, solved: &mut [bool]) {
 
 fn spawn(
     dir: &SweepDir,
-    variants: &[&Variant],
-    k: usize,
-    warm: Option<usize>,
+    id: &str,
+    warm_file: Option<&Path>,
+    extra: &[String],
     settings: &RunnerSettings,
 ) -> Result<(Child, Vec<String>), String> {
-    let id = &variants[k].id;
     let log_path = dir.log(id);
     // Appended: a cold retry keeps the failed warm attempt's log above it.
     // Neither a link out of the sweep (O_NOFOLLOW) nor a FIFO (O_NONBLOCK,
@@ -551,10 +646,11 @@ fn spawn(
         dir.run_dir(id).display().to_string(),
         "--sweep-run".into(),
     ];
-    if let Some(w) = warm {
+    if let Some(w) = warm_file {
         args.push("--warm-start".into());
-        args.push(dir.solution(&variants[w].id).display().to_string());
+        args.push(w.display().to_string());
     }
+    args.extend(extra.iter().cloned());
     {
         use std::io::Write;
         let _ = writeln!(log, "== {} {}", settings.colloc.display(), args.join(" "));

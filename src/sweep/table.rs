@@ -123,7 +123,7 @@ impl SweepTable {
                         };
                         if let Some(r) = &record {
                             row.wall_s = Some(r.wall_s);
-                            row.warm_start_from = r.warm_start_from.clone();
+                            row.warm_start_from = warm_start_of(r);
                             row.message = format!("no solution; see {}", dir.log(&v.id).display());
                         }
                     }
@@ -134,7 +134,7 @@ impl SweepTable {
                     Check::Good { record, text } => {
                         if let Some(r) = record {
                             row.wall_s = Some(r.wall_s);
-                            row.warm_start_from = r.warm_start_from.clone();
+                            row.warm_start_from = warm_start_of(&r);
                         }
                         match solution_from_text(&dir.solution(&v.id), &text) {
                             Ok(sol) => fill(&mut row, &sol),
@@ -414,4 +414,14 @@ fn table_row(s: &mut String, cells: &[String]) {
         .map(|c| c.replace('|', "\\|").replace(['\n', '\r'], " "))
         .collect();
     let _ = writeln!(s, "| {} |", cells.join(" | "));
+}
+
+/// The table's warm start of a run: the variant it started from, or, for
+/// a run that resumed its own interrupted one, `resumed after N iterations`.
+fn warm_start_of(r: &super::runner::Record) -> Option<String> {
+    match (&r.warm_start_from, &r.resumed) {
+        (Some(w), _) => Some(w.clone()),
+        (None, Some(p)) => Some(format!("resumed after {} iterations", p.interrupted_after)),
+        (None, None) => None,
+    }
 }
