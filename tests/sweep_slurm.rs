@@ -222,6 +222,23 @@ fn cancel_and_resubmit(cluster: &Cluster, cwd: &Path) {
     let sbatch = std::fs::read_to_string(dir.join("slurm/sweep.sbatch")).unwrap();
     assert!(sbatch.contains("#SBATCH --job-name=c\n"), "{sbatch}");
     assert!(sbatch.contains("#SBATCH --array=0-2\n"), "{sbatch}");
+    // While that job is queued or running, submitting again is refused.
+    let o = Command::new(BIN)
+        .arg("sweep")
+        .arg(common::path("problems/davy_audu_1987.json"))
+        .args(args)
+        .env("SLURM_CONF", &cluster.conf)
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    let again = stdout_and_stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{again}");
+    assert!(
+        again.contains(&format!(
+            "job {id} of this sweep is still queued or running"
+        )),
+        "{again}"
+    );
     // Cancel task 0 once its run has been started for 2.5 s.
     let log = dir.join("logs/0000.log");
     let t = std::time::Instant::now();
