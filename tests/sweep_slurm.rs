@@ -366,6 +366,18 @@ fn cancel_and_resubmit(cluster: &Cluster, cwd: &Path) {
         (o1 - o2).abs() <= 1e-6 * o2,
         "{o1} resumed, {o2} from scratch"
     );
+    // The table says so.
+    let o = Command::new(BIN)
+        .args(["sweep", "collect", "c", "-q"])
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stdout_and_stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    assert!(
+        csv.contains(&format!("resumed after {n_before} iterations")),
+        "{csv}"
+    );
     // Everything solved: a third submission submits nothing.
     let jobs = bytes(&dir.join("slurm/jobs"));
     let (ok, out) = submit(cluster, cwd, &args);
