@@ -226,6 +226,7 @@ fn cmd_sweep(a: &NewSweep) -> ExitCode {
         jobs: a.jobs as usize,
         cold: a.cold,
         quiet: a.quiet,
+        grace: runner::GRACE,
     };
     let stop = stop_signals();
     let tally = match runner::run_variants(&dir, &manifest, &todo, &settings, &stop) {
@@ -423,6 +424,7 @@ fn cmd_task(root: &Path, task: usize, chunk_size: usize, cold: bool) -> ExitCode
         jobs: 1,
         cold,
         quiet: false,
+        grace: runner::TASK_GRACE,
     };
     let stop = stop_signals();
     match runner::run_variants(&dir, &m, todo, &settings, &stop) {

@@ -123,8 +123,15 @@ impl StopSignals {
     }
 }
 
-/// How long runs get to stop on their own after a SIGTERM or SIGHUP.
-const GRACE: Duration = Duration::from_secs(3);
+/// How long runs get to stop on their own after a SIGTERM or SIGHUP, in
+/// a local sweep.
+pub const GRACE: Duration = Duration::from_secs(3);
+
+/// The same in a Slurm array task: Slurm signals every process of a
+/// cancelled or timed-out task, its run too, and kills what is left after
+/// its KillWait (30 s by default); a second signal from the task before
+/// the run has written its last iterate would lose it.
+pub const TASK_GRACE: Duration = Duration::from_secs(20);
 
 /// What the runner is asked to do.
 #[derive(Debug, Clone)]
@@ -136,6 +143,9 @@ pub struct RunnerSettings {
     pub cold: bool,
     /// No progress bar and no per-run lines.
     pub quiet: bool,
+    /// How long runs get to stop on their own after a SIGTERM or SIGHUP
+    /// before the sweep signals them itself.
+    pub grace: Duration,
 }
 
 /// Counts after a run of the runner.
@@ -394,7 +404,12 @@ impl<'a> Scheduler<'a> {
     /// or SIGHUP (`grace`), first waits for the runs that got it too.
     fn stop_all(&mut self, grace: bool) -> Result<(), String> {
         self.tally.interrupted = true;
-        let deadline = Instant::now() + if grace { GRACE } else { Duration::ZERO };
+        let deadline = Instant::now()
+            + if grace {
+                self.settings.grace
+            } else {
+                Duration::ZERO
+            };
         while Instant::now() < deadline
             && self
                 .running
