@@ -18,8 +18,8 @@
  * what Ipopt's options do not reach. MUMPS_SHIM_KEEP="1=6" does the same
  * for MUMPS's internal KEEP array (KEEP(1): the node amalgamation, default
  * 5), and MUMPS_SHIM_NODES=1 prints the number of nodes of the elimination
- * tree after the analysis (INFOG(6)). With MUMPS_SHIM_DUMP=K it writes factorization K's
- * matrix (Ipopt's augmented KKT system, lower triangle, 1-based
+ * tree after the analysis (INFOG(6)). With MUMPS_SHIM_DUMP=K (or a comma-separated
+ * list, "3,20,41") it writes factorization K's matrix (Ipopt's augmented KKT system, lower triangle, 1-based
  * coordinates) to kkt_K.txt: a line "n nnz sym", then "row col value".
  * tools/kkt/reduced_hessian.py reads that file. */
 #define _GNU_SOURCE
@@ -45,6 +45,14 @@ static void report(void) {
             n_solve, t_solve);
 }
 
+/* Whether k is in the comma-separated list s. */
+static int listed(const char *s, int k) {
+    for (const char *p = s; p && *p; p = strchr(p, ',') ? strchr(p, ',') + 1 : 0)
+        if (atoi(p) == k)
+            return 1;
+    return 0;
+}
+
 static void dump(DMUMPS_STRUC_C *id, int k) {
     char name[64];
     snprintf(name, sizeof name, "kkt_%d.txt", k);
@@ -68,7 +76,7 @@ void dmumps_c(DMUMPS_STRUC_C *id) {
     int job = id->job, k = n_fact;
     int factorizes = job == 2 || job == 4 || job == 5 || job == 6;
     const char *d = getenv("MUMPS_SHIM_DUMP");
-    if (factorizes && d && atoi(d) == k)
+    if (factorizes && d && listed(d, k))
         dump(id, k);
     const char *ic = getenv("MUMPS_SHIM_ICNTL");
     if (ic && job != -1 && job != -2) {
