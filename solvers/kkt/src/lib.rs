@@ -3,7 +3,8 @@
 //!
 //! - [`mumps`]: Debian's MUMPS 5.5 through its C interface, with the
 //!   settings of Ipopt 3.11's MUMPS interface (the baseline);
-//! - [`sparse_lblt`]: faer's supernodal intranodal Bunch-Kaufman LBLᵀ;
+//! - `sparse_lblt` (with `--features faer`): faer's supernodal intranodal
+//!   Bunch-Kaufman LBLᵀ;
 //! - [`blocktri`]: a block-tridiagonal LDLᵀ of the stage ordering
 //!   ([`stage`]), Bunch-Kaufman pivoting inside each diagonal block
 //!   ([`dense`]).
@@ -17,6 +18,7 @@
 pub mod blocktri;
 pub mod dense;
 pub mod mumps;
+#[cfg(feature = "faer")]
 pub mod sparse_lblt;
 pub mod stage;
 

@@ -9,6 +9,7 @@
 use colloc_kkt::blocktri::BlockTri;
 use colloc_kkt::dense::BunchKaufman;
 use colloc_kkt::mumps::{Mumps, Settings};
+#[cfg(feature = "faer")]
 use colloc_kkt::sparse_lblt::FaerLblt;
 use colloc_kkt::stage::Stages;
 use colloc_kkt::{Inertia, SymCoo};
@@ -280,6 +281,8 @@ fn block_tridiagonal_sees_a_wrong_inertia() {
     assert_eq!(bt.factor(&a.val).inertia(), want);
 }
 
+/// Built with `--features faer` only (the measurement's dependency).
+#[cfg(feature = "faer")]
 #[test]
 fn faer_inertia_from_its_blocks_on_a_quasidefinite_kkt() {
     // With -1 on the constraints' diagonal every pivot order is stable
