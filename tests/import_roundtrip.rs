@@ -11,8 +11,8 @@
 //!
 //! What the export does not carry, and the round trip therefore changes:
 //! the subject's whole-body mass and height (the exported model holds the
-//! leg only: its mass is the leg's, the height the import's estimate from
-//! it), and the problem's name (the export's model name gains the import's
+//! leg and a pelvis of 1 g: its mass is the leg's plus 1 g, the height the
+//! import's estimate from it), and the problem's name (the export's model name gains the import's
 //! `_r_swing` again). Colloc-only parameters (the paper's activation, Hill
 //! and heat constants, the passive joints, the objective, the solver) are
 //! not in the OpenSim model at all: the import takes them from Davy & Audu
@@ -163,14 +163,19 @@ fn export_then_import_gives_the_same_problem() {
         .iter()
         .all(|p| p["lateral_m"].as_f64().unwrap() != 0.0));
 
-    // What differs, and why: the export holds the leg only.
-    let leg: f64 = a["linkage"]["segments"]
-        .as_array()
-        .unwrap()
+    // What differs, and why: the export holds the leg only, and a pelvis
+    // of 1 g (src/interop/osim.rs PELVIS_MASS: a massless pelvis makes
+    // OpenSim's mass matrix singular), which the import sums with the
+    // other bodies, in the model's order (pelvis first).
+    let segments = a["linkage"]["segments"].as_array().unwrap();
+    let leg: f64 = segments
         .iter()
         .map(|s| s["mass_kg"].as_f64().unwrap())
         .sum();
-    assert_eq!(b["subject"]["mass_kg"].as_f64().unwrap(), leg);
+    let exported: f64 = std::iter::once(colloc::interop::osim::PELVIS_MASS)
+        .chain(segments.iter().map(|s| s["mass_kg"].as_f64().unwrap()))
+        .sum();
+    assert_eq!(b["subject"]["mass_kg"].as_f64().unwrap(), exported);
     assert!(a["subject"]["mass_kg"].as_f64().unwrap() > 5.0 * leg);
     assert_eq!(
         b["name"].as_str().unwrap(),

@@ -151,11 +151,16 @@ fn the_exported_model_carries_the_problems_numbers() {
     let l = &p.ocp.model.linkage;
     assert_eq!(nums(model, "gravity"), vec![0.0, -l.gravity, 0.0]);
 
-    // Bodies: the pelvis (massless) and the moving segments, exactly.
+    // Bodies: the pelvis (1 g, inertia 1e-5 kg m^2: a massless one makes
+    // OpenSim's mass matrix singular) and the moving segments, exactly.
     let bodies = objects(child(model, "BodySet"));
     let names: Vec<&str> = bodies.iter().map(|b| name(*b)).collect();
     assert_eq!(names, ["pelvis", "thigh", "shank", "foot"]);
-    assert_eq!(nums(bodies[0], "mass"), vec![0.0]);
+    assert_eq!(nums(bodies[0], "mass"), vec![1e-3]);
+    assert_eq!(
+        nums(bodies[0], "inertia"),
+        vec![1e-5, 1e-5, 1e-5, 0.0, 0.0, 0.0]
+    );
     for (i, seg) in l.segments.iter().enumerate() {
         let b = bodies[i + 1];
         assert_eq!(nums(b, "mass"), vec![seg.mass]);
@@ -208,25 +213,39 @@ fn the_exported_model_carries_the_problems_numbers() {
         assert_eq!(text(c[0], "clamped"), "false");
     }
 
-    // Muscles: Thelen2003Muscle, the problem's path points and lengths.
+    // Muscles: DeGrooteFregly2016Muscle, the problem's path points and lengths.
     let forces = objects(child(model, "ForceSet"));
     assert_eq!(forces.len(), p.ocp.model.muscles.len());
     for (f, m) in forces.iter().zip(&p.ocp.model.muscles) {
-        assert!(f.has_tag_name("Thelen2003Muscle"));
+        assert!(f.has_tag_name("DeGrooteFregly2016Muscle"));
         assert_eq!(name(*f), m.params.name);
         let mp = &m.params;
         for (tag, want) in [
             ("max_isometric_force", mp.max_isometric_force),
             ("optimal_fiber_length", mp.optimal_ce_length),
             ("tendon_slack_length", mp.tendon_slack_length),
-            ("KshapeActive", mp.length_tension_width),
-            ("Af", mp.hill_a),
-            ("Flen", mp.yield_ratio),
             ("pennation_angle_at_optimal", 0.0),
+            ("activation_time_constant", 1.0 / mp.excitation_rate),
+            ("deactivation_time_constant", 1.0 / mp.excitation_rate),
+            ("fiber_damping", 0.0),
+            (
+                "passive_fiber_strain_at_one_norm_force",
+                4.0 / (mp.parallel_exponent * mp.optimal_ce_length),
+            ),
+            ("min_control", 0.0),
+            ("max_control", 1.0),
         ] {
             assert_eq!(nums(*f, tag), vec![want], "{} {tag}", mp.name);
         }
-        let strain = nums(*f, "FmaxTendonStrain")[0];
+        for (tag, want) in [
+            ("ignore_tendon_compliance", "false"),
+            ("ignore_activation_dynamics", "false"),
+            ("ignore_passive_fiber_force", "false"),
+            ("tendon_compliance_dynamics_mode", "explicit"),
+        ] {
+            assert_eq!(text(*f, tag), want, "{} {tag}", mp.name);
+        }
+        let strain = nums(*f, "tendon_strain_at_one_norm_force")[0];
         assert!(
             (strain * mp.tendon_slack_length - mp.tendon_stretch_at_max_force).abs() < 1e-15,
             "{} tendon strain",
@@ -319,9 +338,9 @@ fn every_states_label_names_a_state_of_the_model() {
         }
     }
     for f in objects(child(m, "ForceSet")) {
-        // Thelen2003Muscle's states (tendon compliance and activation
-        // dynamics on, as written).
-        for v in ["activation", "fiber_length"] {
+        // DeGrooteFregly2016Muscle's states (tendon compliance, explicit,
+        // and activation dynamics on, as written).
+        for v in ["activation", "normalized_tendon_force"] {
             states.push(format!("/forceset/{}/{v}", name(f)));
         }
     }
@@ -434,7 +453,7 @@ fn export_osim_writes_the_file_and_refuses_bad_targets() {
     let r = run(&out);
     assert!(r.status.success(), "{}", stdout_and_stderr(&r));
     assert!(
-        stdout_and_stderr(&r).contains("9 Thelen2003Muscles, total mass 12.88 kg"),
+        stdout_and_stderr(&r).contains("9 DeGrooteFregly2016Muscles, total mass 12.881 kg"),
         "{}",
         stdout_and_stderr(&r)
     );

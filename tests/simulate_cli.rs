@@ -359,7 +359,7 @@ fn simulate_writes_the_whole_solution_format() {
     }
     for m in MUSCLES {
         want.push(format!("/forceset/{m}/activation"));
-        want.push(format!("/forceset/{m}/fiber_length"));
+        want.push(format!("/forceset/{m}/normalized_tendon_force"));
     }
     assert_eq!(labels, want, "states.sto labels");
     let col = |name: &str| labels.iter().position(|l| l == name).unwrap();
@@ -379,11 +379,15 @@ fn simulate_writes_the_whole_solution_format() {
             );
         }
         for (k, m) in MUSCLES.iter().enumerate() {
-            let l0 = problem["muscles"][k]["optimal_ce_length_m"]
+            // colloc's F_SE / P, so OpenSim's tendon force is colloc's.
+            let p = problem["muscles"][k]["max_isometric_force_N"]
                 .as_f64()
                 .unwrap();
-            let eps = series(&doc, &format!("muscles.{m}.ce_length_norm"))[i];
-            assert_eq!(row[col(&format!("/forceset/{m}/fiber_length"))], eps * l0);
+            let f = series(&doc, &format!("muscles.{m}.tendon_force"))[i];
+            assert_eq!(
+                row[col(&format!("/forceset/{m}/normalized_tendon_force"))],
+                f / p
+            );
             assert_eq!(
                 row[col(&format!("/forceset/{m}/activation"))],
                 series(&doc, &format!("muscles.{m}.active_state"))[i]

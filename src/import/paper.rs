@@ -128,12 +128,18 @@ fn group(name: &str) -> (String, [f64; 11]) {
 }
 
 /// Tendon strain at the maximum isometric force and where it came from: a
-/// Thelen2003Muscle's own `FmaxTendonStrain` (0.04 when missing), else the
-/// class's default (Millard2012 and DeGrooteFregly2016 0.049; their tendon
-/// curves are not read).
+/// Thelen2003Muscle's own `FmaxTendonStrain` (0.04 when missing), a
+/// DeGrooteFregly2016Muscle's `tendon_strain_at_one_norm_force` (0.049
+/// when missing), else the class's default (Millard2012 0.049; its tendon
+/// curve is not read).
 fn tendon_strain(m: &OsimMuscle) -> (f64, String) {
+    let property = if m.class == "DeGrooteFregly2016Muscle" {
+        "tendon_strain_at_one_norm_force"
+    } else {
+        "FmaxTendonStrain"
+    };
     match m.fmax_tendon_strain {
-        Some(s) => (s, format!("{}/FmaxTendonStrain", m.element)),
+        Some(s) => (s, format!("{}/{property}", m.element)),
         None => (
             0.049,
             format!("{}'s tendon strain at the maximum isometric force", m.class),

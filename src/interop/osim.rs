@@ -6,7 +6,8 @@
 //! counter-clockwise about +z seen from the right; z is lateral and unused):
 //!
 //! - `ground`, gravity (0, -g, 0);
-//! - `pelvis`, massless, its origin at the hip centre, on a `PlanarJoint`
+//! - `pelvis`, of [`PELVIS_MASS`] (1 g: a massless pelvis makes OpenSim's
+//!   mass matrix singular), its origin at the hip centre, on a `PlanarJoint`
 //!   `ground_pelvis` whose three coordinates are prescribed functions of
 //!   time: with the paper's hip path, `pelvis_tilt` the constant tilt
 //!   (`Constant`), `pelvis_tx` the constant forward speed (`LinearFunction`
@@ -26,7 +27,7 @@
 //!   the coordinate (`LinearFunction` 1 0), translation1 and translation2
 //!   along the parent frame's x and y the translation functions, the other
 //!   axes `Constant` 0;
-//! - one `Thelen2003Muscle` per muscle, its path the problem's points in
+//! - one `DeGrooteFregly2016Muscle` per muscle, its path the problem's points in
 //!   their segments' frames (pelvis points relative to the hip centre), each
 //!   at z = its lateral coordinate: `PathPoint`s, `ConditionalPathPoint`s
 //!   (`active_when`: the joint's coordinate and range) and
@@ -42,8 +43,8 @@
 //! enter no planar motion.
 //!
 //! The muscle is for geometry, playback and inspection, not for
-//! re-simulating colloc's four-element muscle: see [`ThelenParams`] for
-//! what maps and what `Thelen2003Muscle` cannot represent.
+//! re-simulating colloc's four-element muscle: see [`DgfParams`] for what
+//! maps and what `DeGrooteFregly2016Muscle` cannot represent.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -68,7 +69,7 @@ pub const PELVIS_ORIGIN: &str = "pelvis_origin";
 /// Its coordinates: rotation about z, translations along x and y.
 pub const PELVIS_COORDINATES: [&str; 3] = ["pelvis_tilt", "pelvis_tx", "pelvis_ty"];
 /// The OpenSim muscle class the muscles are written as.
-pub const MUSCLE_CLASS: &str = "Thelen2003Muscle";
+pub const MUSCLE_CLASS: &str = "DeGrooteFregly2016Muscle";
 /// The name of the exported model beside a solution.
 pub const FILE_NAME: &str = "model.osim";
 /// `OpenSimDocument Version` of the XML written (OpenSim 4.6).
@@ -105,106 +106,112 @@ pub fn muscle_path(muscle: &str) -> String {
     format!("/forceset/{muscle}")
 }
 
-/// The muscles' minimum activation: Thelen2003Muscle's smallest allowed,
-/// 0.01 (OpenSim refuses less), above colloc's q(0) = 1 - 0.995 = 0.005,
-/// the active state with no calcium (7).
-pub const MINIMUM_ACTIVATION: f64 = 0.01;
+/// The pelvis body's mass, kg, and its moments of inertia about its
+/// origin (the hip centre), kg m^2. colloc's pelvis is prescribed and has
+/// no mass; OpenSim prescribes a coordinate with a constraint, so the
+/// pelvis coordinates stay in the mass matrix, and with a massless pelvis
+/// whose origin is the hip the pelvis tilt and the hip angle turn the leg
+/// about the same point: the mass matrix is singular and a forward
+/// integration gives NaN at t = 0. One gram with the inertia of one gram
+/// at 0.1 m makes it regular; the prescribed motion makes the pelvis's
+/// own mass enter no joint moment of hip, knee or ankle (only the
+/// constraint forces on the pelvis coordinates).
+pub const PELVIS_MASS: f64 = 1e-3;
+/// See [`PELVIS_MASS`].
+pub const PELVIS_INERTIA: f64 = 1e-5;
 
-/// Thelen's passive-force shape factor written when colloc's muscle has no
-/// parallel element (k5 or k6 zero): with the strain below, the passive
-/// force stays below 1e-12 P up to twice the optimal fibre length.
-const NO_PASSIVE_SHAPE: f64 = 30.0;
-const NO_PASSIVE_STRAIN: f64 = 10.0;
-/// Thelen2003Muscle's default tendon strain at maximum isometric force,
-/// written when colloc's tendon has no slack length to divide by.
-const DEFAULT_TENDON_STRAIN: f64 = 0.04;
+/// DeGrooteFregly2016Muscle's activation state has no lower bound but the
+/// `default_activation` must be positive: colloc's q(0) = 1 - 0.995 =
+/// 0.005, the active state with no calcium (7).
+pub const DEFAULT_ACTIVATION: f64 = 0.005;
 
-/// A `Thelen2003Muscle`'s properties from colloc's muscle constants.
+/// DeGrooteFregly2016Muscle's default tendon strain at one normalized
+/// force, written when colloc's tendon has no slack length to divide by.
+const DEFAULT_TENDON_STRAIN: f64 = 0.049;
+/// DeGrooteFregly2016Muscle's passive fibre curve's shape factor kPE: its
+/// passive force is (exp(kPE (l - 1) / e0) - 1) / (exp(kPE) - 1), e0 the
+/// `passive_fiber_strain_at_one_norm_force`.
+pub const DGF_PASSIVE_SHAPE: f64 = 4.0;
+
+/// A `DeGrooteFregly2016Muscle`'s properties from colloc's muscle constants.
+///
+/// Why this class: at the flagship's Ipopt solution, its tendon curve at
+/// colloc's tendon lengths (L - eps L_CE0) is closer to colloc's SE force
+/// (13) than Thelen2003Muscle's for 8 of the 9 muscles (docs/opensim.md:
+/// both are exponential in the strain, DGF's to the end, Thelen's only to
+/// 0.61 of the strain at P, then linear), and Moco's problem of it has
+/// every muscle state colloc writes (activation and tendon force).
 ///
 /// What maps:
 /// - `max_isometric_force` = P (b4), `optimal_fiber_length` = L_CE0 (b5),
 ///   `tendon_slack_length` = L_SR, `pennation_angle_at_optimal` = 0 (the
 ///   problem's lengths already include the pennation);
-/// - `KshapeActive` = b2: Thelen's active force-length curve
-///   exp(-(l - 1)^2 / KshapeActive) is colloc's k(eps) (12), exactly;
-/// - `Af` = b13 (Hill's a/P0) and `max_contraction_velocity` = b11 / b13
-///   (optimal fibre lengths per second): at full activation Thelen's
-///   shortening branch is colloc's Hill branch eps' = b11 (rho - 1) /
-///   (rho + b13), exactly;
-/// - `Flen` = the yield ratio Y (1.33), the force ratio the lengthening
-///   branch tends to;
-/// - `FmaxTendonStrain` = (L_SO - L_SR) / L_SR: the tendon carries P at the
-///   same stretch;
-/// - `KshapePassive` = ln(1 + P / k5) and `FmaxMuscleStrain` = KshapePassive
-///   / (k6 L_CE0): Thelen's passive fibre force equals colloc's PE force (17)
-///   when the tendon is rigid and L0 = L_CE0 + L_SR (as in the shipped
-///   problems);
-/// - `activation_time_constant` = `deactivation_time_constant` = 1 / b9, and
-///   `minimum_activation` = 0.01, Thelen's smallest (colloc's q(0) is
-///   0.005), and `min_control` the same (OpenSim refuses less; colloc's
-///   stimulation goes down to 0), `max_control` 1.
+/// - `tendon_strain_at_one_norm_force` = (L_SO - L_SR) / L_SR: the tendon
+///   carries P at the same stretch as colloc's;
+/// - `max_contraction_velocity` = b11 / b13 (optimal fibre lengths per
+///   second), colloc's fastest shortening;
+/// - `passive_fiber_strain_at_one_norm_force` = kPE / (k6 L_CE0): DGF's
+///   passive fibre force grows as colloc's PE force (17) exp(k6 (L - L0))
+///   when the tendon is rigid and L0 = L_CE0 + L_SR (its scale is DGF's
+///   1 / (exp(4) - 1) P, not colloc's k5); with no parallel element (k5 or
+///   k6 zero), `ignore_passive_fiber_force`;
+/// - `activation_time_constant` = `deactivation_time_constant` = 1 / b9;
+///   `fiber_damping` 0; the tendon compliant, its dynamics explicit (the
+///   state `normalized_tendon_force`, which states.sto writes as colloc's
+///   F_SE / P); `min_control` 0 and `max_control` 1, colloc's bounds.
 ///
 /// What it cannot represent: the calcium state g and the active state's
-/// nonlinearity q(g) = 1 - 0.995 exp(-b1 g) (Thelen has one activation state
-/// with a first-order law whose time constants depend on the activation;
-/// OpenSim's `activation` is written as colloc's q(g), the factor both
-/// multiply the isometric force by); colloc's exponential SE law (Thelen's
-/// tendon is exponential then linear, with the same strain at P); the PE
-/// across the whole muscle-tendon unit (Thelen's passive element is in the
-/// fibre); the damper DE = c L' (Thelen has none); colloc's lengthening
-/// branch (Thelen's rises twice as steeply at zero velocity and is
-/// extrapolated linearly near Flen, colloc's is the paper's yielding branch
-/// continued to a pole at b11 / b13) and Thelen's scaling of the maximum
-/// shortening velocity with activation (0.25 + 0.75 a).
+/// nonlinearity q(g) = 1 - 0.995 exp(-b1 g) (DGF's activation is one
+/// first-order state; states.sto writes colloc's q(g), the factor both
+/// multiply the isometric force by); colloc's Gaussian k(eps) (DGF's
+/// active curve is a sum of three Gaussians); colloc's SE law (DGF's is
+/// 0.2 exp(kT (l - 0.995)) - 0.25, exponential too, but not zero at slack);
+/// the PE across the whole muscle-tendon unit and the damper DE = c L'
+/// (DGF's passive element is in the fibre); and the force-velocity
+/// relation (DGF's is its own smooth curve, colloc's the Hill branch and
+/// the paper's yielding branch).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ThelenParams {
+pub struct DgfParams {
     pub max_isometric_force: f64,
     pub optimal_fiber_length: f64,
     pub tendon_slack_length: f64,
     pub max_contraction_velocity: f64,
-    pub fmax_tendon_strain: f64,
-    pub fmax_muscle_strain: f64,
-    pub kshape_active: f64,
-    pub kshape_passive: f64,
-    pub af: f64,
-    pub flen: f64,
+    pub tendon_strain_at_one_norm_force: f64,
+    /// None: no parallel element (`ignore_passive_fiber_force`).
+    pub passive_fiber_strain_at_one_norm_force: Option<f64>,
     pub activation_time_constant: f64,
     pub deactivation_time_constant: f64,
-    pub minimum_activation: f64,
 }
 
-impl ThelenParams {
+impl DgfParams {
     pub fn from_colloc(m: &MuscleParams) -> Self {
-        let p = m.max_isometric_force;
-        let (kshape_passive, fmax_muscle_strain) =
-            if m.parallel_scale > 0.0 && m.parallel_exponent > 0.0 {
-                let k = (p / m.parallel_scale).ln_1p();
-                (k, k / (m.parallel_exponent * m.optimal_ce_length))
-            } else {
-                (NO_PASSIVE_SHAPE, NO_PASSIVE_STRAIN)
-            };
-        let fmax_tendon_strain = if m.tendon_slack_length > 0.0 {
+        let passive = (m.parallel_scale > 0.0 && m.parallel_exponent > 0.0)
+            .then(|| DGF_PASSIVE_SHAPE / (m.parallel_exponent * m.optimal_ce_length));
+        let tendon_strain = if m.tendon_slack_length > 0.0 {
             m.tendon_stretch_at_max_force / m.tendon_slack_length
         } else {
             DEFAULT_TENDON_STRAIN
         };
-        ThelenParams {
-            max_isometric_force: p,
+        DgfParams {
+            max_isometric_force: m.max_isometric_force,
             optimal_fiber_length: m.optimal_ce_length,
             tendon_slack_length: m.tendon_slack_length,
             max_contraction_velocity: m.shortening_rate / m.hill_a,
-            fmax_tendon_strain,
-            fmax_muscle_strain,
-            kshape_active: m.length_tension_width,
-            kshape_passive,
-            af: m.hill_a,
-            flen: m.yield_ratio,
+            tendon_strain_at_one_norm_force: tendon_strain,
+            passive_fiber_strain_at_one_norm_force: passive,
             activation_time_constant: 1.0 / m.excitation_rate,
             deactivation_time_constant: 1.0 / m.excitation_rate,
-            minimum_activation: MINIMUM_ACTIVATION,
         }
     }
 }
+
+/// Moco's names of the Lagrange multipliers of the pelvis coordinates'
+/// prescribed-motion constraints, in the order of [`PELVIS_COORDINATES`]:
+/// OpenSim gives every coordinate a lock and a prescribed-motion
+/// constraint, in the order of the model's coordinates, the pelvis joint's
+/// first, so the prescribed ones are Simbody's constraints 1, 3 and 5
+/// (checked by tests/opensim/moco_check.py against `MocoProblemRep`).
+pub const MOCO_MULTIPLIERS: [&str; 3] = ["lambda_cid1_p0", "lambda_cid3_p0", "lambda_cid5_p0"];
 
 impl OsimModel {
     pub fn from_problem(p: &Problem) -> Self {
@@ -283,10 +290,26 @@ impl OsimModel {
             .map(|m| m.params.optimal_ce_length)
     }
 
-    /// Total mass of the exported model (the moving segments'; the pelvis
-    /// is massless), kg.
+    /// Muscle `name`'s maximum isometric force (colloc's P), N.
+    pub fn max_isometric_force(&self, name: &str) -> Option<f64> {
+        self.model
+            .muscles
+            .iter()
+            .find(|m| m.params.name == name)
+            .map(|m| m.params.max_isometric_force)
+    }
+
+    /// Total mass of the exported model: the moving segments' and the
+    /// pelvis's [`PELVIS_MASS`], kg.
     pub fn total_mass(&self) -> f64 {
-        self.model.linkage.segments.iter().map(|s| s.mass).sum()
+        PELVIS_MASS
+            + self
+                .model
+                .linkage
+                .segments
+                .iter()
+                .map(|s| s.mass)
+                .sum::<f64>()
     }
 
     /// The model as OpenSim 4.6 XML.
@@ -295,12 +318,14 @@ impl OsimModel {
         x.raw(r#"<?xml version="1.0" encoding="UTF-8" ?>"#);
         x.comment(&format!(
             "Exported by colloc {} from the problem `{}`: the planar pelvis-thigh-shank-foot \
-             linkage, its prescribed hip motion and its muscles' paths, for geometry, playback \
-             and inspection. The muscles are {MUSCLE_CLASS}s with colloc's maximum isometric \
-             force, optimal fibre length, tendon slack length and the curve constants that map; \
-             they do not reproduce colloc's four-element muscle (calcium and active state, \
-             exponential tendon, parallel element and damper across the whole muscle-tendon \
-             unit, lengthening branch): do not re-simulate colloc's muscles with them. \
+             linkage, its prescribed hip motion and its muscles' paths, for geometry, playback, \
+             inspection and forward integration. The pelvis has a mass of 1 g (its coordinates \
+             are prescribed; a massless pelvis makes the mass matrix singular). The muscles are \
+             {MUSCLE_CLASS}s with colloc's maximum isometric force, optimal fibre length, tendon \
+             slack length, tendon strain at that force and fastest shortening; they do not \
+             reproduce colloc's four-element muscle (calcium and active state, length-tension \
+             and force-velocity curves, exponential tendon, parallel element and damper across \
+             the whole muscle-tendon unit): their forces differ from colloc's. \
              The x and y moments of inertia are set equal to the z one, which is the problem's; \
              they enter no planar motion.",
             env!("CARGO_PKG_VERSION"),
@@ -340,12 +365,14 @@ impl OsimModel {
     fn bodies(&self, x: &mut Xml) {
         x.open(r#"BodySet name="bodyset""#);
         x.open("objects");
-        // The pelvis: massless (its motion is prescribed), a sphere at the hip.
+        // The pelvis: prescribed, with the small mass and inertia that keep
+        // OpenSim's mass matrix regular (PELVIS_MASS), a sphere at the hip.
         x.open(&format!(r#"Body name="{PELVIS}""#));
         sphere(x, &format!("{PELVIS}_hip"), 0.03);
-        x.leaf("mass", "0");
+        x.leaf("mass", &num(PELVIS_MASS));
         x.leaf("mass_center", &vec3(0.0, 0.0));
-        x.leaf("inertia", "0 0 0 0 0 0");
+        let i = num(PELVIS_INERTIA);
+        x.leaf("inertia", &format!("{i} {i} {i} 0 0 0"));
         x.close("Body");
         let segs = &self.model.linkage.segments;
         for (i, seg) in segs.iter().enumerate() {
@@ -567,10 +594,9 @@ impl OsimModel {
         x.open("objects");
         for m in &self.model.muscles {
             let name = &m.params.name;
-            let t = ThelenParams::from_colloc(&m.params);
+            let d = DgfParams::from_colloc(&m.params);
             x.open(&format!(r#"{MUSCLE_CLASS} name="{}""#, escape(name)));
-            // Thelen's controls may not go below its minimum activation.
-            x.leaf("min_control", &num(t.minimum_activation));
+            x.leaf("min_control", "0");
             x.leaf("max_control", "1");
             x.open(r#"GeometryPath name="path""#);
             x.open("PathPointSet");
@@ -583,25 +609,41 @@ impl OsimModel {
             x.close("PathPointSet");
             x.close("GeometryPath");
             for (k, v) in [
-                ("max_isometric_force", t.max_isometric_force),
-                ("optimal_fiber_length", t.optimal_fiber_length),
-                ("tendon_slack_length", t.tendon_slack_length),
+                ("max_isometric_force", d.max_isometric_force),
+                ("optimal_fiber_length", d.optimal_fiber_length),
+                ("tendon_slack_length", d.tendon_slack_length),
                 ("pennation_angle_at_optimal", 0.0),
-                ("max_contraction_velocity", t.max_contraction_velocity),
-                ("default_activation", t.minimum_activation),
-                ("default_fiber_length", t.optimal_fiber_length),
-                ("FmaxTendonStrain", t.fmax_tendon_strain),
-                ("FmaxMuscleStrain", t.fmax_muscle_strain),
-                ("KshapeActive", t.kshape_active),
-                ("KshapePassive", t.kshape_passive),
-                ("Af", t.af),
-                ("Flen", t.flen),
-                ("activation_time_constant", t.activation_time_constant),
-                ("deactivation_time_constant", t.deactivation_time_constant),
-                ("minimum_activation", t.minimum_activation),
+                ("max_contraction_velocity", d.max_contraction_velocity),
             ] {
                 x.leaf(k, &num(v));
             }
+            x.leaf("ignore_tendon_compliance", "false");
+            x.leaf("ignore_activation_dynamics", "false");
+            for (k, v) in [
+                ("activation_time_constant", d.activation_time_constant),
+                ("deactivation_time_constant", d.deactivation_time_constant),
+                ("default_activation", DEFAULT_ACTIVATION),
+                ("fiber_damping", 0.0),
+                (
+                    "passive_fiber_strain_at_one_norm_force",
+                    d.passive_fiber_strain_at_one_norm_force.unwrap_or(0.6),
+                ),
+                (
+                    "tendon_strain_at_one_norm_force",
+                    d.tendon_strain_at_one_norm_force,
+                ),
+            ] {
+                x.leaf(k, &num(v));
+            }
+            x.leaf(
+                "ignore_passive_fiber_force",
+                if d.passive_fiber_strain_at_one_norm_force.is_some() {
+                    "false"
+                } else {
+                    "true"
+                },
+            );
+            x.leaf("tendon_compliance_dynamics_mode", "explicit");
             x.close(MUSCLE_CLASS);
         }
         x.close("objects");

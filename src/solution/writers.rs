@@ -1,6 +1,8 @@
 //! Writers: `solution.json`, one CSV per quantity group, the model as an
-//! OpenSim model (`model.osim`) and OpenSim Storage (`.sto`) files of its
-//! states, controls and muscle forces, labelled with that model's paths.
+//! OpenSim model (`model.osim`), OpenSim Storage (`.sto`) files of its
+//! states, controls and muscle forces labelled with that model's paths,
+//! its coordinates by name (`coordinates.mot`) and, for dynamic solutions,
+//! the solution as a Moco trajectory (`moco_trajectory.sto`).
 
 use std::fs;
 use std::io::Write;
@@ -21,8 +23,13 @@ pub const OUTPUT_FILES: &[&str] = &[
     "states.sto",
     "controls.sto",
     "forces.sto",
+    "coordinates.mot",
+    MOCO_TRAJECTORY,
     osim::FILE_NAME,
 ];
+
+/// The solution as a Moco trajectory (dynamic solutions only).
+pub const MOCO_TRAJECTORY: &str = "moco_trajectory.sto";
 
 /// Refuses an output directory where writing would replace one of the
 /// user's inputs.
@@ -170,7 +177,9 @@ pub fn write_all(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Resu
         written.push(write_table(&t, out, "energy_rate.csv")?);
     }
 
-    written.push(write_states(sol, model, out)?);
+    let states = state_columns(sol, model);
+    written.push(write_states(&sol.time, &states, out)?);
+    written.push(write_coordinates(sol, model, out)?);
     if let Some(controls) = &sol.controls {
         // controls.sto: each muscle's excitation (colloc's stimulation s).
         let mut t = Table::new(time, "time");
@@ -186,6 +195,9 @@ pub fn write_all(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Resu
         t.push(m.clone(), &ms.force);
     }
     written.push(write_storage(&t, out, "forces.sto", "colloc_forces")?);
+    if let Some(p) = write_moco_trajectory(sol, &states, out)? {
+        written.push(p);
+    }
     // model.osim: wherever the export writes the whole model (every
     // problem but one with a point that both moves and is conditional).
     if model.unexported().is_none() {
@@ -233,13 +245,14 @@ fn muscle_columns(ms: &super::MuscleSeries) -> Vec<(&'static str, &[f64])> {
     cols
 }
 
-/// states.sto: OpenSim Storage, version 1, tab separated, radians, labelled
-/// with the state paths of the exported model ([`crate::interop::osim`]),
-/// so `StatesTrajectory.createFromStatesTable` takes it with `model.osim`:
-/// the pelvis coordinates (the prescribed motion), the joint coordinates and,
-/// for dynamic solutions, each muscle's `activation` (colloc's active state
-/// q(g)) and `fiber_length` (eps L_CE0, m).
-fn write_states(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Result<PathBuf> {
+/// The columns of states.sto, labelled with the state paths of the
+/// exported model ([`crate::interop::osim`]), so
+/// `StatesTrajectory.createFromStatesTable` takes them with `model.osim`:
+/// the pelvis coordinates (the prescribed motion), the joint coordinates
+/// and, for dynamic solutions, each muscle's `activation` (colloc's active
+/// state q(g)) and `normalized_tendon_force` (colloc's F_SE / P, so that
+/// OpenSim's tendon force at these states is colloc's).
+fn state_columns(sol: &Solution, model: &OsimModel) -> Vec<(String, Vec<f64>)> {
     let pelvis: Vec<[(f64, f64); 3]> = sol.time.iter().map(|&t| model.pelvis_state(t)).collect();
     let mut cols: Vec<(String, Vec<f64>)> = Vec::new();
     for c in 0..osim::PELVIS_COORDINATES.len() {
@@ -264,18 +277,102 @@ fn write_states(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Resul
         if let Some(q) = &ms.active_state {
             cols.push((format!("{path}/activation"), q.clone()));
         }
-        if let (Some(e), Some(l0)) = (&ms.ce_length_norm, model.optimal_fiber_length(m)) {
+        if let (Some(f), Some(p)) = (&ms.tendon_force, model.max_isometric_force(m)) {
             cols.push((
-                format!("{path}/fiber_length"),
-                e.iter().map(|x| x * l0).collect(),
+                format!("{path}/normalized_tendon_force"),
+                f.iter().map(|x| x / p).collect(),
             ));
         }
+    }
+    cols
+}
+
+/// states.sto: OpenSim Storage, version 1, tab separated, radians, the
+/// columns of [`state_columns`].
+fn write_states(time: &[f64], cols: &[(String, Vec<f64>)], out: &Path) -> std::io::Result<PathBuf> {
+    let mut t = Table::new(time, "time");
+    for (label, col) in cols {
+        t.push(label.clone(), col);
+    }
+    write_storage(&t, out, "states.sto", "colloc_states")
+}
+
+/// coordinates.mot: the coordinates by name, as OpenSim's IK tool writes
+/// them (`Coordinates`, version 1, tab separated; radians and metres,
+/// `inDegrees=no`), for the tools that match coordinates by name (the
+/// inverse-dynamics tool, the analyze tool's `coordinates_file`): the
+/// pelvis coordinates (their prescribed functions' values) and the joint
+/// angles.
+fn write_coordinates(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Result<PathBuf> {
+    let pelvis: Vec<[(f64, f64); 3]> = sol.time.iter().map(|&t| model.pelvis_state(t)).collect();
+    let mut cols: Vec<(String, Vec<f64>)> = Vec::new();
+    for (c, name) in osim::PELVIS_COORDINATES.iter().enumerate() {
+        cols.push((name.to_string(), pelvis.iter().map(|p| p[c].0).collect()));
+    }
+    for j in sol.joint_names() {
+        let angles = sol.angles.get(&j).cloned().unwrap_or_default();
+        cols.push((osim::coordinate_name(&j), angles));
     }
     let mut t = Table::new(&sol.time, "time");
     for (label, col) in &cols {
         t.push(label.clone(), col);
     }
-    write_storage(&t, out, "states.sto", "colloc_states")
+    write_storage(&t, out, "coordinates.mot", "Coordinates")
+}
+
+/// moco_trajectory.sto: the solution as a `MocoTrajectory` file (Moco's
+/// header: `num_states`, `num_controls`, ... and `version=3`; columns the
+/// states, then the controls, then the multipliers), so that
+/// `MocoTrajectory("moco_trajectory.sto")` loads it and `isCompatible`
+/// holds with a `MocoStudy` of `model.osim`: the states of states.sto, the
+/// excitations of controls.sto, and the Lagrange multipliers of the pelvis
+/// coordinates' prescribed-motion constraints
+/// ([`osim::MOCO_MULTIPLIERS`]), which colloc does not compute: `nan`.
+/// Only for dynamic solutions (with controls and muscle states); None
+/// otherwise.
+fn write_moco_trajectory(
+    sol: &Solution,
+    states: &[(String, Vec<f64>)],
+    out: &Path,
+) -> std::io::Result<Option<PathBuf>> {
+    let Some(controls) = &sol.controls else {
+        return Ok(None);
+    };
+    let muscle_states = sol
+        .muscles
+        .values()
+        .all(|m| m.active_state.is_some() && m.tendon_force.is_some());
+    if !muscle_states {
+        return Ok(None);
+    }
+    let unknown = vec![f64::NAN; sol.time.len()];
+    let mut t = Table::new(&sol.time, "time");
+    for (label, col) in states {
+        t.push(label.clone(), col);
+    }
+    for (m, s) in controls {
+        t.push(osim::muscle_path(m), s);
+    }
+    for name in osim::MOCO_MULTIPLIERS {
+        t.push(name.to_string(), &unknown);
+    }
+    let p = out.join(MOCO_TRAJECTORY);
+    let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
+    writeln!(f, "inDegrees=no")?;
+    writeln!(f, "num_controls={}", controls.len())?;
+    writeln!(f, "num_derivatives=0")?;
+    writeln!(f, "num_input_controls=0")?;
+    writeln!(f, "num_multipliers={}", osim::MOCO_MULTIPLIERS.len())?;
+    writeln!(f, "num_parameters=0")?;
+    writeln!(f, "num_slacks=0")?;
+    writeln!(f, "num_states={}", states.len())?;
+    writeln!(f, "DataType=double")?;
+    writeln!(f, "version=3")?;
+    writeln!(f, "OpenSimVersion=4.6")?;
+    writeln!(f, "endheader")?;
+    t.write_with(&mut f, "\t", fmt_exact)?;
+    finish(f)?;
+    Ok(Some(p))
 }
 
 /// An OpenSim Storage file (version 1, tab separated, `inDegrees=no`)

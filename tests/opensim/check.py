@@ -10,11 +10,14 @@ Needs the `opensim` package (PyPI, 4.6) and nothing else. Checks, at every
 node of the solution:
 
 - the model's total mass and each body's mass, centre of mass and z moment
-  of inertia equal the problem file's;
+  of inertia equal the problem file's (the pelvis: 1 g, see PELVIS_MASS);
 - `StatesTrajectory.createFromStatesTable` accepts states.sto with the model,
   and the pelvis states in it are what the model's prescribed functions give
   (any OpenSim function: the paper's Sine, or an imported trial's
   PolynomialFunctions);
+- for a dynamic solution, OpenSim's tendon force at the states of
+  states.sto (its normalized_tendon_force is colloc's F_SE / P) is colloc's
+  F_SE (solution.json `muscles.<m>.tendon_force`), to 1e-12 relative;
 - OpenSim's muscle-tendon lengths and moment arms (`computeMomentArm`, which
   is -dL/dq like colloc's) equal colloc's (solution.json `muscles.<m>.length`
   and `moment_arm`; 0 at joints a muscle does not cross), to 1e-9 m;
@@ -36,6 +39,10 @@ import opensim as osim
 LENGTH_TOL = 1e-9  # m
 MOMENT_TOL = 1e-6  # N m
 MASS_TOL = 1e-12  # relative
+# The exported pelvis's mass and inertia (src/interop/osim.rs PELVIS_MASS,
+# PELVIS_INERTIA): a massless pelvis makes OpenSim's mass matrix singular.
+PELVIS_MASS = 1e-3  # kg
+PELVIS_INERTIA = 1e-5  # kg m^2
 
 
 def fail(msg):
@@ -60,7 +67,7 @@ def coordinate_index(model, state):
 def check_masses(model, state, problem):
     ok = True
     segs = problem["linkage"]["segments"]
-    total = sum(s["mass_kg"] for s in segs)
+    total = PELVIS_MASS + sum(s["mass_kg"] for s in segs)
     m = model.getTotalMass(state)
     diffs = {"total_mass_kg": abs(m - total)}
     if abs(m - total) > MASS_TOL * total:
@@ -82,8 +89,10 @@ def check_masses(model, state, problem):
             if d > MASS_TOL * max(1.0, abs(want)):
                 ok = fail(f"{s['name']} {what}: OpenSim {got}, problem {want}")
     pelvis = bodies.get("pelvis")
-    if pelvis.getMass() != 0.0:
-        ok = fail(f"pelvis mass {pelvis.getMass()}, expected 0 (prescribed, massless)")
+    moments = pelvis.getInertia().getMoments()
+    if pelvis.getMass() != PELVIS_MASS or any(moments.get(k) != PELVIS_INERTIA for k in range(3)):
+        ok = fail(f"pelvis mass {pelvis.getMass()} kg, inertia {moments}: expected "
+                  f"{PELVIS_MASS} kg and {PELVIS_INERTIA} kg m^2 (prescribed, 1 g)")
     return ok, diffs
 
 
@@ -134,7 +143,8 @@ def main():
     id_idx = coordinate_index(id_model, id_state)
     solver = osim.InverseDynamicsSolver(id_model)
 
-    worst = {"length_m": 0.0, "moment_arm_m": 0.0, "moment_N_m": 0.0, "pelvis_state": 0.0}
+    worst = {"length_m": 0.0, "moment_arm_m": 0.0, "moment_N_m": 0.0, "pelvis_state": 0.0,
+             "tendon_force_N": 0.0}
     where = {}
 
     def note(key, d, at):
@@ -162,8 +172,15 @@ def main():
             d = abs(c.getValue(s) - sol["angles"][j][i])
             if d > 0.0:
                 ok = fail(f"node {i}: {j} angle in states.sto differs from solution.json by {d}")
+        if dynamic:
+            model.realizeDynamics(s)
         for m in muscles:
             mus = model.getMuscles().get(m)
+            if dynamic:
+                # states.sto's normalized_tendon_force is colloc's F_SE / P.
+                want = sol["muscles"][m]["tendon_force"][i]
+                note("tendon_force_N", abs(mus.getTendonForce(s) - want) / max(1.0, abs(want)),
+                     (i, m))
             note("length_m", abs(mus.getLength(s) - sol["muscles"][m]["length"][i]), (i, m))
             arms = sol["muscles"][m]["moment_arm"]
             for j in joints:
@@ -202,8 +219,12 @@ def main():
           f"(at node, muscle, joint {where.get('moment_arm_m')})")
     print(f"largest |inverse-dynamics moment difference|: {worst['moment_N_m']:.3e} N m "
           f"(at node, joint {where.get('moment_N_m')})")
+    if dynamic:
+        print(f"largest |OpenSim tendon force - colloc F_SE| (relative to max(1 N, F_SE)) "
+              f"at states.sto: {worst['tendon_force_N']:.3e} (at {where.get('tendon_force_N')})")
     for key, tol in [("length_m", LENGTH_TOL), ("moment_arm_m", LENGTH_TOL),
-                     ("moment_N_m", MOMENT_TOL), ("pelvis_state", 1e-12)]:
+                     ("moment_N_m", MOMENT_TOL), ("pelvis_state", 1e-12),
+                     ("tendon_force_N", 1e-12)]:
         if not worst[key] <= tol:
             ok = fail(f"{key}: largest difference {worst[key]:.3e} over the tolerance {tol:g}")
     if a.json:

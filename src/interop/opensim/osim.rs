@@ -198,9 +198,11 @@ pub struct OsimMuscle {
     pub activation_time_constant: Option<f64>,
     /// s.
     pub deactivation_time_constant: Option<f64>,
-    /// Thelen2003Muscle's `FmaxTendonStrain`, the tendon strain at the
-    /// maximum isometric force (default 0.04, `Actuators/Thelen2003Muscle.cpp`);
-    /// None for the other classes, whose tendon curve is not read.
+    /// The tendon strain at the maximum isometric force: Thelen2003Muscle's
+    /// `FmaxTendonStrain` (default 0.04, `Actuators/Thelen2003Muscle.cpp`),
+    /// DeGrooteFregly2016Muscle's `tendon_strain_at_one_norm_force`
+    /// (default 0.049, `Actuators/DeGrooteFregly2016Muscle.h`); None for
+    /// Millard2012EquilibriumMuscle, whose tendon curve is not read.
     pub fmax_tendon_strain: Option<f64>,
     pub path: OsimPath,
     /// `appliesForce`.
@@ -944,10 +946,12 @@ impl<'a, 'i> ModelReader<'a, 'i> {
             Some(self.number_or(f, "activation_time_constant", path, act)?);
         let deactivation_time_constant =
             Some(self.number_or(f, "deactivation_time_constant", path, deact)?);
-        let fmax_tendon_strain = if class == "Thelen2003Muscle" {
-            Some(self.number_or(f, "FmaxTendonStrain", path, 0.04)?)
-        } else {
-            None
+        let fmax_tendon_strain = match class {
+            "Thelen2003Muscle" => Some(self.number_or(f, "FmaxTendonStrain", path, 0.04)?),
+            "DeGrooteFregly2016Muscle" => {
+                Some(self.number_or(f, "tendon_strain_at_one_norm_force", path, 0.049)?)
+            }
+            _ => None,
         };
         let applies = self.bool_or(f, "appliesForce", path, true)?;
         let defaulted = self.defaulted[start..]
