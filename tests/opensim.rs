@@ -6,8 +6,10 @@
 //! conditional and lateral path points), must find OpenSim's
 //! muscle-tendon lengths and moment arms equal to colloc's to 1e-9 m, its
 //! inverse dynamics equal to colloc's A q'' + b to 1e-6 N m, the masses and
-//! inertias the problem's, and states.sto accepted by
-//! `StatesTrajectory.createFromStatesTable`.
+//! inertias the problem's, OpenSim's tendon force at states.sto colloc's
+//! F_SE, and states.sto accepted by `StatesTrajectory.createFromStatesTable`.
+//! Issue 26 (the second test): forward integration, Moco and the
+//! inverse-dynamics tool on the files of one flagship run.
 //!
 //! The Python is `$COLLOC_OPENSIM_PYTHON`, else `.venv-opensim/bin/python`
 //! in the repository (`.ci/run` creates it: `python3 -m venv .venv-opensim`,
@@ -105,4 +107,90 @@ fn opensim_agrees_with_colloc() {
         "the OpenSim check left {} in the repository",
         stray_log.display()
     );
+}
+
+/// Issue 26: one flagship Ipopt run, then OpenSim as a user of its files
+/// would: (1) forward integration of the exported model.osim from
+/// states.sto's first row with controls.sto as prescribed controls runs to
+/// the end of swing with finite states (tests/opensim/forward.py: the pelvis
+/// has a mass, so the mass matrix is regular; the open-loop drift is
+/// printed, not judged: the exported DeGrooteFregly2016Muscles are not
+/// colloc's muscle); (2) `MocoTrajectory("moco_trajectory.sto")` loads and
+/// `isCompatible` holds with a MocoStudy of model.osim
+/// (tests/opensim/moco_check.py); (3) the inverse-dynamics tool on
+/// coordinates.mot (coordinates matched by name, none "assumed") agrees
+/// with colloc's inverse dynamics within 1 N m away from the first and last
+/// five nodes (tests/opensim/id_tool.py; the tool differentiates the
+/// coordinates by splines, docs/opensim.md has the numbers).
+#[test]
+fn opensim_integrates_moco_loads_and_the_id_tool_matches_by_name() {
+    let Some(py) = common::opensim_python() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let problem = common::path("problems/davy_audu_1987.json");
+    let out = dir.path().join("flagship");
+    let r = colloc(
+        &[
+            "run",
+            problem.to_str().unwrap(),
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
+    let nodes = read_json(&out.join("solution.json"))["nodes"]
+        .as_u64()
+        .unwrap();
+    let script = |name: &str, extra: &[&str]| {
+        let summary = dir.path().join(format!("{name}.json"));
+        let r = Command::new(&py)
+            .arg(common::path(&format!("tests/opensim/{name}.py")))
+            .args(["--solution", out.to_str().unwrap()])
+            .args(["--json", summary.to_str().unwrap()])
+            .args(extra)
+            .current_dir(dir.path())
+            .output()
+            .expect("run the OpenSim script");
+        let log = stdout_and_stderr(&r);
+        println!("{name}:\n{log}");
+        assert!(r.status.success(), "{name} failed:\n{log}");
+        (log, read_json(&summary))
+    };
+
+    let (log, s) = script("forward", &[]);
+    assert!(log.contains("forward integration: passed"), "{log}");
+    assert_eq!(s["finite"], true, "{s}");
+    let end = s["end_time"].as_f64().unwrap();
+    let tf = read_json(&out.join("solution.json"))["time"][nodes as usize - 1]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (end - tf).abs() <= 1e-12,
+        "integrated to {end}, swing ends at {tf}"
+    );
+    assert!(s["steps"].as_u64().unwrap() >= 2, "{s}");
+
+    let (log, s) = script("moco_check", &[]);
+    assert!(log.contains("Moco check: passed"), "{log}");
+    assert_eq!(s["compatible"], true, "{s}");
+    assert_eq!(s["states"], s["moco_states"], "{s}");
+    assert_eq!(s["states"], 30, "{s}");
+    assert_eq!(s["controls"], 9, "{s}");
+    assert_eq!(s["largest_difference"], 0.0, "{s}");
+
+    let id_out = dir.path().join("id");
+    let (log, s) = script("id_tool", &["--out", id_out.to_str().unwrap()]);
+    assert!(log.contains("inverse-dynamics tool: passed"), "{log}");
+    assert!(
+        !log.contains("Assuming default value"),
+        "the ID tool did not find a coordinate by name:\n{log}"
+    );
+    assert_eq!(s["nodes"].as_u64(), Some(nodes));
+    for j in ["hip", "knee", "ankle"] {
+        let d = s["joints"][j]["max_inner_N_m"].as_f64().unwrap();
+        assert!(d <= 1.0, "{j}: {d} N m");
+    }
 }
