@@ -136,7 +136,7 @@ fn kill_9_during_the_write_leaves_the_complete_old_or_the_complete_new_result() 
     };
     assert_eq!(stim(&old), 0.05);
     assert_eq!(stim(&new), 0.3);
-    // With 25 ms between the steps of the write (10 files, then the commit's
+    // With 25 ms between the steps of the write (12 files, then the commit's
     // steps), kill at moments spread over the whole run and a little after
     // (the run's length measured first, so a loaded machine moves the
     // moments with it), each jittered at random.
@@ -410,7 +410,7 @@ fn a_closed_stdout_or_stderr_does_not_stop_the_run() {
     assert_eq!(status.code(), Some(0), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(solution(&out)["status"], "solved");
-    assert_eq!(contents(&out).len(), 10);
+    assert_eq!(contents(&out).len(), 12, "the 12 files of a dynamic run");
     // Both closed before the run prints anything.
     let out = d.join("closed");
     let mut child = Command::new(BIN)
@@ -498,7 +498,7 @@ fn ctrl_c_writes_an_interrupted_result_that_compare_reads() {
     let iters = sol["iterations"].as_u64().unwrap();
     assert!(iters > 0 && iters < 400, "{iters} iterations");
     assert_eq!(sol["nodes"], 201);
-    assert_eq!(contents(&out).len(), 10);
+    assert_eq!(contents(&out).len(), 12, "the 12 files of a dynamic run");
     println!("interrupted after {iters} iterations (signal sent after `{seen}`)");
     // compare reads it, against itself and against a solved run.
     let sol_path = out.join("solution.json");
@@ -924,7 +924,7 @@ fn a_second_ctrl_c_ends_the_run_at_once() {
     // Whatever the moment: no result yet, or a complete interrupted one.
     if out.join("solution.json").exists() {
         assert_eq!(solution(&out)["status"], "interrupted");
-        assert_eq!(contents(&out).len(), 10);
+        assert_eq!(contents(&out).len(), 12, "the 12 files of a dynamic run");
     } else {
         assert!(contents(&out).is_empty());
     }

@@ -569,6 +569,8 @@ fn a_constant_stimulation_csv_equals_the_constant() {
         "states.sto",
         "controls.sto",
         "forces.sto",
+        "coordinates.mot",
+        "moco_trajectory.sto",
         "model.osim",
     ] {
         assert_eq!(
