@@ -115,7 +115,9 @@ fn opensim_agrees_with_colloc() {
 /// the end of swing with finite states (tests/opensim/forward.py: the pelvis
 /// has a mass, so the mass matrix is regular; the open-loop drift is
 /// printed, not judged: the exported DeGrooteFregly2016Muscles are not
-/// colloc's muscle); (2) `MocoTrajectory("moco_trajectory.sto")` loads and
+/// colloc's muscle), and again with rigid tendons (`--rigid-tendon`, the
+/// work-around docs/opensim.md gives for the solutions on which the
+/// compliant-tendon integration fails); (2) `MocoTrajectory("moco_trajectory.sto")` loads and
 /// `isCompatible` holds with a MocoStudy of model.osim
 /// (tests/opensim/moco_check.py); (3) the inverse-dynamics tool on
 /// coordinates.mot (coordinates matched by name, none "assumed") agrees
@@ -172,6 +174,12 @@ fn opensim_integrates_moco_loads_and_the_id_tool_matches_by_name() {
         "integrated to {end}, swing ends at {tf}"
     );
     assert!(s["steps"].as_u64().unwrap() >= 2, "{s}");
+    // The work-around docs/opensim.md gives for the solutions whose
+    // compliant-tendon integration fails: rigid tendons, Runge-Kutta-Merson.
+    let (log, s) = script("forward", &["--rigid-tendon"]);
+    assert!(log.contains("forward integration: passed"), "{log}");
+    assert_eq!(s["finite"], true, "{s}");
+    assert!((s["end_time"].as_f64().unwrap() - tf).abs() <= 1e-12, "{s}");
 
     let (log, s) = script("moco_check", &[]);
     assert!(log.contains("Moco check: passed"), "{log}");

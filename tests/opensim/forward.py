@@ -2,7 +2,7 @@
 """Forward integration of colloc's exported model with colloc's controls.
 
 Usage:
-    python forward.py --solution DIR [--json OUT.json]
+    python forward.py --solution DIR [--accuracy A] [--rigid-tendon] [--json OUT.json]
 
 DIR is a colloc output directory of a dynamic solution (model.osim,
 states.sto, controls.sto, solution.json). The model is integrated by
@@ -13,6 +13,11 @@ column of controls.sto (a PrescribedController with piecewise-linear
 functions through colloc's nodes). The muscles are OpenSim's
 DeGrooteFregly2016Muscle, not colloc's four-element muscle, so the joint
 angles drift from colloc's open loop: that drift is reported, not judged.
+
+With --rigid-tendon every muscle's `ignore_tendon_compliance` is set, the
+normalized tendon forces of states.sto are left out and the integrator is
+Runge-Kutta-Merson: the work-around for the solutions on which the
+compliant-tendon integration fails (docs/opensim.md).
 
 Fails (exit 1) if OpenSim's accelerations at t = 0 are not finite, if the
 integration does not reach the end of the solution, or if any state is not
@@ -43,6 +48,10 @@ def main():
     ap.add_argument("--solution", required=True, help="colloc output directory")
     ap.add_argument("--json", help="write the drift here")
     ap.add_argument("--accuracy", type=float, default=1e-4)
+    ap.add_argument("--rigid-tendon", action="store_true",
+                    help="set ignore_tendon_compliance on every muscle (and leave states.sto's "
+                         "normalized_tendon_force out): the work-around for the solutions whose "
+                         "compliant-tendon integration fails (docs/opensim.md)")
     a = ap.parse_args()
     osim.Logger.removeFileSink()
     d = a.solution
@@ -51,6 +60,10 @@ def main():
     joints = list(sol["angles"].keys())
 
     model = osim.Model(f"{d}/model.osim")
+    if a.rigid_tendon:
+        for k in range(model.getMuscles().getSize()):
+            m = osim.DeGrooteFregly2016Muscle.safeDownCast(model.getMuscles().get(k))
+            m.set_ignore_tendon_compliance(True)
     controls = osim.TimeSeriesTable(f"{d}/controls.sto")
     ctimes = list(controls.getIndependentColumn())
     ctrl = osim.PrescribedController()
@@ -66,6 +79,10 @@ def main():
     model.addController(ctrl)
     model.initSystem()
     table = osim.TimeSeriesTable(f"{d}/states.sto")
+    if a.rigid_tendon:
+        for label in list(table.getColumnLabels()):
+            if label.endswith("/normalized_tendon_force"):
+                table.removeColumn(label)
     traj = osim.StatesTrajectory.createFromStatesTable(model, table)
     s0 = osim.State(traj.get(0))
     ok = True
@@ -79,7 +96,8 @@ def main():
     # CPodes (implicit, variable-order BDF): the explicit tendon dynamics
     # of DeGrooteFregly2016Muscle at colloc's low activations are stiff
     # (Runge-Kutta-Merson takes about 2 min for the flagship at 1e-5).
-    mgr.setIntegratorMethod(osim.Manager.IntegratorMethod_CPodes)
+    if not a.rigid_tendon:
+        mgr.setIntegratorMethod(osim.Manager.IntegratorMethod_CPodes)
     mgr.setIntegratorAccuracy(a.accuracy)
     mgr.initialize(s0)
     coords = model.getCoordinateSet()
@@ -123,7 +141,8 @@ def main():
         ok = False
         print(f"FAIL: the pelvis left its prescribed functions by {pelvis_err}")
     print(f"OpenSim {osim.GetVersion()}: integrated {d}/model.osim from t = {times[0]} "
-          f"to {end} (CPodes, accuracy {a.accuracy:g}, {rows.getNumRows()} steps recorded)"
+          f"to {end} ({'rigid tendons, Runge-Kutta-Merson' if a.rigid_tendon else 'CPodes'}, "
+          f"accuracy {a.accuracy:g}, {rows.getNumRows()} steps recorded)"
           )
     print(f"largest |pelvis coordinate - prescribed function|: {pelvis_err:.3e}")
     for j in joints:
