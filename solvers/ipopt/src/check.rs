@@ -124,6 +124,29 @@ fn output_path(name: &str, dir: &Path) -> Result<String, FileOptionFault> {
         })
 }
 
+impl Options {
+    /// Checks every option, defaults included, as a solve would before it
+    /// starts Ipopt: the name, the type and the range or setting against
+    /// Ipopt's option table; finite numbers; `linear_solver mumps` only; the
+    /// file rules above. Touches no Ipopt (only the file system, to look at
+    /// the output directory).
+    pub fn check(&self) -> Result<(), crate::IpoptError> {
+        checked_options(&self.effective()).map(|_| ())
+    }
+}
+
+/// The error for an option that the check or Ipopt refused, with what is
+/// wrong with it (from the same option table the check uses).
+pub(crate) fn rejected(name: &str, value: &OptionValue) -> IpoptError {
+    IpoptError::RejectedOption {
+        name: name.to_string(),
+        value: value.clone(),
+        fault: check_option(name, value)
+            .err()
+            .unwrap_or(OptionFault::RefusedByIpopt),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -207,28 +230,5 @@ mod tests {
             file_option("some_new_file_option", "f", Some(&dir)),
             Err(FileOptionFault::NotSupported)
         );
-    }
-}
-
-/// The error for an option that the check or Ipopt refused, with what is
-/// wrong with it (from the same option table the check uses).
-pub(crate) fn rejected(name: &str, value: &OptionValue) -> IpoptError {
-    IpoptError::RejectedOption {
-        name: name.to_string(),
-        value: value.clone(),
-        fault: check_option(name, value)
-            .err()
-            .unwrap_or(OptionFault::RefusedByIpopt),
-    }
-}
-
-impl Options {
-    /// Checks every option, defaults included, as a solve would before it
-    /// starts Ipopt: the name, the type and the range or setting against
-    /// Ipopt's option table; finite numbers; `linear_solver mumps` only; the
-    /// file rules above. Touches no Ipopt (only the file system, to look at
-    /// the output directory).
-    pub fn check(&self) -> Result<(), crate::IpoptError> {
-        checked_options(&self.effective()).map(|_| ())
     }
 }

@@ -128,6 +128,18 @@ fn check_part(part: StartPart, v: &[f64], expected: usize, sign: bool) -> Result
     Ok(())
 }
 
+impl Options {
+    /// As [`Options::effective`], for a solve from `start`: when the start
+    /// carries multipliers, [`Start::warm_start_options`] come between the
+    /// defaults and these options (so a caller's own setting wins).
+    pub fn effective_with_start(&self, start: Option<&Start>) -> Options {
+        let warm = start
+            .is_some_and(Start::has_multipliers)
+            .then(Start::warm_start_options);
+        self.overlay(warm.as_ref())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,17 +185,5 @@ mod tests {
                 ..
             })
         ));
-    }
-}
-
-impl Options {
-    /// As [`Options::effective`], for a solve from `start`: when the start
-    /// carries multipliers, [`Start::warm_start_options`] come between the
-    /// defaults and these options (so a caller's own setting wins).
-    pub fn effective_with_start(&self, start: Option<&Start>) -> Options {
-        let warm = start
-            .is_some_and(Start::has_multipliers)
-            .then(Start::warm_start_options);
-        self.overlay(warm.as_ref())
     }
 }
