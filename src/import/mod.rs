@@ -11,6 +11,7 @@
 //! Audu (1987)'s values, and every number says where it came from.
 //! See docs/import.md.
 
+mod groups;
 mod paper;
 
 use std::path::{Path, PathBuf};
@@ -19,6 +20,7 @@ use std::process::ExitCode;
 use clap::Args;
 use nalgebra::{DMatrix, DVector};
 
+use self::groups::{lump, parse_selection};
 use crate::interop::opensim::grf::swing_windows;
 use crate::interop::opensim::mot::{read_storage, Storage};
 use crate::interop::opensim::osim::{
@@ -57,7 +59,10 @@ pub struct ImportArgs {
     /// The leg: r or l (the suffix of the model's body names).
     #[arg(long, default_value = "r")]
     pub side: String,
-    /// Muscles to import, comma-separated (default: every muscle of the side).
+    /// Muscles to import, comma-separated (default: every muscle of the
+    /// side). An entry GROUP=A+B+... lumps OpenSim muscles A, B, ... into
+    /// one colloc muscle GROUP (forces summed, lengths force-weighted, the
+    /// path of the strongest member; docs/import.md).
     #[arg(long, value_delimiter = ',')]
     pub muscles: Option<Vec<String>>,
     /// Grid nodes of the problem.
@@ -975,28 +980,19 @@ pub fn build(
     let tf = window.t1 - window.t0;
 
     // -- muscles ---------------------------------------------------------------
-    let wanted: Option<&Vec<String>> = args.muscles.as_ref();
-    if let Some(w) = wanted {
-        for name in w {
-            if model.muscle(name).is_none() {
-                return fail(format!(
-                    "--muscles: no muscle `{name}` in {model_label}; its muscles: {}",
-                    model
-                        .muscles
-                        .iter()
-                        .map(|m| m.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ));
-            }
-        }
-    }
+    let selection = match &args.muscles {
+        Some(entries) => Some(parse_selection(entries, model, model_label)?),
+        None => None,
+    };
+    let wanted: Option<Vec<String>> = selection
+        .as_ref()
+        .map(|s| s.iter().flat_map(|e| e.members.iter().cloned()).collect());
     let joint_of_coordinate = |c: &str| chain.iter().position(|j| j.coordinate == c);
     let mut muscles = Vec::new();
     let mut skipped = Vec::new();
-    let mut crossing: Vec<(String, Vec<usize>, Vec<String>)> = Vec::new();
+    let mut crossing: Vec<groups::Crossing> = Vec::new();
     for m in &model.muscles {
-        if let Some(w) = wanted {
+        if let Some(w) = &wanted {
             if !w.contains(&m.name) {
                 continue;
             }
@@ -1166,6 +1162,33 @@ pub fn build(
         muscles.push(paper::muscle(m, path, &mut notes));
         crossing.push((m.name.clone(), on_segments, on_lumped));
     }
+    // Lumped groups (--muscles GROUP=A+B): one muscle each, in the place of
+    // its first member; the notes below name the groups. The members' own
+    // specs are kept to measure what the lumping costs (after the file is
+    // built).
+    let mut lumped_from = None;
+    if let Some(sel) = selection.as_ref().filter(|s| s.iter().any(|e| e.grouped)) {
+        for e in sel.iter().filter(|e| e.grouped) {
+            if let Some(off) = e
+                .members
+                .iter()
+                .find(|n| !muscles.iter().any(|m: &MuscleSpec| m.name == **n))
+            {
+                return fail(format!(
+                    "--muscles: group `{}`: member `{off}` is not on the leg ({}), so it cannot be lumped",
+                    e.name,
+                    skipped
+                        .iter()
+                        .find(|s| s.starts_with(&format!("{off} (")))
+                        .map(String::as_str)
+                        .unwrap_or("not imported")
+                ));
+            }
+        }
+        let (grouped, grouped_crossing) = lump(sel, model, &muscles, &crossing)?;
+        lumped_from = Some(std::mem::replace(&mut muscles, grouped));
+        crossing = grouped_crossing;
+    }
     // Which muscles each approximation touches (--hold, --oblique-as-z, joints
     // lumped below the foot at their defaults): named, measured in docs/import.md.
     for (k, c) in chain.iter().enumerate() {
@@ -1292,6 +1315,10 @@ pub fn build(
         simulation: crate::simulate::SimulationSettings::default(),
         joint_damping_velocity: crate::model::passive::DampingVelocity::Segment,
     };
+    let mut file = file;
+    if let (Some(sel), Some(members)) = (&selection, lumped_from) {
+        groups::measure(&mut file, sel, model, members)?;
+    }
     Ok(file)
 }
 

@@ -105,14 +105,30 @@ const GROUPS: [(&str, &[&str], [f64; 11]); 9] = [
 /// Stress at the maximum isometric force, Pa (the flagship's A = P / 0.3 MPa).
 const SPECIFIC_TENSION_PA: f64 = 0.3e6;
 
+/// The paper's group whose name a muscle's name contains, if any.
+fn named_group(name: &str) -> Option<(String, [f64; 11])> {
+    let n = name.to_ascii_lowercase();
+    GROUPS
+        .iter()
+        .find(|(_, keys, _)| keys.iter().any(|k| n.contains(k)))
+        .map(|(g, _, v)| (format!("Davy & Audu (1987) Table 1, {g}"), *v))
+}
+
+/// The name whose Table 1 group a lumped muscle takes: the group's own
+/// name if it names one (`hamstrings`, `vasti`), else its path's member's.
+pub fn constants_name<'a>(group: &'a str, member: &'a str) -> &'a str {
+    if named_group(group).is_some() {
+        group
+    } else {
+        member
+    }
+}
+
 /// The paper's group whose name a muscle's name contains, or the mean of
 /// the nine groups.
 fn group(name: &str) -> (String, [f64; 11]) {
-    let n = name.to_ascii_lowercase();
-    for (g, keys, v) in GROUPS {
-        if keys.iter().any(|k| n.contains(k)) {
-            return (format!("Davy & Audu (1987) Table 1, {g}"), v);
-        }
+    if let Some(g) = named_group(name) {
+        return g;
     }
     let mut mean = [0.0; 11];
     for (_, _, v) in GROUPS {
@@ -142,7 +158,17 @@ fn tendon_strain(m: &OsimMuscle) -> (f64, String) {
 }
 
 pub fn muscle(m: &OsimMuscle, path: Vec<PathPointSpec>, notes: &mut Vec<String>) -> MuscleSpec {
-    let (gsrc, v) = group(&m.name);
+    muscle_as(m, &m.name, path, notes)
+}
+
+/// [`muscle`] with the Table 1 constants of the group `constants_of` names.
+pub fn muscle_as(
+    m: &OsimMuscle,
+    constants_of: &str,
+    path: Vec<PathPointSpec>,
+    notes: &mut Vec<String>,
+) -> MuscleSpec {
+    let (gsrc, v) = group(constants_of);
     let pen = m.pennation_angle_at_optimal;
     let lce0 = m.optimal_fiber_length * pen.cos();
     let lsr = m.tendon_slack_length;

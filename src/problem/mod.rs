@@ -117,6 +117,13 @@ pub fn read_text_limited(path: &Path, limit: u64, what: &str) -> Result<String, 
 /// Largest accepted `simulation.substeps`.
 pub const MAX_SUBSTEPS: usize = 100_000;
 
+/// The model of a problem file alone, validated as [`Problem::from_file`]
+/// validates it (no reference, grid or initial state): `colloc import`
+/// measures its geometry with it.
+pub fn model_of(file: &ProblemFile) -> Result<crate::model::Model, ProblemError> {
+    build::build_model(file)
+}
+
 impl Problem {
     /// Reads and validates a problem file.
     pub fn load(path: &Path) -> Result<Problem, ProblemError> {
