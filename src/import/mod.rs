@@ -70,9 +70,10 @@ pub struct ImportArgs {
     pub nodes: usize,
     /// Planarise a 3-D model: hold the coordinates that rotate the leg out
     /// of the sagittal plane (hip adduction and rotation, pelvis list and
-    /// rotation, pelvis_tz) at `zero`. Default: refuse them, naming the
-    /// element. (Only zero: any other constant tilts the leg out of the
-    /// plane.)
+    /// rotation, pelvis_tz) at `zero`, or (`motion`) the hip's at their
+    /// mean over the window, applied to the points of the muscles between
+    /// the pelvis and the thigh (docs/import.md). Default: refuse them,
+    /// naming the element.
     #[arg(long, value_enum)]
     pub hold: Option<Hold>,
     /// Take a joint's oblique rotation axis (the ankle of Delp's models,
@@ -92,6 +93,11 @@ pub enum Hold {
     /// At 0: the leg stays in the plane if the held rotations come after
     /// the sagittal one (or their frames are aligned).
     Zero,
+    /// The hip's at their mean over the window: the thigh turned by them
+    /// after flexion, exactly for the muscles between the pelvis and the
+    /// thigh (their thigh points turned); the linkage, and the muscles that
+    /// reach below the knee, as with `zero`. The pelvis' at 0.
+    Motion,
 }
 
 /// Largest angle between an oblique axis and z that `--oblique-as-z` takes.
@@ -373,6 +379,9 @@ struct ChainJoint<'a> {
     /// What the import approximates at this joint (--hold, --oblique-as-z),
     /// for the note that names the muscles crossing it.
     approximated: Vec<String>,
+    /// The rotations `--hold motion` holds at the window's mean (their index
+    /// in the SpatialTransform, after the sagittal one).
+    held: Vec<(usize, crate::interop::opensim::osim::TransformAxis)>,
 }
 
 /// A joint lumped at its coordinates' default values must not move its
@@ -418,6 +427,99 @@ fn identity_at_defaults(j: &OsimJoint) -> Result<(), ImportError> {
             j.element, j.kind
         )),
     }
+}
+
+/// The rotation by `angle` about the unit vector along `axis` (Rodrigues).
+fn rotation(axis: &[f64; 3], angle: f64) -> [[f64; 3]; 3] {
+    let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+    let [x, y, z] = [axis[0] / n, axis[1] / n, axis[2] / n];
+    let (s, c) = angle.sin_cos();
+    let t = 1.0 - c;
+    [
+        [c + t * x * x, t * x * y - s * z, t * x * z + s * y],
+        [t * x * y + s * z, c + t * y * y, t * y * z - s * x],
+        [t * x * z - s * y, t * y * z + s * x, c + t * z * z],
+    ]
+}
+
+fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut m = [[0.0; 3]; 3];
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    m
+}
+
+fn mat_vec(a: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| a[i][0] * v[0] + a[i][1] * v[1] + a[i][2] * v[2])
+}
+
+/// `--hold motion`: the hip's held rotations at their coordinates' means
+/// over the window's motion samples, composed in the SpatialTransform's
+/// order (OpenSim turns the child by rotation1, then 2, then 3, each about
+/// its axis in the frame the previous ones turned), as the one rotation of
+/// the thigh after its flexion; each held value is a note. None without
+/// --hold motion or held rotations; held rotations at the knee or the
+/// ankle are refused (they would turn the joints' axes out of the plane).
+fn held_hip_turn(
+    chain: &[ChainJoint],
+    motion: &Storage,
+    window: &Window,
+    degrees: bool,
+    motion_label: &str,
+    notes: &mut Vec<String>,
+) -> Result<Option<[[f64; 3]; 3]>, ImportError> {
+    if let Some(c) = chain[1..].iter().find(|c| !c.held.is_empty()) {
+        return fail(format!(
+            "{}: --hold motion holds the hip's out-of-plane rotations only; this joint's ({}) would turn the distal axes out of the plane; use --hold zero",
+            c.joint.element,
+            c.held.iter().map(|(_, a)| a.coordinates.join(", ")).collect::<Vec<_>>().join(", ")
+        ));
+    }
+    let hip = &chain[0];
+    if hip.held.is_empty() {
+        return Ok(None);
+    }
+    let rows: Vec<usize> = (0..motion.time.len())
+        .filter(|&r| motion.time[r] >= window.t0 && motion.time[r] <= window.t1)
+        .collect();
+    if rows.is_empty() {
+        return fail(format!(
+            "--hold motion: {motion_label} has no sample inside the window {:.4}-{:.4} s",
+            window.t0, window.t1
+        ));
+    }
+    let mut r = rotation(&[0.0, 0.0, 1.0], 0.0);
+    for (_, a) in &hip.held {
+        let c = &a.coordinates[0];
+        let el = format!("{}/SpatialTransform/{}", hip.joint.element, a.name);
+        let col = motion.column(c).ok_or_else(|| {
+            ImportError(format!(
+                "--hold motion: {motion_label} has no column `{c}` ({el})"
+            ))
+        })?;
+        let mean_raw = rows.iter().map(|&k| col[k]).sum::<f64>() / rows.len() as f64;
+        let mean = if degrees {
+            mean_raw.to_radians()
+        } else {
+            mean_raw
+        };
+        let angle = a
+            .function
+            .curve()
+            .map_err(|e| ImportError(format!("{el}: {e}")))?
+            .eval(mean)[0];
+        notes.push(format!(
+            "{el}: {c} held at {mean:.6} rad ({:.3} deg; --hold motion: its mean over the window's {} samples of {motion_label}), a rotation of {angle:.6} rad about {:?} after the flexion: the points on the thigh of the muscles between the pelvis and the thigh turn with it (exact at that value); the linkage and the muscles that reach below the knee are as with --hold zero",
+            mean.to_degrees(),
+            rows.len(),
+            a.axis
+        ));
+        r = mat_mul(&r, &rotation(&a.axis, angle));
+    }
+    Ok(Some(r))
 }
 
 /// The angle between `axis` and z, rad.
@@ -468,13 +570,13 @@ fn hold_rotation(
     args: &ImportArgs,
     notes: &mut Vec<String>,
 ) -> Result<String, ImportError> {
-    if args.hold != Some(Hold::Zero) {
+    let Some(hold) = args.hold else {
         return fail(format!(
-            "{el}: a rotation about {:?} driven by {}: 3-D joints are not planarised by default (the sagittal import reads rotations about z); --hold zero holds such coordinates at 0",
+            "{el}: a rotation about {:?} driven by {}: 3-D joints are not planarised by default (the sagittal import reads rotations about z); --hold zero holds such coordinates at 0, --hold motion the hip's at their mean over the window",
             a.axis,
             a.coordinates.join(", ")
         ));
-    }
+    };
     if a.coordinates.len() != 1 {
         return fail(format!(
             "{el}: a rotation driven by {} coordinates ({}); --hold zero holds a rotation of one coordinate",
@@ -487,6 +589,10 @@ fn hold_rotation(
         .curve()
         .map_err(|e| ImportError(format!("{el}: {e}")))?
         .eval(0.0)[0];
+    if hold == Hold::Motion {
+        // Its value and the note come with the window (held_hip_rotation).
+        return Ok(a.coordinates[0].clone());
+    }
     if v.abs() > PLANAR_TOL {
         return fail(format!(
             "{el}: {} held at 0 still rotates by {v} rad about {:?}: not planar",
@@ -519,6 +625,7 @@ fn chain_joint<'a>(
                 constant_shift: [0.0, 0.0],
                 lateral_shift: 0.0,
                 approximated: Vec::new(),
+                held: Vec::new(),
             })
         }
         JointKind::Custom => {
@@ -532,6 +639,7 @@ fn chain_joint<'a>(
             let mut ty = None;
             let mut shift = [0.0, 0.0];
             let mut lateral_shift = 0.0;
+            let mut held = Vec::new();
             for (k, a) in axes.iter().enumerate() {
                 let el = format!("{}/SpatialTransform/{}", j.element, a.name);
                 let rotation = k < 3;
@@ -547,7 +655,15 @@ fn chain_joint<'a>(
                             return fail(format!("{el}: a second rotation about z"));
                         }
                         let c = hold_rotation(&el, a, args, notes)?;
-                        approximated.push(format!("{c} held at 0 (--hold zero; exact where the trial's {c} is 0)"));
+                        if args.hold == Some(Hold::Motion) {
+                            if sagittal.is_some_and(|s| s > k) {
+                                return fail(format!("{el}: --hold motion: {c} turns the joint before its sagittal rotation; colloc holds rotations that come after it"));
+                            }
+                            held.push((k, a.clone()));
+                            approximated.push(format!("{c} held at its mean over the window (--hold motion; exact for the muscles between the pelvis and the thigh at that value)"));
+                        } else {
+                            approximated.push(format!("{c} held at 0 (--hold zero; exact where the trial's {c} is 0)"));
+                        }
                         continue;
                     }
                     match (&a.function, a.coordinates.as_slice()) {
@@ -627,6 +743,7 @@ fn chain_joint<'a>(
                 constant_shift: shift,
                 lateral_shift,
                 approximated,
+                held,
             })
         }
         other => fail(format!(
@@ -978,6 +1095,11 @@ pub fn build(
     // The tilt at t = 0: the polynomial's constant term.
     let tilt0 = *tilt.last().expect("a fitted polynomial has coefficients");
     let tf = window.t1 - window.t0;
+    // --hold motion: the hip's held rotations at their window means, as one
+    // constant rotation of the thigh after flexion.
+    let hip_turn = held_hip_turn(&chain, motion, window, degrees, motion_label, &mut notes)?;
+    let thigh_place = place(&chain[0].joint.child.body).expect("the thigh is placed");
+    let hip_lateral = thigh_place.lateral + chain[0].joint.child.translation[2];
 
     // -- muscles ---------------------------------------------------------------
     let selection = match &args.muscles {
@@ -1053,6 +1175,26 @@ pub fn build(
                 wrap_objects.join(", ")
             ));
         }
+        // A muscle between the pelvis and the thigh only: with --hold motion
+        // its thigh points turn with the held hip rotations (exact).
+        let body_of = |pt: &OsimPathPoint| match pt {
+            OsimPathPoint::Fixed { body, .. }
+            | OsimPathPoint::Conditional { body, .. }
+            | OsimPathPoint::Moving { body, .. } => body.clone(),
+        };
+        let turn = hip_turn.filter(|_| {
+            let segs: Vec<Option<String>> = points
+                .iter()
+                .map(|pt| place(&body_of(pt)).map(|p| p.segment))
+                .collect();
+            segs.iter()
+                .all(|s| matches!(s.as_deref(), Some("pelvis" | "thigh")))
+                && segs.iter().any(|s| s.as_deref() == Some("thigh"))
+                && !points.iter().any(|pt| {
+                    matches!(pt, OsimPathPoint::Moving { .. })
+                        && place(&body_of(pt)).is_some_and(|p| p.segment == "thigh")
+                })
+        });
         let mut path = Vec::new();
         let mut off_chain = None;
         let mut on_segments = Vec::new();
@@ -1152,6 +1294,19 @@ pub fn build(
                     range_rad: *range,
                 });
                 spec.source = Some(format!("{el}, a ConditionalPathPoint on {coordinate}"));
+            }
+            if let (Some(r), "thigh") = (&turn, p.segment.as_str()) {
+                let v = [
+                    spec.point_m[0],
+                    spec.point_m[1],
+                    spec.lateral_m - hip_lateral,
+                ];
+                let w = mat_vec(r, &v);
+                spec.point_m = [w[0], w[1]];
+                spec.lateral_m = hip_lateral + w[2];
+                if let Some(src) = &mut spec.source {
+                    src.push_str(", turned by the hip's held rotations (--hold motion)");
+                }
             }
             path.push(spec);
         }
@@ -1375,14 +1530,19 @@ fn pelvis_coordinates(
         } else {
             // Pelvis list, rotation, tz: out of the plane.
             let el = format!("{}/SpatialTransform/{}", j.element, a.name);
-            if args.hold != Some(Hold::Zero) {
+            let Some(hold) = args.hold else {
                 return fail(format!(
                     "{el}: {c} moves the pelvis out of the sagittal plane (along or about {:?}); --hold zero holds it at 0",
                     a.axis
                 ));
-            }
+            };
             notes.push(format!(
-                "{el}: {c} held at 0 (--hold zero): the pelvis' {} {:?} is left out",
+                "{el}: {c} held at 0 (--hold {}): the pelvis' {} {:?} is left out",
+                if hold == Hold::Zero {
+                    "zero"
+                } else {
+                    "motion: it moves the leg with the pelvis, no muscle length"
+                },
                 if k < 3 {
                     "rotation about"
                 } else {

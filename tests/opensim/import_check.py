@@ -32,6 +32,8 @@ exact everywhere. Then:
   "held" poses where they stay at their defaults (0);
 - the largest |length difference| and |moment arm difference| over the
   poses (and joints) are printed muscle by muscle for both;
+- with `--hold motion` the "held" poses set the held coordinates to the
+  values the problem's notes give (to the 6 decimals written there);
 - `--expect FILE` (JSON: {"held"|"trial": {muscle: {"length_m", "moment_arm_m"}}})
   replaces the 1e-6 m tolerance muscle by muscle: an expected value up to
   1e-6 m must be met within 1e-6 m (exact), a larger one within 10 %, so
@@ -81,13 +83,19 @@ def main():
             worst[key] = (d, where)
 
     own = {coords[j].getName() for j in joints}
-    pose_sets = {"held": None}
+    # `--hold motion` holds some coordinates at a value its notes give.
+    held = {}
+    for text in problem["notes"]:
+        m = re.search(r": (\w+) held at (-?[0-9.]+) rad \([0-9.-]+ deg; --hold motion", text)
+        if m:
+            held[m.group(1)] = float(m.group(2))
+    pose_sets = {"held": {i: held for i in poses} if held else None}
     if a.motion:
         pose_sets["trial"] = trial_values(a.motion, problem, sol, poses, model, own)
     per = {k: {m: {"length_m": 0.0, "moment_arm_m": 0.0} for m in muscles} for k in pose_sets}
     for kind, values in pose_sets.items():
         for i in poses:
-            if values is not None:
+            if values:
                 for c, v in values[i].items():
                     model.getCoordinateSet().get(c).setValue(state, v, False)
             for j in joints:
@@ -106,7 +114,7 @@ def main():
                     per[kind][m]["moment_arm_m"] = max(per[kind][m]["moment_arm_m"], abs(got - want))
                     if kind == "held":
                         note("moment_arm", abs(got - want), (i, m, j))
-        if values is not None:
+        if values:
             for c in values[poses[0]]:
                 cs = model.getCoordinateSet().get(c)
                 cs.setValue(state, cs.getDefaultValue(), False)
