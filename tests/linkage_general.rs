@@ -295,6 +295,7 @@ fn knee_muscle(moving: bool, conditional: bool) -> MusclePath {
     let mut p = PathPoint::fixed(2, [0.0629, 0.0039]);
     if moving {
         p.moving = Some(MovingLocation {
+            range: None,
             joint: 1,
             x: Curve::natural_cubic_spline(
                 &[-2.0944, -1.0472, -0.2, 0.1745],
@@ -378,6 +379,101 @@ fn general_path_derivatives_match_finite_differences() {
         }
     }
     assert!(checked > 250);
+}
+
+/// The knee muscle with its moving point clamped to `range` (OpenSim's
+/// MovingPathPoint at its coordinate clamped to the coordinate's range).
+fn clamped_knee_muscle(range: [f64; 2]) -> MusclePath {
+    let mut path = knee_muscle(true, true);
+    for p in &mut path.points {
+        if let Some(m) = &mut p.moving {
+            m.range = Some(range);
+        }
+    }
+    path
+}
+
+#[test]
+fn a_clamped_moving_point_matches_finite_differences_and_stands_still_outside_its_range() {
+    let l = general_linkage();
+    let n = l.num_joints();
+    // The knee's random angles (-1.3..0 rad) fall on both sides of both bounds.
+    let range = [-1.0, -0.4];
+    let path = clamped_knee_muscle(range);
+    let free = knee_muscle(true, true);
+    let mut rng = common::rng(21);
+    let h = 1e-6;
+    let (mut below, mut inside, mut above) = (0, 0, 0);
+    for _ in 0..1000 {
+        let (q, _, _) = random_state(&mut rng, n);
+        // Differences across a bound or the conditional point's switch are
+        // not derivatives.
+        if [-0.6, range[0], range[1]]
+            .iter()
+            .any(|b| (q[1] - b).abs() < 1e-4)
+        {
+            continue;
+        }
+        let len = |qq: &[f64; MAX_JOINTS]| path.evaluate(&l.kinematics(&qq[..n]));
+        let base = len(&q);
+        for j in 0..n {
+            let (mut qp, mut qm) = (q, q);
+            qp[j] += h;
+            qm[j] -= h;
+            let (p, m) = (len(&qp), len(&qm));
+            let fd = (p.length - m.length) / (2.0 * h);
+            assert!(
+                close(base.dlength[j], fd, 1e-3, 1e-7),
+                "dL/dq{j} at {q:?}: {} vs {fd}",
+                base.dlength[j]
+            );
+            for k in 0..n {
+                let fd = (p.dlength[k] - m.dlength[k]) / (2.0 * h);
+                assert!(
+                    close(base.d2length[j][k], fd, 1e-3, 1e-6),
+                    "d2L/dq{j}dq{k} at {q:?}: {} vs {fd}",
+                    base.d2length[j][k]
+                );
+            }
+        }
+        // Inside the range the clamp changes nothing; outside, the point is
+        // where it is at the bound: the free path with the knee's moving
+        // point evaluated there, i.e. the same length as a fixed point at
+        // (x(b), y(b)).
+        let kin = l.kinematics(&q[..n]);
+        let unclamped = free.evaluate(&kin);
+        if q[1] < range[0] || q[1] > range[1] {
+            let b = if q[1] < range[0] { range[0] } else { range[1] };
+            let mut fixed = free.clone();
+            for p in &mut fixed.points {
+                if let Some(m) = p.moving.take() {
+                    p.local = [m.x.eval(b)[0], m.y.eval(b)[0]];
+                }
+            }
+            let want = fixed.evaluate(&kin);
+            assert!(close(base.length, want.length, 0.0, 1e-14), "{q:?}");
+            for j in 0..n {
+                assert!(
+                    close(base.dlength[j], want.dlength[j], 1e-3, 1e-12),
+                    "{q:?}"
+                );
+            }
+            assert!((base.length - unclamped.length).abs() > 1e-9, "{q:?}");
+            if q[1] < range[0] {
+                below += 1;
+            } else {
+                above += 1;
+            }
+        } else {
+            assert_eq!(base.length, unclamped.length);
+            assert_eq!(base.dlength, unclamped.dlength);
+            inside += 1;
+        }
+    }
+    assert!(
+        below > 100 && inside > 300 && above > 200,
+        "{below} {inside} {above}"
+    );
 }
 
 #[test]

@@ -1110,6 +1110,20 @@ pub fn build(
         .as_ref()
         .map(|s| s.iter().flat_map(|e| e.members.iter().cloned()).collect());
     let joint_of_coordinate = |c: &str| chain.iter().position(|j| j.coordinate == c);
+    // OpenSim evaluates a MovingPathPoint at its coordinate clamped to the
+    // coordinate's range: the point's range_rad.
+    let coordinate_range = |c: &str| -> Result<[f64; 2], ImportError> {
+        let (j, k) = model
+            .coordinate(c)
+            .ok_or_else(|| ImportError(format!("{model_label}: no coordinate {c} in the model")))?;
+        if !(k.range[0].is_finite() && k.range[1].is_finite() && k.range[0] < k.range[1]) {
+            return fail(format!(
+                "{}/coordinates/{c}: range {:?}: expected finite lo < hi (a MovingPathPoint is evaluated at its coordinate clamped to it)",
+                j.element, k.range
+            ));
+        }
+        Ok(k.range)
+    };
     let mut muscles = Vec::new();
     let mut skipped = Vec::new();
     let mut crossing: Vec<groups::Crossing> = Vec::new();
@@ -1274,6 +1288,7 @@ pub fn build(
                             joint: joint_names[ji].clone(),
                             x_m: function_spec(&x.function),
                             y_m: function_spec(&y.function),
+                            range_rad: Some(coordinate_range(&coord)?),
                         }),
                         active_when: None,
                         source: Some(format!("{el}, a MovingPathPoint (z dropped)")),

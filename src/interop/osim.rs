@@ -271,7 +271,39 @@ impl OsimModel {
                 ));
             }
         }
+        for j in 0..self.model.joint_names.len() {
+            if let Err(e) = self.coordinate_range(j) {
+                return Some(e);
+            }
+        }
         None
+    }
+
+    /// Joint j's coordinate range: the clamping range of its moving points
+    /// (OpenSim clamps a MovingPathPoint's coordinate to it), else -pi..pi;
+    /// moving points of one joint with different ranges cannot be written.
+    fn coordinate_range(&self, j: usize) -> Result<Option<[f64; 2]>, String> {
+        let mut found: Option<[f64; 2]> = None;
+        for m in &self.model.muscles {
+            for p in &m.path.points {
+                let Some(r) = p
+                    .moving
+                    .as_ref()
+                    .filter(|mv| mv.joint == j)
+                    .and_then(|mv| mv.range)
+                else {
+                    continue;
+                };
+                if found.is_some_and(|f| f != r) {
+                    return Err(format!(
+                        "muscle {}'s moving points clamp joint {}'s angle to {r:?}, another's to {:?} (OpenSim's coordinate has one range)",
+                        m.params.name, self.model.joint_names[j], found.unwrap()
+                    ));
+                }
+                found = Some(r);
+            }
+        }
+        Ok(found)
     }
 
     /// Muscle `name`'s optimal fibre length (colloc's L_CE0), m.
@@ -429,7 +461,10 @@ impl OsimModel {
             ));
             x.leaf("default_value", "0");
             x.leaf("default_speed_value", "0");
-            x.leaf("range", "-3.1415926535897931 3.1415926535897931");
+            match self.coordinate_range(j).ok().flatten() {
+                Some(r) => x.leaf("range", &format!("{} {}", num(r[0]), num(r[1]))),
+                None => x.leaf("range", "-3.1415926535897931 3.1415926535897931"),
+            }
             x.leaf("clamped", "false");
             x.leaf("locked", "false");
             x.close("Coordinate");

@@ -42,6 +42,30 @@ pub struct MovingLocation {
     pub joint: usize,
     pub x: Curve,
     pub y: Curve,
+    /// [lo, hi], rad: x and y at the angle clamped to it, their
+    /// derivatives zero outside (OpenSim's MovingPathPoint clamps its
+    /// coordinate to the coordinate's range); None: never clamped.
+    pub range: Option<[f64; 2]>,
+}
+
+impl MovingLocation {
+    /// x, y and their first three derivatives in the joint angle q, at q
+    /// clamped to the range (outside it: the bound's value, derivatives 0).
+    pub fn eval<T: Real>(&self, q: T) -> ([T; 4], [T; 4]) {
+        let zero = c::<T>(0.0);
+        let bound = match self.range {
+            Some([lo, _]) if q.re() < lo => Some(lo),
+            Some([_, hi]) if q.re() > hi => Some(hi),
+            _ => None,
+        };
+        match bound {
+            None => (self.x.eval(q), self.y.eval(q)),
+            Some(b) => (
+                [self.x.eval(c::<T>(b))[0], zero, zero, zero],
+                [self.y.eval(c::<T>(b))[0], zero, zero, zero],
+            ),
+        }
+    }
 }
 
 /// A conditional point is active while lo - 1e-5 <= q_joint <= hi + 1e-5
@@ -88,7 +112,7 @@ impl PathPoint {
         let own = match &self.moving {
             None => Term::fixed(seg, [c(self.local[0]), c(self.local[1])]),
             Some(m) => {
-                let (x, y) = (m.x.eval(kin.angle[m.joint]), m.y.eval(kin.angle[m.joint]));
+                let (x, y) = m.eval(kin.angle[m.joint]);
                 Term {
                     seg,
                     coord: Some(m.joint),

@@ -562,10 +562,22 @@ fn muscle_path(
                     "a point on the pelvis cannot move (a moving point belongs to a moving segment)",
                 ));
             }
+            if let Some(r) = &mv.range_rad {
+                for (i, v) in r.iter().enumerate() {
+                    finite(&format!("{pp}.moving.range_rad[{i}]"), *v)?;
+                }
+                if r[0] >= r[1] {
+                    return Err(err(
+                        format!("{pp}.moving.range_rad"),
+                        format!("expected [lo, hi] with lo < hi, got {r:?}"),
+                    ));
+                }
+            }
             point.moving = Some(MovingLocation {
                 joint: joint_index(file, &format!("{pp}.moving.joint"), &mv.joint)?,
                 x: build_curve(&format!("{pp}.moving.x_m"), &mv.x_m)?,
                 y: build_curve(&format!("{pp}.moving.y_m"), &mv.y_m)?,
+                range: mv.range_rad,
             });
         }
         if let Some(a) = &pt.active_when {

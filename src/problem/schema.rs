@@ -298,6 +298,12 @@ pub struct MovingPointSpec {
     pub joint: String,
     pub x_m: FunctionSpec,
     pub y_m: FunctionSpec,
+    /// [lo, hi], rad: x and y are evaluated at the angle clamped to this
+    /// range (OpenSim's MovingPathPoint clamps its coordinate to the
+    /// coordinate's range), so the point stands still outside it; absent:
+    /// never clamped.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range_rad: Option<[f64; 2]>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
