@@ -194,6 +194,8 @@ fn solution_with(
         Some((nodes, st)) if nodes == sol.time.len() => st,
         _ => static_solution(problem, sol.time.len()),
     });
-    sol.findings = crate::report::findings(&sol, statics.as_ref());
+    let f = problem.ocp.model.linkage.hip.stride_frequency;
+    let stride_period_s = (f > 0.0).then(|| 1.0 / f);
+    sol.findings = crate::report::findings(&sol, statics.as_ref(), stride_period_s);
     sol
 }

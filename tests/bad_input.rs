@@ -378,6 +378,27 @@ fn corpus() -> Vec<(&'static str, Mutation, Vec<&'static str>)> {
             |v| v["objective"]["energy_weight"] = json!(-1.0),
             vec!["objective.energy_weight", "non-negative"],
         ),
+        (
+            "acceleration_weights_length",
+            |v| v["objective"]["acceleration_weight"] = json!([1e-3, 1e-3]),
+            vec!["objective.acceleration_weight", "3 weights"],
+        ),
+        (
+            "negative_acceleration_weight",
+            |v| v["objective"]["acceleration_weight"] = json!([1e-3, -1e-3, 0.0]),
+            vec!["objective.acceleration_weight[1]", "non-negative"],
+        ),
+        (
+            "subtract_passive_without_from_static",
+            |v| {
+                v["initial_state"] =
+                    json!({"from_static": false, "from_static_subtract_passive": true})
+            },
+            vec![
+                "initial_state.from_static_subtract_passive",
+                "from_static true",
+            ],
+        ),
         // Grid.
         (
             "reference_short_of_grid",

@@ -294,3 +294,17 @@ fn cg_shooting_reaches_ipopt_on_knee_small() {
     );
     assert!(j_cg <= 1.01 * j_ipopt, "CG {j_cg} vs Ipopt {j_ipopt}");
 }
+
+/// The same check with the acceleration-tracking term on (weights per
+/// joint 0.03, 0.01, 0.002 s^3/rad^2): its seeds on the node velocities go
+/// through the adjoint like the tracking's.
+#[test]
+fn adjoint_gradient_with_acceleration_tracking_matches_finite_differences() {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(common::flagship_path()).unwrap()).unwrap();
+    v["objective"]["acceleration_weight"] = serde_json::json!([0.03, 0.01, 0.002]);
+    let problem = colloc::problem::Problem::from_json(&v.to_string()).unwrap();
+    let e = gradient_error(&problem, 0.05, 6, 100, 3);
+    println!("flagship with acceleration tracking, first 50 ms: worst relative error {e:.2e}");
+    assert!(e < 1e-6, "flagship with acceleration tracking: {e:e}");
+}

@@ -659,3 +659,134 @@ fn two_solves_are_bit_identical() {
         );
     }
 }
+
+/// The flagship with the acceleration-tracking term on (a different weight
+/// per joint, large enough that the term is a sizeable part of the
+/// objective) and the initial forces sharing the moments minus the passive
+/// ones.
+fn flagship_tracking_accelerations() -> Problem {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(common::flagship_path()).unwrap()).unwrap();
+    v["objective"]["acceleration_weight"] = serde_json::json!([0.03, 0.01, 0.002]);
+    v["initial_state"]["from_static_subtract_passive"] = serde_json::json!(true);
+    Problem::from_json(&v.to_string()).expect("the flagship with acceleration tracking loads")
+}
+
+/// Nodes of the acceleration-tracking derivative check (few, so that it can
+/// check more points).
+const ACC_NODES: usize = 6;
+
+/// The acceleration-tracking term's gradient and Hessian (new velocity
+/// couplings between consecutive points) against finite differences, both
+/// schemes, at random points; with the term off the Hessian's structure is
+/// the flagship's as it was (no velocity couplings).
+#[test]
+fn acceleration_tracking_derivatives_match_finite_differences() {
+    let problem = flagship_tracking_accelerations();
+    let plain = common::flagship();
+    for (si, scheme) in SCHEMES.into_iter().enumerate() {
+        let ce = CeDynamics::Implicit;
+        let mut nlp = transcription(&problem, scheme, ACC_NODES, ce);
+        let off = transcription(&plain, scheme, ACC_NODES, ce);
+        let points = match scheme {
+            Scheme::Trapezoidal => ACC_NODES,
+            Scheme::HermiteSimpson => 2 * ACC_NODES - 1,
+        };
+        assert_eq!(
+            nlp.hessian_structure().len(),
+            off.hessian_structure().len() + 3 * (points - 1),
+            "{}: one velocity coupling per joint and consecutive pair",
+            scheme.name()
+        );
+        let m = nlp.num_constraints();
+        let mut rng = common::rng(40 + si as u64);
+        let (mut worst_grad, mut worst_hess, mut share) = (0.0f64, 0.0f64, 0.0f64);
+        for _ in 0..4 {
+            let x = perturbed_start(&nlp, &mut rng);
+            let (_, _, ge, gh) = check_first_derivatives(&mut nlp, &x);
+            assert!(gh.is_empty(), "{}: gradient holes {gh:?}", scheme.name());
+            let sigma: f64 = rng.random_range(0.5..2.0);
+            let lambda: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let (he, holes) = check_hessian(&mut nlp, &x, sigma, &lambda);
+            assert!(
+                holes.is_empty(),
+                "{}: Hessian holes {holes:?}",
+                scheme.name()
+            );
+            worst_grad = worst_grad.max(ge);
+            worst_hess = worst_hess.max(he);
+            // The term is really there: the tracking part with it exceeds
+            // the one without by a sizeable amount at this point.
+            let with = nlp.objective_parts(&x).unwrap().tracking;
+            let mut plain_nlp = transcription(&plain, scheme, ACC_NODES, ce);
+            let without = plain_nlp.objective_parts(&x).unwrap().tracking;
+            share = share.max((with - without) / with);
+        }
+        println!(
+            "acceleration tracking, {}: worst relative error gradient {worst_grad:.2e}, Hessian {worst_hess:.2e}; the term's largest share of tracking {share:.2}",
+            scheme.name()
+        );
+        assert!(
+            worst_grad < TOL,
+            "{}: gradient {worst_grad:e}",
+            scheme.name()
+        );
+        assert!(
+            worst_hess < TOL,
+            "{}: Hessian {worst_hess:e}",
+            scheme.name()
+        );
+        assert!(
+            share > 0.1,
+            "{}: the term is {share:.3} of tracking",
+            scheme.name()
+        );
+    }
+}
+
+/// The term as the transcription scores it equals the formula
+/// sum_j W_j (v_b - v_a - h a)^2 / h over the node pairs, with a the mean
+/// of the filtered accelerations at the pair's ends, computed here from the
+/// NERD accelerations static optimization reports on the same grid; and
+/// `Ocp::objective_on_nodes` counts it the same.
+#[test]
+fn acceleration_tracking_scores_the_filtered_accelerations() {
+    let problem = flagship_tracking_accelerations();
+    let plain = common::flagship();
+    let ocp = &problem.ocp;
+    let grid = Grid::new(ocp.t0, ocp.tf, problem.grid.nodes);
+    let nlp = transcription(
+        &problem,
+        Scheme::Trapezoidal,
+        grid.nodes,
+        CeDynamics::Implicit,
+    );
+    let mut rng = common::rng(50);
+    let x = perturbed_start(&nlp, &mut rng);
+    let traj = nlp.node_trajectory(&x);
+    let kin = colloc::backend::static_opt::smoothed_kinematics(
+        ocp,
+        &grid,
+        &problem.solver.static_opt.design_filter().unwrap(),
+    )
+    .unwrap();
+    let w = [0.03, 0.01, 0.002];
+    let mut expected = 0.0;
+    for i in 0..traj.len() - 1 {
+        let h = traj.time[i + 1] - traj.time[i];
+        for j in 0..3 {
+            let a = 0.5 * (kin.accelerations[i][j] + kin.accelerations[i + 1][j]);
+            let d = traj.states[i + 1][3 + j] - traj.states[i][3 + j] - h * a;
+            expected += w[j] * d * d / h;
+        }
+    }
+    let with = ocp.objective_on_nodes(&traj);
+    let without = plain.ocp.objective_on_nodes(&traj);
+    let got = with.tracking - without.tracking;
+    println!("acceleration term {got:.6} (formula {expected:.6})");
+    assert!(expected > 1e-3);
+    assert!(
+        (got - expected).abs() <= 1e-9 * expected,
+        "objective_on_nodes: {got} against {expected}"
+    );
+}

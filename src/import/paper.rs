@@ -230,6 +230,7 @@ pub fn objective(n: usize) -> ObjectiveSpec {
         muscle_mass_length: crate::model::energy::MassLength::OptimalFibre,
         positive_part_width_W: 1.0,
         stimulation_rate_weight: 1e-4,
+        acceleration_weight: None,
         source: Some(
             "the flagship problem's weights (problems/davy_audu_1987.json): the paper gives none"
                 .into(),

@@ -2,13 +2,20 @@
 //!
 //! ```text
 //!   I = z(tf)' B z(tf) + int_t0^tf [ z' H z + G E(x, u, t) ] dt + W_s int sum_k (ds_k/dt)^2 dt
+//!       + int sum_j W_a,j (theta_j'' - a_j)^2 dt
 //! ```
 //!
 //! with z = x_d - x the tracking error of the joint angles and velocities,
 //! B and H diagonal. The energy rate E is the model's
 //! ([`crate::model::Model::eval`]); the stimulation-rate penalty (not in the
 //! paper) removes the node-to-node chatter of the controls that the linear
-//! dynamics leave free.
+//! dynamics leave free. The acceleration-tracking term (not in the paper
+//! either; W_a = 0 by default) pulls the joint accelerations theta'' towards
+//! a_j(t), the measured angles' accelerations through static optimization's
+//! NERD filter, the ones its inverse dynamics uses: on each interval
+//! [t_a, t_b] of length h it scores the mean acceleration (v_b - v_a)/h
+//! against the mean of a_j at the two ends, W_a h ((v_b - v_a)/h - a)^2,
+//! and it is counted in the tracking part.
 
 /// Weights of the objective (diagonal B and H, G, W_s).
 #[derive(Debug, Clone, PartialEq)]
@@ -25,6 +32,8 @@ pub struct Weights {
     pub energy: f64,
     /// W_s, s.
     pub stimulation_rate: f64,
+    /// W_a on joint acceleration errors, per joint, s^3/rad^2 (all 0: off).
+    pub acceleration: Vec<f64>,
 }
 
 /// The parts of the objective (1) of one trajectory.
@@ -107,6 +116,37 @@ impl Weights {
     #[inline]
     pub fn stimulation_rate_curvature(&self, sigma: f64, h: f64) -> f64 {
         2.0 * sigma * self.stimulation_rate / h
+    }
+}
+
+impl Weights {
+    /// Whether any joint's acceleration is tracked (W_a,j > 0).
+    pub fn tracks_acceleration(&self) -> bool {
+        self.acceleration.iter().any(|&w| w > 0.0)
+    }
+
+    /// The acceleration-tracking penalty of joint j over one interval of
+    /// length h: W_a,j h ((v_b - v_a)/h - a)^2 = W_a,j (v_b - v_a - h a)^2 / h,
+    /// v the joint's angular velocity at the ends, a the mean of the
+    /// filtered acceleration at the ends (rad/s^2).
+    #[inline]
+    pub fn acceleration_error(&self, j: usize, v_a: f64, v_b: f64, a: f64, h: f64) -> f64 {
+        let d = v_b - v_a - h * a;
+        self.acceleration[j] * d * d / h
+    }
+
+    /// d/dv_b of [`Weights::acceleration_error`] (d/dv_a is its negative):
+    /// 2 W_a,j (v_b - v_a - h a) / h.
+    #[inline]
+    pub fn acceleration_error_slope(&self, j: usize, v_a: f64, v_b: f64, a: f64, h: f64) -> f64 {
+        2.0 * self.acceleration[j] * (v_b - v_a - h * a) / h
+    }
+
+    /// Second derivative of [`Weights::acceleration_error`] in v_a or v_b
+    /// (the mixed one is its negative), times `sigma`: 2 sigma W_a,j / h.
+    #[inline]
+    pub fn acceleration_error_curvature(&self, j: usize, sigma: f64, h: f64) -> f64 {
+        2.0 * sigma * self.acceleration[j] / h
     }
 }
 

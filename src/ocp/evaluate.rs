@@ -94,6 +94,17 @@ impl Ocp {
                     w.stimulation_rate(traj.controls[i][k], traj.controls[i + 1][k], h);
             }
         }
+        if w.tracks_acceleration() {
+            for i in 0..time.len().saturating_sub(1) {
+                p.tracking += self.acceleration_tracking(
+                    time[i],
+                    time[i + 1],
+                    &traj.states[i],
+                    &traj.states[i + 1],
+                    |_, _| {},
+                );
+            }
+        }
         if let Some(first) = traj.states.first() {
             p.initial_state = self.initial.cost(l, first);
         }

@@ -46,6 +46,37 @@ pub struct Ocp {
 }
 
 impl Ocp {
+    /// The acceleration-tracking penalty (see [`cost`]) over the interval
+    /// [t_a, t_b] between the states x_a and x_b, summed over the joints;
+    /// `slope(r, d)` receives, for each tracked joint, its velocity's index
+    /// r in the state and d, the penalty's derivative in x_b[r] (in x_a[r]
+    /// it is -d). 0 when no acceleration is tracked.
+    pub fn acceleration_tracking(
+        &self,
+        t_a: f64,
+        t_b: f64,
+        x_a: &[f64],
+        x_b: &[f64],
+        mut slope: impl FnMut(usize, f64),
+    ) -> f64 {
+        let w = &self.weights;
+        let n = w.acceleration.len();
+        let h = t_b - t_a;
+        let mut v = 0.0;
+        for j in 0..n {
+            if w.acceleration[j] <= 0.0 {
+                continue;
+            }
+            let a = 0.5
+                * (self.reference.filtered_acceleration(j, t_a)
+                    + self.reference.filtered_acceleration(j, t_b));
+            let (va, vb) = (x_a[n + j], x_b[n + j]);
+            v += w.acceleration_error(j, va, vb, a, h);
+            slope(n + j, w.acceleration_error_slope(j, va, vb, a, h));
+        }
+        v
+    }
+
     /// Joint names, in order.
     pub fn joint_names(&self) -> &[String] {
         &self.model.joint_names

@@ -10,6 +10,10 @@ pub struct Reference {
     /// First and last time of the measured table, s (the splines are
     /// meaningful inside it; NERD pads the grid with samples up to it).
     table_range: (f64, f64),
+    /// The filtered accelerations the acceleration-tracking term follows,
+    /// rad/s^2: node times and, per joint, a value per time (linear in
+    /// between); `None` unless the objective weights accelerations.
+    filtered_acceleration: Option<(Vec<f64>, Vec<Vec<f64>>)>,
 }
 
 impl Reference {
@@ -22,7 +26,33 @@ impl Reference {
                 .map(|a| CubicSpline::new(time, a))
                 .collect(),
             table_range: (time[0], time[time.len() - 1]),
+            filtered_acceleration: None,
         }
+    }
+
+    /// Sets the filtered accelerations: `time` strictly increasing (at least
+    /// 2), `per_joint[j][i]` joint j's acceleration at `time[i]`, rad/s^2.
+    pub fn set_filtered_acceleration(&mut self, time: Vec<f64>, per_joint: Vec<Vec<f64>>) {
+        self.filtered_acceleration = Some((time, per_joint));
+    }
+
+    /// Joint j's filtered acceleration at t, rad/s^2 (linear between the
+    /// table's times, its end values outside); 0 without a table.
+    pub fn filtered_acceleration(&self, j: usize, t: f64) -> f64 {
+        let Some((time, values)) = &self.filtered_acceleration else {
+            return 0.0;
+        };
+        let v = &values[j];
+        let n = time.len();
+        if t <= time[0] {
+            return v[0];
+        }
+        if t >= time[n - 1] {
+            return v[n - 1];
+        }
+        let i = time.partition_point(|&x| x <= t).clamp(1, n - 1) - 1;
+        let u = (t - time[i]) / (time[i + 1] - time[i]);
+        v[i] + u * (v[i + 1] - v[i])
     }
 
     /// Number of joints.

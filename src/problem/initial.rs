@@ -95,6 +95,12 @@ pub(super) fn initial_state(
         ));
     }
     let paths = paths_at_start(ocp);
+    if init.from_static_subtract_passive && !init.from_static {
+        return Err(err(
+            "initial_state.from_static_subtract_passive",
+            "expected initial_state.from_static true with from_static_subtract_passive true (it says which moments static optimization's initial forces share)",
+        ));
+    }
     if init.from_static {
         if calcium.is_some() || !init.ce_length_norm.is_null() {
             return Err(err(
@@ -102,7 +108,9 @@ pub(super) fn initial_state(
                 "expected initial_state.calcium and initial_state.ce_length_norm null with from_static true (static optimization gives both)",
             ));
         }
-        let (g, e) = state_from_static(ocp, grid, static_settings, &paths)?;
+        let mut settings = static_settings.clone();
+        settings.subtract_passive |= init.from_static_subtract_passive;
+        let (g, e) = state_from_static(ocp, grid, &settings, &paths)?;
         calcium = Some(g);
         ce_length_norm = Some(e);
     } else if equilibrium {
@@ -210,4 +218,38 @@ fn free_calcium_cost(ocp: &Ocp, free_penalty: f64, calcium_given: bool) -> Vec<f
             free_penalty * ocp.weights.energy * m.mass * m.activation_heat_rate / m.excitation_rate
         })
         .collect()
+}
+
+/// Gives `ocp`'s reference the accelerations the acceleration-tracking term
+/// follows: the measured angles through static optimization's NERD filter
+/// (`solver.static`), on the file's grid, the accelerations its inverse
+/// dynamics balances (eq. (31)-(32)).
+pub(super) fn filtered_acceleration(
+    ocp: &mut Ocp,
+    grid: &Grid,
+    static_settings: &StaticSettings,
+) -> Result<(), ProblemError> {
+    let path = "objective.acceleration_weight";
+    let filter = static_settings
+        .design_filter()
+        .map_err(|e| err(path, format!("the NERD filter of solver.static: {e}")))?;
+    let kin = static_opt::smoothed_kinematics(ocp, grid, &filter)
+        .map_err(|e| err(path, format!("filtering the measured angles: {e}")))?;
+    let nj = ocp.model.linkage.num_joints();
+    let per_joint: Vec<Vec<f64>> = (0..nj)
+        .map(|j| kin.accelerations.iter().map(|a| a[j]).collect())
+        .collect();
+    if let Some((j, _)) = per_joint
+        .iter()
+        .enumerate()
+        .find(|(_, a)| a.iter().any(|x| !x.is_finite()))
+    {
+        return Err(err(
+            path,
+            format!("the filtered acceleration of joint {j} is not finite"),
+        ));
+    }
+    ocp.reference
+        .set_filtered_acceleration(grid.times(), per_joint);
+    Ok(())
 }

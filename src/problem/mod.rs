@@ -176,6 +176,9 @@ impl Problem {
             tf: grid.tf,
         };
         ocp.initial = initial::initial_state(&file, &ocp, &grid, &solver.static_opt, &bounds)?;
+        if ocp.weights.tracks_acceleration() {
+            initial::filtered_acceleration(&mut ocp, &grid, &solver.static_opt)?;
+        }
         Ok(Problem {
             name: file.name.clone(),
             ocp,

@@ -386,10 +386,21 @@ pub struct InitialStateSpec {
     /// ce_length_norm must then be null).
     #[serde(default)]
     pub from_static: bool,
+    /// With `from_static`: the forces at t0 share the inverse-dynamics
+    /// moments minus the passive joint moments (15)-(16) there, the moments
+    /// the dynamic model's muscles must make, whatever
+    /// `solver.static.subtract_passive` says (false: as static optimization
+    /// shares them).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub from_static_subtract_passive: bool,
     /// Weight of the cost of a free initial calcium, in units of its
     /// activation heat (see `InitialState::free_calcium_cost`); 0 gives it away.
     #[serde(default = "default_free_penalty")]
     pub free_penalty: f64,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn default_free_penalty() -> f64 {
@@ -402,6 +413,7 @@ impl Default for InitialStateSpec {
             calcium: serde_json::Value::Null,
             ce_length_norm: serde_json::Value::Null,
             from_static: false,
+            from_static_subtract_passive: false,
             free_penalty: default_free_penalty(),
         }
     }
@@ -441,6 +453,11 @@ pub struct ObjectiveSpec {
     /// Weight of the integral of (ds/dt)^2 over all muscles, s.
     #[serde(default)]
     pub stimulation_rate_weight: f64,
+    /// W_a on joint acceleration errors against the NERD-filtered measured
+    /// accelerations (static optimization's filter), per joint, s^3/rad^2;
+    /// absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acceleration_weight: Option<Vec<f64>>,
     #[serde(default)]
     pub source: Option<String>,
 }

@@ -55,6 +55,7 @@ pub(super) fn weights(file: &ProblemFile, nj: usize) -> Result<Weights, ProblemE
             o.stimulation_rate_weight,
             "weight",
         )?,
+        acceleration: check("objective.acceleration_weight", &o.acceleration_weight)?,
     })
 }
 

@@ -7,6 +7,44 @@ use crate::solution::{Named, Solution};
 /// A stimulation above this counts as active.
 pub const ACTIVE: f64 = 0.05;
 
+/// Net metabolic cost of walking at 1.3 m/s, W/kg of body mass (Doke,
+/// Donelan & Kuo 2005, J Exp Biol 208:439-445: 2.8 +- 0.8 W/kg).
+pub const WALKING_NET_W_PER_KG: f64 = 2.8;
+/// Share of walking's muscular cost spent on leg swing, both legs
+/// (Umberger 2010, J R Soc Interface 7:1329-1340: 29 %).
+pub const SWING_SHARE: f64 = 0.29;
+/// The energy of a swing counts as plausible within this factor of the
+/// published estimate.
+pub const PLAUSIBLE_ENERGY_FACTOR: f64 = 1.5;
+/// Torques follow inverse dynamics where their correlation exceeds this at
+/// every joint.
+pub const TORQUE_CORRELATION: f64 = 0.9;
+
+/// The published metabolic energy of one leg's swing, J: walking's net cost
+/// over one stride, its swing share, halved for one leg of two
+/// (SWING_SHARE x WALKING_NET_W_PER_KG x mass x stride period / 2).
+pub fn published_swing_energy(body_mass_kg: f64, stride_period_s: f64) -> f64 {
+    SWING_SHARE * WALKING_NET_W_PER_KG * body_mass_kg * stride_period_s / 2.0
+}
+
+/// Pearson's correlation of two series of the same length (None if either
+/// is constant, not finite or shorter than 2).
+pub fn correlation(a: &[f64], b: &[f64]) -> Option<f64> {
+    let n = a.len();
+    if n < 2 || b.len() != n {
+        return None;
+    }
+    let (ma, mb) = (mean(a), mean(b));
+    let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        ab += (x - ma) * (y - mb);
+        aa += (x - ma) * (x - ma);
+        bb += (y - mb) * (y - mb);
+    }
+    let r = ab / (aa * bb).sqrt();
+    r.is_finite().then_some(r)
+}
+
 fn rms(v: &[f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
@@ -158,8 +196,13 @@ impl<'a> View<'a> {
 
 /// Findings of a dynamic solution (one with controls), and of its
 /// comparison with the static solution of the same problem where given;
-/// `None` for solutions without controls.
-pub fn findings(sol: &Solution, statics: Option<&Solution>) -> Option<Findings> {
+/// the energy of the swing against the published estimate for a stride of
+/// `stride_period_s` where given; `None` for solutions without controls.
+pub fn findings(
+    sol: &Solution,
+    statics: Option<&Solution>,
+    stride_period_s: Option<f64>,
+) -> Option<Findings> {
     sol.controls.as_ref()?;
     if sol.time.len() < 2 {
         return None;
@@ -183,7 +226,9 @@ pub fn findings(sol: &Solution, statics: Option<&Solution>) -> Option<Findings> 
     lag_claims(&v, &mut claims);
     if let Some(st) = statics {
         static_claims(&v, st, &mut claims);
+        torque_claim(&v, st, &mut claims);
     }
+    energy_claim(sol, stride_period_s, &mut claims);
     Some(Findings {
         active_threshold: ACTIVE,
         muscles,
@@ -459,6 +504,70 @@ fn static_claims(v: &View, st: &Solution, claims: &mut Vec<Claim>) {
             "node-to-node changes above 10 % of the muscle's peak, all muscles: static {jumps_s}, dynamic {jumps_d}"
         ),
     ));
+}
+
+/// The paper's Figs. 4 and 9: the joint torques of dynamic optimization
+/// (muscle + passive + damping, which is the inverse dynamics of the
+/// solution's own motion) "in general agreement" with the inverse dynamics
+/// of the filtered measured angles (static optimization's, eq. (31)-(32)).
+fn torque_claim(v: &View, st: &Solution, claims: &mut Vec<Claim>) {
+    let mut parts = Vec::new();
+    let mut all = true;
+    for j in &v.joints {
+        let (Some(m), Some(id)) = (v.sol.joint_moments.get(j), st.inverse_dynamics.get(j)) else {
+            return;
+        };
+        if m.total.len() != id.len() {
+            return;
+        }
+        let r = correlation(&m.total, id);
+        let diff: Vec<f64> = m.total.iter().zip(id).map(|(a, b)| a - b).collect();
+        all &= r.is_some_and(|r| r > TORQUE_CORRELATION);
+        parts.push(format!(
+            "{j} {} (RMS difference {:.1} N m, inverse dynamics RMS {:.1} N m)",
+            r.map_or("undefined".to_string(), |r| format!("{r:.2}")),
+            rms(&diff),
+            rms(id)
+        ));
+    }
+    claims.push(claim(
+        "joint torques follow the inverse dynamics of the measured motion (Figs. 4, 9)",
+        Some(all),
+        format!(
+            "correlation of muscle + passive + damping moment with static optimization's inverse dynamics (above {TORQUE_CORRELATION} at every joint to hold): {}",
+            parts.join("; ")
+        ),
+    ));
+}
+
+/// Not the paper's: the metabolic energy of the swing within
+/// [`PLAUSIBLE_ENERGY_FACTOR`] of the published estimate
+/// ([`published_swing_energy`]); undecided without a body mass or a
+/// stride frequency.
+fn energy_claim(sol: &Solution, stride_period_s: Option<f64>, claims: &mut Vec<Claim>) {
+    let Some(e) = &sol.energy else { return };
+    let text = "plausibility (not the paper's): metabolic energy of the swing within a factor 1.5 of the published estimate";
+    let total = e.muscles_J.total;
+    let (holds, measured) = match (e.body_mass_kg, stride_period_s) {
+        (Some(m), Some(t)) if m > 0.0 && t > 0.0 && total.is_finite() => {
+            let est = published_swing_energy(m, t);
+            let ratio = total / est;
+            (
+                Some(ratio <= PLAUSIBLE_ENERGY_FACTOR && ratio >= 1.0 / PLAUSIBLE_ENERGY_FACTOR),
+                format!(
+                    "E {total:.1} J, {ratio:.2} times {est:.1} J (Umberger 2010: swing {:.0} % of walking's cost; Doke et al. 2005: {WALKING_NET_W_PER_KG} W/kg; {m} kg, stride {t:.3} s, one leg)",
+                    100.0 * SWING_SHARE
+                ),
+            )
+        }
+        _ => (
+            None,
+            format!(
+                "E {total:.1} J; no body mass or stride frequency in the problem to compare with"
+            ),
+        ),
+    };
+    claims.push(claim(text, holds, measured));
 }
 
 /// Muscles whose total force goes below -1 N, with the part that makes it so.

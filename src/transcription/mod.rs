@@ -110,7 +110,12 @@ impl<'a> Transcription<'a> {
         let jac_structure = jacobian_structure(&layout, &points, &defects, &node_jac, &node_path);
         let hessian = HessianEvaluator::new(&model);
         let node_hess_len = hessian.structure.len();
-        let hess_structure = hessian_structure(&layout, &points, &hessian.structure);
+        let hess_structure = hessian_structure(
+            &layout,
+            &points,
+            &hessian.structure,
+            &tracked_velocities(ocp),
+        );
         let (x_lo, x_hi, start) = bounds_and_start(ocp, &model, &points, start_stimulation);
         let evals = (0..points.len()).map(|_| NodeEval::new(&model)).collect();
         let mut point_f_terms = vec![Vec::new(); points.len()];
@@ -262,6 +267,18 @@ impl<'a> Transcription<'a> {
         let last = self.points.last().unwrap();
         parts.terminal = w.terminal(&x[last.offset..last.offset + nx], &last.x_ref, None);
         parts.initial_state = self.ocp.initial.cost(self.layout, &x[..nx]);
+        if w.tracks_acceleration() {
+            for pair in self.points.windows(2) {
+                let (a, b) = (pair[0].offset, pair[1].offset);
+                parts.tracking += self.ocp.acceleration_tracking(
+                    pair[0].time,
+                    pair[1].time,
+                    &x[a..a + nx],
+                    &x[b..b + nx],
+                    |_, _| {},
+                );
+            }
+        }
         if w.stimulation_rate > 0.0 {
             for pair in self.points.windows(2) {
                 let h = pair[1].time - pair[0].time;
@@ -570,12 +587,22 @@ fn jacobian_structure(
     s
 }
 
+/// State indices of the velocities whose acceleration is tracked.
+fn tracked_velocities(ocp: &Ocp) -> Vec<usize> {
+    let a = &ocp.weights.acceleration;
+    (0..a.len())
+        .filter(|&j| a[j] > 0.0)
+        .map(|j| a.len() + j)
+        .collect()
+}
+
 /// Hessian structure: per point its model block and control diagonal, then
 /// the control couplings of consecutive points (the stimulation-rate penalty).
 fn hessian_structure(
     layout: &Layout,
     points: &[Point],
     node_hess: &[(usize, usize)],
+    tracked_velocities: &[usize],
 ) -> Vec<(usize, usize)> {
     let nx = layout.num_states();
     let nu = layout.num_controls();
@@ -591,6 +618,13 @@ fn hessian_structure(
     for w in 0..points.len() - 1 {
         for k in 0..nu {
             s.push((points[w + 1].offset + nx + k, points[w].offset + nx + k));
+        }
+    }
+    // The velocity couplings of consecutive points (the acceleration
+    // tracking), only where it is on: the structure otherwise stays as it was.
+    for w in 0..points.len() - 1 {
+        for &j in tracked_velocities {
+            s.push((points[w + 1].offset + j, points[w].offset + j));
         }
     }
     s

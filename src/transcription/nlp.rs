@@ -69,6 +69,21 @@ impl Nlp for Transcription<'_> {
                 }
             }
         }
+        if w.tracks_acceleration() {
+            for pair in self.points.windows(2) {
+                let (a, b) = (pair[0].offset, pair[1].offset);
+                self.ocp.acceleration_tracking(
+                    pair[0].time,
+                    pair[1].time,
+                    &x[a..a + nx],
+                    &x[b..b + nx],
+                    |r, d| {
+                        grad[b + r] += d;
+                        grad[a + r] -= d;
+                    },
+                );
+            }
+        }
         true
     }
 
@@ -200,6 +215,25 @@ impl Nlp for Transcription<'_> {
                     values[pi * block + self.node_hess_len + k] += c;
                     values[(pi + 1) * block + self.node_hess_len + k] += c;
                     values[pairs_base + pi * nu + k] -= c;
+                }
+            }
+        }
+        // Acceleration tracking: the velocity diagonals of each point (in its
+        // model block) and the velocity couplings of consecutive points (after
+        // the control couplings, in `hessian_structure`'s order).
+        if w.tracks_acceleration() {
+            let n = w.acceleration.len();
+            let tracked: Vec<usize> = (0..n).filter(|&j| w.acceleration[j] > 0.0).collect();
+            let couplings_base = self.points.len() * block + (self.points.len() - 1) * nu;
+            for (pi, pair) in self.points.windows(2).enumerate() {
+                let h = pair[1].time - pair[0].time;
+                for (t, &j) in tracked.iter().enumerate() {
+                    let c = w.acceleration_error_curvature(j, sigma, h);
+                    let a = n + j;
+                    let diag = a * (a + 1) / 2 + a;
+                    values[pi * block + diag] += c;
+                    values[(pi + 1) * block + diag] += c;
+                    values[couplings_base + pi * tracked.len() + t] -= c;
                 }
             }
         }

@@ -264,6 +264,17 @@ impl<'a> ShootingObjective<'a> {
                 parts.terminal = w.terminal(&x, &self.refs[i], Some(&mut self.seed[i]));
             }
         }
+        if w.tracks_acceleration() {
+            for i in 0..n - 1 {
+                let (xa, xb) = (self.tape.grid_state(i), self.tape.grid_state(i + 1));
+                let (seed_a, seed_b) = self.seed.split_at_mut(i + 1);
+                parts.tracking +=
+                    ocp.acceleration_tracking(self.time[i], self.time[i + 1], xa, xb, |r, d| {
+                        seed_b[0][r] += d;
+                        seed_a[i][r] -= d;
+                    });
+            }
+        }
         if w.stimulation_rate > 0.0 {
             for i in 0..n - 1 {
                 let h = self.time[i + 1] - self.time[i];
