@@ -152,9 +152,17 @@ fn run_plot_and_plot_draw_every_solution_figure() {
         1,
         &[
             "static, 21 nodes: muscle",
-            "ipopt trapezoidal, 21 nodes: muscle + passive",
+            "ipopt trapezoidal, 21 nodes: muscle + passive + damping",
         ],
         &[RED],
+    );
+    // Each joint's title says how the dynamic moment correlates with
+    // inverse dynamics.
+    let ((_, _), texts) = read_svg(&figs.join("moments.svg"));
+    let titles = panel_titles(&texts);
+    assert!(
+        titles.len() == 3 && titles.iter().all(|t| t.contains(", r = ")),
+        "{titles:?}"
     );
     // Static optimization has no stimulations: only the dynamic input's.
     let ((_, _), texts) = read_svg(&figs.join("stimulations.svg"));

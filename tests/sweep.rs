@@ -80,7 +80,8 @@ fn a_sweep_solves_every_variant_and_each_reproduces_alone() {
         let sol = dir.join(format!("runs/{id}/solution.json"));
         assert_eq!(read_json(&sol)["nodes"], v["grid"]["nodes"]);
         assert!(!row["holds: vasti silent throughout swing"].is_empty());
-        assert!(row["claims_holding"].parse::<usize>().unwrap() <= 7);
+        // The bound was 7 before the torque and energy lines joined the claims.
+        assert!(row["claims_holding"].parse::<usize>().unwrap() <= 9);
         if !row["warm_start_from"].is_empty() {
             warm += 1;
         }

@@ -7,8 +7,8 @@
 found from this script's location (tools/..), not the working directory.
 
 Writes problems/davy_audu_1987.json (the flagship: Davy & Audu 1987, three
-joints, nine muscles), its variant problems/davy_audu_1987_low_knee_damping.json
-and problems/knee_small.json (one joint, two muscles). Standard library only.
+joints, nine muscles), its variants problems/davy_audu_1987_low_knee_damping.json
+and problems/davy_audu_1987_plausible.json, and problems/knee_small.json (one joint, two muscles). Standard library only.
 The data directory (data/, its sources in data/SOURCES.md) is read here, at
 generation time; the Rust program reads only the JSON files this script writes.
 
@@ -964,6 +964,11 @@ def dumps(obj, indent=0):
     return json.dumps(obj)
 
 
+# The plausible variant's weights (issue 27): energy per joule, acceleration tracking s^3/rad^2.
+PLAUSIBLE_ENERGY_WEIGHT = 1e-2
+PLAUSIBLE_ACCELERATION_WEIGHT = 1e-2
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -992,8 +997,30 @@ def main():
     low["notes"] = list(low.get("notes", [])) + [
         f"Variant of davy_audu_1987.json with knee damping {LOW_KNEE_DAMPING} N m s/rad instead of the paper's "
         f"{KNEE_DAMPING}: everything else is identical."]
+    # The user's variant of issue 27 (docs/results.md, "Plausible forces"): the initial
+    # forces carry the moments the dynamic model's muscles must make (inverse dynamics
+    # minus the passive moments), joint accelerations tracked against the NERD-filtered
+    # measured ones, the energy weighted ten times more, and the low knee damping.
+    plausible = json.loads(json.dumps(low))
+    plausible["name"] = flagship["name"] + " (toward plausible forces)"
+    plausible["initial_state"]["from_static_subtract_passive"] = True
+    obj = {}
+    for k, v in plausible["objective"].items():
+        if k == "energy_weight":
+            v = PLAUSIBLE_ENERGY_WEIGHT
+        if k == "source":
+            obj["acceleration_weight"] = [PLAUSIBLE_ACCELERATION_WEIGHT] * 3
+            v = (v + f" In this variant: energy weight {PLAUSIBLE_ENERGY_WEIGHT} /J, and the joint accelerations "
+                 f"tracked against static optimization's NERD accelerations with weight "
+                 f"{PLAUSIBLE_ACCELERATION_WEIGHT} s^3/rad^2 per joint (not in the paper).")
+        obj[k] = v
+    plausible["objective"] = obj
+    plausible["notes"] = list(low.get("notes", [])) + [
+        "Variant toward plausible forces (issue 27, docs/results.md): as the low-knee-damping variant, with the "
+        "initial forces sharing the inverse-dynamics moments minus the passive ones "
+        "(initial_state.from_static_subtract_passive), acceleration tracking and a larger energy weight."]
     for name, f in (("davy_audu_1987.json", flagship), ("davy_audu_1987_low_knee_damping.json", low),
-                    ("knee_small.json", b.knee_small())):
+                    ("davy_audu_1987_plausible.json", plausible), ("knee_small.json", b.knee_small())):
         path = os.path.join(args.out, name)
         with open(path, "w") as fh:
             fh.write(dumps(f) + "\n")

@@ -245,11 +245,19 @@ impl Figures {
         let joints = self.joints();
         let mut panels = Vec::new();
         for (p, j) in joints.iter().enumerate() {
-            let mut panel = Panel::new(
-                format!("{} {}", letter(p), joint_title(j)),
-                TIME,
-                "moment (N m)",
-            );
+            // How closely the first dynamic input's moment follows inverse
+            // dynamics (the paper's Figs. 4 and 9), in the panel's title.
+            let fit = self.inverse_dynamics.as_ref().and_then(|id| {
+                let (_, m) = id.moments.iter().find(|(n, _)| n == j)?;
+                let dynamic = self.inputs.iter().find(|i| i.sol.controls.is_some())?;
+                let total = &dynamic.sol.joint_moments.get(j)?.total;
+                crate::report::findings::correlation(total, m)
+            });
+            let title = match fit {
+                Some(r) => format!("{} {}, r = {r:.2}", letter(p), joint_title(j)),
+                None => format!("{} {}", letter(p), joint_title(j)),
+            };
+            let mut panel = Panel::new(title, TIME, "moment (N m)");
             panel.events = self.events();
             panel.min_y_span = 2.0;
             panel.include_y = vec![0.0];
@@ -288,7 +296,7 @@ impl Figures {
             .zip(&self.inputs)
             .map(|(mut e, i)| {
                 let what = if adds_passive(&i.sol) {
-                    "muscle + passive"
+                    "muscle + passive + damping"
                 } else {
                     "muscle"
                 };

@@ -553,7 +553,7 @@ fn energy_claim(sol: &Solution, stride_period_s: Option<f64>, claims: &mut Vec<C
             let est = published_swing_energy(m, t);
             let ratio = total / est;
             (
-                Some(ratio <= PLAUSIBLE_ENERGY_FACTOR && ratio >= 1.0 / PLAUSIBLE_ENERGY_FACTOR),
+                Some((1.0 / PLAUSIBLE_ENERGY_FACTOR..=PLAUSIBLE_ENERGY_FACTOR).contains(&ratio)),
                 format!(
                     "E {total:.1} J, {ratio:.2} times {est:.1} J (Umberger 2010: swing {:.0} % of walking's cost; Doke et al. 2005: {WALKING_NET_W_PER_KG} W/kg; {m} kg, stride {t:.3} s, one leg)",
                     100.0 * SWING_SHARE
