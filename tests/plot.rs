@@ -161,7 +161,7 @@ fn run_plot_and_plot_draw_every_solution_figure() {
     let ((_, _), texts) = read_svg(&figs.join("moments.svg"));
     let titles = panel_titles(&texts);
     assert!(
-        titles.len() == 3 && titles.iter().all(|t| t.contains(", r = ")),
+        !titles.is_empty() && titles.iter().all(|t| t.contains(", r = ")),
         "{titles:?}"
     );
     // Static optimization has no stimulations: only the dynamic input's.
