@@ -50,6 +50,27 @@ fn flagship_converges_and_tracks_with_both_schemes() {
             assert!(t["rms_first_20pct_deg"].is_number() && t["rms_rest_deg"].is_number());
         }
         assert!(f["claims"].as_array().unwrap().len() >= 10);
+        // The torques against inverse dynamics, per joint, and the energy
+        // against the published swing: 0.29 x 2.8 W/kg x 80 kg x 1.245 s / 2
+        // = 40.4 J (the hip path's stride frequency 0.803213 Hz); the
+        // flagship's 160-odd J is four times that.
+        let claim = |start: &str| {
+            f["claims"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|c| c["paper"].as_str().unwrap().starts_with(start))
+                .unwrap_or_else(|| panic!("{}: no claim {start:?}", scheme.name()))
+                .clone()
+        };
+        let torques = claim("joint torques follow the inverse dynamics");
+        for joint in ["hip", "knee", "ankle"] {
+            assert!(torques["measured"].as_str().unwrap().contains(joint));
+        }
+        let energy = claim("plausibility (not the paper's): metabolic energy");
+        let measured = energy["measured"].as_str().unwrap();
+        assert!(measured.contains("times 40.4 J"), "{measured}");
+        assert_eq!(energy["holds"], false, "{measured}");
         println!(
             "{}: {} iterations, {:.2} s, objective {:.6}",
             scheme.name(),

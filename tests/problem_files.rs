@@ -256,3 +256,44 @@ fn knee_small_is_the_flagships_knee() {
         );
     }
 }
+
+/// The plausible variant is the low-knee-damping variant with only the
+/// fields its notes name changed: the initial forces, the energy weight,
+/// the acceleration weights (and the words that say so).
+#[test]
+fn plausible_variant_changes_only_what_it_says() {
+    let read = |name: &str| -> serde_json::Value {
+        serde_json::from_str(
+            &std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap(),
+        )
+        .unwrap()
+    };
+    let mut low = read("problems/davy_audu_1987_low_knee_damping.json");
+    let mut plausible = read("problems/davy_audu_1987_plausible.json");
+    let o = &plausible["objective"];
+    assert_eq!(
+        o["acceleration_weight"],
+        serde_json::json!([0.01, 0.01, 0.01])
+    );
+    assert_eq!(o["energy_weight"], serde_json::json!(0.01));
+    assert_eq!(
+        plausible["initial_state"]["from_static_subtract_passive"],
+        serde_json::json!(true)
+    );
+    for v in [&mut low, &mut plausible] {
+        for key in ["name", "notes"] {
+            v.as_object_mut().unwrap().remove(key);
+        }
+        let o = v["objective"].as_object_mut().unwrap();
+        for key in ["acceleration_weight", "energy_weight", "source"] {
+            o.remove(key);
+        }
+        v["initial_state"]
+            .as_object_mut()
+            .unwrap()
+            .remove("from_static_subtract_passive");
+    }
+    assert_eq!(low, plausible);
+    let p = load("davy_audu_1987_plausible.json");
+    assert!(p.ocp.weights.tracks_acceleration());
+}
