@@ -250,10 +250,7 @@ fn knee_small_is_the_flagships_knee() {
 #[test]
 fn plausible_variant_changes_only_what_it_says() {
     let read = |name: &str| -> serde_json::Value {
-        serde_json::from_str(
-            &std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(name)).unwrap(),
-        )
-        .unwrap()
+        serde_json::from_str(&std::fs::read_to_string(common::path(name)).unwrap()).unwrap()
     };
     let mut low = read("problems/davy_audu_1987_low_knee_damping.json");
     let mut plausible = read("problems/davy_audu_1987_plausible.json");
