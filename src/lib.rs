@@ -12,7 +12,7 @@ pub(crate) mod choice;
 pub mod cli;
 pub mod import;
 pub mod interop;
-pub(crate) mod json_path;
+pub(crate) mod json;
 pub mod model;
 pub mod ocp;
 pub mod output;

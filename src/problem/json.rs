@@ -7,7 +7,7 @@ use super::ProblemError;
 /// One clear message from a serde_json error at a path.
 pub(super) fn json_error(e: serde_path_to_error::Error<serde_json::Error>) -> ProblemError {
     use serde_json::error::Category;
-    let mut path = crate::json_path::json_path(e.path());
+    let mut path = crate::json::json_path(e.path());
     let inner = e.into_inner();
     let (line, column) = (inner.line(), inner.column());
     let full = inner.to_string();

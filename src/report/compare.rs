@@ -137,7 +137,7 @@ pub fn solution_from_text(path: &Path, text: &str) -> Result<Solution, CompareEr
         ));
     }
     serde_path_to_error::deserialize(doc).map_err(|e| {
-        let mut key = crate::json_path::json_path(e.path());
+        let mut key = crate::json::json_path(e.path());
         let msg = e.into_inner().to_string();
         let message = match msg
             .strip_prefix("missing field `")

@@ -5,8 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::series::nullable;
 use super::Named;
+use crate::json::nullable;
 use crate::model::energy::EnergyTerms;
 use crate::ocp::{NodeQuantities, Ocp, Trajectory};
 

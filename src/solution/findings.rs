@@ -4,8 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::series::nullable;
 use super::Named;
+use crate::json::nullable;
 
 /// What one muscle did.
 #[allow(non_snake_case)]

@@ -7,7 +7,6 @@
 mod build;
 pub mod energy;
 pub mod findings;
-pub(crate) mod series;
 mod warm;
 pub mod writers;
 
@@ -19,9 +18,9 @@ use crate::backend::shooting::ShootingReport;
 use crate::backend::static_opt::StaticReport;
 use crate::backend::IterationRecord;
 pub use crate::backend::Status;
+use crate::json::nullable;
 pub use crate::ocp::ObjectiveParts;
 pub use build::{clamped, from_outcome, simulated};
-use series::nullable;
 
 /// Per-joint or per-muscle series, in the model's order.
 pub type Named<T> = IndexMap<String, T>;

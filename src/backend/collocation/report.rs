@@ -8,11 +8,11 @@ use serde::{Deserialize, Serialize};
 /// `solution.json`) where the model cannot be evaluated there.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct KktResiduals {
-    #[serde(with = "crate::solution::series::nullable::number")]
+    #[serde(with = "crate::json::nullable::number")]
     pub stationarity: f64,
-    #[serde(with = "crate::solution::series::nullable::number")]
+    #[serde(with = "crate::json::nullable::number")]
     pub complementarity: f64,
-    #[serde(with = "crate::solution::series::nullable::number")]
+    #[serde(with = "crate::json::nullable::number")]
     pub primal: f64,
     pub note: String,
 }
@@ -56,13 +56,13 @@ pub struct IpoptReport {
     pub status: String,
     pub status_code: i32,
     /// Infeasibilities of Ipopt's last iterate (NaN, null, if there is none).
-    #[serde(with = "crate::solution::series::nullable::number")]
+    #[serde(with = "crate::json::nullable::number")]
     pub final_inf_pr: f64,
-    #[serde(with = "crate::solution::series::nullable::number")]
+    #[serde(with = "crate::json::nullable::number")]
     pub final_inf_du: f64,
     pub kkt: KktResiduals,
     /// NaN (null) where the constraints cannot be evaluated.
-    #[serde(with = "crate::solution::series::nullable::number")]
+    #[serde(with = "crate::json::nullable::number")]
     pub max_defect: f64,
     pub max_defect_note: String,
     pub num_variables: usize,

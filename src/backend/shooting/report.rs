@@ -48,7 +48,7 @@ pub struct ShootingReport {
     pub model_evaluations: usize,
     /// Largest component of the projected gradient at the end (NaN, null,
     /// if the start could not be evaluated).
-    #[serde(with = "crate::solution::series::nullable::number")]
+    #[serde(with = "crate::json::nullable::number")]
     pub projected_gradient: f64,
     /// Number of decision variables: node stimulations and free initial states.
     pub variables: usize,
