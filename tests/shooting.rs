@@ -254,7 +254,7 @@ fn gradient_error(
 
 #[test]
 fn adjoint_gradient_matches_finite_differences() {
-    let small = common::small();
+    let small = common::small_free();
     let e = gradient_error(&small, 0.45, 11, 32, 1);
     println!("knee_small, 11 nodes, 32 substeps: worst relative error {e:.2e}");
     assert!(e < 1e-6, "knee_small: {e:e}");
@@ -267,9 +267,7 @@ fn adjoint_gradient_matches_finite_differences() {
 
 /// Conjugate-gradient shooting on knee_small reaches Ipopt's objective
 /// there (both scored by the trapezoidal rule on the nodes, as trapezoidal
-/// collocation scores its objective) within 1 %: in 40 iterations it is
-/// already below (the full run converges at 7.39 in 232 iterations, Ipopt
-/// ends at a worse local optimum, 8.94).
+/// collocation scores its objective) within 1 % in 40 iterations.
 #[test]
 fn cg_shooting_reaches_ipopt_on_knee_small() {
     use colloc::backend::{collocation, shooting, Silent, Status};

@@ -47,7 +47,9 @@ struct Case {
 }
 
 fn cases() -> Vec<Case> {
-    let small = common::small();
+    // Its initial state free: the derivatives of the free initial state
+    // and its cost are checked too (the flagship's is fixed).
+    let small = common::small_free();
     let nodes = small.file.grid.nodes;
     vec![
         Case {

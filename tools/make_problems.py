@@ -814,6 +814,7 @@ class Builder:
             "The moving segment is the shank with the foot lumped in at ankle angle 0.",
             f"Reference: subject01's knee_angle_r over the same window as the flagship's (from {REFERENCE_MARGIN_S} s before toe-off to {REFERENCE_MARGIN_S} s after the end of the grid); the dynamics differ from the walk (fixed thigh), so it is a smooth flexion-extension to follow, not a measured motion of this system.",
             f"Grid 0..{GRID_TF} s, {SMALL_NODES} nodes; weights as the flagship's.",
+            "Initial state: from_static true, as the flagship's: each muscle starts in isometric equilibrium carrying the force static optimization gives it at t0, with the calcium that force needs. With the muscle state free (the earlier file) the optimizers could start a tendon stretched beyond its maximum force at no cost (conjugate gradients started the biceps short head at 5503 N, its maximum 1450 N, with zero calcium), and the problem had two families of optima (near 7.5 and near 9.5) between which meshes and schemes jumped (docs/convergence.md).",
         ]
         f = {
             "name": "knee_small",
@@ -837,6 +838,7 @@ class Builder:
             "objective": self.objective(1),
         }
         f.update(self.common())
+        f["initial_state"]["from_static"] = True
         return order(f)
 
     def knee_note(self):

@@ -77,6 +77,17 @@ pub fn small() -> Problem {
     Problem::load(&small_path()).expect("small problem loads")
 }
 
+/// knee_small with its muscles' initial state free (calcium and CE length
+/// optimization variables, the calcium at a cost): the derivative tests of
+/// a free initial state, which the shipped file (from static optimization)
+/// no longer has.
+pub fn small_free() -> Problem {
+    let text = std::fs::read_to_string(small_path()).expect("knee_small.json");
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("knee_small.json is JSON");
+    v["initial_state"] = serde_json::json!({"calcium": null, "ce_length_norm": null, "from_static": false});
+    Problem::from_json(&v.to_string()).expect("knee_small with a free initial state loads")
+}
+
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }
