@@ -14,6 +14,7 @@
 pub mod bench;
 pub mod draw;
 pub mod figures;
+pub mod mesh_study;
 mod raster;
 
 use std::path::{Path, PathBuf};

@@ -78,6 +78,27 @@ pub struct BenchArgs {
     /// Quiet: no progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// A study instead of the matrix: `mesh`, the collocation back-end on
+    /// refined meshes (default nodes 26,51,101,201,401, both schemes), each
+    /// warm-started from the next coarser one, with the state error against
+    /// the finest mesh and the observed orders (src/report/mesh_study.rs).
+    #[arg(long, value_name = "STUDY")]
+    pub study: Option<String>,
+    /// Mesh study: also solve every mesh from its cold (default) start.
+    #[arg(long)]
+    pub cold: bool,
+    /// Relative change of the objective between neighbouring meshes above
+    /// which they are flagged as a jump (default 0.05).
+    #[arg(long, value_name = "REL")]
+    pub jump_tol: Option<f64>,
+    /// Local optima: K starts per scheme and mesh (the default start and
+    /// K-1 perturbed ones), the distinct optima with how often each was
+    /// found (src/report/multistart.rs).
+    #[arg(long, value_name = "K")]
+    pub multistart: Option<usize>,
+    /// Seed of --multistart's perturbed starts (default 1).
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
 }
 
 /// Entry point of `colloc bench`.
@@ -336,7 +357,7 @@ fn ipopt_option(kv: &str) -> Result<(String, OptionValue), String> {
 }
 
 /// The settings every run starts from: the file's, with the flags applied.
-fn base_settings(problem: &Problem, args: &BenchArgs) -> Result<RunSettings, String> {
+pub(crate) fn base_settings(problem: &Problem, args: &BenchArgs) -> Result<RunSettings, String> {
     let mut settings = RunSettings::from_problem(problem);
     for kv in &args.ipopt {
         let (k, v) = ipopt_option(kv)?;
@@ -429,6 +450,29 @@ fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
 
 /// Runs the matrix; Ok(false) if a solve did not succeed, Err for bad input.
 fn bench(args: &BenchArgs) -> Result<bool, String> {
+    if let Some(k) = args.multistart {
+        if args.study.is_some() {
+            return Err("--multistart: not with --study".into());
+        }
+        let problem =
+            Problem::load(&args.problem).map_err(|e| format!("{}: {e}", args.problem.display()))?;
+        return crate::report::multistart::study(args, &problem, k);
+    }
+    if args.seed.is_some() {
+        return Err("--seed: only with --multistart".into());
+    }
+    match args.study.as_deref() {
+        None => {}
+        Some("mesh") => {
+            let problem = Problem::load(&args.problem)
+                .map_err(|e| format!("{}: {e}", args.problem.display()))?;
+            return crate::report::mesh_study::study(args, &problem);
+        }
+        Some(other) => return Err(format!("--study {other}: unknown study; expected `mesh`")),
+    }
+    if args.cold {
+        return Err("--cold: only with --study mesh".into());
+    }
     let problem =
         Problem::load(&args.problem).map_err(|e| format!("{}: {e}", args.problem.display()))?;
     if args.repeats == 0 {
@@ -443,6 +487,11 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
     };
     for &n in &nodes {
         crate::problem::check_nodes(n).map_err(|e| format!("--nodes (--mesh): {e}"))?;
+    }
+    if let Some(t) = args.jump_tol.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(format!(
+            "--jump-tol {t}: expected a positive relative tolerance (e.g. 0.05)"
+        ));
     }
     let base = base_settings(&problem, args)?;
     let out = args.out.clone().unwrap_or_else(|| {
@@ -510,13 +559,18 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
     bar.finish_and_clear();
     let reference = add_distances(&mut results);
     let cg_limit = base.solver.shooting.time_limit_s;
-    let table = markdown(
+    let mut table = markdown(
         &results,
         &problem,
         cg_limit,
         reference.as_deref(),
         args.repeats,
     );
+    table.push_str(&jump_notes(
+        &results,
+        args.jump_tol
+            .unwrap_or(crate::report::mesh_study::DEFAULT_JUMP_TOL),
+    ));
     crate::outln!("\n{table}");
     let written = write_outputs(
         &out,
@@ -529,6 +583,36 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
     )?;
     crate::outln!("wrote {} files to {}", written, out.display());
     Ok(results.iter().all(|r| r.sol.status == Status::Solved))
+}
+
+/// The notes on neighbouring meshes of one back-end and scheme whose
+/// objectives differ by more than `tol` (relative): another local optimum
+/// or a failure rather than discretization error. Empty when none do.
+pub fn jump_notes(results: &[RunResult], tol: f64) -> String {
+    let mut s = String::new();
+    for (i, a) in results.iter().enumerate() {
+        let Some(b) = results.get(i + 1) else { break };
+        if a.case.backend != b.case.backend || a.case.scheme != b.case.scheme {
+            continue;
+        }
+        let (Some(ja), Some(jb)) = (a.sol.objective.total, b.sol.objective.total) else {
+            continue;
+        };
+        let rel = (jb - ja).abs() / jb.abs().max(f64::MIN_POSITIVE);
+        if rel > tol {
+            let _ = writeln!(
+                s,
+                "- jump: {} to {}: the objective changes from {} to {} ({:.1} %, more than --jump-tol {}): another local optimum or a coarse mesh, not a converged answer.",
+                a.case.id(),
+                b.case.id(),
+                sig(ja),
+                sig(jb),
+                100.0 * rel,
+                tol
+            );
+        }
+    }
+    s
 }
 
 /// The files `colloc bench` writes at the top of its output directory.

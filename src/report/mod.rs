@@ -4,6 +4,8 @@
 pub mod bench;
 pub mod compare;
 pub mod findings;
+pub mod mesh_study;
+pub mod multistart;
 
 pub use crate::solution::findings::Findings;
 pub use findings::{findings, lag_by_correlation};
