@@ -328,6 +328,13 @@ impl SweepTable {
                 table_row(&mut s, &cells);
             }
         }
+        let jumps = self.jumps(crate::report::mesh_study::DEFAULT_JUMP_TOL);
+        if !jumps.is_empty() {
+            s.push('\n');
+            for j in jumps {
+                let _ = writeln!(s, "- {j}");
+            }
+        }
         let failed: Vec<&Row> = self
             .rows
             .iter()
@@ -340,6 +347,61 @@ impl SweepTable {
             }
         }
         s
+    }
+}
+
+impl SweepTable {
+    /// Neighbouring values of one parameter (the others equal, both solved)
+    /// whose objectives differ by more than `tol`, relative: a sentence
+    /// each. A smooth dependence on a parameter changes the objective little
+    /// between close values; a jump is another local optimum or a failure,
+    /// which a sweep would otherwise report as an answer.
+    pub fn jumps(&self, tol: f64) -> Vec<String> {
+        let mut out = Vec::new();
+        for p in 0..self.parameters.len() {
+            let key = |r: &Row| -> String {
+                r.values
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != p)
+                    .map(|(_, v)| plain(v))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            };
+            let mut solved: Vec<(&Row, f64, f64)> = self
+                .rows
+                .iter()
+                .filter(|r| r.status == "solved")
+                .filter_map(|r| {
+                    let x = r.values.get(p)?.as_f64()?;
+                    let j = r.objective.get("total").copied().flatten()?;
+                    Some((r, x, j))
+                })
+                .collect();
+            solved.sort_by(|a, b| key(a.0).cmp(&key(b.0)).then(a.1.total_cmp(&b.1)));
+            for w in solved.windows(2) {
+                let ((a, xa, ja), (b, xb, jb)) = (w[0], w[1]);
+                if key(a) != key(b) || xa == xb {
+                    continue;
+                }
+                let rel = (jb - ja).abs() / jb.abs().max(ja.abs()).max(f64::MIN_POSITIVE);
+                if rel > tol {
+                    out.push(format!(
+                        "jump: {} from {} ({}) to {} ({}): the objective changes from {:.6} to {:.6}, {:.1} % (more than {} %): check for another local optimum (a cold run, or a finer mesh) before reading it as the parameter's effect.",
+                        self.parameters[p],
+                        plain(&a.values[p]),
+                        a.id,
+                        plain(&b.values[p]),
+                        b.id,
+                        ja,
+                        jb,
+                        100.0 * rel,
+                        100.0 * tol
+                    ));
+                }
+            }
+        }
+        out
     }
 }
 
@@ -414,4 +476,40 @@ fn table_row(s: &mut String, cells: &[String]) {
         .map(|c| c.replace('|', "\\|").replace(['\n', '\r'], " "))
         .collect();
     let _ = writeln!(s, "| {} |", cells.join(" | "));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(id: &str, damping: f64, objective: f64) -> Row {
+        let mut r = Row {
+            id: id.into(),
+            values: vec![serde_json::json!(damping)],
+            status: "solved".into(),
+            ..Row::default()
+        };
+        r.objective.insert("total", Some(objective));
+        r
+    }
+
+    #[test]
+    fn neighbouring_values_whose_objectives_jump_are_flagged() {
+        let t = SweepTable {
+            parameters: vec!["joints[knee].damping_N_m_s_per_rad".into()],
+            labels: vec!["knee damping".into()],
+            // In sweep order, not value order: 0, 2, 1, 3.
+            rows: vec![
+                row("0000", 0.0, 0.300),
+                row("0001", 2.0, 0.320),
+                row("0002", 1.0, 0.310),
+                row("0003", 3.0, 0.420),
+            ],
+        };
+        let j = t.jumps(0.05);
+        assert_eq!(j.len(), 1, "{j:?}");
+        assert!(j[0].contains("from 2.0 (0001) to 3.0 (0003)"), "{}", j[0]);
+        assert!(t.jumps(0.5).is_empty());
+        assert!(t.markdown().contains("- jump: joints[knee]"));
+    }
 }
