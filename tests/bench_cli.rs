@@ -230,8 +230,20 @@ fn a_matrix_writes_its_table_csvs_and_solutions() {
                     num(r, "objective"),
                     doc["objective"]["total"].as_f64().unwrap()
                 );
-                // Iterations 0..=n, one history row each.
-                assert_eq!(runs_history, num(r, "iterations") as usize + 1, "{id}");
+                // Iterations 0..=n, each in the history in order, and no
+                // other: Ipopt reports an iteration twice where it enters
+                // its restoration phase (knee_small with Hermite-Simpson
+                // at 21 nodes, iteration 64), so rows may repeat an iter.
+                let iters: Vec<usize> = history
+                    .iter()
+                    .filter(|h| h["run"] == id)
+                    .map(|h| h["iter"].parse().unwrap())
+                    .collect();
+                let n = num(r, "iterations") as usize;
+                let mut distinct = iters.clone();
+                distinct.dedup();
+                assert_eq!(distinct, (0..=n).collect::<Vec<_>>(), "{id}");
+                assert!(runs_history <= 2 * (n + 1), "{id}");
                 assert_eq!(r["evaluations"], r["objective_evaluations"]);
             }
             "static" => {
