@@ -84,7 +84,8 @@ pub fn small() -> Problem {
 pub fn small_free() -> Problem {
     let text = std::fs::read_to_string(small_path()).expect("knee_small.json");
     let mut v: serde_json::Value = serde_json::from_str(&text).expect("knee_small.json is JSON");
-    v["initial_state"] = serde_json::json!({"calcium": null, "ce_length_norm": null, "from_static": false});
+    v["initial_state"] =
+        serde_json::json!({"calcium": null, "ce_length_norm": null, "from_static": false});
     Problem::from_json(&v.to_string()).expect("knee_small with a free initial state loads")
 }
 
