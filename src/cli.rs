@@ -58,7 +58,11 @@ two cannot be compared.";
 const BENCH_HELP: &str = "Writes into --out (default colloc-out/<problem>-bench): bench.csv \
 (every column unrounded), bench.md (the table and its notes), history.csv (every run's \
 iterations) and runs/<run>/ (each run's `colloc run` outputs; <run> like ipopt-trapezoidal-101, \
-static-101, cg-101).
+static-101, cg-101). With --study mesh (default --out colloc-out/<problem>-mesh-study): \
+mesh_study.csv, mesh_study.md, mesh_study.svg and .png (the log-log figure) and \
+runs/ipopt-<scheme>-<nodes>/. With --multistart K (default --out \
+colloc-out/<problem>-multistart): multistart.csv (one row per start) and multistart.md (the \
+distinct optima). docs/convergence.md has the measured studies.
 
 Exit codes: 0 every solve succeeded; 1 one did not (a cg run stopped by its time limit \
 included; every output is still written); 2 bad input.";
