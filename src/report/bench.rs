@@ -102,8 +102,8 @@ pub struct BenchArgs {
 }
 
 /// Entry point of `colloc bench`.
-pub fn main(args: &BenchArgs) -> ExitCode {
-    match bench(args) {
+pub fn main(args: &BenchArgs, draw_mesh_study: crate::report::mesh_study::DrawStudy) -> ExitCode {
+    match bench(args, draw_mesh_study) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(msg) => {
@@ -449,7 +449,10 @@ fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
 }
 
 /// Runs the matrix; Ok(false) if a solve did not succeed, Err for bad input.
-fn bench(args: &BenchArgs) -> Result<bool, String> {
+fn bench(
+    args: &BenchArgs,
+    draw_mesh_study: crate::report::mesh_study::DrawStudy,
+) -> Result<bool, String> {
     if let Some(k) = args.multistart {
         if args.study.is_some() {
             return Err("--multistart: not with --study".into());
@@ -466,7 +469,7 @@ fn bench(args: &BenchArgs) -> Result<bool, String> {
         Some("mesh") => {
             let problem = Problem::load(&args.problem)
                 .map_err(|e| format!("{}: {e}", args.problem.display()))?;
-            return crate::report::mesh_study::study(args, &problem);
+            return crate::report::mesh_study::study(args, &problem, draw_mesh_study);
         }
         Some(other) => return Err(format!("--study {other}: unknown study; expected `mesh`")),
     }

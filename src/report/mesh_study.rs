@@ -55,6 +55,11 @@ use crate::run::{run, solution, RunSettings};
 use crate::solution::{writers, Objective, Solution};
 use crate::transcription::Scheme;
 
+/// Draws a study directory's figure from its CSV (the figures layer's
+/// `plot::mesh_study::render_dir`, handed down by the command line, since
+/// reports sit below figures).
+pub type DrawStudy = fn(&Path) -> Result<Vec<PathBuf>, String>;
+
 /// The meshes of a study unless `--nodes` says otherwise.
 pub const DEFAULT_NODES: [usize; 5] = [26, 51, 101, 201, 401];
 
@@ -221,7 +226,7 @@ fn plan(args: &BenchArgs) -> Result<Plan, String> {
 
 /// Entry point of `colloc bench --study mesh`: Ok(false) if a solve did
 /// not succeed, Err for bad input.
-pub fn study(args: &BenchArgs, problem: &Problem) -> Result<bool, String> {
+pub fn study(args: &BenchArgs, problem: &Problem, draw: DrawStudy) -> Result<bool, String> {
     let plan = plan(args)?;
     let base = bench::base_settings(problem, args)?;
     crate::output::check_output_dir(&plan.out, &STUDY_FILES, &[args.problem.as_path()])
@@ -255,7 +260,15 @@ pub fn study(args: &BenchArgs, problem: &Problem) -> Result<bool, String> {
     }
     let table = markdown(&rows, problem, &plan);
     crate::outln!("\n{table}");
-    write_outputs(&plan.out, &rows, &sols, &table, problem, &args.problem)?;
+    write_outputs(
+        &plan.out,
+        &rows,
+        &sols,
+        &table,
+        problem,
+        &args.problem,
+        draw,
+    )?;
     crate::outln!("wrote the mesh study to {}", plan.out.display());
     Ok(rows.iter().all(|r| {
         r.warm.status == Status::Solved
@@ -656,6 +669,7 @@ fn write_outputs(
     table: &str,
     problem: &Problem,
     problem_path: &Path,
+    draw: DrawStudy,
 ) -> Result<(), String> {
     let err = |p: &Path, e: std::io::Error| format!("cannot write {}: {e}", p.display());
     std::fs::create_dir_all(out).map_err(|e| err(out, e))?;
@@ -667,10 +681,7 @@ fn write_outputs(
         let p = out.join(name);
         crate::output::write_file_atomically(&p, text.as_bytes()).map_err(|e| err(&p, e))?;
     }
-    let t =
-        crate::plot::bench::Table::parse(&csv_text, "mesh_study.csv").map_err(|e| e.to_string())?;
-    let fig = crate::plot::mesh_study::figure(&t, &problem.name).map_err(|e| e.to_string())?;
-    crate::plot::render(&fig, out, "mesh_study").map_err(|e| e.to_string())?;
+    draw(out)?;
     let model = crate::interop::osim::OsimModel::from_problem(problem);
     for (id, sol) in sols {
         let dir = out.join("runs").join(id);
