@@ -196,6 +196,6 @@ fn solution_with(
     });
     let f = problem.ocp.model.linkage.hip.stride_frequency;
     let stride_period_s = (f > 0.0).then(|| 1.0 / f);
-    sol.findings = crate::report::findings(&sol, statics.as_ref(), stride_period_s);
+    sol.findings = crate::solution::findings::findings(&sol, statics.as_ref(), stride_period_s);
     sol
 }

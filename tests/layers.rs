@@ -43,8 +43,6 @@ const STILL_UP: &[(&str, &str)] = &[
     // The OpenSim export is built from the Problem, not from the model
     // and its names.
     ("interop/osim.rs", "problem"),
-    // A run computes the paper's findings itself.
-    ("run.rs", "report"),
     // A Solution is built from the Problem (its grid, reference, names).
     ("solution/build.rs", "problem"),
 ];

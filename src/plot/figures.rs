@@ -251,7 +251,7 @@ impl Figures {
                 let (_, m) = id.moments.iter().find(|(n, _)| n == j)?;
                 let dynamic = self.inputs.iter().find(|i| i.sol.controls.is_some())?;
                 let total = &dynamic.sol.joint_moments.get(j)?.total;
-                crate::report::findings::correlation(total, m)
+                crate::solution::findings::correlation(total, m)
             });
             let title = match fit {
                 Some(r) => format!("{} {}, r = {r:.2}", letter(p), joint_title(j)),

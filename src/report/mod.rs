@@ -3,9 +3,7 @@
 
 pub mod bench;
 pub mod compare;
-pub mod findings;
 pub mod mesh_study;
 pub mod multistart;
 
-pub use crate::solution::findings::Findings;
-pub use findings::{findings, lag_by_correlation};
+pub use crate::solution::findings::{findings, lag_by_correlation, Findings};

@@ -1,7 +1,7 @@
 //! Findings: the paper's qualitative claims (docs/model.md section 10), each
 //! computed from a dynamic solution so a run says how far it agrees.
 
-use crate::solution::findings::{Claim, Findings, MuscleFindings, NegativeForce, TrackingFindings};
+use super::{Claim, Findings, MuscleFindings, NegativeForce, TrackingFindings};
 use crate::solution::{Named, Solution};
 
 /// A stimulation above this counts as active.

@@ -1,6 +1,11 @@
 //! The `findings` section of `solution.json`: the paper's claims (docs/model.md
 //! section 10), each with whether this solution bears it out and what was
-//! measured. `crate::report::findings` computes them.
+//! measured; [`compute`] computes them from a solution (and static
+//! optimization's on the same grid).
+
+mod compute;
+
+pub use compute::{correlation, findings, lag_by_correlation};
 
 use serde::{Deserialize, Serialize};
 
