@@ -10,6 +10,7 @@ mod console;
 pub mod backend;
 pub(crate) mod choice;
 pub mod cli;
+pub mod commands;
 pub mod import;
 pub mod interop;
 pub(crate) mod json;

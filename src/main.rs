@@ -71,7 +71,7 @@ fn main() -> ExitCode {
             run_flag.unwrap_or_else(interrupt_flag),
         ),
         Command::Sweep(args) => colloc::sweep::main(&args),
-        Command::ExportOsim { problem, out } => colloc::interop::osim::main(&problem, &out),
+        Command::ExportOsim { problem, out } => colloc::commands::export_osim(&problem, &out),
         Command::Import(args) => colloc::import::main(&args),
     }
 }

@@ -31,6 +31,7 @@ const LAYERS: &[&str] = &[
     "plot",
     "sweep",
     "cli",
+    "commands",
     "lib",
     "main",
 ];
@@ -40,9 +41,6 @@ const MACROS: &[(&str, &str)] = &[("errln", "console"), ("outln", "console")];
 
 /// Arrows up that remain (issue 24): (file under src/, the layer it names).
 const STILL_UP: &[(&str, &str)] = &[
-    // The OpenSim export is built from the Problem, not from the model
-    // and its names.
-    ("interop/osim.rs", "problem"),
     // A Solution is built from the Problem (its grid, reference, names).
     ("solution/build.rs", "problem"),
 ];

@@ -47,14 +47,11 @@
 //! maps and what `DeGrooteFregly2016Muscle` cannot represent.
 
 use std::fmt::Write as _;
-use std::path::Path;
-use std::process::ExitCode;
 
 use crate::model::function::{Curve, CurveDef};
 use crate::model::geometry::PathPoint;
 use crate::model::muscle::MuscleParams;
 use crate::model::Model;
-use crate::problem::Problem;
 
 /// The exported model's ground frame.
 pub const GROUND: &str = "ground";
@@ -214,11 +211,13 @@ impl DgfParams {
 pub const MOCO_MULTIPLIERS: [&str; 3] = ["lambda_cid1_p0", "lambda_cid3_p0", "lambda_cid5_p0"];
 
 impl OsimModel {
-    pub fn from_problem(p: &Problem) -> Self {
+    /// The export of `model`, named `name`, its moving segments' bodies
+    /// named `segment_names` (thigh, shank, foot in the paper's model).
+    pub fn new(name: String, model: Model, segment_names: Vec<String>) -> Self {
         OsimModel {
-            name: p.name.clone(),
-            model: p.ocp.model.clone(),
-            segment_names: p.segment_names(),
+            name,
+            model,
+            segment_names,
         }
     }
 
@@ -871,59 +870,6 @@ impl Xml {
     fn leaf_empty(&mut self, tag: &str) {
         self.raw(&format!("<{tag} />"));
     }
-}
-
-/// `colloc export-osim PROBLEM --out FILE`: writes the problem's model as
-/// an OpenSim model (through a temporary file renamed over FILE).
-pub fn main(problem: &Path, out: &Path) -> ExitCode {
-    let p = match Problem::load(problem) {
-        Ok(p) => p,
-        Err(e) => {
-            crate::errln!("error: {}: {e}", problem.display());
-            return ExitCode::from(2);
-        }
-    };
-    if crate::output::same_file(out, problem) {
-        crate::errln!(
-            "error: refusing to write {}: it is the problem file; choose another --out",
-            out.display()
-        );
-        return ExitCode::from(2);
-    }
-    if out.is_dir() {
-        crate::errln!(
-            "error: --out {}: expected a file name, it is a directory",
-            out.display()
-        );
-        return ExitCode::from(2);
-    }
-    // A device, FIFO or symbolic link at --out is refused, not replaced.
-    if let Err(e) = crate::output::check_output_file(out) {
-        crate::errln!("error: --out {e}");
-        return ExitCode::from(2);
-    }
-    let m = OsimModel::from_problem(&p);
-    if let Some(what) = m.unexported() {
-        crate::errln!(
-            "error: {}: the OpenSim export cannot write {what}; nothing written",
-            problem.display()
-        );
-        return ExitCode::from(2);
-    }
-    if let Err(e) = crate::output::write_file_atomically(out, m.xml().as_bytes()) {
-        crate::errln!("error: cannot write {}: {e}", out.display());
-        return ExitCode::from(1);
-    }
-    crate::outln!(
-        "wrote {}: {} bodies ({PELVIS} and {}), joints {PELVIS_JOINT} (prescribed) and {}, {} {MUSCLE_CLASS}s, total mass {} kg",
-        out.display(),
-        1 + m.segment_names.len(),
-        m.segment_names.join(", "),
-        m.model.joint_names.join(", "),
-        m.model.muscles.len(),
-        m.total_mass()
-    );
-    ExitCode::SUCCESS
 }
 
 #[cfg(test)]

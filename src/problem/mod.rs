@@ -228,3 +228,11 @@ impl Problem {
         self.ocp.reference.at(j, t)
     }
 }
+
+/// The OpenSim export of a problem's model (`model.osim`): the export
+/// itself knows only the model and its names, not the problem file.
+impl crate::interop::osim::OsimModel {
+    pub fn from_problem(p: &Problem) -> Self {
+        Self::new(p.name.clone(), p.ocp.model.clone(), p.segment_names())
+    }
+}
