@@ -31,7 +31,6 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use colloc_ipopt::OptionValue;
@@ -101,17 +100,10 @@ pub struct BenchArgs {
     pub seed: Option<u64>,
 }
 
-/// Entry point of `colloc bench`.
-pub fn main(args: &BenchArgs, draw_mesh_study: crate::report::mesh_study::DrawStudy) -> ExitCode {
-    match bench(args, draw_mesh_study) {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::from(1),
-        Err(msg) => {
-            crate::errln!("error: {msg}");
-            ExitCode::from(2)
-        }
-    }
-}
+/// The default `--jump-tol`: a relative change of the objective between
+/// neighbouring meshes (or parameter values, in `sweep collect`) above 5 %
+/// is flagged.
+pub const DEFAULT_JUMP_TOL: f64 = 0.05;
 
 /// One combination of the matrix.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -449,30 +441,7 @@ fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
 }
 
 /// Runs the matrix; Ok(false) if a solve did not succeed, Err for bad input.
-fn bench(
-    args: &BenchArgs,
-    draw_mesh_study: crate::report::mesh_study::DrawStudy,
-) -> Result<bool, String> {
-    if let Some(k) = args.multistart {
-        if args.study.is_some() {
-            return Err("--multistart: not with --study".into());
-        }
-        let problem =
-            Problem::load(&args.problem).map_err(|e| format!("{}: {e}", args.problem.display()))?;
-        return crate::report::multistart::study(args, &problem, k);
-    }
-    if args.seed.is_some() {
-        return Err("--seed: only with --multistart".into());
-    }
-    match args.study.as_deref() {
-        None => {}
-        Some("mesh") => {
-            let problem = Problem::load(&args.problem)
-                .map_err(|e| format!("{}: {e}", args.problem.display()))?;
-            return crate::report::mesh_study::study(args, &problem, draw_mesh_study);
-        }
-        Some(other) => return Err(format!("--study {other}: unknown study; expected `mesh`")),
-    }
+pub fn matrix(args: &BenchArgs) -> Result<bool, String> {
     if args.cold {
         return Err("--cold: only with --study mesh".into());
     }
@@ -571,8 +540,7 @@ fn bench(
     );
     table.push_str(&jump_notes(
         &results,
-        args.jump_tol
-            .unwrap_or(crate::report::mesh_study::DEFAULT_JUMP_TOL),
+        args.jump_tol.unwrap_or(DEFAULT_JUMP_TOL),
     ));
     crate::outln!("\n{table}");
     let written = write_outputs(

@@ -63,10 +63,6 @@ pub type DrawStudy = fn(&Path) -> Result<Vec<PathBuf>, String>;
 /// The meshes of a study unless `--nodes` says otherwise.
 pub const DEFAULT_NODES: [usize; 5] = [26, 51, 101, 201, 401];
 
-/// The default `--jump-tol`: a relative change of the objective between
-/// neighbouring meshes above 5 % is flagged.
-pub const DEFAULT_JUMP_TOL: f64 = 0.05;
-
 /// The files the study writes at the top of its output directory.
 pub const STUDY_FILES: [&str; 4] = [
     "mesh_study.csv",
@@ -201,7 +197,7 @@ fn plan(args: &BenchArgs) -> Result<Plan, String> {
             nodes.first().copied().unwrap_or(0)
         ));
     }
-    let jump_tol = args.jump_tol.unwrap_or(DEFAULT_JUMP_TOL);
+    let jump_tol = args.jump_tol.unwrap_or(bench::DEFAULT_JUMP_TOL);
     if !(jump_tol.is_finite() && jump_tol > 0.0) {
         return Err(format!(
             "--jump-tol {jump_tol}: expected a positive relative tolerance (e.g. 0.05)"

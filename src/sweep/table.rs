@@ -328,7 +328,7 @@ impl SweepTable {
                 table_row(&mut s, &cells);
             }
         }
-        let jumps = self.jumps(crate::report::mesh_study::DEFAULT_JUMP_TOL);
+        let jumps = self.jumps(crate::report::bench::DEFAULT_JUMP_TOL);
         if !jumps.is_empty() {
             s.push('\n');
             for j in jumps {
