@@ -11,6 +11,7 @@
 pub mod figures;
 pub mod path;
 pub mod plan;
+pub mod record;
 pub mod runner;
 pub mod slurm;
 pub mod spec;

@@ -13,60 +13,15 @@ use std::time::SystemTime;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use super::plan::{Manifest, SweepDir};
+use super::record::{read_record, Record, Resumed};
 use super::spec::Variant;
 use super::verify;
 use crate::backend::Status;
 use crate::output::digest::sha256_hex;
 use crate::output::{read_regular, write_file_atomically, MAX_SOLUTION_BYTES};
-
-/// How the sweep ran one variant (`DIR/records/ID.json`).
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Record {
-    pub id: String,
-    /// The run's status (`solved`, `failed`, `interrupted`), or `error` if
-    /// `colloc run` wrote no solution.
-    pub status: String,
-    /// The solved variant it was warm-started from, if any (a failed warm
-    /// start is retried cold: then `None` and `warm_start_failed`).
-    pub warm_start_from: Option<String>,
-    pub warm_start_failed: bool,
-    /// Wall time of the `colloc run` process(es), s.
-    pub wall_s: f64,
-    pub exit_code: Option<i32>,
-    /// SHA-256 of the variant's problem file the run was given (the
-    /// manifest's, unless the file was changed; see `verify`).
-    #[serde(default)]
-    pub problem_sha256: Option<String>,
-    /// SHA-256 of the `solution.json` the run wrote (None: it wrote none).
-    #[serde(default)]
-    pub solution_sha256: Option<String>,
-    /// The `colloc` arguments of the run that gave the result (its warm
-    /// start included), to reproduce it alone.
-    pub command: Vec<String>,
-    /// Set when the run resumed the variant's own interrupted result (a
-    /// cancelled Slurm task, a time limit, Ctrl-C) instead of starting over.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub resumed: Option<Resumed>,
-}
-
-/// Where a resumed run started: the last iterate of the variant's
-/// interrupted run (`ipopt.point`, with its multipliers), copied to
-/// `DIR/resume/ID.json`, and Ipopt's barrier parameter there.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Resumed {
-    /// Iterations of the interrupted run.
-    pub interrupted_after: usize,
-    /// Its barrier parameter at the last iterate, the resumed run's
-    /// `mu_init` (None if its history has none).
-    pub mu: Option<f64>,
-    /// The copy it started from and its SHA-256 (the interrupted
-    /// `solution.json`, byte for byte).
-    pub warm_start_file: String,
-    pub sha256: String,
-}
 
 /// The variant's own interrupted result, if it has one that checks (see
 /// `verify`) and holds Ipopt's point: what a resumed run starts from.
@@ -182,21 +137,6 @@ fn fresh_solution(
         .and_then(verify::solution_status)
         .and_then(|s| serde_json::from_value::<Status>(serde_json::Value::String(s)).ok())?;
     Some((status, sha256_hex(&bytes)))
-}
-
-/// A variant's record (`DIR/records/ID.json`): None if the sweep wrote
-/// none; an error if it is not a regular file of bounded size holding a
-/// record.
-pub fn read_record(dir: &SweepDir, id: &str) -> Result<Option<Record>, String> {
-    let path = dir.record(id);
-    if std::fs::symlink_metadata(&path).is_err() {
-        return Ok(None);
-    }
-    let bytes = read_regular(&path, verify::MAX_RECORD_BYTES, "record")
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_json::from_slice(&bytes)
-        .map(Some)
-        .map_err(|e| format!("{}: not a run record: {e}", path.display()))
 }
 
 struct Running {

@@ -480,7 +480,7 @@ fn table_row(s: &mut String, cells: &[String]) {
 
 /// The table's warm start of a run: the variant it started from, or, for
 /// a run that resumed its own interrupted one, `resumed after N iterations`.
-fn warm_start_of(r: &super::runner::Record) -> Option<String> {
+fn warm_start_of(r: &super::record::Record) -> Option<String> {
     match (&r.warm_start_from, &r.resumed) {
         (Some(w), _) => Some(w.clone()),
         (None, Some(p)) => Some(format!("resumed after {} iterations", p.interrupted_after)),

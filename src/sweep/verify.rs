@@ -10,12 +10,9 @@
 //! the status the file claims.
 
 use super::plan::{Entry, SweepDir};
-use super::runner::{read_record, Record};
+use super::record::{read_record, Record};
 use crate::output::digest::sha256_hex;
 use crate::output::{check_owned_dir, read_regular, MAX_SOLUTION_BYTES};
-
-/// Largest record file read, bytes (a record is a few hundred bytes).
-pub const MAX_RECORD_BYTES: u64 = 1 << 20;
 
 /// What a variant's run directory holds, as far as it checks.
 #[derive(Debug)]
