@@ -26,7 +26,7 @@ mod common;
 
 use std::process::Command;
 
-use common::cli::{colloc, read_json, stdout_and_stderr};
+use common::cli::{colloc, opensim_script, read_json, solve, stdout_and_stderr};
 
 const SHIPPED: &str = "problems/gait10dof18musc_subject01_right_swing.json";
 
@@ -120,19 +120,7 @@ fn the_imported_problem_solves_and_opensim_agrees_on_its_geometry() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let problem = common::path(SHIPPED);
-    let r = colloc(
-        &[
-            "run",
-            problem.to_str().unwrap(),
-            "-q",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
-    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
-    let sol = read_json(&out.join("solution.json"));
-    assert_eq!(sol["status"], "solved", "{}", sol["message"]);
+    let sol = solve(&problem, &out, &[], dir.path());
     assert_eq!(sol["nodes"], 101);
     // The run writes the imported model as OpenSim's beside its solution
     // (tests/opensim.rs runs OpenSim on it).
@@ -144,24 +132,19 @@ fn the_imported_problem_solves_and_opensim_agrees_on_its_geometry() {
     let Some(py) = common::opensim_python() else {
         return;
     };
-    let r = Command::new(&py)
-        .arg(common::path("tests/opensim/import_check.py"))
-        .args([
+    let osim = common::path("data/opensim/subject01.osim");
+    let log = opensim_script(
+        &py,
+        "import_check.py",
+        &[
             "--osim",
-            common::path("data/opensim/subject01.osim")
-                .to_str()
-                .unwrap(),
-        ])
-        .args(["--problem", problem.to_str().unwrap()])
-        .args(["--solution", out.to_str().unwrap()])
-        .current_dir(dir.path())
-        .output()
-        .expect("run the OpenSim import check");
-    let log = stdout_and_stderr(&r);
-    println!("{log}");
-    assert!(
-        r.status.success(),
-        "the OpenSim import check failed:\n{log}"
+            osim.to_str().unwrap(),
+            "--problem",
+            problem.to_str().unwrap(),
+            "--solution",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
     );
     assert!(log.contains("poses: 50 of 101 nodes"), "{log}");
 }
@@ -245,38 +228,28 @@ fn the_planarised_3d_problem_solves_and_opensim_gives_the_documented_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let problem = common::path(SHIPPED_3D);
-    let r = colloc(
-        &[
-            "run",
-            problem.to_str().unwrap(),
-            "-q",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
-    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
-    let sol = read_json(&out.join("solution.json"));
-    assert_eq!(sol["status"], "solved", "{}", sol["message"]);
+    let sol = solve(&problem, &out, &[], dir.path());
     assert_eq!(sol["nodes"], 101);
     let Some(py) = common::opensim_python() else {
         return;
     };
-    let r = Command::new(&py)
-        .arg(common::path("tests/opensim/import_check.py"))
-        .args(["--osim", common::path(MODEL_3D).to_str().unwrap()])
-        .args(["--problem", problem.to_str().unwrap()])
-        .args(["--solution", out.to_str().unwrap()])
-        .args(["--motion", common::path(MOTION_3D).to_str().unwrap()])
-        .args(["--expect", common::path(ERRORS_3D).to_str().unwrap()])
-        .current_dir(dir.path())
-        .output()
-        .expect("run the OpenSim import check");
-    let log = stdout_and_stderr(&r);
-    println!("{log}");
-    assert!(
-        r.status.success(),
-        "the OpenSim import check failed:\n{log}"
+    let [osim, motion, expect] = [MODEL_3D, MOTION_3D, ERRORS_3D].map(common::path);
+    let log = opensim_script(
+        &py,
+        "import_check.py",
+        &[
+            "--osim",
+            osim.to_str().unwrap(),
+            "--problem",
+            problem.to_str().unwrap(),
+            "--solution",
+            out.to_str().unwrap(),
+            "--motion",
+            motion.to_str().unwrap(),
+            "--expect",
+            expect.to_str().unwrap(),
+        ],
+        dir.path(),
     );
     assert!(log.contains("poses: 50 of 101 nodes"), "{log}");
     assert!(log.contains("per-muscle errors checked against"), "{log}");

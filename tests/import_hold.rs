@@ -16,9 +16,7 @@
 
 mod common;
 
-use std::process::Command;
-
-use common::cli::{colloc, read_json, stdout_and_stderr};
+use common::cli::{colloc, opensim_script, read_json, solve, stdout_and_stderr};
 
 const MODEL: &str = "data/opensim/gait2354_subject01_simbody.osim";
 const MOTION: &str = "data/opensim/gait2354_subject01_walk1_ik.mot";
@@ -98,39 +96,27 @@ fn hold_motion_is_exact_at_the_mean_and_closer_to_opensim_over_the_trial() {
     want.sort();
     assert_eq!(got, want);
     let out = dir.path().join("run");
-    let r = colloc(
-        &[
-            "run",
-            problem.to_str().unwrap(),
-            "-q",
-            "--nodes",
-            "51",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
-    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
-    let sol = read_json(&out.join("solution.json"));
-    assert_eq!(sol["status"], "solved", "{}", sol["message"]);
+    solve(&problem, &out, &["--nodes", "51"], dir.path());
     let Some(py) = common::opensim_python() else {
         return;
     };
-    let r = Command::new(&py)
-        .arg(common::path("tests/opensim/import_check.py"))
-        .args(["--osim", common::path(MODEL).to_str().unwrap()])
-        .args(["--problem", problem.to_str().unwrap()])
-        .args(["--solution", out.to_str().unwrap()])
-        .args(["--motion", common::path(MOTION).to_str().unwrap()])
-        .args(["--expect", common::path(ERRORS).to_str().unwrap()])
-        .current_dir(dir.path())
-        .output()
-        .expect("run the OpenSim import check");
-    let log = stdout_and_stderr(&r);
-    println!("{log}");
-    assert!(
-        r.status.success(),
-        "the OpenSim import check failed:\n{log}"
+    let [osim, motion, expect] = [MODEL, MOTION, ERRORS].map(common::path);
+    let log = opensim_script(
+        &py,
+        "import_check.py",
+        &[
+            "--osim",
+            osim.to_str().unwrap(),
+            "--problem",
+            problem.to_str().unwrap(),
+            "--solution",
+            out.to_str().unwrap(),
+            "--motion",
+            motion.to_str().unwrap(),
+            "--expect",
+            expect.to_str().unwrap(),
+        ],
+        dir.path(),
     );
     assert!(log.contains("poses: 50 of 51 nodes"), "{log}");
     let e = read_json(&common::path(ERRORS));

@@ -18,9 +18,7 @@
 
 mod common;
 
-use std::process::Command;
-
-use common::cli::{colloc, read_json, stdout_and_stderr};
+use common::cli::{colloc, opensim_script, read_json, solve, stdout_and_stderr};
 
 #[test]
 fn opensim_agrees_with_colloc() {
@@ -76,20 +74,21 @@ fn opensim_agrees_with_colloc() {
             "{case}: model.osim beside the solution differs from export-osim's"
         );
         let summary = dir.path().join(format!("{case}-check.json"));
-        let r = Command::new(&py)
-            .arg(common::path("tests/opensim/check.py"))
-            .args(["--problem", problem.to_str().unwrap()])
-            .args(["--model", model.to_str().unwrap()])
-            .args(["--solution", out.to_str().unwrap()])
-            .args(["--json", summary.to_str().unwrap()])
-            .current_dir(dir.path())
-            .output()
-            .expect("run the OpenSim check");
-        let log = stdout_and_stderr(&r);
-        println!("{case}:\n{log}");
-        assert!(
-            r.status.success(),
-            "{case}: the OpenSim check failed:\n{log}"
+        println!("{case}:");
+        let log = opensim_script(
+            &py,
+            "check.py",
+            &[
+                "--problem",
+                problem.to_str().unwrap(),
+                "--model",
+                model.to_str().unwrap(),
+                "--solution",
+                out.to_str().unwrap(),
+                "--json",
+                summary.to_str().unwrap(),
+            ],
+            dir.path(),
         );
         // The script's own verdict, and its numbers against the tolerances.
         assert!(log.contains("OpenSim check: passed"), "{log}");
@@ -132,33 +131,19 @@ fn opensim_integrates_moco_loads_and_the_id_tool_matches_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let problem = common::path("problems/davy_audu_1987.json");
     let out = dir.path().join("flagship");
-    let r = colloc(
-        &[
-            "run",
-            problem.to_str().unwrap(),
-            "-q",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
-    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
-    let nodes = read_json(&out.join("solution.json"))["nodes"]
+    let nodes = solve(&problem, &out, &[], dir.path())["nodes"]
         .as_u64()
         .unwrap();
     let script = |name: &str, extra: &[&str]| {
         let summary = dir.path().join(format!("{name}.json"));
-        let r = Command::new(&py)
-            .arg(common::path(&format!("tests/opensim/{name}.py")))
-            .args(["--solution", out.to_str().unwrap()])
-            .args(["--json", summary.to_str().unwrap()])
-            .args(extra)
-            .current_dir(dir.path())
-            .output()
-            .expect("run the OpenSim script");
-        let log = stdout_and_stderr(&r);
-        println!("{name}:\n{log}");
-        assert!(r.status.success(), "{name} failed:\n{log}");
+        let mut args = vec![
+            "--solution",
+            out.to_str().unwrap(),
+            "--json",
+            summary.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let log = opensim_script(&py, &format!("{name}.py"), &args, dir.path());
         (log, read_json(&summary))
     };
 

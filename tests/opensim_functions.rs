@@ -15,23 +15,15 @@
 //! in the repository. Without it the test is skipped, except under
 //! `CI=true`, where it fails.
 
-use std::path::PathBuf;
 use std::process::Command;
 
 use colloc::interop::opensim::{read_osim, OsimPath, OsimPathPoint};
 use colloc::model::function::Curve;
 use serde_json::Value;
 
-fn repo(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
+mod common;
 
-fn python() -> Option<PathBuf> {
-    let p = std::env::var_os("COLLOC_OPENSIM_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo(".venv-opensim/bin/python"));
-    p.exists().then_some(p)
-}
+use common::path as repo;
 
 fn numbers(v: &Value) -> Vec<f64> {
     v.as_array()
@@ -67,14 +59,7 @@ fn relative(a: f64, b: f64) -> f64 {
 
 #[test]
 fn curves_agree_with_opensim() {
-    let Some(py) = python() else {
-        let msg = "no OpenSim virtual environment (.venv-opensim/bin/python or \
-                   $COLLOC_OPENSIM_PYTHON); create it with `python3 -m venv .venv-opensim && \
-                   .venv-opensim/bin/pip install opensim==4.6`";
-        if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("CI=true and {msg} (.ci/run creates it)");
-        }
-        eprintln!("skipped: {msg}");
+    let Some(py) = common::opensim_python() else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();

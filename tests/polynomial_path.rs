@@ -6,11 +6,9 @@
 
 mod common;
 
-use std::process::Command;
-
 use serde_json::{json, Value};
 
-use common::cli::{colloc, read_json, stdout_and_stderr};
+use common::cli::{colloc, opensim_script, read_json, solve, stdout_and_stderr};
 
 const MODEL: &str = "data/opensim/subject01_fbp.osim";
 
@@ -144,19 +142,7 @@ fn imported_function_based_paths_solve_and_opensim_agrees_within_1e_9_m() {
         );
     }
     let out = dir.path().join("run");
-    let r = colloc(
-        &[
-            "run",
-            problem.to_str().unwrap(),
-            "-q",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
-    assert!(r.status.success(), "{}", stdout_and_stderr(&r));
-    let sol = read_json(&out.join("solution.json"));
-    assert_eq!(sol["status"], "solved", "{}", sol["message"]);
+    let sol = solve(&problem, &out, &[], dir.path());
     assert_eq!(sol["nodes"], 101);
     // OpenSim's model cannot be written for a polynomial path: the run
     // skips it, and export-osim refuses it.
@@ -179,20 +165,21 @@ fn imported_function_based_paths_solve_and_opensim_agrees_within_1e_9_m() {
     let Some(py) = common::opensim_python() else {
         return;
     };
-    let r = Command::new(&py)
-        .arg(common::path("tests/opensim/import_check.py"))
-        .args(["--osim", common::path(MODEL).to_str().unwrap()])
-        .args(["--problem", problem.to_str().unwrap()])
-        .args(["--solution", out.to_str().unwrap()])
-        .args(["--tol", "1e-9"])
-        .current_dir(dir.path())
-        .output()
-        .expect("run the OpenSim import check");
-    let log = stdout_and_stderr(&r);
-    println!("{log}");
-    assert!(
-        r.status.success(),
-        "the OpenSim import check failed:\n{log}"
+    let osim = common::path(MODEL);
+    let log = opensim_script(
+        &py,
+        "import_check.py",
+        &[
+            "--osim",
+            osim.to_str().unwrap(),
+            "--problem",
+            problem.to_str().unwrap(),
+            "--solution",
+            out.to_str().unwrap(),
+            "--tol",
+            "1e-9",
+        ],
+        dir.path(),
     );
     assert!(log.contains("poses: 50 of 101 nodes"), "{log}");
 }

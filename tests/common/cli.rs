@@ -65,3 +65,39 @@ pub fn colloc_within(args: &[&str], cwd: &Path, limit: Duration) -> (Option<i32>
         std::thread::sleep(Duration::from_millis(5));
     }
 }
+
+/// `colloc run PROBLEM -q EXTRA... --out OUT` in `cwd`: the run must
+/// succeed and its status be `solved`; its `solution.json`, parsed.
+#[track_caller]
+pub fn solve(problem: &Path, out: &Path, extra: &[&str], cwd: &Path) -> Value {
+    let mut args = vec!["run", problem.to_str().unwrap(), "-q"];
+    args.extend_from_slice(extra);
+    args.extend(["--out", out.to_str().unwrap()]);
+    let r = colloc(&args, cwd);
+    assert!(
+        r.status.success(),
+        "colloc {}: {}",
+        args.join(" "),
+        stdout_and_stderr(&r)
+    );
+    let sol = read_json(&out.join("solution.json"));
+    assert_eq!(sol["status"], "solved", "{}", sol["message"]);
+    sol
+}
+
+/// OpenSim's Python `py` running `tests/opensim/SCRIPT ARGS...` in `cwd`:
+/// everything it printed (also printed here, for `--nocapture`); the test
+/// fails, naming the script and showing its log, if the script fails.
+#[track_caller]
+pub fn opensim_script(py: &Path, script: &str, args: &[&str], cwd: &Path) -> String {
+    let r = Command::new(py)
+        .arg(super::path(&format!("tests/opensim/{script}")))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap_or_else(|e| panic!("run tests/opensim/{script}: {e}"));
+    let log = stdout_and_stderr(&r);
+    println!("{script}:\n{log}");
+    assert!(r.status.success(), "{script} failed:\n{log}");
+    log
+}
