@@ -340,44 +340,52 @@ fn general_path_equals_the_plain_path_on_a_pin_linkage() {
     }
 }
 
+/// The path's dL/dq and d2L/dq2 at `q` against central differences
+/// (h = 1e-6) of its length and of its dL/dq.
+#[track_caller]
+fn assert_path_derivatives(path: &MusclePath, l: &Linkage, q: &[f64; MAX_JOINTS]) {
+    let n = l.num_joints();
+    let h = 1e-6;
+    let len = |qq: &[f64; MAX_JOINTS]| path.evaluate(&l.kinematics(&qq[..n]));
+    let base = len(q);
+    for j in 0..n {
+        let (mut qp, mut qm) = (*q, *q);
+        qp[j] += h;
+        qm[j] -= h;
+        let (p, m) = (len(&qp), len(&qm));
+        let fd = (p.length - m.length) / (2.0 * h);
+        assert!(
+            close(base.dlength[j], fd, 1e-3, 1e-7),
+            "dL/dq{j} at {q:?}: {} vs {fd}",
+            base.dlength[j]
+        );
+        for k in 0..n {
+            let fd = (p.dlength[k] - m.dlength[k]) / (2.0 * h);
+            assert!(
+                close(base.d2length[j][k], fd, 1e-3, 1e-6),
+                "d2L/dq{j}dq{k} at {q:?}: {} vs {fd}",
+                base.d2length[j][k]
+            );
+        }
+    }
+}
+
 #[test]
 fn general_path_derivatives_match_finite_differences() {
     let l = general_linkage();
     let n = l.num_joints();
     let path = knee_muscle(true, true);
     let mut rng = common::rng(15);
-    let h = 1e-6;
     let mut checked = 0;
     for _ in 0..300 {
         let (q, _, _) = random_state(&mut rng, n);
-        let len = |qq: &[f64; MAX_JOINTS]| path.evaluate(&l.kinematics(&qq[..n]));
-        let base = len(&q);
         // Differences that straddle the conditional point's switch are not
         // derivatives: skip those points.
         if (q[1] - -0.6).abs() < 1e-4 {
             continue;
         }
         checked += 1;
-        for j in 0..n {
-            let (mut qp, mut qm) = (q, q);
-            qp[j] += h;
-            qm[j] -= h;
-            let (p, m) = (len(&qp), len(&qm));
-            let fd = (p.length - m.length) / (2.0 * h);
-            assert!(
-                close(base.dlength[j], fd, 1e-3, 1e-7),
-                "dL/dq{j}: {} vs {fd}",
-                base.dlength[j]
-            );
-            for k in 0..n {
-                let fd = (p.dlength[k] - m.dlength[k]) / (2.0 * h);
-                assert!(
-                    close(base.d2length[j][k], fd, 1e-3, 1e-6),
-                    "d2L/dq{j}dq{k}: {} vs {fd}",
-                    base.d2length[j][k]
-                );
-            }
-        }
+        assert_path_derivatives(&path, &l, &q);
     }
     assert!(checked > 250);
 }
@@ -403,7 +411,6 @@ fn a_clamped_moving_point_matches_finite_differences_and_stands_still_outside_it
     let path = clamped_knee_muscle(range);
     let free = knee_muscle(true, true);
     let mut rng = common::rng(21);
-    let h = 1e-6;
     let (mut below, mut inside, mut above) = (0, 0, 0);
     for _ in 0..1000 {
         let (q, _, _) = random_state(&mut rng, n);
@@ -415,28 +422,8 @@ fn a_clamped_moving_point_matches_finite_differences_and_stands_still_outside_it
         {
             continue;
         }
-        let len = |qq: &[f64; MAX_JOINTS]| path.evaluate(&l.kinematics(&qq[..n]));
-        let base = len(&q);
-        for j in 0..n {
-            let (mut qp, mut qm) = (q, q);
-            qp[j] += h;
-            qm[j] -= h;
-            let (p, m) = (len(&qp), len(&qm));
-            let fd = (p.length - m.length) / (2.0 * h);
-            assert!(
-                close(base.dlength[j], fd, 1e-3, 1e-7),
-                "dL/dq{j} at {q:?}: {} vs {fd}",
-                base.dlength[j]
-            );
-            for k in 0..n {
-                let fd = (p.dlength[k] - m.dlength[k]) / (2.0 * h);
-                assert!(
-                    close(base.d2length[j][k], fd, 1e-3, 1e-6),
-                    "d2L/dq{j}dq{k} at {q:?}: {} vs {fd}",
-                    base.d2length[j][k]
-                );
-            }
-        }
+        assert_path_derivatives(&path, &l, &q);
+        let base = path.evaluate(&l.kinematics(&q[..n]));
         // Inside the range the clamp changes nothing; outside, the point is
         // where it is at the bound: the free path with the knee's moving
         // point evaluated there, i.e. the same length as a fixed point at
