@@ -289,9 +289,9 @@ fn backends(names: &[String]) -> Result<Vec<BackendKind>, String> {
     Ok(out)
 }
 
-fn schemes(names: &[String], default: Scheme) -> Result<Vec<Scheme>, String> {
+pub fn schemes(names: &[String], default: &[Scheme]) -> Result<Vec<Scheme>, String> {
     if names.is_empty() {
-        return Ok(vec![default]);
+        return Ok(default.to_vec());
     }
     let mut out = Vec::new();
     for n in names {
@@ -304,6 +304,19 @@ fn schemes(names: &[String], default: Scheme) -> Result<Vec<Scheme>, String> {
         }
     }
     Ok(out)
+}
+
+/// `--nodes`, or `default` if none is given; each node count checked.
+pub fn nodes(given: &[usize], default: &[usize]) -> Result<Vec<usize>, String> {
+    let nodes = if given.is_empty() {
+        default.to_vec()
+    } else {
+        given.to_vec()
+    };
+    for &n in &nodes {
+        crate::problem::check_nodes(n).map_err(|e| format!("--nodes (--mesh): {e}"))?;
+    }
+    Ok(nodes)
 }
 
 /// The matrix: back-ends in the given order, schemes, nodes ascending.
@@ -451,29 +464,18 @@ pub fn matrix(args: &BenchArgs) -> Result<bool, String> {
         return Err("--repeats: expected at least 1".into());
     }
     let kinds = backends(&args.solvers)?;
-    let schemes = schemes(&args.schemes, problem.solver.collocation.scheme)?;
-    let nodes = if args.nodes.is_empty() {
-        vec![problem.grid.nodes]
-    } else {
-        args.nodes.clone()
-    };
-    for &n in &nodes {
-        crate::problem::check_nodes(n).map_err(|e| format!("--nodes (--mesh): {e}"))?;
-    }
+    let schemes = schemes(&args.schemes, &[problem.solver.collocation.scheme])?;
+    let nodes = nodes(&args.nodes, &[problem.grid.nodes])?;
     if let Some(t) = args.jump_tol.filter(|t| !(t.is_finite() && *t > 0.0)) {
         return Err(format!(
             "--jump-tol {t}: expected a positive relative tolerance (e.g. 0.05)"
         ));
     }
     let base = base_settings(&problem, args)?;
-    let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .problem
-            .file_stem()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_else(|| "problem".into());
-        PathBuf::from("colloc-out").join(format!("{stem}-bench"))
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::output::default_out(&args.problem, "bench"));
     crate::output::check_output_dir(&out, &BENCH_FILES, &[args.problem.as_path()])
         .map_err(|e| e.to_string())?;
     let matrix = cases(&kinds, &schemes, &nodes);

@@ -168,27 +168,11 @@ fn plan(args: &BenchArgs) -> Result<Plan, String> {
             args.repeats
         ));
     }
-    let mut schemes = Vec::new();
-    for n in &args.schemes {
-        let s = n
-            .trim()
-            .parse::<Scheme>()
-            .map_err(|e| format!("--schemes: {e}"))?;
-        if !schemes.contains(&s) {
-            schemes.push(s);
-        }
-    }
-    if schemes.is_empty() {
-        schemes = vec![Scheme::Trapezoidal, Scheme::HermiteSimpson];
-    }
-    let mut nodes = if args.nodes.is_empty() {
-        DEFAULT_NODES.to_vec()
-    } else {
-        args.nodes.clone()
-    };
-    for &n in &nodes {
-        crate::problem::check_nodes(n).map_err(|e| format!("--nodes (--mesh): {e}"))?;
-    }
+    let schemes = bench::schemes(
+        &args.schemes,
+        &[Scheme::Trapezoidal, Scheme::HermiteSimpson],
+    )?;
+    let mut nodes = bench::nodes(&args.nodes, &DEFAULT_NODES)?;
     nodes.sort();
     nodes.dedup();
     if nodes.len() < 2 {
@@ -203,14 +187,10 @@ fn plan(args: &BenchArgs) -> Result<Plan, String> {
             "--jump-tol {jump_tol}: expected a positive relative tolerance (e.g. 0.05)"
         ));
     }
-    let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .problem
-            .file_stem()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_else(|| "problem".into());
-        PathBuf::from("colloc-out").join(format!("{stem}-mesh-study"))
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::output::default_out(&args.problem, "mesh-study"));
     Ok(Plan {
         schemes,
         nodes,

@@ -15,7 +15,6 @@
 //! input.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
 use std::time::Instant;
 
 use crate::backend::{BackendKind, Silent, Status, WarmStart};
@@ -157,37 +156,14 @@ pub fn study(args: &BenchArgs, problem: &Problem, k: usize) -> Result<bool, Stri
         ));
     }
     let seed = args.seed.unwrap_or(1);
-    let mut schemes = Vec::new();
-    for n in &args.schemes {
-        let s = n
-            .trim()
-            .parse::<Scheme>()
-            .map_err(|e| format!("--schemes: {e}"))?;
-        if !schemes.contains(&s) {
-            schemes.push(s);
-        }
-    }
-    if schemes.is_empty() {
-        schemes.push(problem.solver.collocation.scheme);
-    }
-    let mut nodes = if args.nodes.is_empty() {
-        vec![problem.grid.nodes]
-    } else {
-        args.nodes.clone()
-    };
-    for &n in &nodes {
-        crate::problem::check_nodes(n).map_err(|e| format!("--nodes (--mesh): {e}"))?;
-    }
+    let schemes = bench::schemes(&args.schemes, &[problem.solver.collocation.scheme])?;
+    let mut nodes = bench::nodes(&args.nodes, &[problem.grid.nodes])?;
     nodes.sort();
     nodes.dedup();
-    let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .problem
-            .file_stem()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_else(|| "problem".into());
-        PathBuf::from("colloc-out").join(format!("{stem}-multistart"))
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::output::default_out(&args.problem, "multistart"));
     crate::output::check_output_dir(
         &out,
         &["multistart.csv", "multistart.md"],
