@@ -18,8 +18,6 @@
 //! (docs/robustness.md).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::Path;
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use clap::Parser;
@@ -31,8 +29,6 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
 
 mod common;
-
-use common::cli::BIN;
 
 fn count(var: &str, default: usize) -> usize {
     std::env::var(var)
@@ -439,35 +435,6 @@ fn mutated_problem_files_and_command_lines_never_panic() {
     assert!(loaded > 0 && refused > 0 && cli_ok > 0 && cli_refused > 0);
 }
 
-/// Runs `args` in `cwd` with a timeout; the exit code (None: killed by a signal).
-fn run_with_timeout(args: &[&str], cwd: &Path, limit: Duration) -> (Option<i32>, String) {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = child.stderr.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = std::io::Read::read_to_string(&mut err, &mut s);
-        s
-    });
-    let started = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            return (status.code(), reader.join().unwrap());
-        }
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("colloc {args:?} did not finish in {limit:?}: a hang");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
-
 #[test]
 fn mutated_problem_files_through_the_binary_exit_0_1_2_only() {
     let cases = count("COLLOC_FUZZ_BINARY_CASES", 40);
@@ -506,7 +473,7 @@ fn mutated_problem_files_through_the_binary_exit_0_1_2_only() {
                 &os,
             ]
         };
-        let (code, err) = run_with_timeout(&args, d, Duration::from_secs(180));
+        let (code, err) = common::cli::colloc_within(&args, d, Duration::from_secs(180));
         assert!(
             !err.contains("panicked"),
             "case {i}: {args:?} panicked: {err}"
