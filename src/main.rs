@@ -55,7 +55,7 @@ fn main() -> ExitCode {
         } => cmd_simulate(&problem, stimulation, stimulation_csv.as_deref(), out),
         Command::Compare { a, b, out } => colloc::report::compare::main(&a, &b, out.as_deref()),
         Command::Bench(args) => {
-            colloc::report::bench_main(&args, colloc::plot::mesh_study::render_dir)
+            colloc::report::bench_main(&args, |dir| Ok(colloc::plot::mesh_study::render_dir(dir)?))
         }
         Command::Plot(args) => colloc::plot::main(&args),
         Command::Run {

@@ -11,6 +11,7 @@ use super::draw::{
     letter, series_style, Dash, Figure, LegendEntry, Line, LineStyle, Panel, PlotError, Scale,
 };
 use plotters::style::RGBColor;
+use std::path::{Path, PathBuf};
 
 fn number(s: &str) -> f64 {
     s.parse::<f64>().unwrap_or(f64::NAN)
@@ -202,13 +203,12 @@ pub fn figure(t: &Table, title: &str) -> Result<Figure, PlotError> {
 /// The figure of a mesh-study directory (`colloc bench --study mesh`
 /// hands this to the study, which writes `mesh_study.csv` first):
 /// `mesh_study.svg` and `.png` beside the CSV, titled with its problem.
-pub fn render_dir(dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>, String> {
-    let t = Table::read(&dir.join("mesh_study.csv")).map_err(|e| e.to_string())?;
+pub fn render_dir(dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    let t = Table::read(&dir.join("mesh_study.csv"))?;
     let title = t
         .column("problem", "mesh_study.csv")
         .ok()
         .and_then(|k| t.rows.first().map(|r| r[k].clone()))
         .unwrap_or_default();
-    let fig = figure(&t, &title).map_err(|e| e.to_string())?;
-    super::render(&fig, dir, "mesh_study").map_err(|e| e.to_string())
+    super::render(&figure(&t, &title)?, dir, "mesh_study")
 }

@@ -3,8 +3,11 @@
 
 pub mod bench;
 pub mod compare;
+mod error;
 pub mod mesh_study;
 pub mod multistart;
+
+pub use error::BenchError;
 
 pub use crate::solution::findings::{findings, lag_by_correlation, Findings};
 
@@ -28,21 +31,25 @@ pub fn bench_main(args: &BenchArgs, draw_mesh_study: DrawStudy) -> ExitCode {
 }
 
 /// Ok(false) if a solve did not succeed, Err for bad input.
-fn bench_any(args: &BenchArgs, draw_mesh_study: DrawStudy) -> Result<bool, String> {
-    let load =
-        || Problem::load(&args.problem).map_err(|e| format!("{}: {e}", args.problem.display()));
+fn bench_any(args: &BenchArgs, draw_mesh_study: DrawStudy) -> Result<bool, BenchError> {
+    let load = || {
+        Problem::load(&args.problem).map_err(|source| BenchError::Problem {
+            path: args.problem.clone(),
+            source,
+        })
+    };
     if let Some(k) = args.multistart {
         if args.study.is_some() {
-            return Err("--multistart: not with --study".into());
+            return Err(BenchError::MultistartWithStudy);
         }
         return multistart::study(args, &load()?, k);
     }
     if args.seed.is_some() {
-        return Err("--seed: only with --multistart".into());
+        return Err(BenchError::SeedWithoutMultistart);
     }
     match args.study.as_deref() {
         None => bench::matrix(args),
         Some("mesh") => mesh_study::study(args, &load()?, draw_mesh_study),
-        Some(other) => Err(format!("--study {other}: unknown study; expected `mesh`")),
+        Some(other) => Err(BenchError::UnknownStudy(other.to_string())),
     }
 }

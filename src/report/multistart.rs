@@ -15,13 +15,15 @@
 //! input.
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 use std::time::Instant;
 
 use crate::backend::{BackendKind, Silent, Status, WarmStart};
 use crate::ocp::{Ocp, Trajectory};
 use crate::problem::Problem;
 use crate::report::bench::{self, BenchArgs};
-use crate::run::run;
+use crate::report::BenchError;
+use crate::run::{run, RunSettings};
 use crate::transcription::Scheme;
 
 /// Two objectives within this relative difference are one optimum.
@@ -139,21 +141,26 @@ pub fn optima(found: &[(usize, f64)]) -> Vec<Optimum> {
     out
 }
 
-/// Entry point: Ok(false) if a case had no solved start, Err for bad input.
-pub fn study(args: &BenchArgs, problem: &Problem, k: usize) -> Result<bool, String> {
+/// The multistart's arguments, checked.
+struct Plan {
+    seed: u64,
+    schemes: Vec<Scheme>,
+    nodes: Vec<usize>,
+    out: PathBuf,
+    base: RunSettings,
+}
+
+/// Checks the flags in the order the messages have always come in.
+fn plan(args: &BenchArgs, problem: &Problem, k: usize) -> Result<Plan, BenchError> {
     if !(2..=1000).contains(&k) {
-        return Err(format!(
-            "--multistart {k}: expected 2 to 1000 starts (start 0 is the default one)"
-        ));
+        return Err(BenchError::Starts(k));
     }
     if let Some(bad) = args
         .solvers
         .iter()
         .find(|s| s.trim().parse::<BackendKind>() != Ok(BackendKind::Ipopt))
     {
-        return Err(format!(
-            "--solvers {bad}: --multistart starts the collocation back-end; give --solvers ipopt or leave it out"
-        ));
+        return Err(BenchError::MultistartSolvers(bad.clone()));
     }
     let seed = args.seed.unwrap_or(1);
     let schemes = bench::schemes(&args.schemes, &[problem.solver.collocation.scheme])?;
@@ -164,13 +171,24 @@ pub fn study(args: &BenchArgs, problem: &Problem, k: usize) -> Result<bool, Stri
         .out
         .clone()
         .unwrap_or_else(|| crate::output::default_out(&args.problem, "multistart"));
-    crate::output::check_output_dir(
-        &out,
-        &["multistart.csv", "multistart.md"],
-        &[args.problem.as_path()],
-    )
-    .map_err(|e| e.to_string())?;
+    crate::output::check_output_dir(&out, &FILES, &[args.problem.as_path()])?;
     let base = bench::base_settings(problem, args)?;
+    Ok(Plan {
+        seed,
+        schemes,
+        nodes,
+        out,
+        base,
+    })
+}
+
+/// The files a multistart writes.
+const FILES: [&str; 2] = ["multistart.csv", "multistart.md"];
+
+/// Entry point: Ok(false) if a case had no solved start, Err for bad input.
+pub fn study(args: &BenchArgs, problem: &Problem, k: usize) -> Result<bool, BenchError> {
+    let plan = plan(args, problem, k)?;
+    let (seed, schemes, nodes) = (plan.seed, &plan.schemes, &plan.nodes);
     crate::outln!("machine: {}", bench::machine());
     crate::outln!(
         "problem {}: {k} starts per case (start 0 the default, 1 to {} perturbed, seed {seed})",
@@ -178,28 +196,10 @@ pub fn study(args: &BenchArgs, problem: &Problem, k: usize) -> Result<bool, Stri
         k - 1
     );
     let mut results = Vec::new();
-    for &scheme in &schemes {
-        for &n in &nodes {
+    for &scheme in schemes {
+        for &n in nodes {
             for start in 0..k {
-                let mut s = base.clone();
-                s.solver.backend = BackendKind::Ipopt;
-                s.solver.collocation.scheme = scheme;
-                s.grid = s.grid.with_nodes(n);
-                if start > 0 {
-                    s.warm_start = Some(perturbed_start(&problem.ocp, n, seed, start as u64));
-                }
-                let started = Instant::now();
-                let o = run(problem, &s, &mut Silent)
-                    .map_err(|e| format!("{} {n} nodes, start {start}: {e}", scheme.name()))?;
-                let r = StartResult {
-                    scheme,
-                    nodes: n,
-                    start,
-                    status: o.status,
-                    iterations: o.iterations,
-                    wall_s: started.elapsed().as_secs_f64(),
-                    objective: o.objective.as_ref().map(|p| p.total),
-                };
+                let r = solve_start(problem, &plan.base, scheme, n, start, seed)?;
                 crate::outln!(
                     "{} {n} nodes, start {start}: {} after {} iterations, objective {}",
                     scheme.name(),
@@ -213,16 +213,16 @@ pub fn study(args: &BenchArgs, problem: &Problem, k: usize) -> Result<bool, Stri
             }
         }
     }
-    let md = markdown(&results, problem, &schemes, &nodes, k, seed);
+    let md = markdown(&results, problem, schemes, nodes, k, seed);
     crate::outln!("\n{md}");
-    std::fs::create_dir_all(&out).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    let out = &plan.out;
+    std::fs::create_dir_all(out).map_err(BenchError::write(out))?;
     for (name, text) in [
         ("multistart.csv", csv(&results, &problem.name, seed)),
         ("multistart.md", md),
     ] {
         let p = out.join(name);
-        crate::output::write_file_atomically(&p, text.as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        crate::output::write_file_atomically(&p, text.as_bytes()).map_err(BenchError::write(&p))?;
     }
     crate::outln!(
         "wrote multistart.csv and multistart.md to {}",
@@ -235,6 +235,39 @@ pub fn study(args: &BenchArgs, problem: &Problem, k: usize) -> Result<bool, Stri
                 .any(|r| r.scheme == s && r.nodes == n && r.status == Status::Solved)
         })
     }))
+}
+
+/// Solves one start: start 0 from the scheme's default start, the others
+/// from their perturbed starts.
+fn solve_start(
+    problem: &Problem,
+    base: &RunSettings,
+    scheme: Scheme,
+    n: usize,
+    start: usize,
+    seed: u64,
+) -> Result<StartResult, BenchError> {
+    let mut s = base.clone();
+    s.solver.backend = BackendKind::Ipopt;
+    s.solver.collocation.scheme = scheme;
+    s.grid = s.grid.with_nodes(n);
+    if start > 0 {
+        s.warm_start = Some(perturbed_start(&problem.ocp, n, seed, start as u64));
+    }
+    let started = Instant::now();
+    let o = run(problem, &s, &mut Silent).map_err(|source| BenchError::Run {
+        run: format!("{} {n} nodes, start {start}", scheme.name()),
+        source,
+    })?;
+    Ok(StartResult {
+        scheme,
+        nodes: n,
+        start,
+        status: o.status,
+        iterations: o.iterations,
+        wall_s: started.elapsed().as_secs_f64(),
+        objective: o.objective.as_ref().map(|p| p.total),
+    })
 }
 
 fn markdown(
