@@ -197,6 +197,24 @@ pub fn convergence(history: &Table, title: &str) -> Result<Option<Figure>, PlotE
     }))
 }
 
+/// The rows of each back-end and scheme (`ipopt trapezoidal`, `static`),
+/// in the file's order.
+fn groups(bench: &Table, solver: usize, scheme: usize) -> Vec<(String, Vec<&Vec<String>>)> {
+    let mut groups: Vec<(String, Vec<&Vec<String>>)> = Vec::new();
+    for r in &bench.rows {
+        let g = if r[scheme].is_empty() {
+            r[solver].clone()
+        } else {
+            format!("{} {}", r[solver], r[scheme])
+        };
+        match groups.iter_mut().find(|(n, _)| *n == g) {
+            Some((_, v)) => v.push(r),
+            None => groups.push((g, vec![r])),
+        }
+    }
+    groups
+}
+
 /// The mesh-convergence figure: objective, force distance and wall time
 /// against nodes, one line per back-end and scheme.
 pub fn mesh(bench: &Table, title: &str) -> Result<Figure, PlotError> {
@@ -216,19 +234,7 @@ pub fn mesh(bench: &Table, title: &str) -> Result<Figure, PlotError> {
             .iter()
             .find_map(|r| (!r[k].is_empty()).then(|| r[k].clone()))
     });
-    // Groups: back-end and scheme, in the file's order.
-    let mut groups: Vec<(String, Vec<&Vec<String>>)> = Vec::new();
-    for r in &bench.rows {
-        let g = if r[scheme].is_empty() {
-            r[solver].clone()
-        } else {
-            format!("{} {}", r[solver], r[scheme])
-        };
-        match groups.iter_mut().find(|(n, _)| *n == g) {
-            Some((_, v)) => v.push(r),
-            None => groups.push((g, vec![r])),
-        }
-    }
+    let groups = groups(bench, solver, scheme);
     let series = |col: usize| -> Vec<Line> {
         groups
             .iter()

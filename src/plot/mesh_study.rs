@@ -67,33 +67,55 @@ fn slope_lines(lines: &[Line]) -> Vec<Line> {
 /// A row's point of a series (x, y), if it has one.
 type Pick<'a> = dyn Fn(&Vec<String>) -> Option<(f64, f64)> + 'a;
 
-/// The figure from the study's table.
-pub fn figure(t: &Table, title: &str) -> Result<Figure, PlotError> {
-    let f = "mesh_study.csv";
-    let c = |n: &str| t.column(n, f);
-    let (scheme, nodes, h, err, change, iters, stage, cold, cold_stage, status) = (
-        c("scheme")?,
-        c("nodes")?,
-        c("h_s")?,
-        c("state_error")?,
-        c("objective_change")?,
-        c("iterations")?,
-        c("start_stage_iterations")?,
-        c("cold_iterations")?,
-        c("cold_start_stage_iterations")?,
-        c("status")?,
-    );
-    let mut schemes: Vec<String> = Vec::new();
-    for r in &t.rows {
-        if !schemes.contains(&r[scheme]) {
-            schemes.push(r[scheme].clone());
-        }
+/// The columns of mesh_study.csv the figure reads.
+struct Columns {
+    scheme: usize,
+    nodes: usize,
+    h: usize,
+    state_error: usize,
+    objective_change: usize,
+    iterations: usize,
+    stage: usize,
+    cold: usize,
+    cold_stage: usize,
+    status: usize,
+}
+
+impl Columns {
+    /// Each column's index; an error naming the first one missing.
+    fn of(t: &Table) -> Result<Columns, PlotError> {
+        let c = |n: &str| t.column(n, "mesh_study.csv");
+        Ok(Columns {
+            scheme: c("scheme")?,
+            nodes: c("nodes")?,
+            h: c("h_s")?,
+            state_error: c("state_error")?,
+            objective_change: c("objective_change")?,
+            iterations: c("iterations")?,
+            stage: c("start_stage_iterations")?,
+            cold: c("cold_iterations")?,
+            cold_stage: c("cold_start_stage_iterations")?,
+            status: c("status")?,
+        })
     }
-    let series = |k: usize, pick: &Pick| -> Line {
-        let mut pts: Vec<(f64, f64)> = t
+}
+
+/// The study's table with its columns and schemes (in the file's order).
+struct Study<'a> {
+    t: &'a Table,
+    c: Columns,
+    schemes: Vec<String>,
+}
+
+impl Study<'_> {
+    /// Scheme `k`'s solved meshes as a line with markers, sorted by x.
+    fn series(&self, k: usize, pick: &Pick) -> Line {
+        let (scheme, status) = (self.c.scheme, self.c.status);
+        let mut pts: Vec<(f64, f64)> = self
+            .t
             .rows
             .iter()
-            .filter(|r| r[scheme] == schemes[k] && r[status] == "solved")
+            .filter(|r| r[scheme] == self.schemes[k] && r[status] == "solved")
             .filter_map(pick)
             .filter(|(x, y)| x.is_finite() && y.is_finite())
             .collect();
@@ -102,67 +124,64 @@ pub fn figure(t: &Table, title: &str) -> Result<Figure, PlotError> {
             markers: true,
             ..Line::new(series_style(k), pts)
         }
-    };
-    let positive = |col: usize| {
-        move |r: &Vec<String>| {
+    }
+
+    /// A log-log panel of column `col` (its positive values) against the
+    /// node spacing, one line per scheme, with the lines of slope 2 and 4.
+    fn against_spacing(&self, title: String, y_label: &str, col: usize) -> Panel {
+        let h = self.c.h;
+        let positive = move |r: &Vec<String>| {
             let y = number(&r[col]);
             (y > 0.0).then(|| (1e3 * number(&r[h]), y))
-        }
-    };
-    let mut a = Panel::new(
-        format!("{} state error against the finest mesh", letter(0)),
-        "node spacing h (ms)",
-        "largest state error / range (-)",
-    );
-    a.x_scale = Scale::Log;
-    a.y_scale = Scale::Log;
-    a.lines = (0..schemes.len())
-        .map(|k| series(k, &positive(err)))
-        .collect();
-    let slopes_a = slope_lines(&a.lines);
-    a.lines.extend(slopes_a);
-    let mut b = Panel::new(
-        format!(
-            "{} change of the objective from the coarser mesh",
-            letter(1)
-        ),
-        "node spacing h (ms)",
-        "|J(h) - J(coarser)| (-)",
-    );
-    b.x_scale = Scale::Log;
-    b.y_scale = Scale::Log;
-    b.lines = (0..schemes.len())
-        .map(|k| series(k, &positive(change)))
-        .collect();
-    let slopes_b = slope_lines(&b.lines);
-    b.lines.extend(slopes_b);
-    let mut i = Panel::new(
-        format!("{} iterations", letter(2)),
-        "nodes",
-        "Ipopt iterations (both stages)",
-    );
-    i.x_scale = Scale::Log;
-    i.include_y = vec![0.0];
-    let total = |it: usize, st: usize| {
-        move |r: &Vec<String>| {
-            let n = number(&r[it]);
-            let s = if r[st].is_empty() {
-                0.0
-            } else {
-                number(&r[st])
-            };
-            (!r[it].is_empty()).then(|| (number(&r[nodes]), n + s))
-        }
-    };
-    let any_cold = t.rows.iter().any(|r| !r[cold].is_empty());
-    for k in 0..schemes.len() {
-        i.lines.push(series(k, &total(iters, stage)));
-        if any_cold {
-            let mut l = series(k, &total(cold, cold_stage));
-            l.style.dash = Dash::Dashed;
-            i.lines.push(l);
-        }
+        };
+        let mut p = Panel::new(title, "node spacing h (ms)", y_label);
+        p.x_scale = Scale::Log;
+        p.y_scale = Scale::Log;
+        p.lines = (0..self.schemes.len())
+            .map(|k| self.series(k, &positive))
+            .collect();
+        let slopes = slope_lines(&p.lines);
+        p.lines.extend(slopes);
+        p
     }
+
+    /// (c): both stages' iterations against the nodes, warm (solid) and
+    /// cold (dashed, when the study ran them).
+    fn iterations(&self, any_cold: bool) -> Panel {
+        let mut i = Panel::new(
+            format!("{} iterations", letter(2)),
+            "nodes",
+            "Ipopt iterations (both stages)",
+        );
+        i.x_scale = Scale::Log;
+        i.include_y = vec![0.0];
+        let nodes = self.c.nodes;
+        let total = |it: usize, st: usize| {
+            move |r: &Vec<String>| {
+                let n = number(&r[it]);
+                let s = if r[st].is_empty() {
+                    0.0
+                } else {
+                    number(&r[st])
+                };
+                (!r[it].is_empty()).then(|| (number(&r[nodes]), n + s))
+            }
+        };
+        for k in 0..self.schemes.len() {
+            i.lines
+                .push(self.series(k, &total(self.c.iterations, self.c.stage)));
+            if any_cold {
+                let mut l = self.series(k, &total(self.c.cold, self.c.cold_stage));
+                l.style.dash = Dash::Dashed;
+                i.lines.push(l);
+            }
+        }
+        i
+    }
+}
+
+/// One entry per scheme (and per scheme's cold solves), then the slopes.
+fn legend(schemes: &[String], any_cold: bool) -> Vec<LegendEntry> {
     let mut legend: Vec<LegendEntry> = schemes
         .iter()
         .enumerate()
@@ -191,9 +210,38 @@ pub fn figure(t: &Table, title: &str) -> Result<Figure, PlotError> {
             style: slope_style(dash),
         });
     }
+    legend
+}
+
+/// The figure from the study's table.
+pub fn figure(t: &Table, title: &str) -> Result<Figure, PlotError> {
+    let c = Columns::of(t)?;
+    let mut schemes: Vec<String> = Vec::new();
+    for r in &t.rows {
+        if !schemes.contains(&r[c.scheme]) {
+            schemes.push(r[c.scheme].clone());
+        }
+    }
+    let any_cold = t.rows.iter().any(|r| !r[c.cold].is_empty());
+    let (err, change) = (c.state_error, c.objective_change);
+    let study = Study { t, c, schemes };
+    let a = study.against_spacing(
+        format!("{} state error against the finest mesh", letter(0)),
+        "largest state error / range (-)",
+        err,
+    );
+    let b = study.against_spacing(
+        format!(
+            "{} change of the objective from the coarser mesh",
+            letter(1)
+        ),
+        "|J(h) - J(coarser)| (-)",
+        change,
+    );
+    let i = study.iterations(any_cold);
     Ok(Figure {
         title: format!("Mesh study: {title}"),
-        legend,
+        legend: legend(&study.schemes, any_cold),
         panels: vec![a, b, i],
         cols: 3,
         panel_size: (470, 400),
