@@ -86,7 +86,7 @@ pub struct BenchArgs {
     /// A study instead of the matrix: `mesh`, the collocation back-end on
     /// refined meshes (default nodes 26,51,101,201,401, both schemes), each
     /// warm-started from the next coarser one, with the state error against
-    /// the finest mesh and the observed orders (src/report/mesh_study.rs).
+    /// the finest mesh and the observed orders (src/report/mesh_study/).
     #[arg(long, value_name = "STUDY")]
     pub study: Option<String>,
     /// Mesh study: also solve every mesh from its cold (default) start.
