@@ -131,6 +131,13 @@ fn kill_9_during_the_write_leaves_the_complete_old_or_the_complete_new_result() 
         .unwrap()
         .success());
     let full = started.elapsed().as_millis() as u64;
+    // (At least 12 steps of 25 ms: without the write-delay hook, the
+    // `test-hooks` feature that the dev-dependency turns on, the kills below
+    // would prove nothing.)
+    assert!(
+        full >= 12 * 25,
+        "the run took {full} ms: COLLOC_TEST_WRITE_DELAY_MS slowed nothing (is colloc built with the test-hooks feature?)"
+    );
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let (mut saw_old, mut saw_new) = (0, 0);
     let tries = 16;

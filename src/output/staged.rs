@@ -35,7 +35,9 @@ fn staging_prefix(name: &OsStr) -> String {
 
 /// Test hook: `COLLOC_TEST_WRITE_DELAY_MS` milliseconds of sleep between the
 /// steps of a write (each output file, each step of the commit), so that the
-/// tests can kill a run in the middle of its write. Unset: no delay.
+/// tests can kill a run in the middle of its write. Unset: no delay. Compiled
+/// only with the `test-hooks` feature, which the tests turn on (Cargo.toml).
+#[cfg(feature = "test-hooks")]
 pub fn test_delay() {
     if let Some(ms) = std::env::var_os("COLLOC_TEST_WRITE_DELAY_MS")
         .and_then(|v| v.to_str().and_then(|s| s.parse::<u64>().ok()))
@@ -43,6 +45,11 @@ pub fn test_delay() {
         std::thread::sleep(std::time::Duration::from_millis(ms));
     }
 }
+
+/// Without the `test-hooks` feature (every build but the tests'): nothing.
+#[cfg(not(feature = "test-hooks"))]
+#[inline(always)]
+pub fn test_delay() {}
 
 /// What sits in a target directory.
 enum Entry {
