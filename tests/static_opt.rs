@@ -6,8 +6,6 @@
 
 mod common;
 
-use std::time::Instant;
-
 use nalgebra::{DMatrix, DVector};
 use serde_json::Value;
 
@@ -61,17 +59,12 @@ fn deviation(doc: &Value, joint: &str) -> (f64, f64) {
     )
 }
 
+/// (Its time is the `static_pipeline` benchmark's: `cargo bench --bench
+/// static_opt`.)
 #[test]
-fn solves_every_instant_quickly() {
+fn solves_every_instant() {
     let p = common::flagship();
-    let started = Instant::now();
     let (sol, doc) = run(&p);
-    let wall = started.elapsed().as_secs_f64();
-    eprintln!(
-        "static pipeline on the flagship: {wall:.4} s wall ({} nodes, solve_time_s {:.4})",
-        sol.static_result().unwrap().time.len(),
-        sol.solve_time_s
-    );
     assert_eq!(sol.status, Status::Solved, "{}", sol.message);
     let st = sol.static_result().expect("static result");
     assert_eq!(st.time.len(), 101);
