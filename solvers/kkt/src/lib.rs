@@ -23,6 +23,33 @@ pub mod sparse_lblt;
 pub mod stage;
 
 use std::fmt;
+use std::num::{ParseFloatError, ParseIntError};
+
+/// Why a matrix dump does not read ([`SymCoo::parse`]).
+#[derive(Debug, thiserror::Error)]
+pub enum ParseError {
+    #[error("empty file")]
+    Empty,
+    #[error("header: {0}")]
+    HeaderNumber(ParseIntError),
+    #[error("header: want \"n nnz sym\"")]
+    HeaderShape,
+    #[error("entry {k}: want \"row col value\"")]
+    EntryShape { k: usize },
+    #[error("entry {k}: {source}")]
+    EntryIndex { k: usize, source: ParseIntError },
+    #[error("entry {k}: {source}")]
+    EntryValue { k: usize, source: ParseFloatError },
+    #[error("entry {k}: ({r}, {c}) outside 1..{n}")]
+    Outside {
+        k: usize,
+        r: usize,
+        c: usize,
+        n: usize,
+    },
+    #[error("{found} entries, the header says {nnz}")]
+    Count { found: usize, nnz: usize },
+}
 
 /// Positive, negative and zero (or non-finite) pivots.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -77,17 +104,17 @@ pub struct SymCoo {
 
 impl SymCoo {
     /// Reads a dump of `tools/kkt/mumps_shim.c`.
-    pub fn parse(text: &str) -> Result<SymCoo, String> {
+    pub fn parse(text: &str) -> Result<SymCoo, ParseError> {
         let mut lines = text.lines();
         let head: Vec<usize> = lines
             .next()
-            .ok_or("empty file")?
+            .ok_or(ParseError::Empty)?
             .split_whitespace()
-            .map(|t| t.parse().map_err(|e| format!("header: {e}")))
+            .map(|t| t.parse().map_err(ParseError::HeaderNumber))
             .collect::<Result<_, _>>()?;
         let (n, nnz) = match head[..] {
             [n, nnz, _] => (n, nnz),
-            _ => return Err("header: want \"n nnz sym\"".into()),
+            _ => return Err(ParseError::HeaderShape),
         };
         let mut m = SymCoo {
             n,
@@ -96,13 +123,18 @@ impl SymCoo {
         for (k, line) in lines.enumerate() {
             let mut t = line.split_whitespace();
             let (Some(r), Some(c), Some(v)) = (t.next(), t.next(), t.next()) else {
-                return Err(format!("entry {k}: want \"row col value\""));
+                return Err(ParseError::EntryShape { k });
             };
-            let r: usize = r.parse().map_err(|e| format!("entry {k}: {e}"))?;
-            let c: usize = c.parse().map_err(|e| format!("entry {k}: {e}"))?;
-            let v: f64 = v.parse().map_err(|e| format!("entry {k}: {e}"))?;
+            let index = |s: &str| {
+                s.parse::<usize>()
+                    .map_err(|e| ParseError::EntryIndex { k, source: e })
+            };
+            let (r, c) = (index(r)?, index(c)?);
+            let v: f64 = v
+                .parse()
+                .map_err(|e| ParseError::EntryValue { k, source: e })?;
             if r == 0 || c == 0 || r > n || c > n {
-                return Err(format!("entry {k}: ({r}, {c}) outside 1..{n}"));
+                return Err(ParseError::Outside { k, r, c, n });
             }
             // Either triangle on input; lower on storage.
             let (r, c) = if r >= c { (r, c) } else { (c, r) };
@@ -111,7 +143,10 @@ impl SymCoo {
             m.val.push(v);
         }
         if m.row.len() != nnz {
-            return Err(format!("{} entries, the header says {nnz}", m.row.len()));
+            return Err(ParseError::Count {
+                found: m.row.len(),
+                nnz,
+            });
         }
         Ok(m)
     }

@@ -27,6 +27,19 @@ extern "C" {
     fn kkt_mumps_free(p: *mut c_void);
 }
 
+/// A MUMPS call that failed, with its INFO(1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum MumpsError {
+    #[error("MUMPS initialization failed: INFO(1) {0}")]
+    Initialization(i32),
+    #[error("MUMPS analysis failed: INFO(1) {0}")]
+    Analysis(i32),
+    #[error("MUMPS factorization failed: INFO(1) {0}")]
+    Factorization(i32),
+    #[error("MUMPS solve failed: INFO(1) {0}")]
+    Solve(i32),
+}
+
 /// Ipopt's MUMPS options.
 #[derive(Debug, Clone, Copy)]
 pub struct Settings {
@@ -61,7 +74,7 @@ pub struct Mumps {
 
 impl Mumps {
     /// Initializes and analyses (JOB -1, then 1) for `a`'s pattern and values.
-    pub fn new(a: &SymCoo, s: Settings) -> Result<Mumps, String> {
+    pub fn new(a: &SymCoo, s: Settings) -> Result<Mumps, MumpsError> {
         let mut irn: Vec<c_int> = a.row.iter().map(|&r| r as c_int + 1).collect();
         let mut jcn: Vec<c_int> = a.col.iter().map(|&c| c as c_int + 1).collect();
         let mut vals = a.val.clone();
@@ -84,7 +97,7 @@ impl Mumps {
             )
         };
         if p.is_null() {
-            return Err(format!("MUMPS initialization failed: INFO(1) {info}"));
+            return Err(MumpsError::Initialization(info));
         }
         let m = Mumps {
             p,
@@ -94,31 +107,31 @@ impl Mumps {
             a: vals,
         };
         if info < 0 {
-            return Err(format!("MUMPS analysis failed: INFO(1) {info}"));
+            return Err(MumpsError::Analysis(info));
         }
         Ok(m)
     }
 
     /// Factorizes the values `val` (the analysed pattern's entry order);
     /// returns the negative pivots (INFOG(12)).
-    pub fn factor(&mut self, val: &[f64]) -> Result<usize, String> {
+    pub fn factor(&mut self, val: &[f64]) -> Result<usize, MumpsError> {
         self.a.copy_from_slice(val);
         let mut neg = 0;
         // SAFETY: self.a has the analysed nnz entries.
         let info = unsafe { kkt_mumps_factor(self.p, self.a.as_mut_ptr(), &mut neg) };
         if info < 0 {
-            return Err(format!("MUMPS factorization failed: INFO(1) {info}"));
+            return Err(MumpsError::Factorization(info));
         }
         Ok(neg as usize)
     }
 
     /// Solves in place with the last factorization.
-    pub fn solve(&mut self, b: &mut [f64]) -> Result<(), String> {
+    pub fn solve(&mut self, b: &mut [f64]) -> Result<(), MumpsError> {
         assert_eq!(b.len(), self.n);
         // SAFETY: b has n entries.
         let info = unsafe { kkt_mumps_solve(self.p, b.as_mut_ptr()) };
         if info < 0 {
-            return Err(format!("MUMPS solve failed: INFO(1) {info}"));
+            return Err(MumpsError::Solve(info));
         }
         Ok(())
     }

@@ -13,6 +13,19 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side, Spec};
 
+/// Why the analysis failed ([`FaerLblt::new`]).
+#[derive(Debug, thiserror::Error)]
+pub enum FaerError {
+    /// faer refused the pattern or its analysis (faer's error, as its
+    /// `Debug` prints it).
+    #[error("{0}")]
+    Faer(String),
+    #[error("entry lost in compression")]
+    EntryLost,
+    #[error("faer chose a simplicial LDLᵀ (no pivoting)")]
+    Simplicial,
+}
+
 /// The symbolic analysis, for one pattern.
 pub struct FaerLblt {
     symbolic: SymbolicCholesky<usize>,
@@ -32,7 +45,7 @@ pub struct FaerLbltFactor {
 }
 
 impl FaerLblt {
-    pub fn new(a: &SymCoo) -> Result<FaerLblt, String> {
+    pub fn new(a: &SymCoo) -> Result<FaerLblt, FaerError> {
         // Compress with each entry's index as its value, to learn where
         // each original entry lands (duplicates: the last one; the values
         // are then summed by hand in `factor`).
@@ -40,7 +53,7 @@ impl FaerLblt {
             .map(|k| Triplet::new(a.row[k], a.col[k], 0.0))
             .collect();
         let mut m = SparseColMat::<usize, f64>::try_new_from_triplets(a.n, a.n, &trip)
-            .map_err(|e| format!("{e:?}"))?;
+            .map_err(|e| FaerError::Faer(format!("{e:?}")))?;
         let mut slot = vec![0; a.nnz()];
         {
             let (sym, _) = m.as_ref().parts();
@@ -49,10 +62,7 @@ impl FaerLblt {
             for k in 0..a.nnz() {
                 let (i, j) = (a.row[k], a.col[k]);
                 let col = &ri[cp[j]..cp[j + 1]];
-                slot[k] = cp[j]
-                    + col
-                        .binary_search(&i)
-                        .map_err(|_| "entry lost in compression")?;
+                slot[k] = cp[j] + col.binary_search(&i).map_err(|_| FaerError::EntryLost)?;
             }
         }
         m.val_mut().iter_mut().for_each(|v| *v = 0.0);
@@ -65,12 +75,10 @@ impl FaerLblt {
                 ..Default::default()
             },
         )
-        .map_err(|e| format!("{e:?}"))?;
+        .map_err(|e| FaerError::Faer(format!("{e:?}")))?;
         let supernodes = match symbolic.raw() {
             SymbolicCholeskyRaw::Supernodal(s) => s.n_supernodes(),
-            SymbolicCholeskyRaw::Simplicial(_) => {
-                return Err("faer chose a simplicial LDLᵀ (no pivoting)".into())
-            }
+            SymbolicCholeskyRaw::Simplicial(_) => return Err(FaerError::Simplicial),
         };
         Ok(FaerLblt {
             symbolic,
