@@ -29,9 +29,57 @@ impl Default for SimulationSettings {
 
 /// A stimulation CSV that cannot be used: the line and column, and what
 /// was expected.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct StimulationCsvError(pub String);
+/// (`expected` is the header that would do.)
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StimulationCsvError {
+    #[error("the stimulation CSV is empty; {expected}")]
+    Empty { expected: String },
+    #[error("the stimulation CSV has a header but no data rows; {expected}")]
+    NoRows { expected: String },
+    #[error(
+        "the stimulation CSV covers [{a}, {b}] s; expected it to cover the grid [{t0}, {tf}] s"
+    )]
+    Uncovered { a: f64, b: f64, t0: f64, tf: f64 },
+    #[error("stimulation CSV header: column {column} has no name; {expected}")]
+    Unnamed { column: usize, expected: String },
+    #[error("stimulation CSV header: column `{name}` appears twice")]
+    Twice { name: String },
+    #[error("the stimulation CSV has no `time` column; {expected}")]
+    NoTime { expected: String },
+    #[error("the stimulation CSV has both a `time` and a `time_s` column; expected one")]
+    TwoTimes,
+    #[error("the stimulation CSV has no column for muscle `{muscle}`; {expected}")]
+    NoMuscle { muscle: String, expected: String },
+    #[error(
+        "the stimulation CSV has a column `{name}` that names no muscle of the problem; {expected}"
+    )]
+    Unknown { name: String, expected: String },
+    #[error("stimulation CSV line {row}: expected {fields} fields (as in the header), got {got}")]
+    Fields {
+        row: usize,
+        fields: usize,
+        got: usize,
+    },
+    #[error("stimulation CSV line {row}, column `{column}`: expected a number, got `{text}`")]
+    NotANumber {
+        row: usize,
+        column: String,
+        text: String,
+    },
+    #[error("stimulation CSV line {row}, column `{column}`: expected a finite time in s, got {t}")]
+    Time { row: usize, column: String, t: f64 },
+    #[error("stimulation CSV line {row}, column `{column}`: expected strictly increasing times, got {t} after {last}")]
+    NotIncreasing {
+        row: usize,
+        column: String,
+        t: f64,
+        last: f64,
+    },
+    #[error(
+        "stimulation CSV line {row}, column `{column}`: expected a stimulation in [0, 1], got {v}"
+    )]
+    Stimulation { row: usize, column: String, v: f64 },
+}
 
 /// A simulation that stopped: when, and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -88,10 +136,6 @@ impl Stimulation {
     /// with `#` are skipped. Times must be finite and strictly increasing,
     /// stimulations within [0, 1]. Errors name the line and the column.
     pub fn from_csv(text: &str, muscles: &[String]) -> Result<Stimulation, StimulationCsvError> {
-        Self::parse_csv(text, muscles).map_err(StimulationCsvError)
-    }
-
-    fn parse_csv(text: &str, muscles: &[String]) -> Result<Stimulation, String> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         // (line number in the file, line)
         let mut lines = text
@@ -100,9 +144,9 @@ impl Stimulation {
             .map(|(i, l)| (i + 1, l))
             .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
         let expected = format!("expected a header `time,{}`", muscles.join(","));
-        let (_, header) = lines
-            .next()
-            .ok_or_else(|| format!("the stimulation CSV is empty; {expected}"))?;
+        let (_, header) = lines.next().ok_or_else(|| StimulationCsvError::Empty {
+            expected: expected.clone(),
+        })?;
         let columns = CsvColumns::from_header(header, muscles, &expected)?;
         let mut time = Vec::new();
         let mut values = vec![Vec::new(); muscles.len()];
@@ -110,9 +154,7 @@ impl Stimulation {
             columns.read_row(row, line, muscles, &mut time, &mut values)?;
         }
         if time.is_empty() {
-            return Err(format!(
-                "the stimulation CSV has a header but no data rows; {expected}"
-            ));
+            return Err(StimulationCsvError::NoRows { expected });
         }
         Ok(Stimulation::Table { time, values })
     }
@@ -127,7 +169,7 @@ impl Stimulation {
                 // Allow rounding in the last digits of a written grid.
                 let tol = 1e-9 * (1.0 + tf.abs().max(t0.abs()));
                 if a > t0 + tol || b < tf - tol {
-                    Err(StimulationCsvError(format!("the stimulation CSV covers [{a}, {b}] s; expected it to cover the grid [{t0}, {tf}] s")))
+                    Err(StimulationCsvError::Uncovered { a, b, t0, tf })
                 } else {
                     Ok(())
                 }
@@ -163,45 +205,48 @@ impl CsvColumns {
     /// The columns of `header`: every column named, once; one time column;
     /// a column for every muscle and none for anything else (`expected`
     /// says what header would do).
-    fn from_header(header: &str, muscles: &[String], expected: &str) -> Result<Self, String> {
+    fn from_header(
+        header: &str,
+        muscles: &[String],
+        expected: &str,
+    ) -> Result<Self, StimulationCsvError> {
         let header: Vec<String> = header.split(',').map(csv_field).collect();
         for (c, h) in header.iter().enumerate() {
             if h.is_empty() {
-                return Err(format!(
-                    "stimulation CSV header: column {} has no name; {expected}",
-                    c + 1
-                ));
+                return Err(StimulationCsvError::Unnamed {
+                    column: c + 1,
+                    expected: expected.into(),
+                });
             }
             if header[..c].contains(h) {
-                return Err(format!(
-                    "stimulation CSV header: column `{h}` appears twice"
-                ));
+                return Err(StimulationCsvError::Twice { name: h.clone() });
             }
         }
         let tcols: Vec<usize> = (0..header.len()).filter(|&c| is_time(&header[c])).collect();
         let time = match tcols.as_slice() {
             [c] => *c,
             [] => {
-                return Err(format!(
-                    "the stimulation CSV has no `time` column; {expected}"
-                ))
+                return Err(StimulationCsvError::NoTime {
+                    expected: expected.into(),
+                })
             }
-            _ => {
-                return Err(
-                    "the stimulation CSV has both a `time` and a `time_s` column; expected one"
-                        .into(),
-                )
-            }
+            _ => return Err(StimulationCsvError::TwoTimes),
         };
         let mut cols = Vec::new();
         for m in muscles {
             cols.push(header.iter().position(|h| h == m).ok_or_else(|| {
-                format!("the stimulation CSV has no column for muscle `{m}`; {expected}")
+                StimulationCsvError::NoMuscle {
+                    muscle: m.clone(),
+                    expected: expected.into(),
+                }
             })?);
         }
         for h in &header {
             if !is_time(h) && !muscles.contains(h) {
-                return Err(format!("the stimulation CSV has a column `{h}` that names no muscle of the problem; {expected}"));
+                return Err(StimulationCsvError::Unknown {
+                    name: h.clone(),
+                    expected: expected.into(),
+                });
             }
         }
         Ok(CsvColumns {
@@ -221,38 +266,51 @@ impl CsvColumns {
         muscles: &[String],
         time: &mut Vec<f64>,
         values: &mut [Vec<f64>],
-    ) -> Result<(), String> {
+    ) -> Result<(), StimulationCsvError> {
         let (header, tcol) = (&self.header, self.time);
         let f: Vec<String> = line.split(',').map(csv_field).collect();
         if f.len() != header.len() {
-            return Err(format!(
-                "stimulation CSV line {row}: expected {} fields (as in the header), got {}",
-                header.len(),
-                f.len()
-            ));
+            return Err(StimulationCsvError::Fields {
+                row,
+                fields: header.len(),
+                got: f.len(),
+            });
         }
-        let parse = |s: &str, what: &str| -> Result<f64, String> {
-            s.parse::<f64>().map_err(|_| {
-                format!("stimulation CSV line {row}, column `{what}`: expected a number, got `{s}`")
-            })
+        let parse = |s: &str, what: &str| -> Result<f64, StimulationCsvError> {
+            s.parse::<f64>()
+                .map_err(|_| StimulationCsvError::NotANumber {
+                    row,
+                    column: what.into(),
+                    text: s.into(),
+                })
         };
         let t = parse(&f[tcol], &header[tcol])?;
         if !t.is_finite() {
-            return Err(format!(
-                "stimulation CSV line {row}, column `{}`: expected a finite time in s, got {t}",
-                header[tcol]
-            ));
+            return Err(StimulationCsvError::Time {
+                row,
+                column: header[tcol].clone(),
+                t,
+            });
         }
         if let Some(&last) = time.last() {
             if t <= last {
-                return Err(format!("stimulation CSV line {row}, column `{}`: expected strictly increasing times, got {t} after {last}", header[tcol]));
+                return Err(StimulationCsvError::NotIncreasing {
+                    row,
+                    column: header[tcol].clone(),
+                    t,
+                    last,
+                });
             }
         }
         time.push(t);
         for (k, &c) in self.muscles.iter().enumerate() {
             let v = parse(&f[c], &muscles[k])?;
             if !(0.0..=1.0).contains(&v) {
-                return Err(format!("stimulation CSV line {row}, column `{}`: expected a stimulation in [0, 1], got {v}", muscles[k]));
+                return Err(StimulationCsvError::Stimulation {
+                    row,
+                    column: muscles[k].clone(),
+                    v,
+                });
             }
             values[k].push(v);
         }
