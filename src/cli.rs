@@ -6,9 +6,11 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-use crate::backend::collocation::check_ipopt_option;
+use crate::backend::collocation::{check_ipopt_option, OptionRefused};
 use crate::backend::BackendKind;
+use crate::choice::UnknownChoice;
 use crate::problem::{check_nodes, Problem};
+use crate::report::compare::CompareError;
 use crate::run::RunSettings;
 use crate::transcription::Scheme;
 
@@ -233,39 +235,62 @@ pub enum Command {
     },
 }
 
+/// A flag of `run` that is refused, named with its value's problem.
+#[derive(Debug, thiserror::Error)]
+pub enum FlagError {
+    #[error("--solver: {0}")]
+    Solver(UnknownChoice),
+    #[error("--scheme: {0}")]
+    Scheme(UnknownChoice),
+    #[error("--start: {0}")]
+    Start(UnknownChoice),
+    #[error("--nodes: {0}")]
+    Nodes(String),
+    #[error("--ipopt: expected NAME=VALUE, got `{0}`")]
+    IpoptSyntax(String),
+    #[error("--ipopt {given}: {source}")]
+    Ipopt {
+        given: String,
+        source: OptionRefused,
+    },
+    #[error("--warm-start: {0}")]
+    WarmStart(CompareError),
+}
+
 /// The problem file's settings with the flags applied; every flag checked
 /// (node count, Ipopt options by name, type and range), the error naming it.
-pub fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, String> {
+pub fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, FlagError> {
     let mut settings = RunSettings::from_problem(problem);
     if let Some(s) = &flags.solver {
-        settings.solver.backend = s
-            .parse::<BackendKind>()
-            .map_err(|e| format!("--solver: {e}"))?;
+        settings.solver.backend = s.parse::<BackendKind>().map_err(FlagError::Solver)?;
     }
     if let Some(s) = &flags.scheme {
-        settings.solver.collocation.scheme =
-            s.parse::<Scheme>().map_err(|e| format!("--scheme: {e}"))?;
+        settings.solver.collocation.scheme = s.parse::<Scheme>().map_err(FlagError::Scheme)?;
     }
     if let Some(s) = &flags.start {
         settings.solver.collocation.start = Some(
             s.parse::<crate::backend::collocation::StartPoint>()
-                .map_err(|e| format!("--start: {e}"))?,
+                .map_err(FlagError::Start)?,
         );
     }
     if let Some(n) = flags.nodes {
-        check_nodes(n).map_err(|e| format!("--nodes: {e}"))?;
+        check_nodes(n).map_err(FlagError::Nodes)?;
         settings.grid = settings.grid.with_nodes(n);
     }
     for kv in &flags.ipopt {
         let Some((k, v)) = kv.split_once('=') else {
-            return Err(format!("--ipopt: expected NAME=VALUE, got `{kv}`"));
+            return Err(FlagError::IpoptSyntax(kv.clone()));
         };
         let value = match v.parse::<f64>() {
             Ok(n) => colloc_ipopt::OptionValue::from_number(k, n),
             Err(_) => colloc_ipopt::OptionValue::Str(v.to_string()),
         };
-        check_ipopt_option(k, &value, crate::solution::writers::OUTPUT_FILES)
-            .map_err(|e| format!("--ipopt {kv}: {e}"))?;
+        check_ipopt_option(k, &value, crate::solution::writers::OUTPUT_FILES).map_err(
+            |source| FlagError::Ipopt {
+                given: kv.clone(),
+                source,
+            },
+        )?;
         settings.set_ipopt(k, value);
     }
     if flags.quiet {
@@ -279,8 +304,7 @@ pub fn run_settings(problem: &Problem, flags: &RunFlags) -> Result<RunSettings, 
         }
     }
     if let Some(f) = &flags.warm_start {
-        let sol =
-            crate::report::compare::read_solution(f).map_err(|e| format!("--warm-start: {e}"))?;
+        let sol = crate::report::compare::read_solution(f).map_err(FlagError::WarmStart)?;
         settings.warm_start = Some(sol.warm_start(&problem.ocp));
     }
     Ok(settings)
