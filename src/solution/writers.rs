@@ -115,13 +115,27 @@ fn finish(f: std::io::BufWriter<fs::File>) -> std::io::Result<()> {
 /// whole afterwards.
 pub fn write_all(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Result<Vec<PathBuf>> {
     fs::create_dir_all(out)?;
-    let mut written = Vec::new();
+    let mut written = vec![write_solution_json(sol, out)?];
+    written.extend(write_csv_tables(sol, out)?);
+    written.extend(write_storage_files(sol, model, out)?);
+    written.extend(write_osim(model, out)?);
+    Ok(written)
+}
+
+/// `solution.json`.
+fn write_solution_json(sol: &Solution, out: &Path) -> std::io::Result<PathBuf> {
     let p = out.join("solution.json");
     let json = serde_json::to_string_pretty(sol).map_err(std::io::Error::other)?;
     let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
     f.write_all(json.as_bytes())?;
     finish(f)?;
-    written.push(p);
+    Ok(p)
+}
+
+/// The CSV tables: angles, controls (a dynamic solution), muscle forces,
+/// joint moments and energy rate (if the solution has it).
+fn write_csv_tables(sol: &Solution, out: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
     let time = &sol.time[..];
     let empty: Vec<f64> = Vec::new();
 
@@ -176,7 +190,18 @@ pub fn write_all(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Resu
         }
         written.push(write_table(&t, out, "energy_rate.csv")?);
     }
+    Ok(written)
+}
 
+/// The OpenSim Storage files: states, coordinates, controls (a dynamic
+/// solution), forces and the Moco trajectory (where there is one).
+fn write_storage_files(
+    sol: &Solution,
+    model: &OsimModel,
+    out: &Path,
+) -> std::io::Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let time = &sol.time[..];
     let states = state_columns(sol, model);
     written.push(write_states(&sol.time, &states, out)?);
     written.push(write_coordinates(sol, model, out)?);
@@ -198,16 +223,21 @@ pub fn write_all(sol: &Solution, model: &OsimModel, out: &Path) -> std::io::Resu
     if let Some(p) = write_moco_trajectory(sol, &states, out)? {
         written.push(p);
     }
+    Ok(written)
+}
+
+/// `model.osim`, if the export writes the whole model.
+fn write_osim(model: &OsimModel, out: &Path) -> std::io::Result<Option<PathBuf>> {
     // model.osim: wherever the export writes the whole model (every
     // problem but one with a point that both moves and is conditional).
-    if model.unexported().is_none() {
-        let p = out.join(osim::FILE_NAME);
-        let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
-        f.write_all(model.xml().as_bytes())?;
-        finish(f)?;
-        written.push(p);
+    if model.unexported().is_some() {
+        return Ok(None);
     }
-    Ok(written)
+    let p = out.join(osim::FILE_NAME);
+    let mut f = std::io::BufWriter::new(fs::File::create(&p)?);
+    f.write_all(model.xml().as_bytes())?;
+    finish(f)?;
+    Ok(Some(p))
 }
 
 fn write_table(t: &Table, out: &Path, name: &str) -> std::io::Result<PathBuf> {
