@@ -5,7 +5,9 @@ pub mod digest;
 pub mod kind;
 mod staged;
 
-pub use kind::{check_output_file, check_owned_dir, read_regular, InputError, MAX_SOLUTION_BYTES};
+pub use kind::{
+    check_output_file, check_owned_dir, read_regular, InputError, KindError, MAX_SOLUTION_BYTES,
+};
 pub use staged::{test_delay, OutputTarget};
 
 use std::fs;

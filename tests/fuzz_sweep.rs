@@ -189,7 +189,7 @@ fn set_arguments_never_panic_or_hang_and_exit_0_1_2() {
                 match parse_set(s) {
                     Ok(p) => params.push(p),
                     Err(e) => {
-                        assert!(e.starts_with("--set "), "{s:?}: {e}");
+                        assert!(e.to_string().starts_with("--set "), "{s:?}: {e}");
                         return None;
                     }
                 }
@@ -457,7 +457,7 @@ fn mutated_sweep_directories_never_panic_or_hang_and_never_pass_a_changed_result
         let t = Instant::now();
         let r = catch_unwind(AssertUnwindSafe(|| match dir.read_manifest() {
             Err(e) => {
-                assert!(!e.is_empty());
+                assert!(!e.to_string().is_empty());
                 (2u8, Vec::new())
             }
             Ok(m) => {

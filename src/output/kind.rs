@@ -13,7 +13,7 @@
 
 use std::fs::{self, File, Metadata};
 use std::io::{self, Read};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Largest `solution.json` colloc reads back (warm starts, `compare`,
 /// `plot`, `sweep collect`), bytes. A 100 000-node flagship solution is
@@ -113,20 +113,35 @@ pub fn read_regular(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, Inpu
     Ok(bytes)
 }
 
+/// Why colloc refuses to write a path ([`check_output_file`],
+/// [`check_owned_dir`]), naming it.
+#[derive(Debug, thiserror::Error)]
+pub enum KindError {
+    /// Its metadata could not be read.
+    #[error("{}: {source}", path.display())]
+    Stat { path: PathBuf, source: io::Error },
+    #[error("{}: it is {kind}; colloc writes only regular files it creates or replaces", path.display())]
+    NotAFile { path: PathBuf, kind: &'static str },
+    #[error("{}: it is {kind}; expected a directory colloc created (a symbolic link would lead its writes elsewhere)", path.display())]
+    NotADirectory { path: PathBuf, kind: &'static str },
+}
+
 /// Checks that colloc may write the file `path` (through a temporary file
 /// renamed over it): nothing is there yet, or a regular file. A device, a
 /// FIFO, a socket, a directory or a symbolic link is refused, named with
 /// what it is (renaming over it would replace the node itself).
-pub fn check_output_file(path: &Path) -> Result<(), String> {
+pub fn check_output_file(path: &Path) -> Result<(), KindError> {
     match fs::symlink_metadata(path) {
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(format!("{}: {e}", path.display())),
+        Err(source) => Err(KindError::Stat {
+            path: path.to_path_buf(),
+            source,
+        }),
         Ok(m) if m.is_file() => Ok(()),
-        Ok(m) => Err(format!(
-            "{}: it is {}; colloc writes only regular files it creates or replaces",
-            path.display(),
-            describe(&m)
-        )),
+        Ok(m) => Err(KindError::NotAFile {
+            path: path.to_path_buf(),
+            kind: describe(&m),
+        }),
     }
 }
 
@@ -134,16 +149,18 @@ pub fn check_output_file(path: &Path) -> Result<(), String> {
 /// (a sweep's `runs/`, `records/`, `figures/`, ...): missing, or a real
 /// directory, not a symbolic link (which would lead the writes elsewhere)
 /// nor any other kind of file.
-pub fn check_owned_dir(path: &Path) -> Result<(), String> {
+pub fn check_owned_dir(path: &Path) -> Result<(), KindError> {
     match fs::symlink_metadata(path) {
         Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(format!("{}: {e}", path.display())),
+        Err(source) => Err(KindError::Stat {
+            path: path.to_path_buf(),
+            source,
+        }),
         Ok(m) if m.is_dir() => Ok(()),
-        Ok(m) => Err(format!(
-            "{}: it is {}; expected a directory colloc created (a symbolic link would lead its writes elsewhere)",
-            path.display(),
-            describe(&m)
-        )),
+        Ok(m) => Err(KindError::NotADirectory {
+            path: path.to_path_buf(),
+            kind: describe(&m),
+        }),
     }
 }
 

@@ -467,14 +467,26 @@ enum Leftover<'a> {
     Stale(&'a Path),
 }
 
+/// Why [`remove_known`] kept a directory.
+#[derive(Debug, thiserror::Error)]
+enum Kept {
+    /// Listing or removing the directory itself failed.
+    #[error("{0}")]
+    Unlisted(io::Error),
+    #[error("it holds files colloc did not write or carry over: {}", .0.join(", "))]
+    Foreign(Vec<String>),
+    #[error("{}: {source}", path.display())]
+    Remove { path: PathBuf, source: io::Error },
+}
+
 /// Empties and removes `dir` if it holds only what colloc may delete: its
 /// output files (`ours`) and what `what` says lives elsewhere too. Returns
 /// why it was kept.
-fn remove_known(dir: &Path, ours: &[String], what: Leftover<'_>) -> Result<(), String> {
+fn remove_known(dir: &Path, ours: &[String], what: Leftover<'_>) -> Result<(), Kept> {
     let listed = match entries(dir, ours) {
         Ok(l) => l,
         Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(e.to_string()),
+        Err(e) => return Err(Kept::Unlisted(e)),
     };
     let mut keep = Vec::new();
     let mut remove = Vec::new();
@@ -496,15 +508,12 @@ fn remove_known(dir: &Path, ours: &[String], what: Leftover<'_>) -> Result<(), S
         }
     }
     if !keep.is_empty() {
-        return Err(format!(
-            "it holds files colloc did not write or carry over: {}",
-            keep.join(", ")
-        ));
+        return Err(Kept::Foreign(keep));
     }
     for p in remove {
-        fs::remove_file(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+        fs::remove_file(&p).map_err(|source| Kept::Remove { path: p, source })?;
     }
-    fs::remove_dir(dir).map_err(|e| e.to_string())
+    fs::remove_dir(dir).map_err(Kept::Unlisted)
 }
 
 /// The same file (hard links), or two symbolic links with the same text.

@@ -677,7 +677,7 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
     crate::output::check_output_file(path)
-        .map_err(|e| PlotError::Write(path.display().to_string(), e))?;
+        .map_err(|e| PlotError::Write(path.display().to_string(), e.to_string()))?;
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     // Removed on every failure (a full disk must not leave a partial
     // temporary file behind).

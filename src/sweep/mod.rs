@@ -25,9 +25,42 @@ use clap::Subcommand;
 
 use plan::{Manifest, SweepDir};
 use runner::{RunnerSettings, StopSignals};
-use spec::{Combine, Spec};
+use slurm::SlurmError;
+use spec::{Combine, Spec, SpecError};
 
+use crate::plot::PlotError;
 use crate::{errln, outln};
+
+/// A sweep's flags that are refused before anything is written, and what
+/// stops `collect`; each names the flag or the file.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    #[error(transparent)]
+    Slurm(#[from] SlurmError),
+    #[error("--out {}: exists and is not a directory", .0.display())]
+    OutNotADirectory(PathBuf),
+    #[error("--colloc {}: {source}", path.display())]
+    Colloc {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("--colloc {}: not an executable file", .0.display())]
+    NotExecutable(PathBuf),
+    #[error("cannot find this colloc executable ({0}); give --colloc")]
+    CurrentExe(std::io::Error),
+    /// The table's CSV could not be made.
+    #[error("{0}")]
+    Table(std::io::Error),
+    #[error("{}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Figures(#[from] PlotError),
+}
 
 #[derive(Debug, clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -137,7 +170,7 @@ fn failure(msg: impl std::fmt::Display) -> ExitCode {
 }
 
 /// The parameters from `--set` and `--file`.
-fn spec_of(a: &NewSweep) -> Result<Spec, String> {
+fn spec_of(a: &NewSweep) -> Result<Spec, SpecError> {
     let mut params = Vec::new();
     let mut zip = a.zip;
     if let Some(f) = &a.file {
@@ -153,50 +186,66 @@ fn spec_of(a: &NewSweep) -> Result<Spec, String> {
 
 /// The colloc the runs use: `--colloc` (a relative path made absolute, a
 /// bare name left to the PATH) or this one.
-fn colloc_exe(given: Option<&Path>) -> Result<PathBuf, String> {
+fn colloc_exe(given: Option<&Path>) -> Result<PathBuf, SweepError> {
     match given {
         Some(p) if p.components().count() > 1 => {
-            std::path::absolute(p).map_err(|e| format!("--colloc {}: {e}", p.display()))
+            std::path::absolute(p).map_err(|source| SweepError::Colloc {
+                path: p.to_path_buf(),
+                source,
+            })
         }
         Some(p) => Ok(p.to_path_buf()),
-        None => std::env::current_exe()
-            .map_err(|e| format!("cannot find this colloc executable ({e}); give --colloc")),
+        None => std::env::current_exe().map_err(SweepError::CurrentExe),
     }
 }
 
-fn cmd_sweep(a: &NewSweep) -> ExitCode {
-    let problem = a.problem.as_deref().expect("clap requires PROBLEM");
-    let spec = match spec_of(a) {
-        Ok(s) => s,
-        Err(e) => return usage(e),
-    };
+/// A new sweep's flags, each checked before anything is written.
+struct Checked {
+    spec: Spec,
+    out: PathBuf,
+    dir: SweepDir,
+    slurm: bool,
+    colloc: PathBuf,
+}
+
+fn check_flags(a: &NewSweep, problem: &Path) -> Result<Checked, SweepError> {
+    let spec = spec_of(a)?;
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| crate::output::default_out(problem, "sweep"));
     if out.exists() && !out.is_dir() {
-        return usage(format!(
-            "--out {}: exists and is not a directory",
-            out.display()
-        ));
+        return Err(SweepError::OutNotADirectory(out));
     }
     let dir = SweepDir::new(&out);
     let slurm = a.slurm || a.submit;
-    let colloc = match colloc_exe(a.colloc.as_deref()) {
+    let colloc = colloc_exe(a.colloc.as_deref())?;
+    if slurm {
+        slurm::check_options(&a.slurm_options, &dir)?;
+    } else if a.colloc.is_some() && !runner::is_executable(&colloc) {
+        return Err(SweepError::NotExecutable(colloc));
+    }
+    Ok(Checked {
+        spec,
+        out,
+        dir,
+        slurm,
+        colloc,
+    })
+}
+
+fn cmd_sweep(a: &NewSweep) -> ExitCode {
+    let problem = a.problem.as_deref().expect("clap requires PROBLEM");
+    let Checked {
+        spec,
+        out,
+        dir,
+        slurm,
+        colloc,
+    } = match check_flags(a, problem) {
         Ok(c) => c,
         Err(e) => return usage(e),
     };
-    // Every flag checked before anything is written.
-    if slurm {
-        if let Err(e) = slurm::check_options(&a.slurm_options, &dir) {
-            return usage(e);
-        }
-    } else if a.colloc.is_some() && !runner::is_executable(&colloc) {
-        return usage(format!(
-            "--colloc {}: not an executable file",
-            colloc.display()
-        ));
-    }
     let manifest = match plan::prepare(problem, spec, &dir) {
         Ok(m) => m,
         Err(e) => return usage(e),
@@ -212,10 +261,23 @@ fn cmd_sweep(a: &NewSweep) -> ExitCode {
         );
     }
     if slurm {
-        return slurm_mode(a, &dir, &manifest, &colloc, invalid);
+        slurm_mode(a, &dir, &manifest, &colloc, invalid)
+    } else {
+        run_here(a, &dir, &manifest, colloc, invalid)
     }
+}
+
+/// Runs the sweep's valid variants on this machine, then gathers the
+/// table.
+fn run_here(
+    a: &NewSweep,
+    dir: &SweepDir,
+    manifest: &Manifest,
+    colloc: PathBuf,
+    invalid: usize,
+) -> ExitCode {
     // One local sweep in a directory at a time (Slurm tasks share it by design).
-    let _lock = match plan::lock(&dir) {
+    let _lock = match plan::lock(dir) {
         Ok(l) => l,
         Err(e) => return usage(e),
     };
@@ -230,11 +292,11 @@ fn cmd_sweep(a: &NewSweep) -> ExitCode {
         grace: runner::GRACE,
     };
     let stop = stop_signals();
-    let tally = match runner::run_variants(&dir, &manifest, &todo, &settings, &stop) {
+    let tally = match runner::run_variants(dir, manifest, &todo, &settings, &stop) {
         Ok(t) => t,
         Err(e) => return failure(e),
     };
-    let complete = collect(&dir, &manifest, a.quiet);
+    let complete = collect(dir, manifest, a.quiet);
     if tally.interrupted {
         errln!(
             "interrupted: {} solved, {} failed this time; run the same command again to resume",
@@ -360,16 +422,17 @@ fn stop_signals() -> StopSignals {
 
 /// Writes the table (CSV and Markdown) and the figures; prints the
 /// Markdown unless quiet. Ok(true) if every valid variant solved.
-fn collect(dir: &SweepDir, m: &Manifest, quiet: bool) -> Result<bool, String> {
+fn collect(dir: &SweepDir, m: &Manifest, quiet: bool) -> Result<bool, SweepError> {
     let t = table::SweepTable::collect(dir, m);
-    let csv = t.csv()?;
+    let csv = t.csv().map_err(SweepError::Table)?;
     let md = t.markdown();
-    let w = |p: PathBuf, b: &[u8]| {
-        crate::output::write_file_atomically(&p, b).map_err(|e| format!("{}: {e}", p.display()))
+    let w = |path: PathBuf, b: &[u8]| {
+        crate::output::write_file_atomically(&path, b)
+            .map_err(|source| SweepError::Write { path, source })
     };
     w(dir.table_csv(), &csv)?;
     w(dir.table_md(), md.as_bytes())?;
-    let figs = figures::write(&t, &dir.figures()).map_err(|e| e.to_string())?;
+    let figs = figures::write(&t, &dir.figures())?;
     let counts = t.counts();
     let summary = counts
         .iter()

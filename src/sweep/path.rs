@@ -40,14 +40,55 @@ impl fmt::Display for JsonPath {
     }
 }
 
-impl std::str::FromStr for JsonPath {
-    type Err = String;
+/// Text that is not a JSON path: the text and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{text}` is not a JSON path ({why}); expected e.g. `joints[1].damping_N_m_s_per_rad`")]
+pub struct PathSyntaxError {
+    pub text: String,
+    pub why: String,
+}
 
-    fn from_str(s: &str) -> Result<JsonPath, String> {
-        let bad = |why: &str| {
-            format!(
-                "`{s}` is not a JSON path ({why}); expected e.g. `joints[1].damping_N_m_s_per_rad`"
-            )
+/// A path that does not fit a problem file ([`JsonPath::set`]): the path,
+/// the part of it that does not fit (`part`: `the problem`, or the
+/// part in backquotes) and how.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SetError {
+    #[error("{path}: {part} is {kind}, not an object with key `{key}`")]
+    NotAnObject {
+        path: JsonPath,
+        part: String,
+        kind: &'static str,
+        key: String,
+    },
+    #[error("{path}: {part} is {kind}, not an array")]
+    NotAnArray {
+        path: JsonPath,
+        part: String,
+        kind: &'static str,
+    },
+    #[error("{path}: {part} has {len} elements, no index {index}")]
+    NoIndex {
+        path: JsonPath,
+        part: String,
+        len: usize,
+        index: usize,
+    },
+    #[error("{path}: no element of {part} is named `{name}` (names: {})", names.join(", "))]
+    NoName {
+        path: JsonPath,
+        part: String,
+        name: String,
+        names: Vec<String>,
+    },
+}
+
+impl std::str::FromStr for JsonPath {
+    type Err = PathSyntaxError;
+
+    fn from_str(s: &str) -> Result<JsonPath, PathSyntaxError> {
+        let bad = |why: &str| PathSyntaxError {
+            text: s.to_string(),
+            why: why.to_string(),
         };
         let mut steps = Vec::new();
         let mut rest = s.trim();
@@ -144,64 +185,12 @@ impl JsonPath {
     /// validation then says whether the file may have it); missing objects on
     /// the way are created; an array element must exist. The error names the
     /// part of the path that does not fit the file.
-    pub fn set(&self, root: &mut Value, value: Value) -> Result<(), String> {
+    pub fn set(&self, root: &mut Value, value: Value) -> Result<(), SetError> {
         let mut v = root;
         let mut here = String::new();
         for (i, s) in self.steps.iter().enumerate() {
             let last = i + 1 == self.steps.len();
-            let shown = if here.is_empty() {
-                "the problem".to_string()
-            } else {
-                format!("`{here}`")
-            };
-            v = match s {
-                Step::Key(k) => {
-                    if v.is_null() && !here.is_empty() {
-                        *v = Value::Object(Default::default());
-                    }
-                    let Value::Object(m) = v else {
-                        return Err(format!(
-                            "{self}: {shown} is {}, not an object with key `{k}`",
-                            kind(v)
-                        ));
-                    };
-                    if !m.contains_key(k) {
-                        m.insert(
-                            k.clone(),
-                            if last {
-                                Value::Null
-                            } else {
-                                Value::Object(Default::default())
-                            },
-                        );
-                    }
-                    m.get_mut(k).expect("inserted above")
-                }
-                Step::Index(n) => {
-                    let Value::Array(a) = v else {
-                        return Err(format!("{self}: {shown} is {}, not an array", kind(v)));
-                    };
-                    let len = a.len();
-                    a.get_mut(*n).ok_or_else(|| {
-                        format!("{self}: {shown} has {len} elements, no index {n}")
-                    })?
-                }
-                Step::Named(n) => {
-                    let Value::Array(a) = v else {
-                        return Err(format!("{self}: {shown} is {}, not an array", kind(v)));
-                    };
-                    let names: Vec<String> = a
-                        .iter()
-                        .filter_map(|e| e.get("name").and_then(Value::as_str).map(String::from))
-                        .collect();
-                    a.iter_mut().find(|e| has_name(e, n)).ok_or_else(|| {
-                        format!(
-                            "{self}: no element of {shown} is named `{n}` (names: {})",
-                            names.join(", ")
-                        )
-                    })?
-                }
-            };
+            v = self.step_into(v, s, last, &here)?;
             match s {
                 Step::Key(k) if here.is_empty() => here.push_str(k),
                 Step::Key(k) => {
@@ -214,6 +203,87 @@ impl JsonPath {
         }
         *v = value;
         Ok(())
+    }
+
+    /// One step of [`JsonPath::set`] from `v`, the value at `here` (the
+    /// path so far; empty at the root): into the key (created if missing,
+    /// `null` if `last`, else an object), or the array element by index or
+    /// name.
+    fn step_into<'v>(
+        &self,
+        v: &'v mut Value,
+        s: &Step,
+        last: bool,
+        here: &str,
+    ) -> Result<&'v mut Value, SetError> {
+        let shown = if here.is_empty() {
+            "the problem".to_string()
+        } else {
+            format!("`{here}`")
+        };
+        Ok(match s {
+            Step::Key(k) => {
+                if v.is_null() && !here.is_empty() {
+                    *v = Value::Object(Default::default());
+                }
+                let Value::Object(m) = v else {
+                    return Err(SetError::NotAnObject {
+                        path: self.clone(),
+                        part: shown,
+                        kind: kind(v),
+                        key: k.clone(),
+                    });
+                };
+                if !m.contains_key(k) {
+                    m.insert(
+                        k.clone(),
+                        if last {
+                            Value::Null
+                        } else {
+                            Value::Object(Default::default())
+                        },
+                    );
+                }
+                m.get_mut(k).expect("inserted above")
+            }
+            Step::Index(n) => {
+                let Value::Array(a) = v else {
+                    return Err(SetError::NotAnArray {
+                        path: self.clone(),
+                        part: shown,
+                        kind: kind(v),
+                    });
+                };
+                let len = a.len();
+                a.get_mut(*n).ok_or_else(|| SetError::NoIndex {
+                    path: self.clone(),
+                    part: shown,
+                    len,
+                    index: *n,
+                })?
+            }
+            Step::Named(n) => {
+                let Value::Array(a) = v else {
+                    return Err(SetError::NotAnArray {
+                        path: self.clone(),
+                        part: shown,
+                        kind: kind(v),
+                    });
+                };
+                let names: Vec<String> = a
+                    .iter()
+                    .filter_map(|e| e.get("name").and_then(Value::as_str).map(String::from))
+                    .collect();
+                a.iter_mut()
+                    .find(|e| has_name(e, n))
+                    .ok_or_else(|| SetError::NoName {
+                        path: self.clone(),
+                        part: shown,
+                        name: n.clone(),
+                        names,
+                    })?
+            }
+        })
     }
 }
 
@@ -323,14 +393,14 @@ mod tests {
             .unwrap()
             .set(&mut v, json!(1));
         assert_eq!(
-            e.unwrap_err(),
+            e.unwrap_err().to_string(),
             "joints[4].c: `joints` has 2 elements, no index 4"
         );
         let e = "joints[ankle].c"
             .parse::<JsonPath>()
             .unwrap()
             .set(&mut v, json!(1));
-        assert!(e.unwrap_err().contains("names: hip, knee"));
+        assert!(e.unwrap_err().to_string().contains("names: hip, knee"));
         let a = "joints[knee].c".parse::<JsonPath>().unwrap().canonical(&v);
         let b = "joints[1].c".parse::<JsonPath>().unwrap();
         assert!(a.overlaps(&b) && a.to_string() == "joints[1].c");
@@ -340,6 +410,9 @@ mod tests {
             .parse::<JsonPath>()
             .unwrap()
             .set(&mut v, json!(1));
-        assert!(e.unwrap_err().contains("is an array, not an object"));
+        assert!(e
+            .unwrap_err()
+            .to_string()
+            .contains("is an array, not an object"));
     }
 }

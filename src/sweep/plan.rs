@@ -21,9 +21,10 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use super::path::JsonPath;
 use super::spec::{Spec, Variant};
-use crate::output::{read_regular, write_file_atomically};
-use crate::problem::{read_text_limited, Problem, MAX_PROBLEM_BYTES};
+use crate::output::{read_regular, write_file_atomically, KindError};
+use crate::problem::{read_text_limited, Problem, ProblemError, MAX_PROBLEM_BYTES};
 
 /// Largest manifest read, bytes (100 000 variants of a few parameters take
 /// about 30 MB).
@@ -31,6 +32,83 @@ pub const MAX_MANIFEST_BYTES: u64 = 256 << 20;
 
 /// The manifest's format tag.
 pub const FORMAT: &str = "colloc-sweep/1";
+
+/// Why a sweep directory cannot be planned, read or written; each names
+/// the file or the flag.
+#[derive(Debug, thiserror::Error)]
+pub enum PlanError {
+    /// A file or directory colloc would write into is of the wrong kind.
+    #[error(transparent)]
+    Layout(#[from] KindError),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A file that cannot be read (the reader's message).
+    #[error("{}: {reason}", file.display())]
+    Read { file: PathBuf, reason: String },
+    #[error("{}: not a sweep manifest ({source}); is {} a `colloc sweep` directory?", file.display(), root.display())]
+    NotAManifest {
+        file: PathBuf,
+        root: PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("{}: format `{format}`, expected `{FORMAT}`", file.display())]
+    Format { file: PathBuf, format: String },
+    #[error("{}: parameters[{i}].path `{path}` is not a JSON path of a problem file; the manifest was edited?", file.display())]
+    ManifestPath {
+        file: PathBuf,
+        i: usize,
+        path: String,
+    },
+    #[error("{}: {n} variants; expected at most {}; the manifest was edited?", file.display(), super::spec::MAX_VARIANTS)]
+    ManifestSize { file: PathBuf, n: usize },
+    #[error("{}: variants[{k}] (id `{id}`) does not fit the {n} parameters; the manifest was edited?", file.display())]
+    ManifestVariant {
+        file: PathBuf,
+        k: usize,
+        id: String,
+        n: usize,
+    },
+    #[error("another colloc sweep is running in {}; wait for it (or stop it) and run again to resume", .0.display())]
+    Locked(PathBuf),
+    #[error("{} is inside the sweep directory {}; give the problem file from outside it", problem.display(), root.display())]
+    InsideSweep { problem: PathBuf, root: PathBuf },
+    #[error("{}: {source}", file.display())]
+    Problem { file: PathBuf, source: ProblemError },
+    #[error("{}: {source}", file.display())]
+    Json {
+        file: PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("{}: solver.warm_start: {source}", file.display())]
+    WarmStart {
+        file: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("--set {first} and --set {second} set the same value of the problem ({first_canonical} and {second_canonical})")]
+    Overlap {
+        first: String,
+        second: String,
+        first_canonical: JsonPath,
+        second_canonical: JsonPath,
+    },
+    #[error("no variant of the sweep is a valid problem: {0}")]
+    NoValidVariant(String),
+    #[error("{} exists and is not a sweep directory (no sweep.json); give a new or empty --out", .0.display())]
+    NotASweep(PathBuf),
+    #[error("{} holds another sweep ({}); give a new --out, or the same problem and --set to resume it", root.display(), if *other_problem { "of another problem file" } else { "of other parameters" })]
+    AnotherSweep { root: PathBuf, other_problem: bool },
+}
+
+/// `path: error` of an I/O failure.
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> PlanError + '_ {
+    move |source| PlanError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 /// `DIR/sweep.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -113,7 +191,7 @@ impl SweepDir {
     /// directory are real directories (a symbolic link, e.g. `figures`
     /// pointing elsewhere, would lead the writes outside), and that the
     /// files it replaces there are regular files.
-    pub fn check_layout(&self) -> Result<(), String> {
+    pub fn check_layout(&self) -> Result<(), KindError> {
         for sub in [
             "variants", "runs", "records", "logs", "figures", "slurm", "resume",
         ] {
@@ -135,24 +213,27 @@ impl SweepDir {
     }
 
     /// Reads the manifest of an existing sweep.
-    pub fn read_manifest(&self) -> Result<Manifest, String> {
+    pub fn read_manifest(&self) -> Result<Manifest, PlanError> {
         let f = self.manifest();
         self.check_layout()?;
-        let text = read_text_limited(&f, MAX_MANIFEST_BYTES, "sweep manifest")
-            .map_err(|e| format!("{}: {e}", f.display()))?;
-        let m: Manifest = serde_json::from_str(&text).map_err(|e| {
-            format!(
-                "{}: not a sweep manifest ({e}); is {} a `colloc sweep` directory?",
-                f.display(),
-                self.root.display()
-            )
-        })?;
+        let text =
+            read_text_limited(&f, MAX_MANIFEST_BYTES, "sweep manifest").map_err(|reason| {
+                PlanError::Read {
+                    file: f.clone(),
+                    reason,
+                }
+            })?;
+        let m: Manifest =
+            serde_json::from_str(&text).map_err(|source| PlanError::NotAManifest {
+                file: f.clone(),
+                root: self.root.clone(),
+                source,
+            })?;
         if m.format != FORMAT {
-            return Err(format!(
-                "{}: format `{}`, expected `{FORMAT}`",
-                f.display(),
-                m.format
-            ));
+            return Err(PlanError::Format {
+                file: f,
+                format: m.format,
+            });
         }
         let n = m.spec.parameters.len();
         if let Some((i, p)) = m
@@ -160,21 +241,19 @@ impl SweepDir {
             .parameters
             .iter()
             .enumerate()
-            .find(|(_, p)| p.path.parse::<super::path::JsonPath>().is_err())
+            .find(|(_, p)| p.path.parse::<JsonPath>().is_err())
         {
-            return Err(format!(
-                "{}: parameters[{i}].path `{}` is not a JSON path of a problem file; the manifest was edited?",
-                f.display(),
-                p.path
-            ));
+            return Err(PlanError::ManifestPath {
+                file: f,
+                i,
+                path: p.path.clone(),
+            });
         }
         if m.variants.len() > super::spec::MAX_VARIANTS {
-            return Err(format!(
-                "{}: {} variants; expected at most {}; the manifest was edited?",
-                f.display(),
-                m.variants.len(),
-                super::spec::MAX_VARIANTS
-            ));
+            return Err(PlanError::ManifestSize {
+                file: f,
+                n: m.variants.len(),
+            });
         }
         // An id names files and directories (`runs/ID`): digits only, as
         // the plan writes them (no `..`, no `/`).
@@ -185,11 +264,12 @@ impl SweepDir {
                 || e.variant.id.len() > 12
                 || !e.variant.id.bytes().all(|b| b.is_ascii_digit())
         }) {
-            return Err(format!(
-                "{}: variants[{k}] (id `{}`) does not fit the {n} parameters; the manifest was edited?",
-                f.display(),
-                e.variant.id
-            ));
+            return Err(PlanError::ManifestVariant {
+                file: f,
+                k,
+                id: e.variant.id.clone(),
+                n,
+            });
         }
         Ok(m)
     }
@@ -231,21 +311,18 @@ pub fn sweep_of_run_dir(out: &Path) -> Option<PathBuf> {
 
 /// Locks the sweep directory for this process (`DIR/.lock`, flock): a
 /// second local sweep into it is refused while the first runs.
-pub fn lock(dir: &SweepDir) -> Result<File, String> {
+pub fn lock(dir: &SweepDir) -> Result<File, PlanError> {
     let path = dir.root.join(".lock");
     let f = std::fs::OpenOptions::new()
         .create(true)
         .truncate(false)
         .write(true)
         .open(&path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(io_error(&path))?;
     // SAFETY: flock on a descriptor we own.
     let r = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
     if r != 0 {
-        return Err(format!(
-            "another colloc sweep is running in {}; wait for it (or stop it) and run again to resume",
-            dir.root.display()
-        ));
+        return Err(PlanError::Locked(dir.root.clone()));
     }
     Ok(f)
 }
@@ -253,58 +330,116 @@ pub fn lock(dir: &SweepDir) -> Result<File, String> {
 /// Makes the problem file of every variant, checks each as `colloc check`
 /// does, and writes the sweep directory (or checks that an existing one
 /// holds the same sweep, to resume it). Returns the manifest.
-pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, String> {
-    let shown = problem.display();
-    if let (Ok(p), Ok(d)) = (problem.canonicalize(), dir.root.canonicalize()) {
-        if p.starts_with(&d) {
-            return Err(format!(
-                "{shown} is inside the sweep directory {}; give the problem file from outside it",
-                dir.root.display()
-            ));
+pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, PlanError> {
+    let (text, base) = read_base(problem, dir)?;
+    check_overlaps(&spec, &base)?;
+    let variants = spec.variants();
+    let checked = check_variants(&base, &spec, &variants);
+    let entries = check_warm_starts(dir, &variants, checked);
+    if let Some(e) = entries.iter().find_map(|e| e.invalid.as_ref()) {
+        if entries.iter().all(|e| e.invalid.is_some()) {
+            return Err(PlanError::NoValidVariant(e.clone()));
         }
     }
-    let text = read_text_limited(problem, MAX_PROBLEM_BYTES, "problem file")
-        .map_err(|e| format!("{shown}: {e}"))?;
-    Problem::from_json(&text).map_err(|e| format!("{shown}: {e}"))?;
-    let mut base: Value = serde_json::from_str(text.trim_start_matches('\u{feff}'))
-        .map_err(|e| format!("{shown}: {e}"))?;
+    let mut manifest = Manifest {
+        format: FORMAT.into(),
+        problem: problem.display().to_string(),
+        spec: spec.clone(),
+        variants: entries,
+    };
+    // The files are written, and their digests taken, in one pass.
+    write_dir(dir, &mut manifest, &text, &|k| {
+        pretty(&variant_value(&base, &spec, &variants[k]).0)
+    })?;
+    Ok(manifest)
+}
+
+/// The base problem file, from outside the sweep directory and valid: its
+/// text and its JSON, with a relative `solver.warm_start` made absolute.
+fn read_base(problem: &Path, dir: &SweepDir) -> Result<(String, Value), PlanError> {
+    if let (Ok(p), Ok(d)) = (problem.canonicalize(), dir.root.canonicalize()) {
+        if p.starts_with(&d) {
+            return Err(PlanError::InsideSweep {
+                problem: problem.to_path_buf(),
+                root: dir.root.clone(),
+            });
+        }
+    }
+    let file = || problem.to_path_buf();
+    let text = read_text_limited(problem, MAX_PROBLEM_BYTES, "problem file").map_err(|reason| {
+        PlanError::Read {
+            file: file(),
+            reason,
+        }
+    })?;
+    Problem::from_json(&text).map_err(|source| PlanError::Problem {
+        file: file(),
+        source,
+    })?;
+    let mut base: Value =
+        serde_json::from_str(text.trim_start_matches('\u{feff}')).map_err(|source| {
+            PlanError::Json {
+                file: file(),
+                source,
+            }
+        })?;
     absolute_warm_start(&mut base, problem)?;
+    Ok((text, base))
+}
+
+/// Refuses two parameters that set the same value of the problem (a path
+/// by name and the same by index, or one inside the other).
+fn check_overlaps(spec: &Spec, base: &Value) -> Result<(), PlanError> {
     let paths: Vec<_> = spec
         .parameters
         .iter()
-        .map(|p| p.json_path().canonical(&base))
+        .map(|p| p.json_path().canonical(base))
         .collect();
     for i in 0..paths.len() {
         for j in 0..i {
             if paths[i].overlaps(&paths[j]) {
-                return Err(format!(
-                    "--set {} and --set {} set the same value of the problem ({} and {})",
-                    spec.parameters[j].path, spec.parameters[i].path, paths[j], paths[i]
-                ));
+                return Err(PlanError::Overlap {
+                    first: spec.parameters[j].path.clone(),
+                    second: spec.parameters[i].path.clone(),
+                    first_canonical: paths[j].clone(),
+                    second_canonical: paths[i].clone(),
+                });
             }
         }
     }
-    let variants = spec.variants();
-    // A variant's problem file: the base with the variant's values set.
-    // A variant's problem file: the base with the variant's values set.
-    let value_of = |v: &Variant| -> (Value, Option<String>) {
-        let mut value = base.clone();
-        for (p, x) in spec.parameters.iter().zip(&v.values) {
-            if let Err(e) = p.json_path().set(&mut value, x.clone()) {
-                return (value, Some(e));
-            }
+    Ok(())
+}
+
+/// A variant's problem file: the base with the variant's values set, and
+/// the error of the first value that does not fit, if one does not.
+fn variant_value(base: &Value, spec: &Spec, v: &Variant) -> (Value, Option<String>) {
+    let mut value = base.clone();
+    for (p, x) in spec.parameters.iter().zip(&v.values) {
+        if let Err(e) = p.json_path().set(&mut value, x.clone()) {
+            return (value, Some(e.to_string()));
         }
-        (value, None)
-    };
-    let pretty =
-        |value: &Value| serde_json::to_string_pretty(value).expect("a Value serializes") + "\n";
-    // Checked as `check` does, on every core, from compact text (faster to
-    // make and read; an invalid variant is checked again from its file's
-    // text, for the line and column of the message). Only the errors are
-    // kept: the files are made again to be written rather than held (a
-    // gigabyte for 100 000 flagship variants).
-    let checked: Vec<(Option<String>, Option<String>)> = par_map(variants.len(), |k| {
-        let (value, mut invalid) = value_of(&variants[k]);
+    }
+    (value, None)
+}
+
+/// A problem file's text as the variants' files hold it.
+fn pretty(value: &Value) -> String {
+    serde_json::to_string_pretty(value).expect("a Value serializes") + "\n"
+}
+
+/// Each variant checked as `check` does, on every core, from compact text
+/// (faster to make and read; an invalid variant is checked again from its
+/// file's text, for the line and column of the message): its error, if
+/// invalid, and its `solver.warm_start`, if valid and it has one. Only the
+/// errors are kept: the files are made again to be written rather than
+/// held (a gigabyte for 100 000 flagship variants).
+fn check_variants(
+    base: &Value,
+    spec: &Spec,
+    variants: &[Variant],
+) -> Vec<(Option<String>, Option<String>)> {
+    par_map(variants.len(), |k| {
+        let (value, mut invalid) = variant_value(base, spec, &variants[k]);
         if invalid.is_none() {
             let compact = serde_json::to_string(&value).expect("a Value serializes");
             if Problem::from_json(&compact).is_err() {
@@ -318,9 +453,17 @@ pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, S
             _ => None,
         };
         (invalid, warm)
-    });
-    // Each distinct warm start read once: the run would refuse it (exit 2)
-    // after the sweep started; the plan says so first.
+    })
+}
+
+/// The manifest's entries: each distinct warm start read once (the run
+/// would refuse it, exit 2, after the sweep started; the plan says so
+/// first), its error that of every variant that names it.
+fn check_warm_starts(
+    dir: &SweepDir,
+    variants: &[Variant],
+    checked: Vec<(Option<String>, Option<String>)>,
+) -> Vec<Entry> {
     let mut warm_checked: std::collections::HashMap<String, Option<String>> = Default::default();
     let mut entries = Vec::with_capacity(variants.len());
     for (v, (mut invalid, warm)) in variants.iter().zip(checked) {
@@ -342,22 +485,7 @@ pub fn prepare(problem: &Path, spec: Spec, dir: &SweepDir) -> Result<Manifest, S
             invalid,
         });
     }
-    if let Some(e) = entries.iter().find_map(|e| e.invalid.as_ref()) {
-        if entries.iter().all(|e| e.invalid.is_some()) {
-            return Err(format!("no variant of the sweep is a valid problem: {e}"));
-        }
-    }
-    let mut manifest = Manifest {
-        format: FORMAT.into(),
-        problem: problem.display().to_string(),
-        spec: spec.clone(),
-        variants: entries,
-    };
-    // The files are written, and their digests taken, in one pass.
-    write_dir(dir, &mut manifest, &text, &|k| {
-        pretty(&value_of(&variants[k]).0)
-    })?;
-    Ok(manifest)
+    entries
 }
 
 /// `f(0), ..., f(n - 1)` on every core, in order.
@@ -391,7 +519,7 @@ pub fn par_map<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
 
 /// A relative `solver.warm_start` is relative to the problem file; the
 /// variants live elsewhere, so it becomes absolute.
-fn absolute_warm_start(base: &mut Value, problem: &Path) -> Result<(), String> {
+fn absolute_warm_start(base: &mut Value, problem: &Path) -> Result<(), PlanError> {
     let Some(Value::String(f)) = base.pointer("/solver/warm_start").cloned() else {
         return Ok(());
     };
@@ -399,8 +527,10 @@ fn absolute_warm_start(base: &mut Value, problem: &Path) -> Result<(), String> {
         return Ok(());
     }
     let dir = problem.parent().unwrap_or(Path::new("."));
-    let abs = std::path::absolute(dir.join(&f))
-        .map_err(|e| format!("{}: solver.warm_start: {e}", problem.display()))?;
+    let abs = std::path::absolute(dir.join(&f)).map_err(|source| PlanError::WarmStart {
+        file: problem.to_path_buf(),
+        source,
+    })?;
     base["solver"]["warm_start"] = Value::String(abs.display().to_string());
     Ok(())
 }
@@ -412,37 +542,28 @@ fn write_dir(
     m: &mut Manifest,
     base: &str,
     text_of: &(dyn Fn(usize) -> String + Sync),
-) -> Result<(), String> {
-    let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+) -> Result<(), PlanError> {
     dir.check_layout()?;
     let occupied = std::fs::read_dir(&dir.root)
         .map(|mut d| d.next().is_some())
         .unwrap_or(false);
     if occupied && !dir.manifest().exists() {
-        return Err(format!(
-            "{} exists and is not a sweep directory (no sweep.json); give a new or empty --out",
-            dir.root.display()
-        ));
+        return Err(PlanError::NotASweep(dir.root.clone()));
     }
     if dir.manifest().exists() {
         let old = dir.read_manifest()?;
         let old_base = read_text_limited(&dir.base_problem(), MAX_PROBLEM_BYTES, "base problem")
             .unwrap_or_default();
         if old.spec != m.spec || old_base != base {
-            return Err(format!(
-                "{} holds another sweep ({}); give a new --out, or the same problem and --set to resume it",
-                dir.root.display(),
-                if old_base != base {
-                    "of another problem file"
-                } else {
-                    "of other parameters"
-                }
-            ));
+            return Err(PlanError::AnotherSweep {
+                root: dir.root.clone(),
+                other_problem: old_base != base,
+            });
         }
     }
     for sub in ["variants", "runs", "records", "logs"] {
         let p = dir.root.join(sub);
-        std::fs::create_dir_all(&p).map_err(|e| io(&p, e))?;
+        std::fs::create_dir_all(&p).map_err(io_error(&p))?;
     }
     write_if_changed(&dir.base_problem(), base.as_bytes(), true)?;
     // The variants' files unsynced, on every core, then one flush of the
@@ -458,14 +579,14 @@ fn write_dir(
     for (e, digest) in m.variants.iter_mut().zip(written) {
         e.sha256 = Some(digest?);
     }
-    crate::output::sync_filesystem(&dir.root).map_err(|e| io(&dir.root, e))?;
+    crate::output::sync_filesystem(&dir.root).map_err(io_error(&dir.root))?;
     let json = serde_json::to_string(m).expect("the manifest serializes") + "\n";
     write_if_changed(&dir.manifest(), json.as_bytes(), true)
 }
 
 /// Writes a file atomically unless it already holds these bytes (a resumed
 /// sweep leaves its files, and their times, alone); `sync`: fsynced.
-fn write_if_changed(path: &Path, bytes: &[u8], sync: bool) -> Result<(), String> {
+fn write_if_changed(path: &Path, bytes: &[u8], sync: bool) -> Result<(), PlanError> {
     // (A FIFO or device there is not read: write_file_atomically refuses it.)
     let limit = bytes.len() as u64;
     if read_regular(path, limit, "file").ok().as_deref() == Some(bytes) {
@@ -476,7 +597,7 @@ fn write_if_changed(path: &Path, bytes: &[u8], sync: bool) -> Result<(), String>
     } else {
         write_new_or_replace(path, bytes)
     };
-    r.map_err(|e| format!("{}: {e}", path.display()))
+    r.map_err(io_error(path))
 }
 
 /// An unsynced write of a file nobody can be reading yet (a new sweep's

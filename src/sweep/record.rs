@@ -1,10 +1,24 @@
 //! A variant's run record (`DIR/records/ID.json`): how the sweep ran it,
 //! written by the runner and read by the checks, the table and the next run.
 
+use std::path::PathBuf;
+
 use serde::{Deserialize, Serialize};
 
 use super::plan::SweepDir;
-use crate::output::read_regular;
+use crate::output::{read_regular, InputError};
+
+/// A record that does not read, named with its file.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("{}: {source}", path.display())]
+    Read { path: PathBuf, source: InputError },
+    #[error("{}: not a run record: {source}", path.display())]
+    NotARecord {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+}
 
 /// Largest record file read, bytes (a record is a few hundred bytes).
 pub const MAX_RECORD_BYTES: u64 = 1 << 20;
@@ -58,14 +72,16 @@ pub struct Resumed {
 /// A variant's record (`DIR/records/ID.json`): None if the sweep wrote
 /// none; an error if it is not a regular file of bounded size holding a
 /// record.
-pub fn read_record(dir: &SweepDir, id: &str) -> Result<Option<Record>, String> {
+pub fn read_record(dir: &SweepDir, id: &str) -> Result<Option<Record>, RecordError> {
     let path = dir.record(id);
     if std::fs::symlink_metadata(&path).is_err() {
         return Ok(None);
     }
-    let bytes = read_regular(&path, MAX_RECORD_BYTES, "record")
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let bytes = match read_regular(&path, MAX_RECORD_BYTES, "record") {
+        Ok(b) => b,
+        Err(source) => return Err(RecordError::Read { path, source }),
+    };
     serde_json::from_slice(&bytes)
         .map(Some)
-        .map_err(|e| format!("{}: not a run record: {e}", path.display()))
+        .map_err(|source| RecordError::NotARecord { path, source })
 }

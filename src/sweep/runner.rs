@@ -21,7 +21,38 @@ use super::spec::Variant;
 use super::verify;
 use crate::backend::Status;
 use crate::output::digest::sha256_hex;
-use crate::output::{read_regular, write_file_atomically, MAX_SOLUTION_BYTES};
+use crate::output::{read_regular, write_file_atomically, KindError, MAX_SOLUTION_BYTES};
+
+/// What stops the local runner (a run that fails is recorded, not an
+/// error): a file of the sweep it cannot write, or a run it cannot start or
+/// wait for.
+#[derive(Debug, thiserror::Error)]
+pub enum RunnerError {
+    #[error(transparent)]
+    Layout(#[from] KindError),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: it is {kind}; expected a log file colloc writes", path.display())]
+    NotALog { path: PathBuf, kind: &'static str },
+    #[error("waiting for a run: {0}")]
+    Wait(std::io::Error),
+    #[error("cannot start {}: {source}", colloc.display())]
+    Start {
+        colloc: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// `path: error` of an I/O failure.
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RunnerError + '_ {
+    move |source| RunnerError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 /// The variant's own interrupted result, if it has one that checks (see
 /// `verify`) and holds Ipopt's point: what a resumed run starts from.
@@ -165,7 +196,7 @@ pub fn run_variants(
     todo: &[usize],
     settings: &RunnerSettings,
     stop: &StopSignals,
-) -> Result<Tally, String> {
+) -> Result<Tally, RunnerError> {
     let mut s = Scheduler::new(dir, manifest, todo, settings);
     let result = s.drive(stop);
     if result.is_err() {
@@ -193,7 +224,7 @@ struct Scheduler<'a> {
 }
 
 impl<'a> Scheduler<'a> {
-    fn drive(&mut self, stop: &StopSignals) -> Result<(), String> {
+    fn drive(&mut self, stop: &StopSignals) -> Result<(), RunnerError> {
         loop {
             while self.running.len() < self.settings.jobs.max(1) && !stop.any() {
                 if !self.start_next()? {
@@ -275,7 +306,7 @@ impl<'a> Scheduler<'a> {
     }
 
     /// Starts the next run (a cold retry first); false if none is left.
-    fn start_next(&mut self) -> Result<bool, String> {
+    fn start_next(&mut self) -> Result<bool, RunnerError> {
         refresh_solved(self.dir, self.manifest, &mut self.solved);
         let (k, mut warm, earlier_s, warm_failed) = if let Some((k, s)) = self.cold_retry.pop() {
             (k, None, s, true)
@@ -303,10 +334,8 @@ impl<'a> Scheduler<'a> {
                 let copy = self.dir.resume(id);
                 let parent = copy.parent().expect("a file in resume/");
                 crate::output::check_owned_dir(parent)?;
-                std::fs::create_dir_all(parent)
-                    .map_err(|e| format!("{}: {e}", parent.display()))?;
-                write_file_atomically(&copy, text.as_bytes())
-                    .map_err(|e| format!("{}: {e}", copy.display()))?;
+                std::fs::create_dir_all(parent).map_err(io_error(parent))?;
+                write_file_atomically(&copy, text.as_bytes()).map_err(io_error(&copy))?;
                 if let Some(mu) = mu {
                     extra = vec!["--ipopt".into(), format!("mu_init={mu:e}")];
                 }
@@ -342,7 +371,7 @@ impl<'a> Scheduler<'a> {
     /// Asks every running run to stop (once: a second signal would end it
     /// without writing), waits for them and records them. After a SIGTERM
     /// or SIGHUP (`grace`), first waits for the runs that got it too.
-    fn stop_all(&mut self, grace: bool) -> Result<(), String> {
+    fn stop_all(&mut self, grace: bool) -> Result<(), RunnerError> {
         self.tally.interrupted = true;
         let deadline = Instant::now()
             + if grace {
@@ -382,7 +411,7 @@ impl<'a> Scheduler<'a> {
 
     /// Records the runs that have ended; a warm-started one that did not
     /// solve goes back to be run cold.
-    fn collect_finished(&mut self, stop: &StopSignals) -> Result<(), String> {
+    fn collect_finished(&mut self, stop: &StopSignals) -> Result<(), RunnerError> {
         let mut i = 0;
         while i < self.running.len() {
             let code = match self.running[i].child.try_wait() {
@@ -391,7 +420,7 @@ impl<'a> Scheduler<'a> {
                     i += 1;
                     continue;
                 }
-                Err(e) => return Err(format!("waiting for a run: {e}")),
+                Err(e) => return Err(RunnerError::Wait(e)),
             };
             let r = self.running.swap_remove(i);
             let v = self.variants[r.k];
@@ -442,7 +471,7 @@ fn finish(
     code: Option<i32>,
     tally: &mut Tally,
     solved: &mut [bool],
-) -> Result<String, String> {
+) -> Result<String, RunnerError> {
     let id = &variants[r.k].id;
     let wall = r.earlier_s + r.started.elapsed().as_secs_f64();
     let fresh = fresh_solution(dir, id, r.before);
@@ -462,8 +491,8 @@ fn finish(
         resumed: r.resumed.clone(),
     };
     let json = serde_json::to_string_pretty(&record).expect("a record serializes") + "\n";
-    write_file_atomically(&dir.record(id), json.as_bytes())
-        .map_err(|e| format!("{}: {e}", dir.record(id).display()))?;
+    let path = dir.record(id);
+    write_file_atomically(&path, json.as_bytes()).map_err(io_error(&path))?;
     match status {
         Some(Status::Solved) => {
             tally.solved += 1;
@@ -566,7 +595,7 @@ fn spawn(
     warm_file: Option<&Path>,
     extra: &[String],
     settings: &RunnerSettings,
-) -> Result<(Child, Vec<String>), String> {
+) -> Result<(Child, Vec<String>), RunnerError> {
     let log_path = dir.log(id);
     // Appended: a cold retry keeps the failed warm attempt's log above it.
     // Neither a link out of the sweep (O_NOFOLLOW) nor a FIFO (O_NONBLOCK,
@@ -578,22 +607,19 @@ fn spawn(
             .append(true)
             .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
             .open(&log_path)
-            .map_err(|e| format!("{}: {e}", log_path.display()))?
+            .map_err(io_error(&log_path))?
     };
     match log.metadata() {
         Ok(m) if m.is_file() => {}
         Ok(m) => {
-            return Err(format!(
-                "{}: it is {}; expected a log file colloc writes",
-                log_path.display(),
-                crate::output::kind::describe(&m)
-            ))
+            return Err(RunnerError::NotALog {
+                path: log_path,
+                kind: crate::output::kind::describe(&m),
+            })
         }
-        Err(e) => return Err(format!("{}: {e}", log_path.display())),
+        Err(e) => return Err(io_error(&log_path)(e)),
     }
-    let err = log
-        .try_clone()
-        .map_err(|e| format!("{}: {e}", log_path.display()))?;
+    let err = log.try_clone().map_err(io_error(&log_path))?;
     let mut args: Vec<String> = vec![
         "run".into(),
         dir.variant_file(id).display().to_string(),
@@ -635,9 +661,10 @@ fn spawn(
             });
         }
     }
-    let child = cmd
-        .spawn()
-        .map_err(|e| format!("cannot start {}: {e}", settings.colloc.display()))?;
+    let child = cmd.spawn().map_err(|source| RunnerError::Start {
+        colloc: settings.colloc.clone(),
+        source,
+    })?;
     Ok((child, args))
 }
 

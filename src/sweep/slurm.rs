@@ -6,9 +6,51 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, ExitStatus};
 
 use super::plan::{Manifest, SweepDir};
+
+/// A Slurm option refused, or a Slurm command that failed; each names the
+/// flag (a refused value with its control characters escaped) or the file.
+#[derive(Debug, thiserror::Error)]
+pub enum SlurmError {
+    #[error("--slurm: the sweep directory {} has a space, a quote, a backslash, a control character or `%`, which an `#SBATCH --output` line cannot hold; choose another --out", escape_controls(.0))]
+    Directory(String),
+    #[error(
+        "{flag} `{}`: expected one word, without spaces, quotes, backslashes or control characters",
+        escape_controls(value)
+    )]
+    NotAWord { flag: &'static str, value: String },
+    #[error("--sbatch-option `{}`: expected an sbatch option on one line, without control characters, e.g. --sbatch-option=--qos=short", escape_controls(.0))]
+    SbatchOption(String),
+    #[error("--sbatch-option `{option}`: colloc sets {name} itself (one array task per chunk, one CPU, its logs)")]
+    SbatchOptionOwned { option: String, name: String },
+    #[error("--sbatch-setup `{}`: {why}; give one shell line per --sbatch-setup, e.g. --sbatch-setup 'module load ipopt'", escape_controls(line))]
+    SetupLine { line: String, why: String },
+    #[error("no array tasks to run of {0}")]
+    NoTasks(usize),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A file that cannot be read (the reader's message).
+    #[error("{}: {reason}", file.display())]
+    Read { file: PathBuf, reason: String },
+    #[error("cannot run squeue ({0})")]
+    Squeue(std::io::Error),
+    #[error("squeue failed ({status}): {stderr}")]
+    SqueueFailed { status: ExitStatus, stderr: String },
+    #[error("--submit: cannot run sbatch ({source}); is this a Slurm login node? The script is {}", script.display())]
+    Sbatch {
+        source: std::io::Error,
+        script: PathBuf,
+    },
+    #[error("--submit: sbatch failed ({status}): {stderr}")]
+    SbatchFailed { status: ExitStatus, stderr: String },
+    #[error("--submit: sbatch printed no job id: `{0}`")]
+    NoJobId(String),
+}
 
 /// The job array's resources and where things are on the cluster.
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -64,13 +106,10 @@ pub fn chunks(m: &Manifest, chunk_size: usize) -> Vec<Vec<usize>> {
 
 /// Checks the options and the directory for an `#SBATCH` script (which
 /// sbatch reads word by word, without shell quoting).
-pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> {
+pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), SlurmError> {
     let shown = dir.root.display().to_string();
     if !sbatch_word(&shown) || shown.contains('%') {
-        return Err(format!(
-            "--slurm: the sweep directory {} has a space, a quote, a backslash, a control character or `%`, which an `#SBATCH --output` line cannot hold; choose another --out",
-            escape_controls(&shown)
-        ));
+        return Err(SlurmError::Directory(shown));
     }
     for (flag, v) in [
         ("--job-name", &opts.job_name),
@@ -81,19 +120,16 @@ pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> 
     ] {
         if let Some(v) = v {
             if !sbatch_word(v) {
-                return Err(format!(
-                    "{flag} `{}`: expected one word, without spaces, quotes, backslashes or control characters",
-                    escape_controls(v)
-                ));
+                return Err(SlurmError::NotAWord {
+                    flag,
+                    value: v.clone(),
+                });
             }
         }
     }
     for o in &opts.sbatch_option {
         if !o.starts_with('-') || o.contains(char::is_control) {
-            return Err(format!(
-                "--sbatch-option `{}`: expected an sbatch option on one line, without control characters, e.g. --sbatch-option=--qos=short",
-                escape_controls(o)
-            ));
+            return Err(SlurmError::SbatchOption(o.clone()));
         }
         let name = o.split(['=', ' ']).next().unwrap_or("");
         if [
@@ -108,9 +144,10 @@ pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> 
         ]
         .contains(&name)
         {
-            return Err(format!(
-                "--sbatch-option `{o}`: colloc sets {name} itself (one array task per chunk, one CPU, its logs)"
-            ));
+            return Err(SlurmError::SbatchOptionOwned {
+                option: o.clone(),
+                name: name.to_string(),
+            });
         }
     }
     for line in &opts.sbatch_setup {
@@ -125,12 +162,12 @@ pub fn check_options(opts: &SlurmOptions, dir: &SweepDir) -> Result<(), String> 
 /// lines after it; what is refused is what cannot be one line (a NUL, a
 /// newline or carriage return, any other control character but a tab), an
 /// empty line and, where bash is at hand, a line `bash -n` does not accept.
-pub fn check_setup_line(line: &str) -> Result<(), String> {
+pub fn check_setup_line(line: &str) -> Result<(), SlurmError> {
     let refuse = |why: &str| {
-        Err(format!(
-            "--sbatch-setup `{}`: {why}; give one shell line per --sbatch-setup, e.g. --sbatch-setup 'module load ipopt'",
-            escape_controls(line)
-        ))
+        Err(SlurmError::SetupLine {
+            line: line.to_string(),
+            why: why.to_string(),
+        })
     };
     if line.contains('\0') {
         return refuse("holds a NUL character");
@@ -264,16 +301,44 @@ pub fn write_script(
     colloc: &Path,
     cold: bool,
     run: &[usize],
-) -> Result<(PathBuf, usize), String> {
+) -> Result<(PathBuf, usize), SlurmError> {
     check_options(opts, dir)?;
-    let shown = dir.root.display().to_string();
-    let chunk_size = opts.chunk_size as usize;
-    let tasks = chunks(m, chunk_size).len();
+    let tasks = chunks(m, opts.chunk_size as usize).len();
     if run.is_empty() || run.iter().any(|&t| t >= tasks) {
-        return Err(format!("no array tasks to run of {tasks}"));
+        return Err(SlurmError::NoTasks(tasks));
     }
     let logs = dir.slurm().join("logs");
-    std::fs::create_dir_all(&logs).map_err(|e| format!("{}: {e}", logs.display()))?;
+    std::fs::create_dir_all(&logs).map_err(|source| SlurmError::Io {
+        path: logs.clone(),
+        source,
+    })?;
+    let mut s = script_header(dir, m, opts, run, tasks);
+    s.push_str(&script_body(dir, opts, colloc, cold));
+    let path = dir.slurm().join("sweep.sbatch");
+    crate::output::write_file_atomically(&path, s.as_bytes()).map_err(|source| SlurmError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755));
+    }
+    Ok((path, run.len()))
+}
+
+/// The script's first lines: what it is, how to submit it and gather its
+/// results, and its `#SBATCH` lines (the array of the tasks `run` of
+/// `tasks`, one CPU each, the logs, the resources).
+fn script_header(
+    dir: &SweepDir,
+    m: &Manifest,
+    opts: &SlurmOptions,
+    run: &[usize],
+    tasks: usize,
+) -> String {
+    let shown = dir.root.display().to_string();
+    let chunk_size = opts.chunk_size as usize;
     let mut s = String::new();
     let _ = writeln!(s, "#!/bin/bash");
     let _ = writeln!(
@@ -313,6 +378,13 @@ pub fn write_script(
     for o in &opts.sbatch_option {
         let _ = writeln!(s, "#SBATCH {o}");
     }
+    s
+}
+
+/// The script's commands: one thread per solve, the set-up lines, then the
+/// array task as `colloc sweep task`.
+fn script_body(dir: &SweepDir, opts: &SlurmOptions, colloc: &Path, cold: bool) -> String {
+    let mut s = String::new();
     let _ = writeln!(s, "set -eo pipefail");
     let _ = writeln!(s, "# One thread per solve (Ipopt with MUMPS is serial).");
     let _ = writeln!(s, "export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1");
@@ -328,32 +400,29 @@ pub fn write_script(
     let _ = writeln!(s, "set -u");
     let _ = writeln!(
         s,
-        "exec {} sweep task {} --task \"$SLURM_ARRAY_TASK_ID\" --chunk-size {chunk_size}{}",
+        "exec {} sweep task {} --task \"$SLURM_ARRAY_TASK_ID\" --chunk-size {}{}",
         quote(&colloc.display().to_string()),
-        quote(&shown),
+        quote(&dir.root.display().to_string()),
+        opts.chunk_size,
         if cold { " --cold" } else { "" }
     );
-    let path = dir.slurm().join("sweep.sbatch");
-    crate::output::write_file_atomically(&path, s.as_bytes())
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755));
-    }
-    Ok((path, run.len()))
+    s
 }
 
 /// The job ids in `DIR/slurm/jobs` that `squeue` still lists (pending,
 /// running, ...): Ok(empty) if none or there is no job list; an error if
 /// squeue cannot be asked.
-pub fn queued_jobs(dir: &SweepDir) -> Result<Vec<String>, String> {
+pub fn queued_jobs(dir: &SweepDir) -> Result<Vec<String>, SlurmError> {
     let jobs = dir.slurm().join("jobs");
     if std::fs::symlink_metadata(&jobs).is_err() {
         return Ok(Vec::new());
     }
-    let ours = crate::problem::read_text_limited(&jobs, 1 << 20, "job list")
-        .map_err(|e| format!("{}: {e}", jobs.display()))?;
+    let ours = crate::problem::read_text_limited(&jobs, 1 << 20, "job list").map_err(|reason| {
+        SlurmError::Read {
+            file: jobs.clone(),
+            reason,
+        }
+    })?;
     let ours: Vec<&str> = ours
         .lines()
         .map(str::trim)
@@ -367,13 +436,12 @@ pub fn queued_jobs(dir: &SweepDir) -> Result<Vec<String>, String> {
     let out = Command::new("squeue")
         .args(["-h", "-o", "%F"])
         .output()
-        .map_err(|e| format!("cannot run squeue ({e})"))?;
+        .map_err(SlurmError::Squeue)?;
     if !out.status.success() {
-        return Err(format!(
-            "squeue failed ({}): {}",
-            out.status,
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
+        return Err(SlurmError::SqueueFailed {
+            status: out.status,
+            stderr: String::from_utf8_lossy(&out.stderr).trim().to_string(),
+        });
     }
     let listed = String::from_utf8_lossy(&out.stdout);
     let listed: std::collections::BTreeSet<&str> = listed.lines().map(str::trim).collect();
@@ -387,31 +455,25 @@ pub fn queued_jobs(dir: &SweepDir) -> Result<Vec<String>, String> {
 }
 
 /// `sbatch --parsable SCRIPT`: the job id. Appends it to `DIR/slurm/jobs`.
-pub fn submit(dir: &SweepDir, script: &Path) -> Result<String, String> {
+pub fn submit(dir: &SweepDir, script: &Path) -> Result<String, SlurmError> {
     let out = Command::new("sbatch")
         .arg("--parsable")
         .arg(script)
         .output()
-        .map_err(|e| {
-            format!(
-                "--submit: cannot run sbatch ({e}); is this a Slurm login node? The script is {}",
-                script.display()
-            )
+        .map_err(|source| SlurmError::Sbatch {
+            source,
+            script: script.to_path_buf(),
         })?;
     if !out.status.success() {
-        return Err(format!(
-            "--submit: sbatch failed ({}): {}",
-            out.status,
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
+        return Err(SlurmError::SbatchFailed {
+            status: out.status,
+            stderr: String::from_utf8_lossy(&out.stderr).trim().to_string(),
+        });
     }
     let text = String::from_utf8_lossy(&out.stdout);
     let id = text.trim().split(';').next().unwrap_or("").to_string();
     if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
-        return Err(format!(
-            "--submit: sbatch printed no job id: `{}`",
-            text.trim()
-        ));
+        return Err(SlurmError::NoJobId(text.trim().to_string()));
     }
     let jobs = dir.slurm().join("jobs");
     // (Not a FIFO or device: that is refused by the write below.)
@@ -420,6 +482,6 @@ pub fn submit(dir: &SweepDir, script: &Path) -> Result<String, String> {
     prev.push_str(&id);
     prev.push('\n');
     crate::output::write_file_atomically(&jobs, prev.as_bytes())
-        .map_err(|e| format!("{}: {e}", jobs.display()))?;
+        .map_err(|source| SlurmError::Io { path: jobs, source })?;
     Ok(id)
 }

@@ -2,12 +2,12 @@
 //! `--set PATH=VALUES` or in a sweep file, combined as a full grid or
 //! zipped, and the variants that result.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use super::path::JsonPath;
+use super::path::{JsonPath, PathSyntaxError};
 
 /// Largest number of variants one sweep may have.
 pub const MAX_VARIANTS: usize = 100_000;
@@ -54,18 +54,97 @@ pub struct Variant {
     pub position: Vec<usize>,
 }
 
+/// Values that do not read ([`parse_values`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ValuesError {
+    #[error("no values")]
+    None,
+    #[error("`{0}`: a range is START:STOP:COUNT (three fields, e.g. 0:3.5:15)")]
+    RangeFields(String),
+    #[error("an empty value in the list")]
+    EmptyItem,
+    #[error("range {end} `{text}` is not a finite number")]
+    NotFinite { end: &'static str, text: String },
+    #[error("range count `{0}` is not a whole number")]
+    NotACount(String),
+    #[error("range count {0}: expected 1 to {MAX_VARIANTS} values")]
+    Count(usize),
+    #[error("range {start}:{stop}:1 has one value but two ends; give START:START:1 or a count of at least 2")]
+    OneValueTwoEnds { start: String, stop: String },
+}
+
+/// A sweep's parameters that are refused: from `--set` (named with the
+/// argument), a sweep file (named with the file and the JSON path in it)
+/// or together.
+#[derive(Debug, thiserror::Error)]
+pub enum SpecError {
+    #[error("--set {0}: expected PATH=VALUES, e.g. grid.nodes=51,101")]
+    SetSyntax(String),
+    #[error("--set {arg}: {source}")]
+    SetPath {
+        arg: String,
+        source: PathSyntaxError,
+    },
+    #[error("--set {arg}: {source}")]
+    SetValues { arg: String, source: ValuesError },
+    /// The sweep file cannot be read (the reader's message).
+    #[error("{}: {reason}", file.display())]
+    FileRead { file: PathBuf, reason: String },
+    #[error("{}: {path}: {source}", file.display())]
+    FileSyntax {
+        file: PathBuf,
+        path: String,
+        source: serde_json::Error,
+    },
+    #[error("{}: set[{i}].path: {source}", file.display())]
+    FilePath {
+        file: PathBuf,
+        i: usize,
+        source: PathSyntaxError,
+    },
+    #[error("{}: set[{i}].values: {source}", file.display())]
+    FileValues {
+        file: PathBuf,
+        i: usize,
+        source: ValuesError,
+    },
+    #[error("{}: set[{i}].values: expected a non-empty array or a range \"START:STOP:COUNT\", got {got}", file.display())]
+    FileValuesKind { file: PathBuf, i: usize, got: Value },
+    #[error("nothing to sweep: give at least one --set PATH=VALUES (or --file)")]
+    Nothing,
+    #[error("--set {0}: the path is swept twice")]
+    Twice(String),
+    #[error(
+        "--zip: every parameter needs the same number of values; {first} has {n}, {other} has {m}"
+    )]
+    ZipLengths {
+        first: String,
+        n: usize,
+        other: String,
+        m: usize,
+    },
+    #[error("the sweep has {0} variants; expected 1 to {MAX_VARIANTS}")]
+    Count(usize),
+}
+
 /// `PATH=VALUES`: VALUES is `START:STOP:COUNT` (COUNT evenly spaced values
 /// from START to STOP, both included) or a comma-separated list: of JSON
 /// values (`3.17`, `true`, `"a,b"`, `[0.014,-0.228]`), or else of bare
 /// words (`trapezoidal,hermite-simpson`, each JSON if it parses).
-pub fn parse_set(arg: &str) -> Result<Parameter, String> {
+pub fn parse_set(arg: &str) -> Result<Parameter, SpecError> {
     let (path, values) = arg
         .split_once('=')
-        .ok_or_else(|| format!("--set {arg}: expected PATH=VALUES, e.g. grid.nodes=51,101"))?;
+        .ok_or_else(|| SpecError::SetSyntax(arg.into()))?;
     let path = path.trim();
     path.parse::<JsonPath>()
-        .map_err(|e| format!("--set {arg}: {e}"))?;
-    let values = parse_values(values.trim()).map_err(|e| format!("--set {arg}: {e}"))?;
+        .map_err(|source| SpecError::SetPath {
+            arg: arg.into(),
+            source,
+        })?;
+    let values = parse_values(values.trim()).map_err(|source| SpecError::SetValues {
+        arg: arg.into(),
+        source,
+    })?;
     Ok(Parameter {
         path: path.to_string(),
         values,
@@ -73,18 +152,16 @@ pub fn parse_set(arg: &str) -> Result<Parameter, String> {
 }
 
 /// A range `START:STOP:COUNT` or a comma-separated list.
-pub fn parse_values(s: &str) -> Result<Vec<Value>, String> {
+pub fn parse_values(s: &str) -> Result<Vec<Value>, ValuesError> {
     if s.is_empty() {
-        return Err("no values".into());
+        return Err(ValuesError::None);
     }
     let parts: Vec<&str> = s.split(':').collect();
     if parts.len() == 3 {
         return range(parts[0], parts[1], parts[2]);
     }
     if parts.len() != 1 {
-        return Err(format!(
-            "`{s}`: a range is START:STOP:COUNT (three fields, e.g. 0:3.5:15)"
-        ));
+        return Err(ValuesError::RangeFields(s.into()));
     }
     // JSON items first, so strings and arrays may hold commas
     // (`"a,b"`, `[0.014,-0.228]`); else plain comma-separated words.
@@ -96,35 +173,37 @@ pub fn parse_values(s: &str) -> Result<Vec<Value>, String> {
     s.split(',').map(|v| list_item(v.trim())).collect()
 }
 
-fn list_item(s: &str) -> Result<Value, String> {
+fn list_item(s: &str) -> Result<Value, ValuesError> {
     if s.is_empty() {
-        return Err("an empty value in the list".into());
+        return Err(ValuesError::EmptyItem);
     }
     Ok(serde_json::from_str::<Value>(s).unwrap_or_else(|_| Value::String(s.to_string())))
 }
 
-fn range(start: &str, stop: &str, count: &str) -> Result<Vec<Value>, String> {
-    let num = |s: &str, what: &str| {
+fn range(start: &str, stop: &str, count: &str) -> Result<Vec<Value>, ValuesError> {
+    let num = |s: &str, end: &'static str| {
         s.trim()
             .parse::<f64>()
             .ok()
             .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("range {what} `{s}` is not a finite number"))
+            .ok_or_else(|| ValuesError::NotFinite {
+                end,
+                text: s.into(),
+            })
     };
     let (a, b) = (num(start, "start")?, num(stop, "stop")?);
     let n: usize = count
         .trim()
         .parse()
-        .map_err(|_| format!("range count `{count}` is not a whole number"))?;
+        .map_err(|_| ValuesError::NotACount(count.into()))?;
     if n == 0 || n > MAX_VARIANTS {
-        return Err(format!(
-            "range count {n}: expected 1 to {MAX_VARIANTS} values"
-        ));
+        return Err(ValuesError::Count(n));
     }
     if n == 1 && a != b {
-        return Err(format!(
-            "range {start}:{stop}:1 has one value but two ends; give START:START:1 or a count of at least 2"
-        ));
+        return Err(ValuesError::OneValueTwoEnds {
+            start: start.into(),
+            stop: stop.into(),
+        });
     }
     let integers = [start, stop]
         .iter()
@@ -173,29 +252,42 @@ struct SetEntry {
 }
 
 /// Reads a sweep file; errors name the JSON path in it.
-pub fn read_sweep_file(file: &Path) -> Result<(Vec<Parameter>, bool), String> {
-    let shown = file.display();
-    let text = crate::problem::read_text_limited(file, 16 << 20, "sweep file")
-        .map_err(|e| format!("{shown}: {e}"))?;
+pub fn read_sweep_file(file: &Path) -> Result<(Vec<Parameter>, bool), SpecError> {
+    let text =
+        crate::problem::read_text_limited(file, 16 << 20, "sweep file").map_err(|reason| {
+            SpecError::FileRead {
+                file: file.into(),
+                reason,
+            }
+        })?;
     let de = &mut serde_json::Deserializer::from_str(&text);
-    let f: SweepFile = serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        format!("{shown}: {path}: {}", e.into_inner())
+    let f: SweepFile = serde_path_to_error::deserialize(de).map_err(|e| SpecError::FileSyntax {
+        file: file.into(),
+        path: e.path().to_string(),
+        source: e.into_inner(),
     })?;
     let mut params = Vec::new();
     for (i, s) in f.set.iter().enumerate() {
         s.path
             .parse::<JsonPath>()
-            .map_err(|e| format!("{shown}: set[{i}].path: {e}"))?;
+            .map_err(|source| SpecError::FilePath {
+                file: file.into(),
+                i,
+                source,
+            })?;
         let values = match &s.values {
-            Value::String(r) => {
-                parse_values(r).map_err(|e| format!("{shown}: set[{i}].values: {e}"))?
-            }
+            Value::String(r) => parse_values(r).map_err(|source| SpecError::FileValues {
+                file: file.into(),
+                i,
+                source,
+            })?,
             Value::Array(a) if !a.is_empty() => a.clone(),
             other => {
-                return Err(format!(
-                    "{shown}: set[{i}].values: expected a non-empty array or a range \"START:STOP:COUNT\", got {other}"
-                ))
+                return Err(SpecError::FileValuesKind {
+                    file: file.into(),
+                    i,
+                    got: other.clone(),
+                })
             }
         };
         params.push(Parameter {
@@ -209,24 +301,24 @@ pub fn read_sweep_file(file: &Path) -> Result<(Vec<Parameter>, bool), String> {
 impl Spec {
     /// Checks the parameters: at least one, no path twice, equal lengths
     /// when zipped, a bounded number of variants.
-    pub fn new(parameters: Vec<Parameter>, combine: Combine) -> Result<Spec, String> {
+    pub fn new(parameters: Vec<Parameter>, combine: Combine) -> Result<Spec, SpecError> {
         if parameters.is_empty() {
-            return Err("nothing to sweep: give at least one --set PATH=VALUES (or --file)".into());
+            return Err(SpecError::Nothing);
         }
         for (i, p) in parameters.iter().enumerate() {
             if parameters[..i].iter().any(|q| q.path == p.path) {
-                return Err(format!("--set {}: the path is swept twice", p.path));
+                return Err(SpecError::Twice(p.path.clone()));
             }
         }
         if combine == Combine::Zip {
             let n = parameters[0].values.len();
             if let Some(p) = parameters.iter().find(|p| p.values.len() != n) {
-                return Err(format!(
-                    "--zip: every parameter needs the same number of values; {} has {n}, {} has {}",
-                    parameters[0].path,
-                    p.path,
-                    p.values.len()
-                ));
+                return Err(SpecError::ZipLengths {
+                    first: parameters[0].path.clone(),
+                    n,
+                    other: p.path.clone(),
+                    m: p.values.len(),
+                });
             }
         }
         let spec = Spec {
@@ -235,9 +327,7 @@ impl Spec {
         };
         let n = spec.count();
         if n == 0 || n > MAX_VARIANTS {
-            return Err(format!(
-                "the sweep has {n} variants; expected 1 to {MAX_VARIANTS}"
-            ));
+            return Err(SpecError::Count(n));
         }
         Ok(spec)
     }
@@ -323,10 +413,18 @@ mod tests {
                 json!(true)
             ]
         );
-        assert!(parse_values("0:1").is_err());
-        assert!(parse_values("0:1:0").is_err());
-        assert!(parse_values("a:1:3").is_err());
-        assert!(parse_values("1,,2").is_err());
+        assert_eq!(
+            parse_values("0:1"),
+            Err(ValuesError::RangeFields("0:1".into()))
+        );
+        assert_eq!(parse_values("0:1:0"), Err(ValuesError::Count(0)));
+        let e = parse_values("a:1:3").unwrap_err();
+        assert_eq!(e.to_string(), "range start `a` is not a finite number");
+        assert_eq!(parse_values("1,,2"), Err(ValuesError::EmptyItem));
+        assert_eq!(
+            parse_values("1:2:1").unwrap_err().to_string(),
+            "range 1:2:1 has one value but two ends; give START:START:1 or a count of at least 2"
+        );
         assert_eq!(
             parse_values(r#""a,b",[0.01,-0.2]"#).unwrap(),
             vec![json!("a,b"), json!([0.01, -0.2])]
@@ -344,8 +442,26 @@ mod tests {
         assert_eq!(v[4].values, vec![json!(101), json!(0.5)]);
         assert_eq!(v[4].position, vec![1, 1]);
         assert_eq!(v[0].distance(&v[5]), 3);
-        assert!(Spec::new(vec![a.clone(), b], Combine::Zip).is_err());
-        assert!(Spec::new(vec![a.clone(), a], Combine::Grid).is_err());
-        assert!(parse_set("grid.nodes").is_err());
+        let e = Spec::new(vec![a.clone(), b], Combine::Zip).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "--zip: every parameter needs the same number of values; grid.nodes has 2, joints[1].damping_N_m_s_per_rad has 3"
+        );
+        let e = Spec::new(vec![a.clone(), a], Combine::Grid).unwrap_err();
+        assert!(
+            matches!(&e, SpecError::Twice(p) if p == "grid.nodes"),
+            "{e}"
+        );
+        let e = parse_set("grid.nodes").unwrap_err();
+        assert!(
+            matches!(&e, SpecError::SetSyntax(a) if a == "grid.nodes"),
+            "{e}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "--set grid.nodes: expected PATH=VALUES, e.g. grid.nodes=51,101"
+        );
+        let e = parse_set("a..b=1").unwrap_err();
+        assert!(matches!(e, SpecError::SetPath { .. }), "{e}");
     }
 }

@@ -204,7 +204,7 @@ impl SweepTable {
     }
 
     /// The CSV: one row per variant, every number unrounded.
-    pub fn csv(&self) -> Result<Vec<u8>, String> {
+    pub fn csv(&self) -> std::io::Result<Vec<u8>> {
         let claims = self.claims();
         let joints = self.joints();
         let mut w = csv::Writer::from_writer(Vec::new());
@@ -229,7 +229,7 @@ impl SweepTable {
             header.push(format!("holds: {c}"));
             header.push(format!("measured: {c}"));
         }
-        w.write_record(&header).map_err(|e| e.to_string())?;
+        w.write_record(&header)?;
         for r in &self.rows {
             let mut rec: Vec<String> = vec![r.id.clone()];
             rec.extend(r.values.iter().map(plain));
@@ -256,15 +256,41 @@ impl SweepTable {
                     None => rec.extend([String::new(), String::new()]),
                 }
             }
-            w.write_record(&rec).map_err(|e| e.to_string())?;
+            w.write_record(&rec)?;
         }
-        w.into_inner().map_err(|e| e.to_string())
+        w.into_inner().map_err(|e| e.into_error())
     }
 
     /// Markdown: the runs, then the findings (a row per claim, a column per
     /// variant), then the variants that did not solve, with why.
     pub fn markdown(&self) -> String {
         let mut s = String::new();
+        self.runs_markdown(&mut s);
+        self.findings_markdown(&mut s);
+        let jumps = self.jumps(crate::report::bench::DEFAULT_JUMP_TOL);
+        if !jumps.is_empty() {
+            s.push('\n');
+            for j in jumps {
+                let _ = writeln!(s, "- {j}");
+            }
+        }
+        let failed: Vec<&Row> = self
+            .rows
+            .iter()
+            .filter(|r| r.status != "solved" && !r.message.is_empty())
+            .collect();
+        if !failed.is_empty() {
+            s.push('\n');
+            for r in failed {
+                let _ = writeln!(s, "- {} ({}): {}", r.id, r.status, r.message);
+            }
+        }
+        s
+    }
+
+    /// The table of the runs: a row per variant, its values, how it ran and
+    /// its objective's parts.
+    fn runs_markdown(&self, s: &mut String) {
         let joints = self.joints();
         let mut head: Vec<String> = vec!["variant".into()];
         head.extend(self.parameters.iter().cloned());
@@ -283,7 +309,7 @@ impl SweepTable {
         );
         head.push(format!("tracking RMS {} (deg)", joints.join(" / ")));
         head.push("findings holding".into());
-        table_head(&mut s, &head);
+        table_head(s, &head);
         for r in &self.rows {
             let part = |p: &str| num(r.objective.get(p).copied().flatten(), 6);
             let mut cells: Vec<String> = vec![r.id.clone()];
@@ -305,48 +331,35 @@ impl SweepTable {
                 Some(h) => format!("{h} of {n}"),
                 None => "-".into(),
             });
-            table_row(&mut s, &cells);
+            table_row(s, &cells);
         }
+    }
+
+    /// The table of the paper's findings, if any: a row per claim, a column
+    /// per variant, whether it holds.
+    fn findings_markdown(&self, s: &mut String) {
         let claims = self.claims();
-        if !claims.is_empty() {
-            s.push('\n');
-            let mut head = vec![format!("the paper \\ {}", self.parameters.join(", "))];
-            head.extend(
-                self.rows
-                    .iter()
-                    .map(|r| r.values.iter().map(plain).collect::<Vec<_>>().join(", ")),
-            );
-            table_head(&mut s, &head);
-            for c in &claims {
-                let mut cells = vec![c.clone()];
-                cells.extend(self.rows.iter().map(|r| {
-                    r.findings
-                        .get(c)
-                        .map(|f| yes_no(f.holds).to_string())
-                        .unwrap_or_else(|| "-".into())
-                }));
-                table_row(&mut s, &cells);
-            }
+        if claims.is_empty() {
+            return;
         }
-        let jumps = self.jumps(crate::report::bench::DEFAULT_JUMP_TOL);
-        if !jumps.is_empty() {
-            s.push('\n');
-            for j in jumps {
-                let _ = writeln!(s, "- {j}");
-            }
+        s.push('\n');
+        let mut head = vec![format!("the paper \\ {}", self.parameters.join(", "))];
+        head.extend(
+            self.rows
+                .iter()
+                .map(|r| r.values.iter().map(plain).collect::<Vec<_>>().join(", ")),
+        );
+        table_head(s, &head);
+        for c in &claims {
+            let mut cells = vec![c.clone()];
+            cells.extend(self.rows.iter().map(|r| {
+                r.findings
+                    .get(c)
+                    .map(|f| yes_no(f.holds).to_string())
+                    .unwrap_or_else(|| "-".into())
+            }));
+            table_row(s, &cells);
         }
-        let failed: Vec<&Row> = self
-            .rows
-            .iter()
-            .filter(|r| r.status != "solved" && !r.message.is_empty())
-            .collect();
-        if !failed.is_empty() {
-            s.push('\n');
-            for r in failed {
-                let _ = writeln!(s, "- {} ({}): {}", r.id, r.status, r.message);
-            }
-        }
-        s
     }
 }
 

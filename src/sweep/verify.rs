@@ -77,12 +77,12 @@ pub fn check(dir: &SweepDir, e: &Entry) -> Check {
     let bad = |status, why: String| Check::Bad { status, why };
     let run = dir.run_dir(id);
     if let Err(why) = check_owned_dir(&run) {
-        return bad("tampered", why);
+        return bad("tampered", why.to_string());
     }
     let file = dir.solution(id);
     let record = match read_record(dir, id) {
         Ok(r) => r,
-        Err(why) => return bad("tampered", why),
+        Err(why) => return bad("tampered", why.to_string()),
     };
     let present = std::fs::symlink_metadata(&file).is_ok();
     if !present {
@@ -105,11 +105,28 @@ pub fn check(dir: &SweepDir, e: &Entry) -> Check {
         Ok(b) => b,
         Err(err) => return bad("unreadable", format!("{}: {err}", file.display())),
     };
-    let digest = sha256_hex(&bytes);
+    if let Some(bad) = check_ties(dir, e, &bytes, record.as_ref()) {
+        return bad;
+    }
+    match String::from_utf8(bytes) {
+        Ok(text) => Check::Good { record, text },
+        Err(_) => bad("unreadable", format!("{}: not UTF-8 text", file.display())),
+    }
+}
+
+/// The ties of a present result (`bytes`, the solution's) to its variant:
+/// the problem digest it names is the manifest's, the record (if any)
+/// names this very file and the same problem, and the variant's file is
+/// unchanged; the first that fails as a `foreign` or `tampered` check.
+fn check_ties(dir: &SweepDir, e: &Entry, bytes: &[u8], record: Option<&Record>) -> Option<Check> {
+    let id = &e.variant.id;
+    let file = dir.solution(id);
+    let bad = |status, why: String| Some(Check::Bad { status, why });
+    let digest = sha256_hex(bytes);
     // The result's own tie to its problem file: the digest the run wrote
     // into it must be the manifest's for this variant.
     let expected = e.sha256.as_deref();
-    let named = std::str::from_utf8(&bytes)
+    let named = std::str::from_utf8(bytes)
         .ok()
         .and_then(solution_problem_digest);
     if expected.is_none() || named.as_deref() != expected {
@@ -124,7 +141,7 @@ pub fn check(dir: &SweepDir, e: &Entry) -> Check {
     // The record, if the sweep wrote one (it is written after the run's
     // result is in place: a sweep killed in between leaves none), must
     // name this very file and the same problem.
-    if let Some(r) = &record {
+    if let Some(r) = record {
         if r.solution_sha256.as_deref().is_some_and(|d| d != digest) {
             return bad(
                 "foreign",
@@ -157,8 +174,5 @@ pub fn check(dir: &SweepDir, e: &Entry) -> Check {
             ),
         );
     }
-    match String::from_utf8(bytes) {
-        Ok(text) => Check::Good { record, text },
-        Err(_) => bad("unreadable", format!("{}: not UTF-8 text", file.display())),
-    }
+    None
 }
