@@ -39,50 +39,8 @@ pub fn read_storage(path: &Path) -> Result<Storage, OsimError> {
 /// Parses a `.mot` or `.sto` table; `label` names it in errors, which give
 /// the 1-based line of the file (and the column label).
 pub fn parse_storage(text: &str, label: &str) -> Result<Storage, OsimError> {
-    let line_el = |n: usize| format!("line {n}");
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
-    let mut in_degrees = None;
-    let mut ended = false;
-    for (n, raw) in lines.by_ref() {
-        let l = raw.trim();
-        if l.eq_ignore_ascii_case("endheader") {
-            ended = true;
-            break;
-        }
-        if let Some((k, v)) = l.split_once('=') {
-            let (k, v) = (k.trim(), v.trim());
-            match k {
-                "inDegrees" => {
-                    in_degrees = Some(match v.to_ascii_lowercase().as_str() {
-                        "yes" => true,
-                        "no" => false,
-                        _ => {
-                            return Err(error(
-                                label,
-                                &line_el(n),
-                                format!("inDegrees={v}: expected yes or no"),
-                            ))
-                        }
-                    })
-                }
-                "nRows" | "nColumns" | "version" if v.parse::<u64>().is_err() => {
-                    return Err(error(
-                        label,
-                        &line_el(n),
-                        format!("{k}={v}: expected a non-negative integer"),
-                    ));
-                }
-                _ => {}
-            }
-        }
-    }
-    if !ended {
-        return Err(error(
-            label,
-            "(header)",
-            "no `endheader` line: not an OpenSim .mot/.sto file",
-        ));
-    }
+    let in_degrees = header(&mut lines, label)?;
     // The column labels: the first non-blank line after the header.
     let (label_line, labels) = loop {
         match lines.next() {
@@ -108,8 +66,72 @@ pub fn parse_storage(text: &str, label: &str) -> Result<Storage, OsimError> {
             ));
         }
     }
+    let (time, data) = rows(lines, label, label_line, &labels)?;
+    Ok(Storage {
+        in_degrees,
+        columns,
+        time,
+        data,
+    })
+}
+
+/// The header up to `endheader`: its `inDegrees` (None when absent); the
+/// integers `nRows`, `nColumns` and `version` checked, free text skipped.
+fn header<'t>(
+    lines: &mut impl Iterator<Item = (usize, &'t str)>,
+    label: &str,
+) -> Result<Option<bool>, OsimError> {
+    let mut in_degrees = None;
+    for (n, raw) in lines {
+        let l = raw.trim();
+        if l.eq_ignore_ascii_case("endheader") {
+            return Ok(in_degrees);
+        }
+        let Some((k, v)) = l.split_once('=') else {
+            continue;
+        };
+        let (k, v) = (k.trim(), v.trim());
+        match k {
+            "inDegrees" => {
+                in_degrees = Some(match v.to_ascii_lowercase().as_str() {
+                    "yes" => true,
+                    "no" => false,
+                    _ => {
+                        return Err(error(
+                            label,
+                            &format!("line {n}"),
+                            format!("inDegrees={v}: expected yes or no"),
+                        ))
+                    }
+                })
+            }
+            "nRows" | "nColumns" | "version" if v.parse::<u64>().is_err() => {
+                return Err(error(
+                    label,
+                    &format!("line {n}"),
+                    format!("{k}={v}: expected a non-negative integer"),
+                ));
+            }
+            _ => {}
+        }
+    }
+    Err(error(
+        label,
+        "(header)",
+        "no `endheader` line: not an OpenSim .mot/.sto file",
+    ))
+}
+
+/// The table's rows after the labels (line `label_line`): the times,
+/// strictly increasing, and `data[col][row]`; every cell a finite number.
+fn rows<'t>(
+    lines: impl Iterator<Item = (usize, &'t str)>,
+    label: &str,
+    label_line: usize,
+    labels: &[&str],
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), OsimError> {
     let mut time = Vec::new();
-    let mut data = vec![Vec::new(); columns.len()];
+    let mut data = vec![Vec::new(); labels.len() - 1];
     for (n, l) in lines {
         if l.trim().is_empty() {
             continue;
@@ -118,7 +140,7 @@ pub fn parse_storage(text: &str, label: &str) -> Result<Storage, OsimError> {
         if cells.len() != labels.len() {
             return Err(error(
                 label,
-                &line_el(n),
+                &format!("line {n}"),
                 format!(
                     "{} values; the labels (line {label_line}) name {} columns",
                     cells.len(),
@@ -161,12 +183,7 @@ pub fn parse_storage(text: &str, label: &str) -> Result<Storage, OsimError> {
             "the table has no rows",
         ));
     }
-    Ok(Storage {
-        in_degrees,
-        columns,
-        time,
-        data,
-    })
+    Ok((time, data))
 }
 
 /// Cells separated by tabs (labels may then hold spaces) or, without a tab,
