@@ -147,6 +147,7 @@ fn stimulation_of(
         }
         (None, Some(f)) => {
             read_text_limited(f, colloc::problem::MAX_PROBLEM_BYTES, "stimulation CSV")
+                .map_err(|e| e.to_string())
                 .and_then(|t| {
                     Stimulation::from_csv(&t, &problem.ocp.muscle_names())
                         .map_err(|e| e.to_string())

@@ -76,7 +76,7 @@ pub enum CurveDef {
 
 impl CurveDef {
     /// The curve of this definition (the constructor it names).
-    pub fn curve(&self) -> Result<Curve, String> {
+    pub fn curve(&self) -> Result<Curve, CurveError> {
         Ok(match self {
             CurveDef::Constant(v) => Curve::constant(*v),
             CurveDef::Linear { slope, intercept } => Curve::linear(*slope, *intercept),
@@ -128,34 +128,67 @@ fn cmax(a: f64, b: f64) -> f64 {
     }
 }
 
-fn check_points(x: &[f64], y: &[f64]) -> Result<(), String> {
+/// Why a curve's definition is not one: what, and which value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CurveError {
+    #[error("a polynomial needs at least one coefficient")]
+    NoCoefficients,
+    #[error("coefficient {index} = {value} is not a finite number")]
+    Coefficient { index: usize, value: f64 },
+    #[error("x has {x} values and y {y}; they must have as many")]
+    Lengths { x: usize, y: usize },
+    #[error("a spline needs at least 2 points, got {0}")]
+    TooFewPoints(usize),
+    /// `axis` is x or y.
+    #[error("{axis}[{index}] = {value} is not a finite number")]
+    NotFinite {
+        axis: char,
+        index: usize,
+        value: f64,
+    },
+    #[error("x is not strictly increasing: x[{index}] = {value} is not above x[{previous_index}] = {previous}")]
+    NotIncreasing {
+        index: usize,
+        value: f64,
+        previous_index: usize,
+        previous: f64,
+    },
+}
+
+fn check_points(x: &[f64], y: &[f64]) -> Result<(), CurveError> {
     if x.len() != y.len() {
-        return Err(format!(
-            "x has {} values and y {}; they must have as many",
-            x.len(),
-            y.len()
-        ));
+        return Err(CurveError::Lengths {
+            x: x.len(),
+            y: y.len(),
+        });
     }
     if x.len() < 2 {
-        return Err(format!("a spline needs at least 2 points, got {}", x.len()));
+        return Err(CurveError::TooFewPoints(x.len()));
     }
     for (i, (&xi, &yi)) in x.iter().zip(y).enumerate() {
         if !xi.is_finite() {
-            return Err(format!("x[{i}] = {xi} is not a finite number"));
+            return Err(CurveError::NotFinite {
+                axis: 'x',
+                index: i,
+                value: xi,
+            });
         }
         if !yi.is_finite() {
-            return Err(format!("y[{i}] = {yi} is not a finite number"));
+            return Err(CurveError::NotFinite {
+                axis: 'y',
+                index: i,
+                value: yi,
+            });
         }
     }
     for i in 1..x.len() {
         if x[i] <= x[i - 1] {
-            return Err(format!(
-                "x is not strictly increasing: x[{}] = {} is not above x[{}] = {}",
-                i,
-                x[i],
-                i - 1,
-                x[i - 1]
-            ));
+            return Err(CurveError::NotIncreasing {
+                index: i,
+                value: x[i],
+                previous_index: i - 1,
+                previous: x[i - 1],
+            });
         }
     }
     Ok(())
@@ -330,16 +363,19 @@ impl Curve {
     /// `SimTK::Function::Polynomial` does (Horner's scheme from 0; the k-th
     /// derivative by Horner's scheme on `a_i (n-i)(n-i-1)...(n-i-k+1)`).
     /// At least one coefficient, all finite.
-    pub fn polynomial(coefficients: &[f64]) -> Result<Curve, String> {
+    pub fn polynomial(coefficients: &[f64]) -> Result<Curve, CurveError> {
         if coefficients.is_empty() {
-            return Err("a polynomial needs at least one coefficient".into());
+            return Err(CurveError::NoCoefficients);
         }
         if let Some((i, v)) = coefficients
             .iter()
             .enumerate()
             .find(|(_, v)| !v.is_finite())
         {
-            return Err(format!("coefficient {i} = {v} is not a finite number"));
+            return Err(CurveError::Coefficient {
+                index: i,
+                value: *v,
+            });
         }
         let order = coefficients.len() as i64 - 1;
         let derivative = |k: i64| -> Vec<f64> {
@@ -382,7 +418,7 @@ impl Curve {
     /// here is the interval cubic's (0 outside the knots).
     ///
     /// x and y as many, at least 2 points, all finite, x strictly increasing.
-    pub fn simm_spline(x: &[f64], y: &[f64]) -> Result<Curve, String> {
+    pub fn simm_spline(x: &[f64], y: &[f64]) -> Result<Curve, CurveError> {
         check_points(x, y)?;
         Ok(Curve {
             kind: Kind::Spline(Spline::new(x, y)),
@@ -400,7 +436,7 @@ impl Curve {
     /// and in `OpenSim/Common/Test/testNCSpline.cpp` says it "wasn't a
     /// natural cubic spline"). Its end conditions are SimmSpline's, not
     /// zero second derivatives.
-    pub fn natural_cubic_spline(x: &[f64], y: &[f64]) -> Result<Curve, String> {
+    pub fn natural_cubic_spline(x: &[f64], y: &[f64]) -> Result<Curve, CurveError> {
         let mut c = Curve::simm_spline(x, y)?;
         c.def = CurveDef::NaturalCubicSpline {
             x: x.to_vec(),
@@ -770,30 +806,30 @@ mod tests {
             y: vec![1.0],
         }
         .curve()
-        .unwrap_err();
+        .unwrap_err().to_string();
         assert!(e.contains("at least 2 points"), "{e}");
     }
 
     #[test]
     fn bad_points_are_errors() {
-        let e = Curve::simm_spline(&[0.0], &[1.0]).unwrap_err();
+        let e = Curve::simm_spline(&[0.0], &[1.0]).unwrap_err().to_string();
         assert!(e.contains("at least 2 points"), "{e}");
-        let e = Curve::simm_spline(&[0.0, 1.0], &[1.0]).unwrap_err();
+        let e = Curve::simm_spline(&[0.0, 1.0], &[1.0]).unwrap_err().to_string();
         assert!(e.contains("2 values and y 1"), "{e}");
-        let e = Curve::simm_spline(&[0.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).unwrap_err();
+        let e = Curve::simm_spline(&[0.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).unwrap_err().to_string();
         assert!(
             e.contains("not strictly increasing") && e.contains("x[2]"),
             "{e}"
         );
-        let e = Curve::natural_cubic_spline(&[0.0, 2.0, 1.0], &[1.0, 2.0, 3.0]).unwrap_err();
+        let e = Curve::natural_cubic_spline(&[0.0, 2.0, 1.0], &[1.0, 2.0, 3.0]).unwrap_err().to_string();
         assert!(e.contains("not strictly increasing"), "{e}");
-        let e = Curve::simm_spline(&[0.0, f64::NAN], &[1.0, 2.0]).unwrap_err();
+        let e = Curve::simm_spline(&[0.0, f64::NAN], &[1.0, 2.0]).unwrap_err().to_string();
         assert!(e.contains("x[1]") && e.contains("finite"), "{e}");
-        let e = Curve::simm_spline(&[0.0, 1.0], &[1.0, f64::INFINITY]).unwrap_err();
+        let e = Curve::simm_spline(&[0.0, 1.0], &[1.0, f64::INFINITY]).unwrap_err().to_string();
         assert!(e.contains("y[1]") && e.contains("finite"), "{e}");
-        let e = Curve::polynomial(&[]).unwrap_err();
+        let e = Curve::polynomial(&[]).unwrap_err().to_string();
         assert!(e.contains("at least one coefficient"), "{e}");
-        let e = Curve::polynomial(&[1.0, f64::NAN]).unwrap_err();
+        let e = Curve::polynomial(&[1.0, f64::NAN]).unwrap_err().to_string();
         assert!(e.contains("coefficient 1"), "{e}");
     }
 

@@ -35,17 +35,17 @@ pub(super) fn build_curve(path: &str, f: &FunctionSpec) -> Result<Curve, Problem
         )),
         FunctionSpec::Polynomial { coefficients } => {
             finite_all("coefficients", coefficients)?;
-            Curve::polynomial(coefficients).map_err(|e| err(path, e))
+            Curve::polynomial(coefficients).map_err(|e| err(path, e.to_string()))
         }
         FunctionSpec::SimmSpline { x, y } => {
             finite_all("x", x)?;
             finite_all("y", y)?;
-            Curve::simm_spline(x, y).map_err(|e| err(path, e))
+            Curve::simm_spline(x, y).map_err(|e| err(path, e.to_string()))
         }
         FunctionSpec::NaturalCubicSpline { x, y } => {
             finite_all("x", x)?;
             finite_all("y", y)?;
-            Curve::natural_cubic_spline(x, y).map_err(|e| err(path, e))
+            Curve::natural_cubic_spline(x, y).map_err(|e| err(path, e.to_string()))
         }
         FunctionSpec::Multiplier { scale, function } => Ok(Curve::multiplier(
             finite(&format!("{path}.scale"), *scale)?,
@@ -525,79 +525,9 @@ fn muscle_path(
             ),
         ));
     }
-    let mut points = Vec::new();
+    let mut points: Vec<PathPoint> = Vec::new();
     for (i, pt) in m.path.iter().enumerate() {
-        let pp = format!("{p}.path[{i}]");
-        let seg = segment_index(file, &pt.segment).ok_or_else(|| {
-            let mut names = vec!["pelvis".to_string()];
-            names.extend(file.linkage.segments.iter().map(|s| s.name.clone()));
-            err(
-                format!("{pp}.segment"),
-                format!(
-                    "unknown segment `{}`; expected one of: {}",
-                    pt.segment,
-                    names.join(", ")
-                ),
-            )
-        })?;
-        for (a, v) in pt.point_m.iter().enumerate() {
-            finite(&format!("{pp}.point_m[{a}]"), *v)?;
-        }
-        if pt.moving.is_none()
-            && pt.active_when.is_none()
-            && points.last().is_some_and(|q: &PathPoint| {
-                q.segment == seg
-                    && q.local == pt.point_m
-                    && q.lateral == pt.lateral_m
-                    && q.moving.is_none()
-            })
-        {
-            return Err(err(pp, "expected a point different from the previous one on the same segment (a zero-length path piece has no direction)"));
-        }
-        let mut point = PathPoint::fixed(seg, pt.point_m);
-        point.lateral = finite(&format!("{pp}.lateral_m"), pt.lateral_m)?;
-        if let Some(mv) = &pt.moving {
-            if seg == 0 {
-                return Err(err(
-                    format!("{pp}.moving"),
-                    "a point on the pelvis cannot move (a moving point belongs to a moving segment)",
-                ));
-            }
-            if let Some(r) = &mv.range_rad {
-                for (i, v) in r.iter().enumerate() {
-                    finite(&format!("{pp}.moving.range_rad[{i}]"), *v)?;
-                }
-                if r[0] >= r[1] {
-                    return Err(err(
-                        format!("{pp}.moving.range_rad"),
-                        format!("expected [lo, hi] with lo < hi, got {r:?}"),
-                    ));
-                }
-            }
-            point.moving = Some(MovingLocation {
-                joint: joint_index(file, &format!("{pp}.moving.joint"), &mv.joint)?,
-                x: build_curve(&format!("{pp}.moving.x_m"), &mv.x_m)?,
-                y: build_curve(&format!("{pp}.moving.y_m"), &mv.y_m)?,
-                range: mv.range_rad,
-            });
-        }
-        if let Some(a) = &pt.active_when {
-            let ap = format!("{pp}.active_when");
-            let joint = joint_index(file, &format!("{ap}.joint"), &a.joint)?;
-            for (i, v) in a.range_rad.iter().enumerate() {
-                finite(&format!("{ap}.range_rad[{i}]"), *v)?;
-            }
-            if a.range_rad[0] > a.range_rad[1] {
-                return Err(err(
-                    format!("{ap}.range_rad"),
-                    format!("expected [lo, hi] with lo <= hi, got {:?}", a.range_rad),
-                ));
-            }
-            point.active_when = Some(ActiveRange {
-                joint,
-                range: a.range_rad,
-            });
-        }
+        let point = path_point(file, &format!("{p}.path[{i}]"), pt, points.last())?;
         points.push(point);
     }
     let path = MusclePath {
@@ -611,6 +541,97 @@ fn muscle_path(
         ));
     }
     Ok(path)
+}
+
+/// Path point `pp` (`previous`: the one before it, if any): its segment,
+/// its location, and whether it moves or is conditional.
+fn path_point(
+    file: &ProblemFile,
+    pp: &str,
+    pt: &super::PathPointSpec,
+    previous: Option<&PathPoint>,
+) -> Result<PathPoint, ProblemError> {
+    let seg = segment_index(file, &pt.segment).ok_or_else(|| {
+        let mut names = vec!["pelvis".to_string()];
+        names.extend(file.linkage.segments.iter().map(|s| s.name.clone()));
+        err(
+            format!("{pp}.segment"),
+            format!(
+                "unknown segment `{}`; expected one of: {}",
+                pt.segment,
+                names.join(", ")
+            ),
+        )
+    })?;
+    for (a, v) in pt.point_m.iter().enumerate() {
+        finite(&format!("{pp}.point_m[{a}]"), *v)?;
+    }
+    if pt.moving.is_none()
+        && pt.active_when.is_none()
+        && previous.is_some_and(|q: &PathPoint| {
+            q.segment == seg
+                && q.local == pt.point_m
+                && q.lateral == pt.lateral_m
+                && q.moving.is_none()
+        })
+    {
+        return Err(err(pp, "expected a point different from the previous one on the same segment (a zero-length path piece has no direction)"));
+    }
+    let mut point = PathPoint::fixed(seg, pt.point_m);
+    point.lateral = finite(&format!("{pp}.lateral_m"), pt.lateral_m)?;
+    if let Some(mv) = &pt.moving {
+        if seg == 0 {
+            return Err(err(
+                format!("{pp}.moving"),
+                "a point on the pelvis cannot move (a moving point belongs to a moving segment)",
+            ));
+        }
+        point.moving = Some(moving_location(file, pp, mv)?);
+    }
+    if let Some(a) = &pt.active_when {
+        let ap = format!("{pp}.active_when");
+        let joint = joint_index(file, &format!("{ap}.joint"), &a.joint)?;
+        for (i, v) in a.range_rad.iter().enumerate() {
+            finite(&format!("{ap}.range_rad[{i}]"), *v)?;
+        }
+        if a.range_rad[0] > a.range_rad[1] {
+            return Err(err(
+                format!("{ap}.range_rad"),
+                format!("expected [lo, hi] with lo <= hi, got {:?}", a.range_rad),
+            ));
+        }
+        point.active_when = Some(ActiveRange {
+            joint,
+            range: a.range_rad,
+        });
+    }
+    Ok(point)
+}
+
+/// The `moving` of path point `pp`: its joint, its x and y functions of
+/// that joint's angle, and the range the angle is clamped to.
+fn moving_location(
+    file: &ProblemFile,
+    pp: &str,
+    mv: &super::MovingPointSpec,
+) -> Result<MovingLocation, ProblemError> {
+    if let Some(r) = &mv.range_rad {
+        for (i, v) in r.iter().enumerate() {
+            finite(&format!("{pp}.moving.range_rad[{i}]"), *v)?;
+        }
+        if r[0] >= r[1] {
+            return Err(err(
+                format!("{pp}.moving.range_rad"),
+                format!("expected [lo, hi] with lo < hi, got {r:?}"),
+            ));
+        }
+    }
+    Ok(MovingLocation {
+        joint: joint_index(file, &format!("{pp}.moving.joint"), &mv.joint)?,
+        x: build_curve(&format!("{pp}.moving.x_m"), &mv.x_m)?,
+        y: build_curve(&format!("{pp}.moving.y_m"), &mv.y_m)?,
+        range: mv.range_rad,
+    })
 }
 
 /// A muscle whose length is a polynomial of joint angles (`path_polynomial`,

@@ -88,25 +88,38 @@ pub const MAX_PROBLEM_BYTES: u64 = 16 << 20;
 /// The one check of a node count, wherever it comes from; the message
 /// (without the JSON path or flag, which the caller puts in front) says
 /// what is accepted.
-pub fn check_nodes(n: usize) -> Result<usize, String> {
+pub fn check_nodes(n: usize) -> Result<usize, NodesError> {
     if (3..=MAX_NODES).contains(&n) {
         Ok(n)
     } else {
-        Err(format!("expected 3 to {MAX_NODES} nodes, got {n}"))
+        Err(NodesError(n))
     }
+}
+
+/// A node count outside 3..=[`MAX_NODES`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("expected 3 to {MAX_NODES} nodes, got {0}")]
+pub struct NodesError(pub usize);
+
+/// Why a text file was not read (the caller names the file).
+#[derive(Debug, thiserror::Error)]
+pub enum ReadTextError {
+    /// Not a regular file, too large, or not readable.
+    #[error(transparent)]
+    Input(#[from] crate::output::InputError),
+    #[error("cannot read the {what}: it is not UTF-8 text (invalid byte at offset {offset})")]
+    NotUtf8 { what: String, offset: usize },
 }
 
 /// Reads a text file of at most `limit` bytes (checked before reading it
 /// whole), without a UTF-8 byte-order mark. Errors say what went wrong
 /// (the caller names the file).
-pub fn read_text_limited(path: &Path, limit: u64, what: &str) -> Result<String, String> {
+pub fn read_text_limited(path: &Path, limit: u64, what: &str) -> Result<String, ReadTextError> {
     // A regular file only: a FIFO, a device or a directory is named, not read.
-    let bytes = crate::output::read_regular(path, limit, what).map_err(|e| e.to_string())?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        format!(
-            "cannot read the {what}: it is not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        )
+    let bytes = crate::output::read_regular(path, limit, what)?;
+    let text = String::from_utf8(bytes).map_err(|e| ReadTextError::NotUtf8 {
+        what: what.to_string(),
+        offset: e.utf8_error().valid_up_to(),
     })?;
     Ok(match text.strip_prefix('\u{feff}') {
         Some(t) => t.to_string(),
@@ -129,7 +142,7 @@ impl Problem {
     pub fn load(path: &Path) -> Result<Problem, ProblemError> {
         // The caller names the file; the message says what went wrong.
         let text = read_text_limited(path, MAX_PROBLEM_BYTES, "problem file")
-            .map_err(|e| checks::err("", e))?;
+            .map_err(|e| checks::err("", e.to_string()))?;
         let mut p = Self::from_json(&text)?;
         p.file_sha256 = Some(crate::output::digest::sha256_hex(text.as_bytes()));
         Ok(p)

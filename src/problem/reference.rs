@@ -90,7 +90,7 @@ pub(super) fn build_grid(file: &ProblemFile) -> Result<Grid, ProblemError> {
             ),
         ));
     }
-    super::check_nodes(g.nodes).map_err(|m| err("grid.nodes", m))?;
+    super::check_nodes(g.nodes).map_err(|m| err("grid.nodes", m.to_string()))?;
     // A degenerate grid (tf_s = 1e-9) would pass every check of the model
     // and leave the post-processing with steps of no duration. (The
     // spacing is a number: t0 and tf are finite and tf > t0.)

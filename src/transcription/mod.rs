@@ -510,24 +510,41 @@ impl NlpSize {
 
     /// Refuses an NLP whose estimated memory exceeds `limit` bytes, with a
     /// message that gives the sizes.
-    pub fn check_memory(&self, limit: u64) -> Result<(), String> {
+    pub fn check_memory(&self, limit: u64) -> Result<(), TooLarge> {
         let need = self.estimated_bytes();
         if need <= limit {
             return Ok(());
         }
-        let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
-        Err(format!(
-            "the NLP on {} nodes ({} points) would need about {:.1} GiB ({} variables, {} constraints, {} Jacobian and {} Hessian nonzeros), more than the {:.1} GiB of memory available; use fewer nodes",
-            self.nodes,
-            self.points,
-            gib(need),
-            self.variables,
-            self.constraints,
-            self.jacobian_nonzeros,
-            self.hessian_nonzeros,
-            gib(limit)
-        ))
+        Err(TooLarge {
+            size: *self,
+            need,
+            limit,
+        })
     }
+}
+
+/// An NLP whose estimated memory (`need`, bytes) exceeds what is available
+/// (`limit`); the message gives the sizes.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error(
+    "the NLP on {} nodes ({} points) would need about {:.1} GiB ({} variables, {} constraints, {} Jacobian and {} Hessian nonzeros), more than the {:.1} GiB of memory available; use fewer nodes",
+    .size.nodes,
+    .size.points,
+    gib(*.need),
+    .size.variables,
+    .size.constraints,
+    .size.jacobian_nonzeros,
+    .size.hessian_nonzeros,
+    gib(*.limit)
+)]
+pub struct TooLarge {
+    pub size: NlpSize,
+    pub need: u64,
+    pub limit: u64,
+}
+
+fn gib(b: u64) -> f64 {
+    b as f64 / (1u64 << 30) as f64
 }
 
 /// Bytes per row of the KKT matrix and per nonzero, and a constant (see

@@ -127,7 +127,7 @@ pub fn check_size(
     }
     NlpSize::of(ocp, settings.scheme, grid.nodes, settings.muscle_dynamics)
         .check_memory(memory_limit())
-        .map_err(BackendError::TooLarge)
+        .map_err(|e| BackendError::TooLarge(e.to_string()))
 }
 
 /// One Ipopt solve of the transcription, from `start` or else the
