@@ -43,81 +43,10 @@ pub fn parse_selection(
     model: &OsimModel,
     model_label: &str,
 ) -> Result<Vec<Entry>, ImportError> {
-    let known = || {
-        model
-            .muscles
-            .iter()
-            .map(|m| m.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
     let mut out: Vec<Entry> = Vec::new();
     for raw in entries {
-        let item = raw.trim();
-        if item.is_empty() {
-            return fail("--muscles: an empty entry (two commas in a row, or one at an end); expected NAME or GROUP=A+B+...");
-        }
-        let entry = match item.split_once('=') {
-            None => Entry {
-                name: item.to_string(),
-                members: vec![item.to_string()],
-                grouped: false,
-            },
-            Some((g, rest)) => {
-                let g = g.trim();
-                if g.is_empty() {
-                    return fail(format!(
-                        "--muscles: `{item}`: a group without a name; expected GROUP=A+B+..."
-                    ));
-                }
-                if rest.trim().is_empty() {
-                    return fail(format!(
-                        "--muscles: group `{g}` has no members; expected {g}=A+B+..."
-                    ));
-                }
-                let members: Vec<String> = rest.split('+').map(|m| m.trim().to_string()).collect();
-                if members.iter().any(|m| m.is_empty() || m.contains('=')) {
-                    return fail(format!(
-                        "--muscles: group `{g}`: `{rest}` is not a list of muscle names joined by +"
-                    ));
-                }
-                Entry {
-                    name: g.to_string(),
-                    members,
-                    grouped: true,
-                }
-            }
-        };
-        for m in &entry.members {
-            if model.muscle(m).is_none() {
-                let what = if entry.grouped {
-                    format!("group `{}`: no muscle `{m}`", entry.name)
-                } else {
-                    format!("no muscle `{m}`")
-                };
-                return fail(format!(
-                    "--muscles: {what} in {model_label}; its muscles: {}",
-                    known()
-                ));
-            }
-            let before = out
-                .iter()
-                .chain(std::iter::once(&entry))
-                .flat_map(|e| e.members.iter().map(move |n| (e, n)))
-                .filter(|(_, n)| *n == m)
-                .map(|(e, _)| e.name.clone())
-                .collect::<Vec<_>>();
-            if before.len() > 1 {
-                return fail(format!(
-                    "--muscles: `{m}` is named more than once (in {}); each OpenSim muscle belongs to one entry",
-                    before
-                        .iter()
-                        .map(|n| format!("`{n}`"))
-                        .collect::<Vec<_>>()
-                        .join(" and ")
-                ));
-            }
-        }
+        let entry = parse_entry(raw.trim())?;
+        check_members(&entry, &out, model, model_label)?;
         if out.iter().any(|e| e.name == entry.name) {
             return fail(format!(
                 "--muscles: two entries are named `{}`; each colloc muscle needs its own name",
@@ -139,6 +68,88 @@ pub fn parse_selection(
         }
     }
     Ok(out)
+}
+
+/// One entry of `--muscles`: NAME, or GROUP=A+B+...
+fn parse_entry(item: &str) -> Result<Entry, ImportError> {
+    if item.is_empty() {
+        return fail("--muscles: an empty entry (two commas in a row, or one at an end); expected NAME or GROUP=A+B+...");
+    }
+    let Some((g, rest)) = item.split_once('=') else {
+        return Ok(Entry {
+            name: item.to_string(),
+            members: vec![item.to_string()],
+            grouped: false,
+        });
+    };
+    let g = g.trim();
+    if g.is_empty() {
+        return fail(format!(
+            "--muscles: `{item}`: a group without a name; expected GROUP=A+B+..."
+        ));
+    }
+    if rest.trim().is_empty() {
+        return fail(format!(
+            "--muscles: group `{g}` has no members; expected {g}=A+B+..."
+        ));
+    }
+    let members: Vec<String> = rest.split('+').map(|m| m.trim().to_string()).collect();
+    if members.iter().any(|m| m.is_empty() || m.contains('=')) {
+        return fail(format!(
+            "--muscles: group `{g}`: `{rest}` is not a list of muscle names joined by +"
+        ));
+    }
+    Ok(Entry {
+        name: g.to_string(),
+        members,
+        grouped: true,
+    })
+}
+
+/// Every member of `entry` a muscle of the model, and in no entry before
+/// it (`out`) nor twice in it.
+fn check_members(
+    entry: &Entry,
+    out: &[Entry],
+    model: &OsimModel,
+    model_label: &str,
+) -> Result<(), ImportError> {
+    for m in &entry.members {
+        if model.muscle(m).is_none() {
+            let what = if entry.grouped {
+                format!("group `{}`: no muscle `{m}`", entry.name)
+            } else {
+                format!("no muscle `{m}`")
+            };
+            return fail(format!(
+                "--muscles: {what} in {model_label}; its muscles: {}",
+                model
+                    .muscles
+                    .iter()
+                    .map(|m| m.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+        let before = out
+            .iter()
+            .chain(std::iter::once(entry))
+            .flat_map(|e| e.members.iter().map(move |n| (e, n)))
+            .filter(|(_, n)| *n == m)
+            .map(|(e, _)| e.name.clone())
+            .collect::<Vec<_>>();
+        if before.len() > 1 {
+            return fail(format!(
+                "--muscles: `{m}` is named more than once (in {}); each OpenSim muscle belongs to one entry",
+                before
+                    .iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(" and ")
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The members' force weights P_i / P and the index of the path's member
@@ -315,31 +326,7 @@ pub fn measure(
                     .expect("members are imported")
             })
             .collect();
-        // Per sample: the path's length minus the members' mean, and the
-        // moment arms' differences.
-        let mut diff = Vec::with_capacity(rows.len());
-        let mut dr = vec![0.0f64; joints.len()];
-        for &i in &rows {
-            let q: Vec<f64> = joints
-                .iter()
-                .map(|j| file.reference.angles_deg[j][i].to_radians())
-                .collect();
-            let kin = m.linkage.kinematics(&q);
-            let states: Vec<_> = idx
-                .iter()
-                .map(|&k| m.muscles[k].path.evaluate(&kin))
-                .collect();
-            let mean_l: f64 = states.iter().zip(&w).map(|(s, w)| w * s.length).sum();
-            diff.push(states[rep].length - mean_l);
-            for (j, d) in dr.iter_mut().enumerate() {
-                let mean_r: f64 = states
-                    .iter()
-                    .zip(&w)
-                    .map(|(s, w)| w * s.moment_arm(j))
-                    .sum();
-                *d = d.max((states[rep].moment_arm(j) - mean_r).abs());
-            }
-        }
+        let (diff, dr) = differences(&m, file, &joints, &rows, &idx, &w, rep);
         // The tendon slack length takes the mean difference, so that the
         // group's CE length L - L_SR is its members' mean on average.
         let offset = diff.iter().sum::<f64>() / diff.len().max(1) as f64;
@@ -380,4 +367,38 @@ pub fn measure(
         ));
     }
     Ok(())
+}
+
+/// Per sample `rows` of the reference: the path's length (member `rep`'s)
+/// minus the members' (`idx`, weights `w`) force-weighted mean length; and
+/// per joint the largest difference of the moment arms, m.
+fn differences(
+    m: &crate::model::Model,
+    file: &ProblemFile,
+    joints: &[String],
+    rows: &[usize],
+    idx: &[usize],
+    w: &[f64],
+    rep: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let mut diff = Vec::with_capacity(rows.len());
+    let mut dr = vec![0.0f64; joints.len()];
+    for &i in rows {
+        let q: Vec<f64> = joints
+            .iter()
+            .map(|j| file.reference.angles_deg[j][i].to_radians())
+            .collect();
+        let kin = m.linkage.kinematics(&q);
+        let states: Vec<_> = idx
+            .iter()
+            .map(|&k| m.muscles[k].path.evaluate(&kin))
+            .collect();
+        let mean_l: f64 = states.iter().zip(w).map(|(s, w)| w * s.length).sum();
+        diff.push(states[rep].length - mean_l);
+        for (j, d) in dr.iter_mut().enumerate() {
+            let mean_r: f64 = states.iter().zip(w).map(|(s, w)| w * s.moment_arm(j)).sum();
+            *d = d.max((states[rep].moment_arm(j) - mean_r).abs());
+        }
+    }
+    (diff, dr)
 }
