@@ -162,11 +162,36 @@ impl Nlp for Transcription<'_> {
         lambda: &[f64],
         values: &mut [f64],
     ) -> bool {
+        values.fill(0.0);
+        if !self.point_hessians(x, sigma, lambda, values) {
+            return false;
+        }
+        self.add_stimulation_rate_hessian(sigma, values);
+        self.add_acceleration_hessian(sigma, values);
+        true
+    }
+
+    fn scaling(&self) -> Option<Scaling> {
+        self.nominal_scaling()
+    }
+}
+
+impl Transcription<'_> {
+    /// Each point's block: the model's Hessian with the point's
+    /// multipliers of f (mu_p = sum over defects of b * lambda) and of the
+    /// implicit form's residuals, and the tracking curvature on the
+    /// angle/velocity diagonal. False if the model cannot be evaluated.
+    fn point_hessians(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> bool {
         let nx = self.layout.num_states();
         let nu = self.layout.num_controls();
         let n = self.layout.joints;
         let w = &self.ocp.weights;
-        values.fill(0.0);
         let block = self.node_hess_len + nu;
         let last = self.points.len() - 1;
         // Multipliers of each point's f: mu_p = sum over defects of b * lambda.
@@ -206,7 +231,14 @@ impl Nlp for Transcription<'_> {
                 vals[idx] += w.curvature(a, sigma, p.weight, pi == last);
             }
         }
-        // Stimulation rate: diagonal per point, coupling per consecutive pair.
+        true
+    }
+
+    /// Stimulation rate: diagonal per point, coupling per consecutive pair.
+    fn add_stimulation_rate_hessian(&self, sigma: f64, values: &mut [f64]) {
+        let nu = self.layout.num_controls();
+        let block = self.node_hess_len + nu;
+        let w = &self.ocp.weights;
         if w.stimulation_rate > 0.0 {
             let pairs_base = self.points.len() * block;
             for (pi, pair) in self.points.windows(2).enumerate() {
@@ -218,9 +250,15 @@ impl Nlp for Transcription<'_> {
                 }
             }
         }
-        // Acceleration tracking: the velocity diagonals of each point (in its
-        // model block) and the velocity couplings of consecutive points (after
-        // the control couplings, in `hessian_structure`'s order).
+    }
+
+    /// Acceleration tracking: the velocity diagonals of each point (in its
+    /// model block) and the velocity couplings of consecutive points (after
+    /// the control couplings, in `hessian_structure`'s order).
+    fn add_acceleration_hessian(&self, sigma: f64, values: &mut [f64]) {
+        let nu = self.layout.num_controls();
+        let block = self.node_hess_len + nu;
+        let w = &self.ocp.weights;
         if w.tracks_acceleration() {
             let n = w.acceleration.len();
             let tracked: Vec<usize> = (0..n).filter(|&j| w.acceleration[j] > 0.0).collect();
@@ -237,10 +275,5 @@ impl Nlp for Transcription<'_> {
                 }
             }
         }
-        true
-    }
-
-    fn scaling(&self) -> Option<Scaling> {
-        self.nominal_scaling()
     }
 }

@@ -145,6 +145,83 @@ impl Columns {
     }
 }
 
+/// (Jacobian entry, f row, z column) of the nonlinear rows, (path-Jacobian
+/// entry, muscle, z column) and the energy-gradient columns that each
+/// direction's Hessian column (`column_entries`) reads.
+type ColumnTerms = (
+    Vec<Vec<(usize, usize, usize)>>,
+    Vec<Vec<(usize, usize, usize)>>,
+    Vec<Vec<usize>>,
+);
+
+fn column_terms(
+    model: &Model,
+    column_entries: &[Vec<(usize, usize)>],
+    jac_structure: &[(usize, usize)],
+    path_structure: &[(usize, usize)],
+) -> ColumnTerms {
+    let mut jac_terms = Vec::new();
+    let mut path_terms = Vec::new();
+    let mut grad_terms = Vec::new();
+    let nz = model.layout().num_z();
+    for entries in column_entries {
+        let needed = |cc: usize| entries.iter().any(|&(r, _)| r == cc);
+        jac_terms.push(
+            jac_structure
+                .iter()
+                .enumerate()
+                .filter(|&(_, &(r, cc))| needed(cc) && !model.is_linear_row(r))
+                .map(|(p, &(r, cc))| (p, r, cc))
+                .collect(),
+        );
+        path_terms.push(
+            path_structure
+                .iter()
+                .enumerate()
+                .filter(|&(_, &(_, cc))| needed(cc))
+                .map(|(p, &(k, cc))| (p, k, cc))
+                .collect(),
+        );
+        grad_terms.push((0..nz).filter(|&cc| needed(cc)).collect());
+    }
+    (jac_terms, path_terms, grad_terms)
+}
+
+/// The directions by kind: (direction index, joint) of the `n` joint angles
+/// and of the joint velocities, and for each muscle (direction index,
+/// derivative part) of its own variables (`muscle_variables`).
+type Directions = (
+    Vec<(usize, usize)>,
+    Vec<(usize, usize)>,
+    Vec<Vec<(usize, usize)>>,
+);
+
+fn split_directions(
+    n: usize,
+    muscles: usize,
+    directions: &[usize],
+    muscle_variables: &[Vec<usize>],
+) -> Directions {
+    let mut angle_directions = Vec::new();
+    let mut velocity_directions = Vec::new();
+    let mut muscle_directions = vec![Vec::new(); muscles];
+    for (di, &d) in directions.iter().enumerate() {
+        if d < n {
+            angle_directions.push((di, d));
+        } else if d < 2 * n {
+            velocity_directions.push((di, d - n));
+        } else {
+            let (k, part) = muscle_variables
+                .iter()
+                .enumerate()
+                .find_map(|(k, vars)| vars.iter().position(|&z| z == d).map(|p| (k, p)))
+                .expect("a nonlinear variable is a joint's or a muscle's own");
+            muscle_directions[k].push((di, part));
+        }
+    }
+    (angle_directions, velocity_directions, muscle_directions)
+}
+
 impl HessianEvaluator {
     pub fn new(model: &Model) -> Self {
         let lay = model.layout();
@@ -163,30 +240,8 @@ impl HessianEvaluator {
             .collect();
         let jac_structure = model.jacobian_structure();
         let path_structure = model.path_jacobian_structure();
-        let mut jac_terms = Vec::new();
-        let mut path_terms = Vec::new();
-        let mut grad_terms = Vec::new();
-        for entries in &column_entries {
-            let needed = |cc: usize| entries.iter().any(|&(r, _)| r == cc);
-            jac_terms.push(
-                jac_structure
-                    .iter()
-                    .enumerate()
-                    .filter(|&(_, &(r, cc))| needed(cc) && !model.is_linear_row(r))
-                    .map(|(p, &(r, cc))| (p, r, cc))
-                    .collect(),
-            );
-            path_terms.push(
-                path_structure
-                    .iter()
-                    .enumerate()
-                    .filter(|&(_, &(_, cc))| needed(cc))
-                    .map(|(p, &(k, cc))| (p, k, cc))
-                    .collect(),
-            );
-            grad_terms.push((0..lay.num_z()).filter(|&cc| needed(cc)).collect());
-        }
-        let n = lay.joints;
+        let (jac_terms, path_terms, grad_terms) =
+            column_terms(model, &column_entries, &jac_structure, &path_structure);
         let muscle_variables: Vec<Vec<usize>> = (0..lay.muscles)
             .map(|k| {
                 let mut v = vec![lay.calcium(k), lay.ce_length(k)];
@@ -196,23 +251,8 @@ impl HessianEvaluator {
                 v
             })
             .collect();
-        let mut angle_directions = Vec::new();
-        let mut velocity_directions = Vec::new();
-        let mut muscle_directions = vec![Vec::new(); lay.muscles];
-        for (di, &d) in directions.iter().enumerate() {
-            if d < n {
-                angle_directions.push((di, d));
-            } else if d < 2 * n {
-                velocity_directions.push((di, d - n));
-            } else {
-                let (k, part) = muscle_variables
-                    .iter()
-                    .enumerate()
-                    .find_map(|(k, vars)| vars.iter().position(|&z| z == d).map(|p| (k, p)))
-                    .expect("a nonlinear variable is a joint's or a muscle's own");
-                muscle_directions[k].push((di, part));
-            }
-        }
+        let (angle_directions, velocity_directions, muscle_directions) =
+            split_directions(lay.joints, lay.muscles, &directions, &muscle_variables);
         HessianEvaluator {
             base: NodeEval::new(model),
             pass: NodeEval::new(model),
