@@ -70,27 +70,8 @@ pub fn build(
         ),
         notes,
         gravity_m_per_s2: -model.gravity[1],
-        subject: Some(SubjectSpec {
-            mass_kg: model.bodies.iter().map(|b| b.mass).sum(),
-            height_m: paper::height_from_model(model),
-            source: Some(format!(
-                "{model_label}: the sum of the bodies' masses; height: {}",
-                paper::HEIGHT_NOTE
-            )),
-        }),
-        linkage: LinkageSpec {
-            pelvis_tilt_rad: tilt0,
-            hip_path: HipPathSpec {
-                forward_speed_m_per_s: 0.0,
-                vertical_amplitude_m: 0.0,
-                stride_frequency_hz: 0.0,
-                phase_rad: 0.0,
-                source: Some("not used: the pelvis motion is prescribed by pelvis_motion".into()),
-            },
-            pelvis_motion: Some(pelvis),
-            segments,
-            source: Some(format!("{model_label}: bodies and joints of the {} leg, planar (x-y)", side)),
-        },
+        subject: Some(subject(model, model_label)),
+        linkage: linkage(model_label, side, tilt0, pelvis, segments),
         joints,
         muscles: imported.muscles,
         smoothing: SmoothingSpec::default(),
@@ -133,6 +114,46 @@ fn reference_spec(r: Reference, leg: &Leg, motion_label: &str) -> ReferenceSpec 
             } else {
                 "inDegrees=no, converted"
             }
+        )),
+    }
+}
+
+/// The subject: the sum of the model's bodies' masses, and the height
+/// estimated from the model (paper::HEIGHT_NOTE).
+fn subject(model: &OsimModel, model_label: &str) -> SubjectSpec {
+    SubjectSpec {
+        mass_kg: model.bodies.iter().map(|b| b.mass).sum(),
+        height_m: paper::height_from_model(model),
+        source: Some(format!(
+            "{model_label}: the sum of the bodies' masses; height: {}",
+            paper::HEIGHT_NOTE
+        )),
+    }
+}
+
+/// The linkage: the pelvis motion prescribed (the hip path unused), and the
+/// leg's segments.
+fn linkage(
+    model_label: &str,
+    side: &str,
+    tilt0: f64,
+    pelvis: PelvisMotionSpec,
+    segments: Vec<SegmentSpec>,
+) -> LinkageSpec {
+    LinkageSpec {
+        pelvis_tilt_rad: tilt0,
+        hip_path: HipPathSpec {
+            forward_speed_m_per_s: 0.0,
+            vertical_amplitude_m: 0.0,
+            stride_frequency_hz: 0.0,
+            phase_rad: 0.0,
+            source: Some("not used: the pelvis motion is prescribed by pelvis_motion".into()),
+        },
+        pelvis_motion: Some(pelvis),
+        segments,
+        source: Some(format!(
+            "{model_label}: bodies and joints of the {} leg, planar (x-y)",
+            side
         )),
     }
 }

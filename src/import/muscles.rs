@@ -66,28 +66,15 @@ pub(super) fn muscles(
         .as_ref()
         .map(|s| s.iter().flat_map(|e| e.members.iter().cloned()).collect());
     let suffix = format!("_{side}");
-    let thigh = &leg.chain[0].joint.child;
-    let cx = Context {
-        model,
-        model_label,
-        leg,
-        joint_names: leg.chain.iter().map(|c| c.joint.name.clone()).collect(),
-        hip_in_pelvis: leg.hip_in_pelvis(),
-        hip_turn,
-        hip_lateral: leg.place(&thigh.body).expect("the thigh is placed").lateral
-            + thigh.translation[2],
-    };
+    let cx = Context::new(model, model_label, leg, hip_turn);
     let mut muscles = Vec::new();
     let mut skipped = Vec::new();
     let mut crossing: Vec<groups::Crossing> = Vec::new();
-    for m in &model.muscles {
-        if let Some(w) = &wanted {
-            if !w.contains(&m.name) {
-                continue;
-            }
-        } else if !m.name.ends_with(&suffix) {
-            continue;
-        }
+    let selected = |m: &&OsimMuscle| match &wanted {
+        Some(w) => w.contains(&m.name),
+        None => m.name.ends_with(&suffix),
+    };
+    for m in model.muscles.iter().filter(selected) {
         match &m.path {
             OsimPath::Geometry {
                 points,
@@ -230,7 +217,26 @@ fn body_of(pt: &OsimPathPoint) -> &str {
     }
 }
 
-impl Context<'_> {
+impl<'a> Context<'a> {
+    fn new(
+        model: &'a OsimModel,
+        model_label: &'a str,
+        leg: &'a Leg<'a>,
+        hip_turn: Option<[[f64; 3]; 3]>,
+    ) -> Self {
+        let thigh = &leg.chain[0].joint.child;
+        Context {
+            model,
+            model_label,
+            leg,
+            joint_names: leg.chain.iter().map(|c| c.joint.name.clone()).collect(),
+            hip_in_pelvis: leg.hip_in_pelvis(),
+            hip_turn,
+            hip_lateral: leg.place(&thigh.body).expect("the thigh is placed").lateral
+                + thigh.translation[2],
+        }
+    }
+
     /// Which joint of the chain `c` is the angle of.
     fn joint_of_coordinate(&self, c: &str) -> Option<usize> {
         self.leg.chain.iter().position(|j| j.coordinate == c)
