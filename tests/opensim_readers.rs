@@ -441,7 +441,9 @@ fn ik_motion_and_grf_swing_windows() {
             assert!((v - 20.0).abs() < 1e-9, "{t}: {v}");
         }
     }
-    let e = swing_windows(&grf, "ground_force_zz", 20.0).unwrap_err();
+    let e = swing_windows(&grf, "ground_force_zz", 20.0)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("no column ground_force_zz"), "{e}");
 }
 

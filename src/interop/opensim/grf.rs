@@ -7,6 +7,16 @@ use std::path::Path;
 use super::mot::Storage;
 use super::{error, opensim_tag_names, parse_xml, read_text, OsimError};
 
+/// Why the swing windows of a force table cannot be found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SwingError {
+    #[error("threshold {0} N is not a finite number")]
+    Threshold(f64),
+    /// `columns`: the table's columns, comma-separated.
+    #[error("no column {column} in the force table (its columns: {columns})")]
+    NoColumn { column: String, columns: String },
+}
+
 /// The intervals (start, end), s, where `vertical_column` of `grf` is below
 /// `threshold_n`: from the downward crossing (toe-off) to the next upward
 /// crossing (heel strike), each crossing time by linear interpolation
@@ -16,16 +26,16 @@ pub fn swing_windows(
     grf: &Storage,
     vertical_column: &str,
     threshold_n: f64,
-) -> Result<Vec<(f64, f64)>, String> {
+) -> Result<Vec<(f64, f64)>, SwingError> {
     if !threshold_n.is_finite() {
-        return Err(format!("threshold {threshold_n} N is not a finite number"));
+        return Err(SwingError::Threshold(threshold_n));
     }
-    let f = grf.column(vertical_column).ok_or_else(|| {
-        format!(
-            "no column {vertical_column} in the force table (its columns: {})",
-            grf.columns.join(", ")
-        )
-    })?;
+    let f = grf
+        .column(vertical_column)
+        .ok_or_else(|| SwingError::NoColumn {
+            column: vertical_column.to_string(),
+            columns: grf.columns.join(", "),
+        })?;
     let t = &grf.time;
     let crossing = |i: usize| {
         // Between samples i-1 and i, where the force passes the threshold.

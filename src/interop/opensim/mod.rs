@@ -15,7 +15,9 @@ pub mod grf;
 pub mod mot;
 pub mod osim;
 
-pub use grf::{parse_external_loads, read_external_loads, swing_windows, ExternalForce};
+pub use grf::{
+    parse_external_loads, read_external_loads, swing_windows, ExternalForce, SwingError,
+};
 pub use mot::{parse_storage, read_storage, Storage};
 pub use osim::{
     parse_osim, read_osim, FrameRef, JointKind, MotionType, OsimBody, OsimCoordinate, OsimCoupler,
