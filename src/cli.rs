@@ -245,7 +245,7 @@ pub enum FlagError {
     #[error("--start: {0}")]
     Start(UnknownChoice),
     #[error("--nodes: {0}")]
-    Nodes(String),
+    Nodes(crate::problem::NodesError),
     #[error("--ipopt: expected NAME=VALUE, got `{0}`")]
     IpoptSyntax(String),
     #[error("--ipopt {given}: {source}")]

@@ -22,7 +22,7 @@ pub enum BenchError {
     Schemes(UnknownChoice),
     /// A node count out of range (the problem layer's message).
     #[error("--nodes (--mesh): {0}")]
-    Nodes(String),
+    Nodes(crate::problem::NodesError),
     #[error("--ipopt: expected NAME=VALUE, got `{0}`")]
     IpoptOption(String),
     #[error("--cg-time-limit: expected a positive time in s, got {0}")]

@@ -47,7 +47,10 @@ pub enum PlanError {
     },
     /// A file that cannot be read (the reader's message).
     #[error("{}: {reason}", file.display())]
-    Read { file: PathBuf, reason: String },
+    Read {
+        file: PathBuf,
+        reason: crate::problem::ReadTextError,
+    },
     #[error("{}: not a sweep manifest ({source}); is {} a `colloc sweep` directory?", file.display(), root.display())]
     NotAManifest {
         file: PathBuf,

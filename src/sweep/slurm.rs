@@ -36,7 +36,10 @@ pub enum SlurmError {
     },
     /// A file that cannot be read (the reader's message).
     #[error("{}: {reason}", file.display())]
-    Read { file: PathBuf, reason: String },
+    Read {
+        file: PathBuf,
+        reason: crate::problem::ReadTextError,
+    },
     #[error("cannot run squeue ({0})")]
     Squeue(std::io::Error),
     #[error("squeue failed ({status}): {stderr}")]
