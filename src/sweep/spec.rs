@@ -89,7 +89,10 @@ pub enum SpecError {
     SetValues { arg: String, source: ValuesError },
     /// The sweep file cannot be read (the reader's message).
     #[error("{}: {reason}", file.display())]
-    FileRead { file: PathBuf, reason: crate::problem::ReadTextError },
+    FileRead {
+        file: PathBuf,
+        reason: crate::problem::ReadTextError,
+    },
     #[error("{}: {path}: {source}", file.display())]
     FileSyntax {
         file: PathBuf,
