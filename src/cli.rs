@@ -136,7 +136,8 @@ pub struct RunFlags {
     /// Number of grid nodes, 3 to 100000 (default: the file's grid.nodes).
     #[arg(long)]
     pub nodes: Option<usize>,
-    /// Where a cold collocation solve starts: constant, static, trapezoidal
+    /// Where a cold collocation solve starts: constant, static, trapezoidal,
+    /// mesh (coarser meshes of at least 101 nodes solved first)
     /// (default: trapezoidal for Hermite-Simpson, constant for trapezoidal).
     #[arg(long)]
     pub start: Option<String>,

@@ -77,6 +77,19 @@ fn study(problem: &str, args: &[&str]) -> Vec<HashMap<String, String>> {
             (warm - cold).abs() <= 1e-3 * cold.abs(),
             "{cell}: warm {warm}, cold {cold}"
         );
+        // Hermite-Simpson warm-started from the coarser mesh takes fewer
+        // iterations than its cold solve (the trapezoidal stage and
+        // Hermite-Simpson), as in every cell of docs/convergence.md's
+        // matrix. (Trapezoidal warm starts from 26 and 51 nodes can cost
+        // more than cold ones, as docs/convergence.md explains.)
+        if r["scheme"] == "hermite-simpson" && !r["warm_from_nodes"].is_empty() {
+            let n = |k: &str| r[k].parse::<usize>().unwrap_or(0);
+            let (w, c) = (
+                n("iterations"),
+                n("cold_iterations") + n("cold_start_stage_iterations"),
+            );
+            assert!(w < c, "{cell}: {w} iterations warm, {c} cold");
+        }
     }
     rows
 }
@@ -114,6 +127,46 @@ fn the_flagship_converges_on_coarse_meshes_with_both_schemes() {
         "davy_audu_1987.json",
         &["--nodes", "26,51", "--schemes", "hermite-simpson"],
     );
+}
+
+/// `--start mesh`: on 201 nodes the 101-node solve first, then 201 nodes
+/// warm-started from it, to the cold solve's optimum; on 51 nodes (no
+/// coarser mesh of 101 nodes) the default start, and the message says so.
+#[test]
+fn mesh_start_solves_the_coarser_mesh_first() {
+    let knee = common::path("problems/knee_small.json");
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = common::path("");
+    let cold = common::cli::solve(&knee, &dir.path().join("cold"), &["--nodes", "201"], &cwd);
+    let mesh = common::cli::solve(
+        &knee,
+        &dir.path().join("mesh"),
+        &["--nodes", "201", "--start", "mesh"],
+        &cwd,
+    );
+    let message = mesh["message"].as_str().unwrap();
+    assert!(
+        message.contains("mesh start: 101 nodes") && message.contains("then 201 nodes"),
+        "{message}"
+    );
+    assert_eq!(mesh["nodes"], 201);
+    let stage = &mesh["ipopt"]["start_stage"];
+    assert_eq!(stage["status"], "Solve_Succeeded", "{stage}");
+    assert!(stage["iterations"].as_u64().unwrap() > 0, "{stage}");
+    let (a, b) = (
+        cold["objective"]["total"].as_f64().unwrap(),
+        mesh["objective"]["total"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() <= 1e-6 * a.abs(), "cold {a}, mesh start {b}");
+    let coarse = common::cli::solve(
+        &knee,
+        &dir.path().join("coarse"),
+        &["--nodes", "51", "--start", "mesh"],
+        &cwd,
+    );
+    let message = coarse["message"].as_str().unwrap();
+    assert!(message.contains("no coarser mesh"), "{message}");
+    assert!(coarse["ipopt"].get("start_stage").is_none());
 }
 
 #[test]

@@ -17,7 +17,10 @@ use super::{
 use crate::ocp::{Grid, Ocp};
 use crate::transcription::{memory_limit, EvalFailure, NlpSize, Scheme, Transcription};
 pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation, StartStage};
-pub use settings::{check_ipopt_option, CollocationSettings, OptionRefused, StartPoint};
+pub use settings::{
+    check_ipopt_option, mesh_sequence, CollocationSettings, OptionRefused, StartPoint,
+    MESH_START_BASE,
+};
 pub use warm::NlpPoint;
 
 /// Transcribes `ocp` on `grid` and solves the NLP with Ipopt, from the
@@ -33,6 +36,9 @@ pub fn solve(
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     check_size(ocp, grid, settings)?;
+    if start.is_none() && settings.start_point() == StartPoint::Mesh {
+        return solve_by_mesh_sequence(ocp, grid, settings, observer);
+    }
     if start.is_none() && settings.starts_from_trapezoidal() {
         return solve_from_trapezoidal(ocp, grid, settings, observer);
     }
@@ -110,6 +116,104 @@ fn solve_from_trapezoidal(
         r.warm_start = None;
         r.wall_time_s = started.elapsed().as_secs_f64();
         r.start_stage = Some(stage);
+    }
+    Ok(o)
+}
+
+/// The `mesh` start ([`StartPoint::Mesh`]): the same scheme on the coarser
+/// meshes of [`mesh_sequence`], the coarsest from the scheme's default
+/// start (for Hermite-Simpson its trapezoidal stage), each finer one and
+/// then the run's grid warm-started from the solution before it. A coarse
+/// solve that does not succeed is no start: the next mesh starts from the
+/// default start; an interrupted one ends the run with its outcome (on its
+/// coarser grid, the message says so). The outcome is the run's grid's
+/// solve; the report's `start_stage` sums the coarse solves (their
+/// iterations, the last one's status and objective, their whole time), and
+/// the message lists each mesh's iterations; `solve_time_s` and the
+/// report's `wall_time_s` cover every solve. Ipopt's limits apply to each
+/// solve, and the coarse solves write no `output_file`.
+fn solve_by_mesh_sequence(
+    ocp: &Ocp,
+    grid: &Grid,
+    settings: &CollocationSettings,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, BackendError> {
+    let started = Instant::now();
+    let mut fine = settings.clone();
+    fine.start = None;
+    let mut coarse = fine.clone();
+    coarse.ipopt.retain(|(k, _)| k != "output_file");
+    let meshes = mesh_sequence(grid.nodes);
+    let mut warm: Option<super::WarmStart> = None;
+    let mut notes = Vec::new();
+    let mut stage: Option<StartStage> = None;
+    let mut solve_time = 0.0;
+    for &n in &meshes {
+        let g = grid.with_nodes(n);
+        let t = Instant::now();
+        let mut o = solve(ocp, &g, &coarse, warm.as_ref(), observer)?;
+        let iterations = o.iterations
+            + o.ipopt()
+                .and_then(|r| r.start_stage.as_ref())
+                .map_or(0, |s| s.iterations);
+        notes.push(format!("{n} nodes {iterations} iterations"));
+        solve_time += o.solve_time_s;
+        let st = stage.get_or_insert(StartStage {
+            scheme: settings.scheme.name().into(),
+            status: String::new(),
+            iterations: 0,
+            objective: None,
+            wall_time_s: 0.0,
+        });
+        st.status = o.ipopt().map(|r| r.status.clone()).unwrap_or_default();
+        st.iterations += iterations;
+        st.objective = o.objective.as_ref().map(|p| p.total);
+        st.wall_time_s += t.elapsed().as_secs_f64();
+        if o.status == Status::Interrupted {
+            o.message.push_str(&format!(
+                "; interrupted during the mesh start, on {n} nodes of {}",
+                grid.nodes
+            ));
+            return Ok(o);
+        }
+        warm = match (&o.status, &o.produced, o.ipopt()) {
+            (Status::Solved, Produced::Trajectory(tr), Some(r)) if r.point.is_some() => {
+                Some(super::WarmStart {
+                    trajectory: tr.clone(),
+                    ce_velocity: None,
+                    point: r.point.clone(),
+                })
+            }
+            _ => None,
+        };
+    }
+    let mut o = solve(ocp, grid, &fine, warm.as_ref(), observer)?;
+    if meshes.is_empty() {
+        o.message.push_str(&format!(
+            "; mesh start: no coarser mesh of at least {MESH_START_BASE} nodes, so the default start"
+        ));
+        return Ok(o);
+    }
+    o.message.push_str(&format!(
+        "; mesh start: {}, then {} nodes{}",
+        notes.join(", "),
+        grid.nodes,
+        if warm.is_some() {
+            ""
+        } else {
+            " from the default start (the last coarse solve gave no usable point)"
+        }
+    ));
+    o.solve_time_s += solve_time;
+    let before = stage.as_ref().map_or(0.0, |s| s.wall_time_s);
+    for rec in &mut o.history {
+        rec.time_s += before;
+    }
+    if let Report::Ipopt(r) = &mut o.report {
+        r.wall_time_s = started.elapsed().as_secs_f64();
+        if warm.is_some() {
+            r.start_stage = stage;
+        }
     }
     Ok(o)
 }

@@ -11,7 +11,7 @@ use crate::transcription::{NlpScaling, Scheme};
 
 crate::choice::choice_enum! {
     /// Where a cold collocation solve starts (`solver.start`).
-    pub enum StartPoint ("start", "`constant`, `static` or `trapezoidal`") {
+    pub enum StartPoint ("start", "`constant`, `static`, `trapezoidal` or `mesh`") {
         /// The measured kinematics, every stimulation and calcium at
         /// `start_stimulation`, the CE in equilibrium.
         Constant = "constant",
@@ -24,7 +24,42 @@ crate::choice::choice_enum! {
         /// constant start, then its point and multipliers as the
         /// Hermite-Simpson start (README, "Solve speed").
         Trapezoidal = "trapezoidal",
+        /// Mesh sequencing: the same scheme solved first on coarser meshes
+        /// (the intervals halved in number while the mesh keeps at least
+        /// [`MESH_START_BASE`] nodes), the coarsest from the scheme's default
+        /// start, each finer one warm-started from the coarser one's point
+        /// and multipliers (interpolated in time), up to the run's grid. On
+        /// a grid of fewer than 200 nodes there is no coarser mesh,
+        /// and it is the scheme's default start (docs/convergence.md).
+        Mesh = "mesh",
     }
+}
+
+/// The coarsest mesh of a `mesh` start: 101 nodes. In the convergence
+/// matrix's warm chains (docs/convergence.md) the warm starts from 101 to
+/// 201 and from 201 to 401 nodes took 8 to 38 iterations on every problem
+/// and scheme, while those from 26 and 51 nodes can cost more than a cold
+/// solve (166 against 56 on the flagship, trapezoidal, 51 to 101 nodes).
+/// Not a guarantee: from a cold 101-node solution `knee_small.json`'s
+/// trapezoidal 201-node warm start takes 95 against 35 cold.
+pub const MESH_START_BASE: usize = 101;
+
+/// The coarser meshes of a `mesh` start on `nodes` nodes, coarsest first:
+/// the interval count halved (rounded up) while the mesh keeps at least
+/// [`MESH_START_BASE`] nodes; empty if `nodes` has no such coarser mesh.
+pub fn mesh_sequence(nodes: usize) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut n = nodes;
+    while n >= 2 {
+        let coarser = (n - 1).div_ceil(2) + 1;
+        if coarser < MESH_START_BASE || coarser >= n {
+            break;
+        }
+        out.push(coarser);
+        n = coarser;
+    }
+    out.reverse();
+    out
 }
 
 /// How the collocation back-end transcribes and solves.
@@ -189,5 +224,37 @@ fn check(name: &str, value: &OptionValue, reserved: &[&str]) -> Result<(), Strin
             "wrong name: {other} names a file, and colloc passes no such option to Ipopt"
         )),
         _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mesh_sequences_halve_the_intervals_down_to_the_base() {
+        assert_eq!(mesh_sequence(401), [101, 201]);
+        assert_eq!(mesh_sequence(201), [101]);
+        assert_eq!(mesh_sequence(801), [101, 201, 401]);
+        // Not nested: the interval count halved and rounded up.
+        assert_eq!(mesh_sequence(300), [151]);
+        assert_eq!(mesh_sequence(200), [101]);
+        for n in [0, 1, 2, 3, 26, 101, 199] {
+            assert!(mesh_sequence(n).is_empty(), "{n}");
+        }
+    }
+
+    #[test]
+    fn mesh_is_a_start_of_either_scheme() {
+        for scheme in [Scheme::Trapezoidal, Scheme::HermiteSimpson] {
+            let s = CollocationSettings {
+                scheme,
+                start: Some(StartPoint::Mesh),
+                ..CollocationSettings::default()
+            };
+            assert_eq!(s.start_point(), StartPoint::Mesh);
+            assert!(!s.starts_from_trapezoidal());
+        }
+        assert_eq!("mesh".parse::<StartPoint>().ok(), Some(StartPoint::Mesh));
     }
 }
