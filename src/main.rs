@@ -208,7 +208,13 @@ fn cmd_simulate(
             Err((t, e)) => (t, Status::Failed, format!("simulation stopped: {e}")),
         };
     let secs = started.elapsed().as_secs_f64();
-    let sol = solution::simulated(&problem, &traj, status, message.clone(), secs);
+    let sol = solution::simulated(
+        &colloc::run::subject(&problem),
+        &traj,
+        status,
+        message.clone(),
+        secs,
+    );
     outln!("{} in {:.3} s", sol.message, sol.solve_time_s);
     if let Err(e) = write(&sol, &problem, target) {
         errln!("error: {e}");

@@ -57,6 +57,18 @@ impl RunSettings {
     }
 }
 
+/// What a solution records of `problem` (its `Ocp`, name, file digest and
+/// the subject's body mass), for [`solution::from_outcome`] and
+/// [`solution::simulated`].
+pub fn subject(problem: &Problem) -> solution::Subject<'_> {
+    solution::Subject {
+        ocp: &problem.ocp,
+        name: &problem.name,
+        file_sha256: problem.file_sha256.as_deref(),
+        body_mass_kg: problem.body_mass_kg,
+    }
+}
+
 /// Solves the problem with the chosen back-end: from the warm start if
 /// there is one, else, for the collocation with `solver.start: static`,
 /// from static optimization's solution on the run's grid.
@@ -178,7 +190,7 @@ pub fn run_to_solution(
 fn static_solution(problem: &Problem, nodes: usize) -> Option<Solution> {
     let grid = Grid::new(problem.ocp.t0, problem.ocp.tf, nodes);
     let st = backend::static_opt::solve(&problem.ocp, &grid, &problem.solver.static_opt).ok()?;
-    Some(solution::from_outcome(problem, &st))
+    Some(solution::from_outcome(&subject(problem), &st))
 }
 
 /// [`solution`], with static optimization on some number of nodes already
@@ -188,7 +200,7 @@ fn solution_with(
     outcome: &Outcome,
     statics: Option<(usize, Option<Solution>)>,
 ) -> Solution {
-    let mut sol = solution::from_outcome(problem, outcome);
+    let mut sol = solution::from_outcome(&subject(problem), outcome);
     // The paper compares with static optimization on the same grid.
     let statics = sol.controls.as_ref().and_then(|_| match statics {
         Some((nodes, st)) if nodes == sol.time.len() => st,

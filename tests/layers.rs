@@ -1,9 +1,10 @@
 //! The layers of docs/architecture.md ("Layers and where they live"), kept
 //! by a test: every `crate::X` a module of `src/` names (outside comments)
-//! must be a layer below its own, or one of the few arrows up that are
-//! still to be removed, listed here with the file that draws them. A new
-//! arrow up fails, and so does a listed one that is gone (take it off the
-//! list), so the list only shrinks.
+//! must be a layer below its own. `STILL_UP` lists arrows up that are
+//! still to be removed, with the file that draws them; it is empty now
+//! (issue 24 removed the last, a `Solution` built from the `Problem`) and
+//! may only shrink: a new arrow up fails, and so does a listed one that is
+//! gone (take it off the list).
 
 mod common;
 
@@ -39,11 +40,8 @@ const LAYERS: &[&str] = &[
 /// Macros exported at the crate root by a module: the module they belong to.
 const MACROS: &[(&str, &str)] = &[("errln", "console"), ("outln", "console")];
 
-/// Arrows up that remain (issue 24): (file under src/, the layer it names).
-const STILL_UP: &[(&str, &str)] = &[
-    // A Solution is built from the Problem (its grid, reference, names).
-    ("solution/build.rs", "problem"),
-];
+/// Arrows up that remain: (file under src/, the layer it names). None do.
+const STILL_UP: &[(&str, &str)] = &[];
 
 fn layer_of(file: &str) -> &str {
     let top = file.split('/').next().unwrap();
@@ -130,6 +128,25 @@ fn every_import_runs_down_the_layers() {
     assert!(
         gone.is_empty(),
         "arrows up listed in STILL_UP that the code no longer has: {gone:?}; remove them from the list"
+    );
+}
+
+#[test]
+fn an_import_up_the_layers_is_found() {
+    // The check above sees an arrow up wherever one is drawn: the layer the
+    // solution builder once imported is above it, and a `crate::` path to
+    // it outside a comment would be found and ranked so.
+    assert!(rank("problem") > rank(layer_of("solution/build.rs")));
+    let arrows = arrows();
+    assert!(
+        arrows.contains(&("run.rs".to_string(), "solution".to_string())),
+        "the scan misses crate::solution in run.rs: {arrows:?}"
+    );
+    assert!(
+        !arrows
+            .iter()
+            .any(|(file, target)| file.starts_with("solution/") && target == "problem"),
+        "the solution layer imports the problem file's layer again"
     );
 }
 

@@ -23,7 +23,7 @@ fn run_static(problem: &Problem) -> Result<Outcome, StaticError> {
 
 fn run(problem: &Problem) -> (Outcome, Value) {
     let sol = run_static(problem).expect("static back-end runs");
-    let doc = serde_json::to_value(solution::from_outcome(problem, &sol))
+    let doc = serde_json::to_value(solution::from_outcome(&colloc::run::subject(problem), &sol))
         .expect("the solution serializes");
     (sol, doc)
 }

@@ -218,7 +218,7 @@ pub fn run_figures(
         if let Ok(st) =
             crate::backend::static_opt::solve(&problem.ocp, &grid, &problem.solver.static_opt)
         {
-            let s = crate::solution::from_outcome(problem, &st);
+            let s = crate::solution::from_outcome(&crate::run::subject(problem), &st);
             figs.inverse_dynamics = InverseDynamics::of_static(&s);
         }
     }

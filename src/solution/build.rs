@@ -1,15 +1,16 @@
 //! A [`Solution`] from what a back-end (or a simulation) produced: the
 //! trajectory or the static result, with every derived series computed from
 //! the model along it ([`crate::ocp::evaluate_along`]). Both builders take
-//! the [`Problem`], so a run and a simulation record the same things of it
-//! (its name, and the subject's body mass for the energies per kilogram).
+//! a [`Subject`], what a solution records of the problem it solves (its
+//! `Ocp`, name, file digest, and the subject's body mass for the energies
+//! per kilogram), so a run and a simulation record the same things of it
+//! and this layer needs nothing from the problem file's layer above.
 
 use super::{EnergyRate, JointMoments, MuscleSeries, Named, Objective, Solution};
 use crate::backend::static_opt::StaticResult;
 use crate::backend::{Outcome, Produced, Report};
 use crate::model::Layout;
 use crate::ocp::{NodeQuantities, Ocp, Trajectory};
-use crate::problem::Problem;
 
 fn rms_deg(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().max(1) as f64;
@@ -22,16 +23,28 @@ fn named<T>(names: &[String], values: impl IntoIterator<Item = T>) -> Named<T> {
     names.iter().cloned().zip(values).collect()
 }
 
+/// What a solution records of the problem it solves, handed down by the
+/// layer that read the problem file (`run`, `main`): the continuous problem
+/// it was solved on, the problem's name and the SHA-256 of its file, and the
+/// subject's body mass (for the energies per kilogram).
+#[derive(Debug, Clone, Copy)]
+pub struct Subject<'a> {
+    pub ocp: &'a Ocp,
+    pub name: &'a str,
+    pub file_sha256: Option<&'a str>,
+    pub body_mass_kg: Option<f64>,
+}
+
 /// The solution of a back-end's outcome on `problem`.
-pub fn from_outcome(problem: &Problem, outcome: &Outcome) -> Solution {
-    let ocp = &problem.ocp;
+pub fn from_outcome(problem: &Subject, outcome: &Outcome) -> Solution {
+    let ocp = problem.ocp;
     let mut sol = Solution {
         status: outcome.status,
         message: outcome.message.clone(),
         solver: outcome.backend.name().to_string(),
         scheme: outcome.scheme.map(|s| s.name().to_string()),
-        problem: Some(problem.name.clone()),
-        problem_sha256: problem.file_sha256.clone(),
+        problem: Some(problem.name.to_string()),
+        problem_sha256: problem.file_sha256.map(str::to_string),
         objective: Objective::from(outcome.objective),
         iterations: outcome.iterations,
         solve_time_s: outcome.solve_time_s,
@@ -54,19 +67,19 @@ pub fn from_outcome(problem: &Problem, outcome: &Outcome) -> Solution {
 /// The solution of a forward simulation of `problem`, scored by the
 /// trapezoidal rule.
 pub fn simulated(
-    problem: &Problem,
+    problem: &Subject,
     traj: &Trajectory,
     status: crate::backend::Status,
     message: String,
     solve_time_s: f64,
 ) -> Solution {
-    let ocp = &problem.ocp;
+    let ocp = problem.ocp;
     let mut sol = Solution {
         status,
         message,
         solver: "simulate".into(),
-        problem: Some(problem.name.clone()),
-        problem_sha256: problem.file_sha256.clone(),
+        problem: Some(problem.name.to_string()),
+        problem_sha256: problem.file_sha256.map(str::to_string),
         objective: Objective::from(Some(ocp.objective_on_nodes(traj))),
         solve_time_s,
         ..Solution::default()

@@ -20,7 +20,7 @@ use crate::backend::IterationRecord;
 pub use crate::backend::Status;
 use crate::json::nullable;
 pub use crate::ocp::ObjectiveParts;
-pub use build::{clamped, from_outcome, simulated};
+pub use build::{clamped, from_outcome, simulated, Subject};
 
 /// Per-joint or per-muscle series, in the model's order.
 pub type Named<T> = IndexMap<String, T>;
