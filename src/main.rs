@@ -350,11 +350,12 @@ fn cmd_run(
             "Hermite-Simpson from the trapezoidal start: first the trapezoidal NLP on the same grid (--start constant skips it)"
         );
     }
-    let (outcome, sol) =
+    let products =
         match run_to_solution(&problem, &settings, &mut Interruptible::new(observer, flag)) {
             Ok(r) => r,
             Err(e) => return usage(e),
         };
+    let (outcome, sol) = (&products.outcome, &products.solution);
     outln!("{}", sol.message);
     let o = sol.objective;
     let part = |v: Option<f64>| v.map_or("unknown".to_string(), |x| format!("{x:.6}"));
@@ -379,7 +380,7 @@ fn cmd_run(
     // The figures go into the staging directory too: in place with the
     // solution, or not at all.
     if plot {
-        match colloc::plot::run_figures(&problem, &sol, target.staging()) {
+        match colloc::plot::run_figures(sol, products.statics.as_ref(), target.staging()) {
             Ok(files) => outln!("drew {} figures", files.len()),
             Err(e) => {
                 errln!("error: {e}");

@@ -2,6 +2,9 @@
 //! line's overrides, solved by the chosen back-end, turned into a
 //! [`Solution`] with its findings.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
+
 use colloc_ipopt::OptionValue;
 
 use crate::backend::collocation::StartPoint;
@@ -69,6 +72,76 @@ pub fn subject(problem: &Problem) -> solution::Subject<'_> {
     }
 }
 
+/// Static optimization on a run's grid, solved at most once per run and
+/// shared by everything of the run that needs it: the collocation's start
+/// (`solver.start: static`), the findings and the figures (`--plot`). The
+/// first to ask solves it; one asking meanwhile, on another thread, waits
+/// for that result.
+pub struct Statics<'a> {
+    problem: &'a Problem,
+    grid: Grid,
+    settings: static_opt::StaticSettings,
+    outcome: OnceLock<Result<Outcome, BackendError>>,
+    solution: OnceLock<Option<Solution>>,
+    solves: AtomicUsize,
+}
+
+impl<'a> Statics<'a> {
+    /// Static optimization of `problem` on `grid` with `settings`, not yet
+    /// solved.
+    pub fn new(problem: &'a Problem, grid: Grid, settings: &static_opt::StaticSettings) -> Self {
+        Statics {
+            problem,
+            grid,
+            settings: settings.clone(),
+            outcome: OnceLock::new(),
+            solution: OnceLock::new(),
+            solves: AtomicUsize::new(0),
+        }
+    }
+
+    /// That of a run: on its grid, with its static settings.
+    pub fn of_run(problem: &'a Problem, settings: &RunSettings) -> Self {
+        Statics::new(problem, settings.grid, &settings.solver.static_opt)
+    }
+
+    /// The grid it is solved on.
+    pub fn grid(&self) -> Grid {
+        self.grid
+    }
+
+    /// Static optimization's outcome, solved on the first call.
+    pub fn outcome(&self) -> Result<&Outcome, &BackendError> {
+        self.outcome
+            .get_or_init(|| {
+                self.solves.fetch_add(1, Ordering::Relaxed);
+                static_opt::solve(&self.problem.ocp, &self.grid, &self.settings)
+                    .map_err(BackendError::from)
+            })
+            .as_ref()
+    }
+
+    /// Its solution (None if it could not run).
+    pub fn solution(&self) -> Option<&Solution> {
+        self.solution
+            .get_or_init(|| {
+                let o = self.outcome().ok()?;
+                Some(solution::from_outcome(&subject(self.problem), o))
+            })
+            .as_ref()
+    }
+
+    /// How many times static optimization was solved here: 0 or 1.
+    pub fn solves(&self) -> usize {
+        self.solves.load(Ordering::Relaxed)
+    }
+
+    /// Its solution, if it was asked for (without solving it now).
+    pub fn into_solution(self) -> Option<Solution> {
+        self.solution.into_inner().flatten()
+    }
+}
+
 /// Solves the problem with the chosen back-end: from the warm start if
 /// there is one, else, for the collocation with `solver.start: static`,
 /// from static optimization's solution on the run's grid.
@@ -77,11 +150,27 @@ pub fn run(
     settings: &RunSettings,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
+    run_with(
+        problem,
+        settings,
+        &Statics::of_run(problem, settings),
+        observer,
+    )
+}
+
+/// [`run`], with static optimization on the run's grid from `statics` (for
+/// `solver.start: static`).
+pub fn run_with(
+    problem: &Problem,
+    settings: &RunSettings,
+    statics: &Statics,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, BackendError> {
     let from_static = match (&settings.warm_start, settings.backend()) {
         (None, BackendKind::Ipopt)
             if settings.solver.collocation.start_point() == StartPoint::Static =>
         {
-            let o = static_opt::solve(&problem.ocp, &settings.grid, &settings.solver.static_opt)?;
+            let o = statics.outcome().map_err(BackendError::clone)?;
             let r = o
                 .static_result()
                 .expect("static optimization gives a static result");
@@ -154,60 +243,93 @@ pub fn solution(problem: &Problem, outcome: &Outcome) -> Solution {
     solution_with(problem, outcome, None)
 }
 
+/// What one run produced: the back-end's outcome, its solution with the
+/// findings, and static optimization's solution on the run's grid where
+/// the run solved it (the findings' comparison, which `--plot` draws the
+/// moments against), solved at most once ([`Statics`]).
+#[derive(Debug, Clone)]
+pub struct Products {
+    pub outcome: Outcome,
+    pub solution: Solution,
+    pub statics: Option<Solution>,
+    /// How many times the run solved static optimization on its grid (at
+    /// most 1; a `from_static` initial state's force sharing at t0, when the
+    /// problem loads, is apart).
+    pub static_solves: usize,
+}
+
 /// [`run`], then [`solution`]. A dynamic back-end's findings compare with
 /// static optimization on the run's grid, which does not depend on the
 /// dynamic solve: it runs on a second thread meanwhile (Ipopt with MUMPS,
 /// and the shooting, use one core), once the back-end's own checks
-/// ([`backend::preflight`]) have passed. The numbers are those of `run`
-/// then `solution`.
+/// ([`backend::preflight`]) have passed; the collocation's static start
+/// (`solver.start: static`) waits for the same result. The numbers are
+/// those of `run` then `solution`.
 pub fn run_to_solution(
     problem: &Problem,
     settings: &RunSettings,
     observer: &mut dyn Observer,
-) -> Result<(Outcome, Solution), BackendError> {
+) -> Result<Products, BackendError> {
+    let statics = Statics::of_run(problem, settings);
     if settings.backend() == BackendKind::Static {
-        let outcome = run(problem, settings, observer)?;
-        let sol = solution(problem, &outcome);
-        return Ok((outcome, sol));
+        // The back-end is static optimization on the run's grid itself.
+        let outcome = statics.outcome().map_err(BackendError::clone)?.clone();
+        let solution = solution(problem, &outcome);
+        return Ok(Products {
+            outcome,
+            solution,
+            statics: None,
+            static_solves: statics.solves(),
+        });
     }
     backend::preflight(&problem.ocp, &settings.grid, &settings.settings())?;
-    let nodes = settings.grid.nodes;
-    let (outcome, statics) = std::thread::scope(|s| {
-        let statics = s.spawn(|| static_solution(problem, nodes));
-        let outcome = run(problem, settings, observer);
-        let statics = statics
+    let outcome = std::thread::scope(|s| {
+        let solved = s.spawn(|| {
+            statics.solution();
+        });
+        let outcome = run_with(problem, settings, &statics, observer);
+        solved
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        (outcome, statics)
+        outcome
     });
     let outcome = outcome?;
-    let sol = solution_with(problem, &outcome, Some((nodes, statics)));
-    Ok((outcome, sol))
+    let solution = solution_with(problem, &outcome, Some(&statics));
+    Ok(Products {
+        outcome,
+        solution,
+        static_solves: statics.solves(),
+        statics: statics.into_solution(),
+    })
 }
 
 /// Static optimization of `problem` on `nodes` nodes over its horizon, as a
 /// solution (None if it cannot run).
 fn static_solution(problem: &Problem, nodes: usize) -> Option<Solution> {
     let grid = Grid::new(problem.ocp.t0, problem.ocp.tf, nodes);
-    let st = backend::static_opt::solve(&problem.ocp, &grid, &problem.solver.static_opt).ok()?;
-    Some(solution::from_outcome(&subject(problem), &st))
+    Statics::new(problem, grid, &problem.solver.static_opt)
+        .solution()
+        .cloned()
 }
 
-/// [`solution`], with static optimization on some number of nodes already
-/// solved (`statics`), used if the solution has that many.
-fn solution_with(
-    problem: &Problem,
-    outcome: &Outcome,
-    statics: Option<(usize, Option<Solution>)>,
-) -> Solution {
+/// [`solution`], with static optimization on a grid (`statics`), used if
+/// the solution has as many nodes.
+fn solution_with(problem: &Problem, outcome: &Outcome, statics: Option<&Statics>) -> Solution {
     let mut sol = solution::from_outcome(&subject(problem), outcome);
     // The paper compares with static optimization on the same grid.
-    let statics = sol.controls.as_ref().and_then(|_| match statics {
-        Some((nodes, st)) if nodes == sol.time.len() => st,
-        _ => static_solution(problem, sol.time.len()),
-    });
+    let own;
+    let statics = match sol.controls {
+        None => None,
+        Some(_) => match statics {
+            Some(st) if st.grid().nodes == sol.time.len() => st.solution(),
+            _ => {
+                own = static_solution(problem, sol.time.len());
+                own.as_ref()
+            }
+        },
+    };
     let f = problem.ocp.model.linkage.hip.stride_frequency;
     let stride_period_s = (f > 0.0).then(|| 1.0 / f);
-    sol.findings = crate::solution::findings::findings(&sol, statics.as_ref(), stride_period_s);
+    sol.findings = crate::solution::findings::findings(&sol, statics, stride_period_s);
     sol
 }

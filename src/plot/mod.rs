@@ -23,8 +23,6 @@ use std::process::ExitCode;
 pub use draw::{render, Figure, PlotError};
 pub use figures::{Figures, Input, InverseDynamics};
 
-use crate::ocp::Grid;
-use crate::problem::Problem;
 use crate::solution::Solution;
 
 /// Arguments of `colloc plot`.
@@ -202,25 +200,21 @@ pub fn bench_figures(dir: &Path, out: &Path) -> Result<Vec<PathBuf>, PlotError> 
 
 /// `colloc run ... --plot`: the four main figures of `sol` into `out`. A
 /// dynamic solution's moments are drawn against the inverse-dynamics
-/// moments of static optimization on the same grid (computed here; left
-/// out if it fails).
+/// moments of `statics`, the run's static optimization on the same grid
+/// (the one its findings compare with; left out if there is none).
 pub fn run_figures(
-    problem: &Problem,
     sol: &Solution,
+    statics: Option<&Solution>,
     out: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
     let mut figs = Figures::new(vec![Input {
         label: figures::label_of(sol),
         sol: sol.clone(),
     }]);
-    if figs.inverse_dynamics.is_none() && sol.time.len() >= 3 {
-        let grid = Grid::new(problem.ocp.t0, problem.ocp.tf, sol.time.len());
-        if let Ok(st) =
-            crate::backend::static_opt::solve(&problem.ocp, &grid, &problem.solver.static_opt)
-        {
-            let s = crate::solution::from_outcome(&crate::run::subject(problem), &st);
-            figs.inverse_dynamics = InverseDynamics::of_static(&s);
-        }
+    if figs.inverse_dynamics.is_none() {
+        figs.inverse_dynamics = statics
+            .filter(|s| s.time.len() == sol.time.len())
+            .and_then(InverseDynamics::of_static);
     }
     let mut written = Vec::new();
     for (stem, fig) in figs.all() {
