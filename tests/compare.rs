@@ -424,37 +424,47 @@ fn a_solution_with_values_the_model_could_not_give_reads_back() {
         .as_ref()
         .expect("findings of a dynamic solution");
     assert!(findings.muscles[0].peak_force_N.is_nan());
-    let ipopt = sol.ipopt.as_ref().expect("Ipopt's report");
+    let ipopt = sol.ipopt().expect("Ipopt's report");
     assert!(ipopt.max_defect.is_nan() && ipopt.final_inf_pr.is_nan());
     assert!(ipopt.kkt.stationarity.is_nan());
+
+    // Written and read back, with nothing else changed: written again, it
+    // is the same file.
+    let round_trip = |sol: &colloc::solution::Solution| {
+        let dir = tempfile::tempdir().unwrap();
+        writers::write_all(sol, &OsimModel::from_problem(&problem), dir.path()).unwrap();
+        let file = dir.path().join("solution.json");
+        let written = std::fs::read_to_string(&file).unwrap();
+        assert!(
+            written.contains("null"),
+            "non-finite values are written as null"
+        );
+        let back = compare::read_solution(&file)
+            .unwrap_or_else(|e| panic!("read_solution of what colloc wrote: {e}"));
+        assert_eq!(serde_json::to_string_pretty(&back).unwrap(), written);
+        back
+    };
+    let back = round_trip(&sol);
+    assert!(back.energy.as_ref().unwrap().muscles_J.total.is_nan());
+    assert!(back.ipopt().unwrap().max_defect.is_nan());
     // The shooting back-end reports a NaN projected gradient when it cannot
     // evaluate its start.
-    sol.cg = Some(colloc::backend::shooting::ShootingReport {
-        status: "evaluation_failed".into(),
-        integrator: colloc::backend::shooting::Integrator::Hamming,
-        substeps: 1,
-        step_s: 0.0225,
-        evaluations: 1,
-        model_evaluations: 1,
-        projected_gradient: f64::NAN,
-        variables: 42,
-        objective_simpson: colloc::backend::shooting::Score::from(None),
-        objective_trapezoid: colloc::backend::shooting::Score::from(None),
-        seconds: 0.0,
-    });
-
-    let dir = tempfile::tempdir().unwrap();
-    writers::write_all(&sol, &OsimModel::from_problem(&problem), dir.path()).unwrap();
-    let file = dir.path().join("solution.json");
-    let written = std::fs::read_to_string(&file).unwrap();
-    assert!(
-        written.contains("null"),
-        "non-finite values are written as null"
-    );
-    let back = compare::read_solution(&file)
-        .unwrap_or_else(|e| panic!("read_solution of what colloc wrote: {e}"));
-    assert!(back.energy.as_ref().unwrap().muscles_J.total.is_nan());
-    assert!(back.cg.as_ref().unwrap().projected_gradient.is_nan());
-    // Nothing else changes: written again, it is the same file.
-    assert_eq!(serde_json::to_string_pretty(&back).unwrap(), written);
+    sol.report = Some(colloc::solution::Report::Shooting(Box::new(
+        colloc::backend::shooting::ShootingReport {
+            status: "evaluation_failed".into(),
+            integrator: colloc::backend::shooting::Integrator::Hamming,
+            substeps: 1,
+            step_s: 0.0225,
+            evaluations: 1,
+            model_evaluations: 1,
+            projected_gradient: f64::NAN,
+            variables: 42,
+            objective_simpson: colloc::backend::shooting::Score::from(None),
+            objective_trapezoid: colloc::backend::shooting::Score::from(None),
+            seconds: 0.0,
+        },
+    )));
+    let back = round_trip(&sol);
+    assert!(back.cg().unwrap().projected_gradient.is_nan());
+    assert!(back.ipopt().is_none());
 }

@@ -94,3 +94,86 @@ fn the_static_back_end_is_the_run_s_static_optimization() {
         json(&solution(&p, &products.outcome))
     );
 }
+
+/// The back-end's report is one value of `Solution` and still its own key
+/// of `solution.json`, named after the back-end.
+#[test]
+fn the_back_end_s_report_is_its_own_key_of_the_solution_file() {
+    use colloc::report::compare::solution_from_text;
+    use colloc::solution::{Scheme, Solver};
+    let p = common::small();
+    let file = std::path::Path::new("solution.json");
+    let mut s = quiet(&p);
+    s.solver.collocation.start = Some(StartPoint::Constant);
+    s.solver.collocation.scheme = Scheme::Trapezoidal;
+    let ip = solution(&p, &run(&p, &s, &mut Silent).expect("the run starts"));
+    s.solver.backend = BackendKind::Static;
+    let st = solution(&p, &run(&p, &s, &mut Silent).expect("the run starts"));
+    assert_eq!(ip.solver, Solver::Backend(BackendKind::Ipopt));
+    assert_eq!(ip.scheme, Some(Scheme::Trapezoidal));
+    assert_eq!(st.solver, Solver::Backend(BackendKind::Static));
+    assert_eq!(
+        ip.report.as_ref().map(|r| r.kind()),
+        Some(BackendKind::Ipopt)
+    );
+    assert_eq!(ip.backend_status(), Some("Solve_Succeeded"));
+    assert_eq!(
+        ip.evaluations(),
+        ip.ipopt().map(|r| r.evaluation_calls.objective)
+    );
+    assert_eq!(st.backend_status(), None);
+    assert_eq!(st.evaluations(), None);
+
+    let ip_doc = serde_json::to_value(&ip).unwrap();
+    let st_doc = serde_json::to_value(&st).unwrap();
+    assert_eq!(ip_doc["solver"], "ipopt");
+    assert_eq!(ip_doc["scheme"], "trapezoidal");
+    assert_eq!(st_doc["solver"], "static");
+    assert!(ip_doc["ipopt"]["status"].is_string());
+    assert!(st_doc["static"]["filter"].is_object());
+    for (doc, absent) in [(&ip_doc, ["static", "cg"]), (&st_doc, ["ipopt", "cg"])] {
+        for key in absent.iter().chain(&["report"]) {
+            assert!(doc.get(key).is_none(), "key {key} in {doc:.200}");
+        }
+    }
+    // Read back, the same solution, written the same.
+    for doc in [&ip_doc, &st_doc] {
+        let back = solution_from_text(file, &doc.to_string()).expect("it reads back");
+        assert_eq!(&serde_json::to_value(&back).unwrap(), doc);
+    }
+
+    // A bad report names its key; two reports are refused.
+    let mut bad = ip_doc.clone();
+    bad["ipopt"]["status"] = serde_json::json!(3);
+    let e = solution_from_text(file, &bad.to_string()).unwrap_err();
+    assert!(
+        e.to_string().contains("key `ipopt.status`: invalid type"),
+        "{e}"
+    );
+    let mut bad = st_doc.clone();
+    bad["static"].as_object_mut().unwrap().remove("filter");
+    let e = solution_from_text(file, &bad.to_string()).unwrap_err();
+    assert!(
+        e.to_string().contains("key `static.filter`: missing"),
+        "{e}"
+    );
+    let mut two = ip_doc.clone();
+    two["static"] = st_doc["static"].clone();
+    let e = solution_from_text(file, &two.to_string()).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("expected one back-end report (ipopt, static or cg), got ipopt and static"),
+        "{e}"
+    );
+
+    // A solver colloc does not know is read and written as it is; none is
+    // shown as none.
+    let mut other = st_doc.clone();
+    other["solver"] = serde_json::json!("replay");
+    let back = solution_from_text(file, &other.to_string()).unwrap();
+    assert_eq!(back.solver, Solver::Other("replay".into()));
+    assert_eq!(serde_json::to_value(&back).unwrap()["solver"], "replay");
+    other.as_object_mut().unwrap().remove("solver");
+    let back = solution_from_text(file, &other.to_string()).unwrap();
+    assert_eq!(back.solver.name(), "");
+}

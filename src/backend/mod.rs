@@ -148,10 +148,7 @@ pub struct Outcome {
 impl Outcome {
     /// The collocation back-end's report.
     pub fn ipopt(&self) -> Option<&collocation::IpoptReport> {
-        match &self.report {
-            Report::Ipopt(r) => Some(r),
-            _ => None,
-        }
+        self.report.ipopt()
     }
 
     /// The static back-end's result.
@@ -171,12 +168,76 @@ impl Outcome {
     }
 }
 
-/// Back-end specific details of a run.
-#[derive(Debug, Clone)]
+/// Back-end specific details of a run: what the back-end tells besides the
+/// solution, its section of `solution.json` under its name
+/// ([`Report::key`]: `ipopt`, `static`, `cg`).
+#[derive(Debug, Clone, PartialEq)]
 pub enum Report {
     Ipopt(Box<collocation::IpoptReport>),
     Static(Box<static_opt::StaticReport>),
     Shooting(Box<shooting::ShootingReport>),
+}
+
+impl Report {
+    /// The back-end that wrote it.
+    pub fn kind(&self) -> BackendKind {
+        match self {
+            Report::Ipopt(_) => BackendKind::Ipopt,
+            Report::Static(_) => BackendKind::Static,
+            Report::Shooting(_) => BackendKind::Cg,
+        }
+    }
+
+    /// Its key in `solution.json`: the back-end's name.
+    pub fn key(&self) -> &'static str {
+        self.kind().name()
+    }
+
+    /// The optimizer's own status (Ipopt's, e.g. `Solve_Succeeded`; the
+    /// conjugate gradients', e.g. `converged` or `time_limit`); static
+    /// optimization, which solves each instant apart, has none.
+    pub fn status(&self) -> Option<&str> {
+        match self {
+            Report::Ipopt(r) => Some(&r.status),
+            Report::Shooting(r) => Some(&r.status),
+            Report::Static(_) => None,
+        }
+    }
+
+    /// Evaluations of the objective: Ipopt's objective evaluations, the
+    /// conjugate gradients' objective-and-gradient evaluations; none for
+    /// static optimization.
+    pub fn evaluations(&self) -> Option<usize> {
+        match self {
+            Report::Ipopt(r) => Some(r.evaluation_calls.objective),
+            Report::Shooting(r) => Some(r.evaluations),
+            Report::Static(_) => None,
+        }
+    }
+
+    /// The collocation back-end's report.
+    pub fn ipopt(&self) -> Option<&collocation::IpoptReport> {
+        match self {
+            Report::Ipopt(r) => Some(r),
+            _ => None,
+        }
+    }
+
+    /// The static back-end's report.
+    pub fn static_opt(&self) -> Option<&static_opt::StaticReport> {
+        match self {
+            Report::Static(r) => Some(r),
+            _ => None,
+        }
+    }
+
+    /// The shooting back-end's report.
+    pub fn cg(&self) -> Option<&shooting::ShootingReport> {
+        match self {
+            Report::Shooting(r) => Some(r),
+            _ => None,
+        }
+    }
 }
 
 /// A run that could not start (bad settings), as opposed to a back-end

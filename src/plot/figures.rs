@@ -12,6 +12,7 @@
 use super::draw::{
     letter, series_style, Figure, LegendEntry, Line, LineStyle, Panel, EVENT, REFERENCE,
 };
+use crate::backend::BackendKind;
 use crate::report::compare::{order, JOINT_ORDER, MUSCLE_ORDER};
 use crate::solution::Solution;
 
@@ -32,7 +33,7 @@ pub struct InverseDynamics {
 impl InverseDynamics {
     /// The inverse-dynamics moments of a static solution (`total`).
     pub fn of_static(sol: &Solution) -> Option<InverseDynamics> {
-        if sol.solver != "static" {
+        if !sol.solver.is(BackendKind::Static) {
             return None;
         }
         let moments: Vec<(String, Vec<f64>)> = sol
@@ -103,7 +104,7 @@ fn series(time: &[f64], v: &[f64], scale: f64) -> Vec<(f64, f64)> {
 /// subtracted the passive moments before sharing (otherwise its muscles
 /// carry the whole inverse-dynamics moment).
 fn adds_passive(sol: &Solution) -> bool {
-    match &sol.static_opt {
+    match sol.static_opt() {
         Some(st) => st.subtract_passive,
         None => true,
     }
@@ -400,10 +401,9 @@ impl Figures {
 
 /// The legend label of a solution: back-end, scheme and nodes.
 pub fn label_of(sol: &Solution) -> String {
-    let solver = if sol.solver.is_empty() {
-        "?"
-    } else {
-        sol.solver.as_str()
+    let solver = match sol.solver.name() {
+        "" => "?",
+        name => name,
     };
     let n = if sol.nodes > 0 {
         sol.nodes
@@ -411,7 +411,7 @@ pub fn label_of(sol: &Solution) -> String {
         sol.time.len()
     };
     match &sol.scheme {
-        Some(s) if solver == "ipopt" => format!("{solver} {s}, {n} nodes"),
+        Some(s) if sol.solver.is(BackendKind::Ipopt) => format!("{solver} {s}, {n} nodes"),
         _ => format!("{solver}, {n} nodes"),
     }
 }

@@ -136,9 +136,15 @@ pub fn solution_from_text(path: &Path, text: &str) -> Result<Solution, CompareEr
             format!("expected a solution.json object, got {}", kind(&doc)),
         ));
     }
-    serde_path_to_error::deserialize(doc).map_err(|e| {
+    serde_path_to_error::deserialize(&doc).map_err(|e| {
         let mut key = crate::json::json_path(e.path());
-        let msg = e.into_inner().to_string();
+        let mut msg = e.into_inner().to_string();
+        // A back-end's section is read flattened, without its path: find it.
+        if key.is_empty() {
+            if let Some((k, m)) = crate::solution::locate_report_error(&doc) {
+                (key, msg) = (k, m);
+            }
+        }
         let message = match msg
             .strip_prefix("missing field `")
             .and_then(|r| r.strip_suffix('`'))
@@ -236,10 +242,9 @@ pub fn from_solution(path: &Path, sol: &Solution) -> Result<SolutionData, Compar
         .collect();
     Ok(SolutionData {
         path: path.to_path_buf(),
-        solver: if sol.solver.is_empty() {
-            "?".into()
-        } else {
-            sol.solver.clone()
+        solver: match sol.solver.name() {
+            "" => "?".into(),
+            name => name.to_string(),
         },
         status: sol.status.as_str().to_string(),
         time,

@@ -6,9 +6,9 @@
 //! per kilogram), so a run and a simulation record the same things of it
 //! and this layer needs nothing from the problem file's layer above.
 
-use super::{EnergyRate, JointMoments, MuscleSeries, Named, Objective, Solution};
+use super::{EnergyRate, JointMoments, MuscleSeries, Named, Objective, Solution, Solver};
 use crate::backend::static_opt::StaticResult;
-use crate::backend::{Outcome, Produced, Report};
+use crate::backend::{Outcome, Produced};
 use crate::model::Layout;
 use crate::ocp::{NodeQuantities, Ocp, Trajectory};
 
@@ -41,8 +41,8 @@ pub fn from_outcome(problem: &Subject, outcome: &Outcome) -> Solution {
     let mut sol = Solution {
         status: outcome.status,
         message: outcome.message.clone(),
-        solver: outcome.backend.name().to_string(),
-        scheme: outcome.scheme.map(|s| s.name().to_string()),
+        solver: Solver::Backend(outcome.backend),
+        scheme: outcome.scheme,
         problem: Some(problem.name.to_string()),
         problem_sha256: problem.file_sha256.map(str::to_string),
         objective: Objective::from(outcome.objective),
@@ -55,11 +55,7 @@ pub fn from_outcome(problem: &Subject, outcome: &Outcome) -> Solution {
         Produced::Trajectory(t) => fill_dynamic(&mut sol, ocp, t, problem.body_mass_kg),
         Produced::Static(r) => fill_static(&mut sol, ocp, r),
     }
-    match &outcome.report {
-        Report::Ipopt(r) => sol.ipopt = Some((**r).clone()),
-        Report::Static(r) => sol.static_opt = Some((**r).clone()),
-        Report::Shooting(r) => sol.cg = Some((**r).clone()),
-    }
+    sol.report = Some(outcome.report.clone());
     sol.refuse_non_finite();
     sol
 }
@@ -77,7 +73,7 @@ pub fn simulated(
     let mut sol = Solution {
         status,
         message,
-        solver: "simulate".into(),
+        solver: Solver::Simulate,
         problem: Some(problem.name.to_string()),
         problem_sha256: problem.file_sha256.map(str::to_string),
         objective: Objective::from(Some(ocp.objective_on_nodes(traj))),

@@ -16,10 +16,11 @@ use serde::{Deserialize, Serialize};
 use crate::backend::collocation::IpoptReport;
 use crate::backend::shooting::ShootingReport;
 use crate::backend::static_opt::StaticReport;
-use crate::backend::IterationRecord;
-pub use crate::backend::Status;
+use crate::backend::{BackendKind, IterationRecord};
+pub use crate::backend::{Report, Status};
 use crate::json::nullable;
 pub use crate::ocp::ObjectiveParts;
+pub use crate::transcription::Scheme;
 pub use build::{clamped, from_outcome, simulated, Subject};
 
 /// Per-joint or per-muscle series, in the model's order.
@@ -192,9 +193,10 @@ pub struct Solution {
     pub message: String,
     /// `ipopt`, `static`, `cg` or `simulate`.
     #[serde(default)]
-    pub solver: String,
+    pub solver: Solver,
+    /// The collocation scheme (`ipopt` only).
     #[serde(default)]
-    pub scheme: Option<String>,
+    pub scheme: Option<Scheme>,
     /// The problem's name.
     #[serde(default)]
     pub problem: Option<String>,
@@ -258,15 +260,200 @@ pub struct Solution {
     /// The paper's claims, computed from this solution.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub findings: Option<findings::Findings>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ipopt: Option<IpoptReport>,
-    #[serde(default, rename = "static", skip_serializing_if = "Option::is_none")]
-    pub static_opt: Option<StaticReport>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cg: Option<ShootingReport>,
+    /// The back-end's own report, under its name: the `ipopt`, `static` or
+    /// `cg` section (none for `simulate`).
+    #[serde(flatten, with = "report_section")]
+    pub report: Option<Report>,
+}
+
+/// Who made a solution: a back-end, or `colloc simulate`; `solution.json`'s
+/// `solver`, by name.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub enum Solver {
+    Backend(BackendKind),
+    Simulate,
+    /// A name colloc does not know: read and shown as it is.
+    Other(String),
+    /// None (a file without `solver`).
+    #[default]
+    Unnamed,
+}
+
+impl Solver {
+    /// The name in `solution.json` (`""` for none).
+    pub fn name(&self) -> &str {
+        match self {
+            Solver::Backend(k) => k.name(),
+            Solver::Simulate => "simulate",
+            Solver::Other(s) => s,
+            Solver::Unnamed => "",
+        }
+    }
+
+    /// The back-end, if a back-end made it.
+    pub fn backend(&self) -> Option<BackendKind> {
+        match self {
+            Solver::Backend(k) => Some(*k),
+            _ => None,
+        }
+    }
+
+    /// Whether back-end `kind` made it.
+    pub fn is(&self, kind: BackendKind) -> bool {
+        self.backend() == Some(kind)
+    }
+}
+
+impl From<&str> for Solver {
+    fn from(s: &str) -> Solver {
+        match s {
+            "" => Solver::Unnamed,
+            "simulate" => Solver::Simulate,
+            _ => match s.parse::<BackendKind>() {
+                Ok(k) => Solver::Backend(k),
+                Err(_) => Solver::Other(s.to_string()),
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for Solver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for Solver {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Solver {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = <std::borrow::Cow<'de, str> as Deserialize>::deserialize(d)?;
+        Ok(Solver::from(&*s))
+    }
+}
+
+/// The back-end's report as its own key of `solution.json` (`ipopt`,
+/// `static` or `cg`, at most one), flattened into the solution's object, so
+/// the file reads as it did when each had its own field.
+mod report_section {
+    use super::{IpoptReport, Report, ShootingReport, StaticReport};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize)]
+    struct Written<'a> {
+        #[serde(skip_serializing_if = "Option::is_none")]
+        ipopt: Option<&'a IpoptReport>,
+        #[serde(rename = "static", skip_serializing_if = "Option::is_none")]
+        static_opt: Option<&'a StaticReport>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        cg: Option<&'a ShootingReport>,
+    }
+
+    #[derive(Deserialize)]
+    struct Read {
+        #[serde(default)]
+        ipopt: Option<IpoptReport>,
+        #[serde(default, rename = "static")]
+        static_opt: Option<StaticReport>,
+        #[serde(default)]
+        cg: Option<ShootingReport>,
+    }
+
+    pub fn serialize<S: Serializer>(r: &Option<Report>, s: S) -> Result<S::Ok, S::Error> {
+        let r = r.as_ref();
+        Written {
+            ipopt: r.and_then(Report::ipopt),
+            static_opt: r.and_then(Report::static_opt),
+            cg: r.and_then(Report::cg),
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Report>, D::Error> {
+        let r = Read::deserialize(d)?;
+        let mut found = Vec::new();
+        if let Some(x) = r.ipopt {
+            found.push(Report::Ipopt(Box::new(x)));
+        }
+        if let Some(x) = r.static_opt {
+            found.push(Report::Static(Box::new(x)));
+        }
+        if let Some(x) = r.cg {
+            found.push(Report::Shooting(Box::new(x)));
+        }
+        if found.len() > 1 {
+            let keys: Vec<&str> = found.iter().map(Report::key).collect();
+            return Err(serde::de::Error::custom(format!(
+                "expected one back-end report (ipopt, static or cg), got {}",
+                keys.join(" and ")
+            )));
+        }
+        Ok(found.pop())
+    }
+
+    /// Where a report section that does not read fails: its key and path
+    /// (`ipopt.status`) and the message (a flattened section's error does
+    /// not carry its path).
+    pub fn locate(doc: &serde_json::Value) -> Option<(String, String)> {
+        fn check<T: serde::de::DeserializeOwned>(
+            key: &str,
+            v: &serde_json::Value,
+        ) -> Option<(String, String)> {
+            let e = serde_path_to_error::deserialize::<_, T>(v).err()?;
+            let inner = crate::json::json_path(e.path());
+            let path = if inner.is_empty() {
+                key.to_string()
+            } else if inner.starts_with('[') {
+                format!("{key}{inner}")
+            } else {
+                format!("{key}.{inner}")
+            };
+            Some((path, e.into_inner().to_string()))
+        }
+        let v = |k: &str| doc.get(k).filter(|v| !v.is_null());
+        v("ipopt")
+            .and_then(|x| check::<IpoptReport>("ipopt", x))
+            .or_else(|| v("static").and_then(|x| check::<StaticReport>("static", x)))
+            .or_else(|| v("cg").and_then(|x| check::<ShootingReport>("cg", x)))
+    }
+}
+
+/// Where a back-end report section of a `solution.json` document that does
+/// not read fails: its path (`ipopt.status`) and the message.
+pub fn locate_report_error(doc: &serde_json::Value) -> Option<(String, String)> {
+    report_section::locate(doc)
 }
 
 impl Solution {
+    /// The collocation back-end's report (`ipopt`).
+    pub fn ipopt(&self) -> Option<&IpoptReport> {
+        self.report.as_ref().and_then(Report::ipopt)
+    }
+
+    /// The static back-end's report (`static`).
+    pub fn static_opt(&self) -> Option<&StaticReport> {
+        self.report.as_ref().and_then(Report::static_opt)
+    }
+
+    /// The shooting back-end's report (`cg`).
+    pub fn cg(&self) -> Option<&ShootingReport> {
+        self.report.as_ref().and_then(Report::cg)
+    }
+
+    /// The optimizer's own status ([`Report::status`]).
+    pub fn backend_status(&self) -> Option<&str> {
+        self.report.as_ref().and_then(Report::status)
+    }
+
+    /// The objective's evaluations ([`Report::evaluations`]).
+    pub fn evaluations(&self) -> Option<usize> {
+        self.report.as_ref().and_then(Report::evaluations)
+    }
+
     /// The first value of a per-node series that is not finite: the series'
     /// path in `solution.json` (e.g. `muscles.vasti.ce_velocity`) and the
     /// node.

@@ -48,7 +48,7 @@ impl Solution {
                 controls,
             },
             ce_velocity: Some(ce_velocity),
-            point: self.ipopt.as_ref().and_then(|r| r.point.clone()),
+            point: self.ipopt().and_then(|r| r.point.clone()),
         }
     }
 }

@@ -75,8 +75,7 @@ pub fn csv(results: &[RunResult], problem: &str, cg_limit: f64) -> String {
         row.extend(distance_cells(r, &muscles));
         row.push(
             r.sol
-                .ipopt
-                .as_ref()
+                .ipopt()
                 .and_then(|i| i.start_stage.as_ref())
                 .map(|st| st.iterations.to_string())
                 .unwrap_or_default(),
@@ -89,8 +88,8 @@ pub fn csv(results: &[RunResult], problem: &str, cg_limit: f64) -> String {
 
 /// `problem` to `iterations_differ`: which run, and how it ended.
 fn run_cells(r: &RunResult, problem: &str) -> Vec<String> {
-    let ip = r.sol.ipopt.as_ref();
-    let cg = r.sol.cg.as_ref();
+    let ip = r.sol.ipopt();
+    let cg = r.sol.cg();
     vec![
         field(problem),
         r.case.id(),
@@ -114,7 +113,7 @@ fn run_cells(r: &RunResult, problem: &str) -> Vec<String> {
 
 /// `evaluations` to `model_evaluations`: the callbacks' counts.
 fn evaluation_cells(r: &RunResult) -> Vec<String> {
-    let ip = r.sol.ipopt.as_ref();
+    let ip = r.sol.ipopt();
     let count = |f: fn(&IpoptReport) -> usize| ip.map(|r| f(r).to_string()).unwrap_or_default();
     vec![
         r.evaluations().map(|e| e.to_string()).unwrap_or_default(),
@@ -124,8 +123,7 @@ fn evaluation_cells(r: &RunResult) -> Vec<String> {
         count(|r| r.evaluation_calls.jacobian),
         count(|r| r.evaluation_calls.hessian),
         r.sol
-            .cg
-            .as_ref()
+            .cg()
             .map(|c| c.model_evaluations.to_string())
             .unwrap_or_default(),
     ]
@@ -141,7 +139,7 @@ fn time_cells(r: &RunResult) -> Vec<String> {
         num(lo),
         num(hi),
         num(r.sol.solve_time_s),
-        opt_num(r.sol.ipopt.as_ref().map(|r| r.evaluation_time_s.total)),
+        opt_num(r.sol.ipopt().map(|r| r.evaluation_time_s.total)),
         opt_num(r.evaluation_share()),
     ]
 }
@@ -150,7 +148,7 @@ fn time_cells(r: &RunResult) -> Vec<String> {
 /// final infeasibilities and the back-ends' own settings.
 fn objective_cells(r: &RunResult, cg_limit: f64) -> Vec<String> {
     let o = &r.sol.objective;
-    let ip = r.sol.ipopt.as_ref();
+    let ip = r.sol.ipopt();
     vec![
         opt_num(o.total),
         opt_num(o.tracking),
@@ -158,7 +156,7 @@ fn objective_cells(r: &RunResult, cg_limit: f64) -> Vec<String> {
         opt_num(o.energy),
         opt_num(o.stimulation_rate),
         opt_num(o.initial_state),
-        opt_num(r.sol.cg.as_ref().and_then(|c| c.objective_trapezoid.total)),
+        opt_num(r.sol.cg().and_then(|c| c.objective_trapezoid.total)),
         opt_num(r.max_defect()),
         opt_num(ip.map(|r| r.final_inf_pr)),
         opt_num(ip.map(|r| r.final_inf_du)),
@@ -167,7 +165,7 @@ fn objective_cells(r: &RunResult, cg_limit: f64) -> Vec<String> {
         } else {
             String::new()
         },
-        opt_num(r.sol.static_opt.as_ref().map(|s| s.filter.passband_hz)),
+        opt_num(r.sol.static_opt().map(|s| s.filter.passband_hz)),
     ]
 }
 

@@ -95,8 +95,7 @@ fn iterations_differ(r: &RunResult) -> bool {
 /// The iterations of a run that started from a trapezoidal stage.
 fn start_stage(r: &RunResult) -> Option<usize> {
     r.sol
-        .ipopt
-        .as_ref()
+        .ipopt()
         .and_then(|i| i.start_stage.as_ref())
         .map(|st| st.iterations)
 }
@@ -237,8 +236,7 @@ fn backend_notes(results: &[RunResult], cg_limit: f64) -> String {
             .iter()
             .filter_map(|r| {
                 r.sol
-                    .static_opt
-                    .as_ref()
+                    .static_opt()
                     .map(|st| format!("{:.1} Hz at {} nodes", st.filter.passband_hz, r.case.nodes))
             })
             .collect();

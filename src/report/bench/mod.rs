@@ -164,10 +164,7 @@ pub struct RunResult {
 impl RunResult {
     /// Whether a cg run stopped on its time limit.
     pub fn hit_time_limit(&self) -> bool {
-        self.sol
-            .cg
-            .as_ref()
-            .is_some_and(|c| c.status == "time_limit")
+        self.sol.cg().is_some_and(|c| c.status == "time_limit")
     }
 
     /// The status as the table shows it: `solved`, or what stopped the
@@ -178,10 +175,9 @@ impl RunResult {
         }
         let own = self
             .sol
-            .ipopt
-            .as_ref()
+            .ipopt()
             .map(|r| r.status.clone())
-            .or_else(|| self.sol.cg.as_ref().map(|r| r.status.clone()));
+            .or_else(|| self.sol.cg().map(|r| r.status.clone()));
         match (self.sol.status, own) {
             (Status::Solved, _) => "solved".into(),
             (s, Some(o)) => format!("{} ({o})", s.as_str()),
@@ -192,20 +188,20 @@ impl RunResult {
     /// Evaluations: Ipopt's objective evaluations, cg's
     /// objective-and-gradient evaluations; none for static.
     pub fn evaluations(&self) -> Option<usize> {
-        if let Some(r) = &self.sol.ipopt {
+        if let Some(r) = self.sol.ipopt() {
             return Some(r.evaluation_calls.objective);
         }
-        self.sol.cg.as_ref().map(|r| r.evaluations)
+        self.sol.cg().map(|r| r.evaluations)
     }
 
     /// Share of the solve time in colloc's evaluations (Ipopt only: the cg
     /// report does not time its evaluations).
     pub fn evaluation_share(&self) -> Option<f64> {
-        self.sol.ipopt.as_ref().map(|r| r.evaluation_share)
+        self.sol.ipopt().map(|r| r.evaluation_share)
     }
 
     pub fn max_defect(&self) -> Option<f64> {
-        self.sol.ipopt.as_ref().map(|r| r.max_defect)
+        self.sol.ipopt().map(|r| r.max_defect)
     }
 }
 
