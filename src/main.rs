@@ -388,7 +388,7 @@ fn cmd_run(
             }
         }
     }
-    if let Err(e) = write(&sol, &problem, target) {
+    if let Err(e) = write(sol, &problem, target) {
         errln!("error: {e}");
         return ExitCode::from(1);
     }

@@ -95,7 +95,7 @@ fn histories(t: &Table, file: &str) -> Result<Vec<History>, PlotError> {
                 objective: Vec::new(),
                 inf_pr: Vec::new(),
                 inf_du: Vec::new(),
-                cg: r[solver] == "cg",
+                cg: r[solver].parse() == Ok(crate::backend::BackendKind::Cg),
             });
             out.len() - 1
         });

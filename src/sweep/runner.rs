@@ -70,7 +70,7 @@ fn interrupted_result(
     }
     #[derive(Deserialize)]
     struct Head {
-        status: String,
+        status: Status,
         iterations: usize,
         ipopt: Option<Point>,
         #[serde(default)]
@@ -80,7 +80,7 @@ fn interrupted_result(
         return None;
     };
     let h: Head = serde_json::from_str(&text).ok()?;
-    if h.status != "interrupted" || h.ipopt.and_then(|p| p.point).is_none() {
+    if h.status != Status::Interrupted || h.ipopt.and_then(|p| p.point).is_none() {
         return None;
     }
     let mu = h

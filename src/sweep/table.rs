@@ -420,7 +420,7 @@ impl SweepTable {
 
 fn fill(row: &mut Row, sol: &crate::solution::Solution) {
     row.status = sol.status.as_str().to_string();
-    if row.status != "solved" {
+    if sol.status != crate::solution::Status::Solved {
         row.message = sol.message.clone();
     }
     row.iterations = Some(sol.iterations);

@@ -173,11 +173,7 @@ impl RunResult {
         if self.hit_time_limit() {
             return format!("time limit ({} s)", num(cg_limit));
         }
-        let own = self
-            .sol
-            .ipopt()
-            .map(|r| r.status.clone())
-            .or_else(|| self.sol.cg().map(|r| r.status.clone()));
+        let own = self.sol.backend_status();
         match (self.sol.status, own) {
             (Status::Solved, _) => "solved".into(),
             (s, Some(o)) => format!("{} ({o})", s.as_str()),
@@ -188,10 +184,7 @@ impl RunResult {
     /// Evaluations: Ipopt's objective evaluations, cg's
     /// objective-and-gradient evaluations; none for static.
     pub fn evaluations(&self) -> Option<usize> {
-        if let Some(r) = self.sol.ipopt() {
-            return Some(r.evaluation_calls.objective);
-        }
-        self.sol.cg().map(|r| r.evaluations)
+        self.sol.evaluations()
     }
 
     /// Share of the solve time in colloc's evaluations (Ipopt only: the cg
