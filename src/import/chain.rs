@@ -3,36 +3,14 @@
 //! colloc segment (bodies welded below the foot, or below joints at rest
 //! there, lumped into it).
 
-use crate::interop::opensim::osim::{FrameRef, JointKind, OsimJoint, OsimModel};
+use crate::interop::opensim::osim::{JointKind, OsimJoint, OsimModel};
 
 use super::joint::{chain_joint, ChainJoint};
+use super::planar::{planar_frame, Placement};
 use super::{fail, ImportArgs, ImportError, PLANAR_TOL};
 
 /// The segments of the chain below the pelvis, in order.
 pub(super) const SEGMENTS: [&str; 3] = ["thigh", "shank", "foot"];
-
-/// body's origin in the segment's frame (orientations are checked zero).
-#[derive(Debug, Clone)]
-pub(super) struct Placement {
-    pub segment: String,
-    pub offset: [f64; 2],
-    /// The body origin's lateral (z) coordinate, relative to the pelvis'.
-    pub lateral: f64,
-    /// The coordinates of the non-welded joints lumped above it (held at
-    /// their default values).
-    pub lumped_at_default: Vec<String>,
-}
-
-/// A joint's `which` frame must be aligned with its body (no orientation).
-pub(super) fn planar_frame(j: &OsimJoint, f: &FrameRef, which: &str) -> Result<(), ImportError> {
-    if f.orientation.iter().any(|a| a.abs() > PLANAR_TOL) {
-        return fail(format!(
-            "{}: the {which} frame on {} is rotated ({:?} rad); the sagittal import needs frames aligned with their bodies",
-            j.element, f.body, f.orientation
-        ));
-    }
-    Ok(())
-}
 
 /// A joint lumped at its coordinates' default values must not move its
 /// child there: every transform axis gives 0 (a pin at 0).

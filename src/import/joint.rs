@@ -6,8 +6,7 @@
 
 use crate::interop::opensim::osim::{JointKind, OsimFunction, OsimJoint, TransformAxis};
 
-use super::chain::planar_frame;
-use super::planar::{angle_from_z, constant_of, is_z};
+use super::planar::{angle_from_z, constant_of, is_z, planar_frame};
 use super::{fail, Hold, ImportArgs, ImportError, OBLIQUE_MAX_DEG, PLANAR_TOL};
 
 /// A joint of the chain: its sagittal coordinate and, for a CustomJoint,

@@ -11,9 +11,10 @@ use crate::problem::schema::{
     ActiveRangeSpec, MovingPointSpec, MuscleSpec, PathPointSpec, PathPolynomialSpec,
 };
 
-use super::chain::{Leg, Placement};
+use super::chain::Leg;
 use super::groups::{self, lump, parse_selection, Entry};
 use super::paper;
+use super::planar::Placement;
 use super::planar::{function_spec, local_point, mat_vec, xy};
 use super::{fail, ImportArgs, ImportError};
 

@@ -1,11 +1,34 @@
 //! Small helpers of the sagittal plane: axes, rotations, OpenSim functions
 //! as the problem file's, a body's point in its segment's frame.
 
-use crate::interop::opensim::osim::OsimFunction;
+use crate::interop::opensim::osim::{FrameRef, OsimFunction, OsimJoint};
 use crate::problem::schema::FunctionSpec;
 
-use super::chain::Placement;
-use super::PLANAR_TOL;
+use super::{fail, ImportError, PLANAR_TOL};
+
+/// Where a body of the model enters a colloc segment: the segment, and the
+/// body's origin in the segment's frame (orientations are checked zero).
+#[derive(Debug, Clone)]
+pub(super) struct Placement {
+    pub segment: String,
+    pub offset: [f64; 2],
+    /// The body origin's lateral (z) coordinate, relative to the pelvis'.
+    pub lateral: f64,
+    /// The coordinates of the non-welded joints lumped above it (held at
+    /// their default values).
+    pub lumped_at_default: Vec<String>,
+}
+
+/// A joint's `which` frame must be aligned with its body (no orientation).
+pub(super) fn planar_frame(j: &OsimJoint, f: &FrameRef, which: &str) -> Result<(), ImportError> {
+    if f.orientation.iter().any(|a| a.abs() > PLANAR_TOL) {
+        return fail(format!(
+            "{}: the {which} frame on {} is rotated ({:?} rad); the sagittal import needs frames aligned with their bodies",
+            j.element, f.body, f.orientation
+        ));
+    }
+    Ok(())
+}
 
 pub(super) fn xy(v: &[f64; 3]) -> [f64; 2] {
     [v[0], v[1]]

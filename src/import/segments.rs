@@ -6,8 +6,9 @@
 use crate::interop::opensim::osim::{OsimBody, OsimModel};
 use crate::problem::schema::{SegmentSpec, TranslationSpec};
 
-use super::chain::{Leg, Placement, SEGMENTS};
+use super::chain::{Leg, SEGMENTS};
 use super::planar::function_spec;
+use super::planar::Placement;
 use super::{fail, ImportError, PLANAR_TOL};
 
 /// The segments of `leg`, in the order of SEGMENTS (dropped products of
