@@ -363,80 +363,101 @@ fn mismatch(
     })
 }
 
-/// Compares B with A (muscle and joint names must agree).
-pub fn compare(a: SolutionData, b: SolutionData) -> Result<Comparison, CompareError> {
-    mismatch(&a, &b, "muscles", names(&a.forces), names(&b.forces))?;
-    mismatch(
-        &a,
-        &b,
-        "joint_moments",
-        names(&a.muscle_moments),
-        names(&b.muscle_moments),
-    )?;
-    let span = (a.time[a.time.len() - 1] - a.time[0])
-        .abs()
-        .max(f64::MIN_POSITIVE);
-    let same = a.time.len() == b.time.len()
-        && a.time
-            .iter()
-            .zip(&b.time)
-            .all(|(x, y)| (x - y).abs() <= SAME_GRID_TOL * span);
-    let tol = SAME_GRID_TOL * span;
-    let (b0, b1) = (b.time[0], b.time[b.time.len() - 1]);
-    let nodes: Vec<usize> = if same {
-        (0..a.time.len()).collect()
-    } else {
-        (0..a.time.len())
-            .filter(|&i| a.time[i] >= b0 - tol && a.time[i] <= b1 + tol)
-            .collect()
-    };
-    if nodes.is_empty() {
-        return Err(CompareError {
-            file: Some(b.path.clone()),
-            key: Some("time".into()),
-            message: format!(
-                "the time grids do not overlap: {} covers [{}, {}] s, {} covers [{b0}, {b1}] s",
-                a.path.display(),
-                a.time[0],
-                a.time[a.time.len() - 1],
-                b.path.display()
-            ),
-        });
-    }
-    let grid = if same {
-        GridMatch::Same
-    } else {
-        GridMatch::Interpolated {
-            used: nodes.len(),
-            total: a.time.len(),
+/// The nodes of A at which B is compared: all of them when both share a
+/// grid, else those inside B's time span, with B interpolated there.
+struct Overlap<'s> {
+    a_time: &'s [f64],
+    b_time: &'s [f64],
+    same: bool,
+    nodes: Vec<usize>,
+}
+
+impl<'s> Overlap<'s> {
+    fn of(a: &'s SolutionData, b: &'s SolutionData) -> Result<Self, CompareError> {
+        let span = (a.time[a.time.len() - 1] - a.time[0])
+            .abs()
+            .max(f64::MIN_POSITIVE);
+        let same = a.time.len() == b.time.len()
+            && a.time
+                .iter()
+                .zip(&b.time)
+                .all(|(x, y)| (x - y).abs() <= SAME_GRID_TOL * span);
+        let tol = SAME_GRID_TOL * span;
+        let (b0, b1) = (b.time[0], b.time[b.time.len() - 1]);
+        let nodes: Vec<usize> = if same {
+            (0..a.time.len()).collect()
+        } else {
+            (0..a.time.len())
+                .filter(|&i| a.time[i] >= b0 - tol && a.time[i] <= b1 + tol)
+                .collect()
+        };
+        if nodes.is_empty() {
+            return Err(CompareError {
+                file: Some(b.path.clone()),
+                key: Some("time".into()),
+                message: format!(
+                    "the time grids do not overlap: {} covers [{}, {}] s, {} covers [{b0}, {b1}] s",
+                    a.path.display(),
+                    a.time[0],
+                    a.time[a.time.len() - 1],
+                    b.path.display()
+                ),
+            });
         }
-    };
-    let on_a = |vb: &[f64], i: usize| {
-        if same {
+        Ok(Overlap {
+            a_time: &a.time,
+            b_time: &b.time,
+            same,
+            nodes,
+        })
+    }
+
+    fn grid(&self) -> GridMatch {
+        if self.same {
+            GridMatch::Same
+        } else {
+            GridMatch::Interpolated {
+                used: self.nodes.len(),
+                total: self.a_time.len(),
+            }
+        }
+    }
+
+    /// B's series at A's node `i`.
+    fn on_a(&self, vb: &[f64], i: usize) -> f64 {
+        if self.same {
             vb[i]
         } else {
-            interp(&b.time, vb, a.time[i].clamp(b0, b1))
+            let (b0, b1) = (self.b_time[0], self.b_time[self.b_time.len() - 1]);
+            interp(self.b_time, vb, self.a_time[i].clamp(b0, b1))
         }
-    };
-    let rms = |va: &[f64], vb: &[f64]| {
-        (nodes
+    }
+
+    /// The RMS difference of A's and B's series over the compared nodes.
+    fn rms(&self, va: &[f64], vb: &[f64]) -> f64 {
+        (self
+            .nodes
             .iter()
-            .map(|&i| (va[i] - on_a(vb, i)).powi(2))
+            .map(|&i| (va[i] - self.on_a(vb, i)).powi(2))
             .sum::<f64>()
-            / nodes.len() as f64)
+            / self.nodes.len() as f64)
             .sqrt()
-    };
-    let find = |v: &[(String, Vec<f64>)], n: &str| {
-        v.iter()
-            .find(|(s, _)| s == n)
-            .map(|(_, x)| x.clone())
-            .unwrap_or_default()
-    };
-    let muscles = a
-        .forces
+    }
+}
+
+/// The series of `name` in `v`, empty if it has none.
+fn series_of(v: &[(String, Vec<f64>)], name: &str) -> Vec<f64> {
+    v.iter()
+        .find(|(s, _)| s == name)
+        .map(|(_, x)| x.clone())
+        .unwrap_or_default()
+}
+
+fn muscle_rows(a: &SolutionData, b: &SolutionData, overlap: &Overlap) -> Vec<MuscleRow> {
+    a.forces
         .iter()
         .map(|(name, fa)| {
-            let fb = find(&b.forces, name);
+            let fb = series_of(&b.forces, name);
             let (pa, ta) = peak(&a.time, fa);
             let (pb, tb) = peak(&b.time, &fb);
             MuscleRow {
@@ -447,26 +468,44 @@ pub fn compare(a: SolutionData, b: SolutionData) -> Result<Comparison, CompareEr
                 t_peak_b: tb,
                 impulse_a: trapezoid(&a.time, fa),
                 impulse_b: trapezoid(&b.time, &fb),
-                rms_diff: rms(fa, &fb),
+                rms_diff: overlap.rms(fa, &fb),
             }
         })
-        .collect();
+        .collect()
+}
+
+fn joint_rows(a: &SolutionData, b: &SolutionData, overlap: &Overlap) -> Vec<JointRow> {
     let track = |d: &SolutionData, n: &str| {
         d.tracking_rms_deg
             .iter()
             .find(|(s, _)| s == n)
             .map(|(_, x)| *x)
     };
-    let joints = a
-        .muscle_moments
+    a.muscle_moments
         .iter()
         .map(|(name, ma)| JointRow {
             name: name.clone(),
-            rms_moment_diff: rms(ma, &find(&b.muscle_moments, name)),
-            tracking_rms_a: track(&a, name),
-            tracking_rms_b: track(&b, name),
+            rms_moment_diff: overlap.rms(ma, &series_of(&b.muscle_moments, name)),
+            tracking_rms_a: track(a, name),
+            tracking_rms_b: track(b, name),
         })
-        .collect();
+        .collect()
+}
+
+/// Compares B with A (muscle and joint names must agree).
+pub fn compare(a: SolutionData, b: SolutionData) -> Result<Comparison, CompareError> {
+    mismatch(&a, &b, "muscles", names(&a.forces), names(&b.forces))?;
+    mismatch(
+        &a,
+        &b,
+        "joint_moments",
+        names(&a.muscle_moments),
+        names(&b.muscle_moments),
+    )?;
+    let overlap = Overlap::of(&a, &b)?;
+    let grid = overlap.grid();
+    let muscles = muscle_rows(&a, &b, &overlap);
+    let joints = joint_rows(&a, &b, &overlap);
     Ok(Comparison {
         a,
         b,
