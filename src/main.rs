@@ -257,8 +257,8 @@ struct ProgressTable {
 }
 
 impl colloc::backend::Observer for ProgressTable {
-    fn iteration(&mut self, backend: BackendKind, r: &colloc::backend::IterationRecord) -> bool {
-        if backend == BackendKind::Ipopt {
+    fn iteration(&mut self, backend: &str, r: &colloc::backend::IterationRecord) -> bool {
+        if backend == BackendKind::Ipopt.name() {
             return true;
         }
         if !self.header {

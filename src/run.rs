@@ -7,9 +7,9 @@ use std::sync::OnceLock;
 
 use colloc_ipopt::OptionValue;
 
-use crate::backend::collocation::StartPoint;
 use crate::backend::{
-    self, static_opt, BackendError, BackendKind, Observer, Outcome, Settings, SolverSettings,
+    self, static_opt, Backend, BackendError, BackendKind, Observer, Outcome, Settings,
+    SolverSettings,
 };
 use crate::ocp::Grid;
 use crate::problem::Problem;
@@ -166,10 +166,38 @@ pub fn run_with(
     statics: &Statics,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
-    let from_static = match (&settings.warm_start, settings.backend()) {
-        (None, BackendKind::Ipopt)
-            if settings.solver.collocation.start_point() == StartPoint::Static =>
-        {
+    solve_with(problem, settings, &settings.settings(), statics, observer)
+}
+
+/// Solves the problem with `backend` (any [`Backend`]) on the run's grid,
+/// from the run's warm start if there is one, else, if the back-end asks
+/// for it ([`Backend::starts_from_static`]), from static optimization's
+/// solution on the run's grid. [`run`] is this with the back-end the
+/// settings choose.
+pub fn run_backend(
+    problem: &Problem,
+    settings: &RunSettings,
+    backend: &dyn Backend,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, BackendError> {
+    solve_with(
+        problem,
+        settings,
+        backend,
+        &Statics::of_run(problem, settings),
+        observer,
+    )
+}
+
+fn solve_with(
+    problem: &Problem,
+    settings: &RunSettings,
+    backend: &dyn Backend,
+    statics: &Statics,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, BackendError> {
+    let from_static = match &settings.warm_start {
+        None if backend.starts_from_static() => {
             let o = statics.outcome().map_err(BackendError::clone)?;
             let r = o
                 .static_result()
@@ -178,10 +206,9 @@ pub fn run_with(
         }
         _ => None,
     };
-    backend::solve(
+    backend.solve(
         &problem.ocp,
         &settings.grid,
-        &settings.settings(),
         settings.warm_start.as_ref().or(from_static.as_ref()),
         observer,
     )
@@ -282,12 +309,42 @@ pub fn run_to_solution(
             static_solves: statics.solves(),
         });
     }
-    backend::preflight(&problem.ocp, &settings.grid, &settings.settings())?;
+    products(problem, settings, &settings.settings(), statics, observer)
+}
+
+/// [`run_to_solution`] with `backend` (any [`Backend`]; [`run_backend`]):
+/// its outcome, its solution with the findings, and static optimization's
+/// solution on the run's grid.
+pub fn run_backend_to_solution(
+    problem: &Problem,
+    settings: &RunSettings,
+    backend: &dyn Backend,
+    observer: &mut dyn Observer,
+) -> Result<Products, BackendError> {
+    products(
+        problem,
+        settings,
+        backend,
+        Statics::of_run(problem, settings),
+        observer,
+    )
+}
+
+/// A dynamic back-end's run: its checks, then its solve beside static
+/// optimization on a second thread, then the solution.
+fn products(
+    problem: &Problem,
+    settings: &RunSettings,
+    backend: &dyn Backend,
+    statics: Statics,
+    observer: &mut dyn Observer,
+) -> Result<Products, BackendError> {
+    backend.preflight(&problem.ocp, &settings.grid)?;
     let outcome = std::thread::scope(|s| {
         let solved = s.spawn(|| {
             statics.solution();
         });
-        let outcome = run_with(problem, settings, &statics, observer);
+        let outcome = solve_with(problem, settings, backend, &statics, observer);
         solved
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic));

@@ -113,7 +113,7 @@ fn the_back_end_s_report_is_its_own_key_of_the_solution_file() {
     assert_eq!(ip.scheme, Some(Scheme::Trapezoidal));
     assert_eq!(st.solver, Solver::Backend(BackendKind::Static));
     assert_eq!(
-        ip.report.as_ref().map(|r| r.kind()),
+        ip.report.as_ref().and_then(|r| r.kind()),
         Some(BackendKind::Ipopt)
     );
     assert_eq!(ip.backend_status(), Some("Solve_Succeeded"));

@@ -820,7 +820,7 @@ fn a_stop_flag_interrupts_the_collocation_solve_through_the_observer() {
     let flag = Arc::new(AtomicBool::new(false));
     let f2 = flag.clone();
     let mut seen = 0;
-    let mut watch = |_: BackendKind, r: &IterationRecord| {
+    let mut watch = |_: &str, r: &IterationRecord| {
         seen = r.iter;
         if r.iter == 3 {
             f2.store(true, Ordering::SeqCst);
@@ -837,13 +837,13 @@ fn a_stop_flag_interrupts_the_collocation_solve_through_the_observer() {
     assert_eq!(sol.status, Status::Interrupted);
     assert!(sol.objective.total.is_some());
     // The wrapper alone (the shooting back-end's way): false once set.
-    let mut always = |_: BackendKind, _: &IterationRecord| true;
+    let mut always = |_: &str, _: &IterationRecord| true;
     let flag = Arc::new(AtomicBool::new(false));
     let mut obs = Interruptible::new(&mut always, flag.clone());
     let r = IterationRecord::default();
-    assert!(obs.iteration(BackendKind::Cg, &r));
+    assert!(obs.iteration(BackendKind::Cg.name(), &r));
     flag.store(true, Ordering::SeqCst);
-    assert!(!obs.iteration(BackendKind::Cg, &r));
+    assert!(!obs.iteration(BackendKind::Cg.name(), &r));
 }
 
 #[test]

@@ -7,9 +7,13 @@
 //!   sharing (a cone program, `colloc-force-sharing`);
 //! - [`shooting`]: the paper's conjugate-gradient shooting method.
 //!
-//! A new back-end is a module here with its settings type, a variant of
-//! [`BackendKind`] and [`Settings`], and one arm in [`solve`]. Optimizers
-//! that know nothing of muscles live as crates under `solvers/`.
+//! Each is a [`Backend`]: a name and a `solve`. The three shipped ones are
+//! their [`Settings`] (the command line's `--solver` picks one,
+//! [`SolverSettings::selected`]); any other type that implements the trait
+//! runs through `run`, `bench`, `compare` and `plot` as they are (see
+//! docs/architecture.md, "Where a new back-end plugs in", and
+//! tests/test_backend.rs). Optimizers that know nothing of muscles live as
+//! crates under `solvers/`.
 
 pub mod collocation;
 pub mod observer;
@@ -95,6 +99,67 @@ impl Settings {
     }
 }
 
+/// A back-end: what solves an [`Ocp`] on a [`Grid`] into an [`Outcome`].
+/// `run::run_backend` and `run::run_backend_to_solution` run any of them;
+/// the three shipped ones are their [`Settings`].
+pub trait Backend {
+    /// Its name: `solution.json`'s `solver`, the key of its report section
+    /// ([`Report::Other`]), its column in the bench's table. Not one of a
+    /// solution's own keys (`time`, `status`, ...).
+    fn name(&self) -> &str;
+
+    /// The checks it makes before it solves anything (default: none); a
+    /// run makes them before it starts anything beside the solve.
+    fn preflight(&self, _ocp: &Ocp, _grid: &Grid) -> Result<(), BackendError> {
+        Ok(())
+    }
+
+    /// Whether, without a warm start, it starts from static optimization's
+    /// solution on the run's grid (the collocation's `solver.start:
+    /// static`; default: no). The run hands that start to [`Backend::solve`].
+    fn starts_from_static(&self) -> bool {
+        false
+    }
+
+    /// Solves `ocp` on `grid`, from its own start or from `start`; every
+    /// iteration goes to `observer` (which can stop it).
+    fn solve(
+        &self,
+        ocp: &Ocp,
+        grid: &Grid,
+        start: Option<&WarmStart>,
+        observer: &mut dyn Observer,
+    ) -> Result<Outcome, BackendError>;
+}
+
+/// The shipped back-ends, each by its settings.
+impl Backend for Settings {
+    fn name(&self) -> &str {
+        self.kind().name()
+    }
+
+    fn preflight(&self, ocp: &Ocp, grid: &Grid) -> Result<(), BackendError> {
+        preflight(ocp, grid, self)
+    }
+
+    fn starts_from_static(&self) -> bool {
+        match self {
+            Settings::Collocation(s) => s.start_point() == collocation::StartPoint::Static,
+            Settings::Static(_) | Settings::Shooting(_) => false,
+        }
+    }
+
+    fn solve(
+        &self,
+        ocp: &Ocp,
+        grid: &Grid,
+        start: Option<&WarmStart>,
+        observer: &mut dyn Observer,
+    ) -> Result<Outcome, BackendError> {
+        solve(ocp, grid, self, start, observer)
+    }
+}
+
 /// How a run ended (a solution file without a status reads as failed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -130,7 +195,8 @@ pub enum Produced {
 /// What every back-end returns.
 #[derive(Debug, Clone)]
 pub struct Outcome {
-    pub backend: BackendKind,
+    /// The back-end's name ([`Backend::name`]).
+    pub backend: String,
     pub status: Status,
     /// The solver's own status, or why it failed.
     pub message: String,
@@ -170,48 +236,64 @@ impl Outcome {
 
 /// Back-end specific details of a run: what the back-end tells besides the
 /// solution, its section of `solution.json` under its name
-/// ([`Report::key`]: `ipopt`, `static`, `cg`).
+/// ([`Report::key`]: `ipopt`, `static`, `cg`, or another back-end's name).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Report {
     Ipopt(Box<collocation::IpoptReport>),
     Static(Box<static_opt::StaticReport>),
     Shooting(Box<shooting::ShootingReport>),
+    /// Another back-end's section, as it is, under its name: its own status
+    /// under `status` (a string) and its evaluations under `evaluations`
+    /// (a count), if it has them.
+    Other {
+        name: String,
+        section: serde_json::Value,
+    },
 }
 
 impl Report {
-    /// The back-end that wrote it.
-    pub fn kind(&self) -> BackendKind {
+    /// The shipped back-end that wrote it (None for [`Report::Other`]).
+    pub fn kind(&self) -> Option<BackendKind> {
         match self {
-            Report::Ipopt(_) => BackendKind::Ipopt,
-            Report::Static(_) => BackendKind::Static,
-            Report::Shooting(_) => BackendKind::Cg,
+            Report::Ipopt(_) => Some(BackendKind::Ipopt),
+            Report::Static(_) => Some(BackendKind::Static),
+            Report::Shooting(_) => Some(BackendKind::Cg),
+            Report::Other { .. } => None,
         }
     }
 
     /// Its key in `solution.json`: the back-end's name.
-    pub fn key(&self) -> &'static str {
-        self.kind().name()
+    pub fn key(&self) -> &str {
+        match self {
+            Report::Other { name, .. } => name,
+            _ => self.kind().map_or("", |k| k.name()),
+        }
     }
 
     /// The optimizer's own status (Ipopt's, e.g. `Solve_Succeeded`; the
-    /// conjugate gradients', e.g. `converged` or `time_limit`); static
-    /// optimization, which solves each instant apart, has none.
+    /// conjugate gradients', e.g. `converged` or `time_limit`; another
+    /// back-end's `status`); static optimization, which solves each instant
+    /// apart, has none.
     pub fn status(&self) -> Option<&str> {
         match self {
             Report::Ipopt(r) => Some(&r.status),
             Report::Shooting(r) => Some(&r.status),
             Report::Static(_) => None,
+            Report::Other { section, .. } => section.get("status")?.as_str(),
         }
     }
 
     /// Evaluations of the objective: Ipopt's objective evaluations, the
-    /// conjugate gradients' objective-and-gradient evaluations; none for
-    /// static optimization.
+    /// conjugate gradients' objective-and-gradient evaluations, another
+    /// back-end's `evaluations`; none for static optimization.
     pub fn evaluations(&self) -> Option<usize> {
         match self {
             Report::Ipopt(r) => Some(r.evaluation_calls.objective),
             Report::Shooting(r) => Some(r.evaluations),
             Report::Static(_) => None,
+            Report::Other { section, .. } => {
+                usize::try_from(section.get("evaluations")?.as_u64()?).ok()
+            }
         }
     }
 

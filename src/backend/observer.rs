@@ -5,8 +5,6 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::BackendKind;
-
 /// One iteration of a back-end: the fields every back-end has, and the
 /// ones only some have (absent otherwise).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -55,9 +53,10 @@ impl From<&colloc_nlp::Iterate> for IterationRecord {
 
 /// Watches the iterations of a back-end.
 pub trait Observer {
-    /// Called once per iteration; returning false asks the back-end to stop
+    /// Called once per iteration of the back-end named `backend`
+    /// ([`super::Backend::name`]); returning false asks the back-end to stop
     /// (it then returns its last iterate, status `interrupted`).
-    fn iteration(&mut self, backend: BackendKind, record: &IterationRecord) -> bool;
+    fn iteration(&mut self, backend: &str, record: &IterationRecord) -> bool;
 
     /// A flag that, once set (by a signal handler, another thread), asks the
     /// back-end to stop at its next iteration, as if [`Observer::iteration`]
@@ -82,7 +81,7 @@ impl<'a> Interruptible<'a> {
 }
 
 impl Observer for Interruptible<'_> {
-    fn iteration(&mut self, backend: BackendKind, record: &IterationRecord) -> bool {
+    fn iteration(&mut self, backend: &str, record: &IterationRecord) -> bool {
         let go_on = self.inner.iteration(backend, record);
         go_on && !self.flag.load(Ordering::SeqCst)
     }
@@ -97,13 +96,13 @@ impl Observer for Interruptible<'_> {
 pub struct Silent;
 
 impl Observer for Silent {
-    fn iteration(&mut self, _: BackendKind, _: &IterationRecord) -> bool {
+    fn iteration(&mut self, _: &str, _: &IterationRecord) -> bool {
         true
     }
 }
 
-impl<F: FnMut(BackendKind, &IterationRecord) -> bool> Observer for F {
-    fn iteration(&mut self, backend: BackendKind, record: &IterationRecord) -> bool {
+impl<F: FnMut(&str, &IterationRecord) -> bool> Observer for F {
+    fn iteration(&mut self, backend: &str, record: &IterationRecord) -> bool {
         self(backend, record)
     }
 }

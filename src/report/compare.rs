@@ -136,7 +136,7 @@ pub fn solution_from_text(path: &Path, text: &str) -> Result<Solution, CompareEr
             format!("expected a solution.json object, got {}", kind(&doc)),
         ));
     }
-    serde_path_to_error::deserialize(&doc).map_err(|e| {
+    crate::solution::from_document(&doc).map_err(|e| {
         let mut key = crate::json::json_path(e.path());
         let mut msg = e.into_inner().to_string();
         // A back-end's section is read flattened, without its path: find it.

@@ -41,7 +41,7 @@ pub fn from_outcome(problem: &Subject, outcome: &Outcome) -> Solution {
     let mut sol = Solution {
         status: outcome.status,
         message: outcome.message.clone(),
-        solver: Solver::Backend(outcome.backend),
+        solver: Solver::from(outcome.backend.as_str()),
         scheme: outcome.scheme,
         problem: Some(problem.name.to_string()),
         problem_sha256: problem.file_sha256.map(str::to_string),

@@ -272,7 +272,8 @@ pub struct Solution {
 pub enum Solver {
     Backend(BackendKind),
     Simulate,
-    /// A name colloc does not know: read and shown as it is.
+    /// A name colloc does not know (a back-end it does not ship,
+    /// [`crate::backend::Backend::name`]): read and shown as it is.
     Other(String),
     /// None (a file without `solver`).
     #[default]
@@ -351,6 +352,23 @@ mod report_section {
         static_opt: Option<&'a StaticReport>,
         #[serde(skip_serializing_if = "Option::is_none")]
         cg: Option<&'a ShootingReport>,
+        /// Another back-end's section under its name.
+        #[serde(flatten)]
+        other: Option<Other<'a>>,
+    }
+
+    struct Other<'a> {
+        name: &'a str,
+        section: &'a serde_json::Value,
+    }
+
+    impl Serialize for Other<'_> {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            use serde::ser::SerializeMap;
+            let mut m = s.serialize_map(Some(1))?;
+            m.serialize_entry(self.name, self.section)?;
+            m.end()
+        }
     }
 
     #[derive(Deserialize)]
@@ -369,6 +387,10 @@ mod report_section {
             ipopt: r.and_then(Report::ipopt),
             static_opt: r.and_then(Report::static_opt),
             cg: r.and_then(Report::cg),
+            other: match r {
+                Some(Report::Other { name, section }) => Some(Other { name, section }),
+                _ => None,
+            },
         }
         .serialize(s)
     }
@@ -420,6 +442,24 @@ mod report_section {
             .or_else(|| v("static").and_then(|x| check::<StaticReport>("static", x)))
             .or_else(|| v("cg").and_then(|x| check::<ShootingReport>("cg", x)))
     }
+}
+
+/// A `solution.json` document as the typed [`Solution`]. The section of a
+/// back-end colloc does not ship (its `solver` is [`Solver::Other`]) is
+/// read as it is, under that name ([`Report::Other`]).
+pub fn from_document(
+    doc: &serde_json::Value,
+) -> Result<Solution, serde_path_to_error::Error<serde_json::Error>> {
+    let mut sol: Solution = serde_path_to_error::deserialize(doc)?;
+    if let (None, Solver::Other(name)) = (&sol.report, &sol.solver) {
+        if let Some(section) = doc.get(name.as_str()).filter(|v| !v.is_null()) {
+            sol.report = Some(Report::Other {
+                name: name.clone(),
+                section: section.clone(),
+            });
+        }
+    }
+    Ok(sol)
 }
 
 /// Where a back-end report section of a `solution.json` document that does

@@ -257,7 +257,7 @@ fn solve_once(
     let warm = start.map(|s| nlp.warm_start(s));
     let stop = observer.stop_flag();
     let mut watch = |it: &colloc_nlp::Iterate| {
-        observer.iteration(BackendKind::Ipopt, &IterationRecord::from(it))
+        observer.iteration(BackendKind::Ipopt.name(), &IterationRecord::from(it))
     };
     let mut solver = colloc_ipopt::Solver::new(&options).observer(&mut watch);
     if let Some(w) = &warm {
@@ -293,7 +293,7 @@ fn solve_once(
         }
     });
     Ok(Outcome {
-        backend: BackendKind::Ipopt,
+        backend: BackendKind::Ipopt.name().to_string(),
         status: status_of(&res),
         message: message(&res, nlp.failed_evaluations, nlp.first_failure.as_ref()),
         scheme: Some(settings.scheme),

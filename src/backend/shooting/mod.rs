@@ -261,7 +261,8 @@ pub fn solve(
         Some(s) => obj.pack(&s.controls, &s.initial_state),
         None => obj.constant_start(settings.start_stimulation),
     };
-    let mut watch = |p: &colloc_cg::Progress| observer.iteration(BackendKind::Cg, &record_of(p));
+    let mut watch =
+        |p: &colloc_cg::Progress| observer.iteration(BackendKind::Cg.name(), &record_of(p));
     let result = colloc_cg::minimize_with_observer(&mut Adapter(&mut obj), &p0, &cg, &mut watch)
         .map_err(BackendError::Cg)?;
     // CG only returns points it could evaluate; this fails only when the
@@ -294,7 +295,7 @@ pub fn solve(
         report::shooting_report(settings, substeps, grid, &result, &obj, simpson, trapezoid);
     let history = result.history.iter().map(record_of).collect();
     Ok(Outcome {
-        backend: BackendKind::Cg,
+        backend: BackendKind::Cg.name().to_string(),
         status,
         message,
         scheme: None,

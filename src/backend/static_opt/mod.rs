@@ -89,7 +89,7 @@ pub fn solve(ocp: &Ocp, grid: &Grid, spec: &StaticSettings) -> Result<Outcome, S
     let report =
         report::static_report(&tally, &filter, spec, joints, &deviation, &kin, dt, &result);
     Ok(Outcome {
-        backend: BackendKind::Static,
+        backend: BackendKind::Static.name().to_string(),
         status: if all_ok {
             Status::Solved
         } else {

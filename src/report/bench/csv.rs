@@ -88,8 +88,6 @@ pub fn csv(results: &[RunResult], problem: &str, cg_limit: f64) -> String {
 
 /// `problem` to `iterations_differ`: which run, and how it ended.
 fn run_cells(r: &RunResult, problem: &str) -> Vec<String> {
-    let ip = r.sol.ipopt();
-    let cg = r.sol.cg();
     vec![
         field(problem),
         r.case.id(),
@@ -97,11 +95,7 @@ fn run_cells(r: &RunResult, problem: &str) -> Vec<String> {
         r.case.scheme.map(|s| s.name()).unwrap_or("").into(),
         r.case.nodes.to_string(),
         r.sol.status.as_str().into(),
-        field(
-            &ip.map(|r| r.status.clone())
-                .or_else(|| cg.map(|r| r.status.clone()))
-                .unwrap_or_default(),
-        ),
+        field(r.sol.backend_status().unwrap_or_default()),
         r.hit_time_limit().to_string(),
         r.sol.iterations.to_string(),
         r.iterations
@@ -160,7 +154,7 @@ fn objective_cells(r: &RunResult, cg_limit: f64) -> Vec<String> {
         opt_num(r.max_defect()),
         opt_num(ip.map(|r| r.final_inf_pr)),
         opt_num(ip.map(|r| r.final_inf_du)),
-        if r.case.backend == BackendKind::Cg {
+        if r.case.backend.is(BackendKind::Cg) {
             num(cg_limit)
         } else {
             String::new()

@@ -115,7 +115,7 @@ fn iterations_cell(r: &RunResult) -> String {
 /// The tracking RMS per joint; static optimization takes the reference's
 /// kinematics as given and has none.
 fn tracking_cell(r: &RunResult, joints: &[String]) -> String {
-    if r.case.backend == BackendKind::Static {
+    if r.case.backend.is(BackendKind::Static) {
         return "n/a".into();
     }
     let track: Vec<String> = joints
@@ -220,7 +220,7 @@ fn notes(
 /// optimization's filter, when they ran.
 fn backend_notes(results: &[RunResult], cg_limit: f64) -> String {
     let mut s = String::new();
-    if results.iter().any(|r| r.case.backend == BackendKind::Cg) {
+    if results.iter().any(|r| r.case.backend.is(BackendKind::Cg)) {
         let _ = writeln!(
             s,
             "- cg's objective is Simpson's rule on the nodes, as in the paper (bench.csv: `objective_trapezoid`, the same trajectory scored by the trapezoidal rule); \
@@ -230,7 +230,7 @@ fn backend_notes(results: &[RunResult], cg_limit: f64) -> String {
     }
     if results
         .iter()
-        .any(|r| r.case.backend == BackendKind::Static)
+        .any(|r| r.case.backend.is(BackendKind::Static))
     {
         let hz: Vec<String> = results
             .iter()

@@ -12,11 +12,11 @@ use super::format::{median, seconds, sig};
 use super::settings::{backends, base_settings, cases, nodes, schemes, settings_for};
 use super::{csv, history_csv, machine, markdown, BenchArgs, Case, Distance, RunResult};
 use super::{BENCH_FILES, DEFAULT_JUMP_TOL};
-use crate::backend::{BackendKind, IterationRecord, Observer, Status};
+use crate::backend::{Backend, BackendKind, IterationRecord, Observer, Status};
 use crate::interop::osim::OsimModel;
 use crate::problem::Problem;
 use crate::report::{compare, BenchError};
-use crate::run::{run, solution, RunSettings};
+use crate::run::{run_backend, solution, RunSettings};
 use crate::solution::writers;
 use crate::transcription::Scheme;
 
@@ -27,7 +27,7 @@ struct Progress<'a> {
 }
 
 impl Observer for Progress<'_> {
-    fn iteration(&mut self, _: BackendKind, r: &IterationRecord) -> bool {
+    fn iteration(&mut self, _: &str, r: &IterationRecord) -> bool {
         self.bar.set_message(format!(
             "{}: iteration {}, objective {:.5e}",
             self.what, r.iter, r.objective
@@ -109,7 +109,8 @@ pub fn matrix(args: &BenchArgs) -> Result<bool, BenchError> {
     let mut results = Vec::new();
     for case in matrix {
         let settings = settings_for(&plan.base, case);
-        let Some(r) = solve_case(problem, &settings, case, args.repeats, &bar)? else {
+        let backend = settings.settings();
+        let Some(r) = solve_case(problem, &settings, &backend, case, args.repeats, &bar)? else {
             continue;
         };
         let line = format!(
@@ -124,19 +125,14 @@ pub fn matrix(args: &BenchArgs) -> Result<bool, BenchError> {
         results.push(r);
     }
     bar.finish_and_clear();
-    let reference = add_distances(&mut results);
     let cg_limit = plan.base.solver.shooting.time_limit_s;
-    let mut table = markdown(
-        &results,
+    let table = tabulate(
+        &mut results,
         problem,
         cg_limit,
-        reference.as_deref(),
         args.repeats,
-    );
-    table.push_str(&jump_notes(
-        &results,
         args.jump_tol.unwrap_or(DEFAULT_JUMP_TOL),
-    ));
+    );
     crate::outln!("\n{table}");
     let written = write_outputs(
         &plan.out,
@@ -151,11 +147,32 @@ pub fn matrix(args: &BenchArgs) -> Result<bool, BenchError> {
     Ok(results.iter().all(|r| r.sol.status == Status::Solved))
 }
 
-/// Solves one case `repeats` times: the first solve's solution with every
-/// solve's time and iterations (None if there were no solves).
-fn solve_case(
+/// The table of the runs `results` (in their order): each run's force
+/// distance to the reference run (the Ipopt run with the most nodes) set,
+/// then the Markdown table with its notes and the notes on jumps of the
+/// objective larger than `jump_tol` between neighbouring meshes.
+pub fn tabulate(
+    results: &mut [RunResult],
+    problem: &Problem,
+    cg_limit: f64,
+    repeats: usize,
+    jump_tol: f64,
+) -> String {
+    let reference = add_distances(results);
+    let mut table = markdown(results, problem, cg_limit, reference.as_deref(), repeats);
+    table.push_str(&jump_notes(results, jump_tol));
+    table
+}
+
+/// Solves one case with `backend` (any [`Backend`]; the matrix's are the
+/// settings of `settings`) `repeats` times: the first solve's solution
+/// with its findings and every solve's time and iterations (None if there
+/// were no solves). `bar` shows the progress (`ProgressBar::hidden()`:
+/// none).
+pub fn solve_case(
     problem: &Problem,
     settings: &RunSettings,
+    backend: &dyn Backend,
     case: &Case,
     repeats: usize,
     bar: &ProgressBar,
@@ -170,9 +187,11 @@ fn solve_case(
         };
         progress.bar.set_message(progress.what.clone());
         let started = Instant::now();
-        let outcome = run(problem, settings, &mut progress).map_err(|source| BenchError::Run {
-            run: case.describe(),
-            source,
+        let outcome = run_backend(problem, settings, backend, &mut progress).map_err(|source| {
+            BenchError::Run {
+                run: case.describe(),
+                source,
+            }
         })?;
         walls.push(started.elapsed().as_secs_f64());
         iterations.push(outcome.iterations);
@@ -182,7 +201,7 @@ fn solve_case(
         bar.inc(1);
     }
     Ok(first.map(|outcome| RunResult {
-        case: *case,
+        case: case.clone(),
         sol: solution(problem, &outcome),
         walls,
         iterations,
@@ -226,7 +245,7 @@ fn reference_index(results: &[RunResult]) -> Option<usize> {
     results
         .iter()
         .enumerate()
-        .filter(|(_, r)| r.case.backend == BackendKind::Ipopt && !r.sol.time.is_empty())
+        .filter(|(_, r)| r.case.backend.is(BackendKind::Ipopt) && !r.sol.time.is_empty())
         .max_by_key(|(_, r)| (r.case.nodes, r.case.scheme == Some(Scheme::HermiteSimpson)))
         .map(|(i, _)| i)
 }

@@ -37,15 +37,15 @@ mod settings;
 
 use std::path::PathBuf;
 
-use crate::backend::{BackendKind, Status};
-use crate::solution::Solution;
+use crate::backend::Status;
+use crate::solution::{Solution, Solver};
 use crate::transcription::Scheme;
 
 pub use csv::{csv, history_csv};
 use format::num;
 pub use format::{machine, median};
 pub use markdown::markdown;
-pub use matrix::{jump_notes, matrix};
+pub use matrix::{jump_notes, matrix, solve_case, tabulate};
 pub(crate) use settings::base_settings;
 pub use settings::{cases, nodes, schemes};
 
@@ -114,10 +114,11 @@ pub const DEFAULT_JUMP_TOL: f64 = 0.05;
 /// The files `colloc bench` writes at the top of its output directory.
 pub const BENCH_FILES: [&str; 3] = ["bench.csv", "bench.md", "history.csv"];
 
-/// One combination of the matrix.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One combination of the matrix: a run's row of the table.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Case {
-    pub backend: BackendKind,
+    /// The back-end, by name ([`crate::backend::Backend::name`]).
+    pub backend: Solver,
     /// The collocation scheme (ipopt only).
     pub scheme: Option<Scheme>,
     pub nodes: usize,
@@ -132,7 +133,9 @@ impl Case {
         }
     }
 
-    fn describe(&self) -> String {
+    /// The run as the progress and the errors name it:
+    /// `ipopt trapezoidal, 101 nodes`.
+    pub fn describe(&self) -> String {
         match self.scheme {
             Some(s) => format!("{} {}, {} nodes", self.backend.name(), s.name(), self.nodes),
             None => format!("{}, {} nodes", self.backend.name(), self.nodes),

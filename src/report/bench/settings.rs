@@ -9,6 +9,7 @@ use crate::backend::BackendKind;
 use crate::problem::Problem;
 use crate::report::BenchError;
 use crate::run::RunSettings;
+use crate::solution::Solver;
 use crate::transcription::Scheme;
 
 /// Parses a comma list of back-ends.
@@ -68,7 +69,7 @@ pub fn cases(backends: &[BackendKind], schemes: &[Scheme], nodes: &[usize]) -> V
             for &s in schemes {
                 for &n in &nodes {
                     out.push(Case {
-                        backend,
+                        backend: Solver::Backend(backend),
                         scheme: Some(s),
                         nodes: n,
                     });
@@ -77,7 +78,7 @@ pub fn cases(backends: &[BackendKind], schemes: &[Scheme], nodes: &[usize]) -> V
         } else {
             for &n in &nodes {
                 out.push(Case {
-                    backend,
+                    backend: Solver::Backend(backend),
                     scheme: None,
                     nodes: n,
                 });
@@ -132,7 +133,9 @@ pub(crate) fn base_settings(
 
 pub(super) fn settings_for(base: &RunSettings, case: &Case) -> RunSettings {
     let mut s = base.clone();
-    s.solver.backend = case.backend;
+    if let Some(k) = case.backend.backend() {
+        s.solver.backend = k;
+    }
     if let Some(scheme) = case.scheme {
         s.solver.collocation.scheme = scheme;
     }
