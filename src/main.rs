@@ -305,17 +305,10 @@ fn cmd_run(
         Err(e) => return usage(e),
     };
     // The previous solution a run starts from is an input too.
-    let mut warm_file = flags.warm_start.clone();
-    if settings.warm_start.is_none() {
-        if let Some(f) = &problem.solver.warm_start_file {
-            let file = path.parent().unwrap_or(Path::new(".")).join(f);
-            match colloc::report::compare::read_solution(&file) {
-                Ok(s) => settings.warm_start = Some(s.warm_start(&problem.ocp)),
-                Err(e) => return bad_input(path, &format!("solver.warm_start: {e}")),
-            }
-            warm_file = Some(file);
-        }
-    }
+    let warm_file = match warm_start_file(path, &problem, flags, &mut settings) {
+        Ok(f) => f,
+        Err(code) => return code,
+    };
     let out = out.unwrap_or_else(|| default_out(path, &settings.tag()));
     // A sweep's run directory belongs to the sweep (its record ties the
     // result to the variant); only the sweep's own runs write there.
@@ -356,6 +349,52 @@ fn cmd_run(
             Err(e) => return usage(e),
         };
     let (outcome, sol) = (&products.outcome, &products.solution);
+    print_summary(outcome, sol);
+    // The figures go into the staging directory too: in place with the
+    // solution, or not at all.
+    if plot {
+        match colloc::plot::run_figures(sol, products.statics.as_ref(), target.staging()) {
+            Ok(files) => outln!("drew {} figures", files.len()),
+            Err(e) => {
+                errln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    }
+    if let Err(e) = write(sol, &problem, target) {
+        errln!("error: {e}");
+        return ExitCode::from(1);
+    }
+    exit_code(sol)
+}
+
+/// The warm start the problem file names (`solver.warm_start`, relative to
+/// the file), read into `settings` unless `--warm-start` gave one; the
+/// file the run starts from, if any (an input the outputs must not
+/// overwrite).
+fn warm_start_file(
+    path: &Path,
+    problem: &Problem,
+    flags: &RunFlags,
+    settings: &mut colloc::run::RunSettings,
+) -> Result<Option<PathBuf>, ExitCode> {
+    if settings.warm_start.is_some() {
+        return Ok(flags.warm_start.clone());
+    }
+    let Some(f) = &problem.solver.warm_start_file else {
+        return Ok(flags.warm_start.clone());
+    };
+    let file = path.parent().unwrap_or(Path::new(".")).join(f);
+    match colloc::report::compare::read_solution(&file) {
+        Ok(s) => settings.warm_start = Some(s.warm_start(&problem.ocp)),
+        Err(e) => return Err(bad_input(path, &format!("solver.warm_start: {e}"))),
+    }
+    Ok(Some(file))
+}
+
+/// The run's summary lines: the solver's message, then the objective and
+/// its parts (dynamic back-ends) and the solve time.
+fn print_summary(outcome: &colloc::backend::Outcome, sol: &Solution) {
     outln!("{}", sol.message);
     let o = sol.objective;
     let part = |v: Option<f64>| v.map_or("unknown".to_string(), |x| format!("{x:.6}"));
@@ -377,21 +416,11 @@ fn cmd_run(
             )
         }
     }
-    // The figures go into the staging directory too: in place with the
-    // solution, or not at all.
-    if plot {
-        match colloc::plot::run_figures(sol, products.statics.as_ref(), target.staging()) {
-            Ok(files) => outln!("drew {} figures", files.len()),
-            Err(e) => {
-                errln!("error: {e}");
-                return ExitCode::from(1);
-            }
-        }
-    }
-    if let Err(e) = write(sol, &problem, target) {
-        errln!("error: {e}");
-        return ExitCode::from(1);
-    }
+}
+
+/// A written solution's exit code: 0 solved, INTERRUPTED interrupted, 1
+/// for a solve that did not succeed (said on stderr).
+fn exit_code(sol: &Solution) -> ExitCode {
     match sol.status {
         Status::Solved => ExitCode::SUCCESS,
         Status::Interrupted => {
