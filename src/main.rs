@@ -92,7 +92,7 @@ fn cmd_check(path: &Path) -> ExitCode {
         Err(e) => return bad_input(path, &e.to_string()),
     };
     if let Err(e) = check_evaluations(&p) {
-        return bad_input(path, &e);
+        return bad_input(path, &e.to_string());
     }
     // The previous solution a run would start from must be one.
     if let Some(f) = &p.solver.warm_start_file {
@@ -120,12 +120,27 @@ fn cmd_check(path: &Path) -> ExitCode {
 
 /// Writes the outputs (a solution of `problem`) into the target's staging
 /// directory and puts it in place.
-fn write(sol: &Solution, problem: &Problem, target: OutputTarget) -> Result<(), String> {
+/// Why a run's outputs were not put in place.
+#[derive(Debug, thiserror::Error)]
+enum WriteError {
+    #[error("cannot write outputs to {shown}: {source}")]
+    Write {
+        shown: String,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Commit(#[from] colloc::output::OutputError),
+}
+
+fn write(sol: &Solution, problem: &Problem, target: OutputTarget) -> Result<(), WriteError> {
     let shown = target.shown().display().to_string();
     let model = colloc::interop::osim::OsimModel::from_problem(problem);
-    let files = writers::write_all(sol, &model, target.staging())
-        .map_err(|e| format!("cannot write outputs to {shown}: {e}"))?;
-    target.commit().map_err(|e| e.to_string())?;
+    let files =
+        writers::write_all(sol, &model, target.staging()).map_err(|source| WriteError::Write {
+            shown: shown.clone(),
+            source,
+        })?;
+    target.commit()?;
     outln!("wrote {} files to {shown}", files.len());
     Ok(())
 }

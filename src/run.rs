@@ -214,13 +214,27 @@ fn solve_with(
     )
 }
 
+/// Why `colloc check`'s evaluation of the model failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EvaluationError {
+    /// The collocation NLP would not fit in memory.
+    #[error("grid.nodes: {0}")]
+    TooLarge(#[from] crate::transcription::TooLarge),
+    /// A value that is not finite: where, what and the state there.
+    #[error("the model cannot be evaluated {what}: {failure}")]
+    Fails {
+        what: String,
+        failure: crate::transcription::EvalFailure,
+    },
+}
+
 /// `colloc check`'s evaluation of the model: at the collocation NLP's start
 /// point (every collocation point, the problem file's scheme, CE dynamics and
 /// start stimulation), then along the reference with every muscle off and
 /// fully on (stimulation and calcium at their lower, then upper bound). The
 /// first value that is not finite is the error, with where, what and the
 /// state there.
-pub fn check_evaluations(problem: &Problem) -> Result<(), String> {
+pub fn check_evaluations(problem: &Problem) -> Result<(), EvaluationError> {
     use crate::transcription::{memory_limit, NlpSize, Transcription};
     let c = &problem.solver.collocation;
     NlpSize::of(
@@ -229,8 +243,7 @@ pub fn check_evaluations(problem: &Problem) -> Result<(), String> {
         problem.grid.nodes,
         c.muscle_dynamics,
     )
-    .check_memory(memory_limit())
-    .map_err(|e| format!("grid.nodes: {e}"))?;
+    .check_memory(memory_limit())?;
     let mut nlp = Transcription::new(
         &problem.ocp,
         c.scheme,
@@ -259,7 +272,7 @@ pub fn check_evaluations(problem: &Problem) -> Result<(), String> {
     ];
     for (what, x) in cases {
         if let Some(f) = nlp.diagnose(&x) {
-            return Err(format!("the model cannot be evaluated {what}: {f}"));
+            return Err(EvaluationError::Fails { what, failure: f });
         }
     }
     Ok(())

@@ -188,23 +188,35 @@ pub fn check_ipopt_option(
     value: &OptionValue,
     reserved: &[&str],
 ) -> Result<(), OptionRefused> {
-    check(name, value, reserved).map_err(OptionRefused)
+    check(name, value, reserved)
 }
 
 /// An Ipopt option colloc refuses: what is wrong (the name or the value).
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct OptionRefused(pub String);
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OptionRefused {
+    /// Ipopt's own check (an unknown name, a value of the wrong type or out
+    /// of range).
+    #[error("{0}")]
+    Ipopt(#[from] colloc_ipopt::OptionFault),
+    #[error("wrong value: linear_solver {0} is not available in this Ipopt build; only mumps is")]
+    LinearSolver(String),
+    #[error("wrong value: expected \"\" (colloc never reads an Ipopt options file; give the options in solver.ipopt or with --ipopt)")]
+    OptionsFile,
+    #[error("wrong value: expected a plain file name (no directory part, not . or .., not one of colloc's own output files), got \"{0}\"; Ipopt writes it inside the output directory")]
+    OutputFile(String),
+    #[error("wrong name: {0} names a file, and colloc passes no such option to Ipopt")]
+    FileOption(String),
+}
 
-fn check(name: &str, value: &OptionValue, reserved: &[&str]) -> Result<(), String> {
-    let spec = colloc_ipopt::check_option(name, value).map_err(|f| f.to_string())?;
+fn check(name: &str, value: &OptionValue, reserved: &[&str]) -> Result<(), OptionRefused> {
+    let spec = colloc_ipopt::check_option(name, value)?;
     match (spec.name, spec.kind, value) {
-        ("linear_solver", _, OptionValue::Str(s)) if !s.eq_ignore_ascii_case("mumps") => Err(
-            format!("wrong value: linear_solver {s} is not available in this Ipopt build; only mumps is"),
-        ),
-        ("option_file_name", _, OptionValue::Str(s)) if !s.is_empty() => Err(
-            "wrong value: expected \"\" (colloc never reads an Ipopt options file; give the options in solver.ipopt or with --ipopt)".into(),
-        ),
+        ("linear_solver", _, OptionValue::Str(s)) if !s.eq_ignore_ascii_case("mumps") => {
+            Err(OptionRefused::LinearSolver(s.clone()))
+        }
+        ("option_file_name", _, OptionValue::Str(s)) if !s.is_empty() => {
+            Err(OptionRefused::OptionsFile)
+        }
         ("output_file", _, OptionValue::Str(s)) => {
             let plain = s.is_empty()
                 || (!s.contains(['/', '\\', '\0'])
@@ -214,15 +226,11 @@ fn check(name: &str, value: &OptionValue, reserved: &[&str]) -> Result<(), Strin
             if plain {
                 Ok(())
             } else {
-                Err(format!(
-                    "wrong value: expected a plain file name (no directory part, not . or .., not one of colloc's own output files), got \"{s}\"; Ipopt writes it inside the output directory"
-                ))
+                Err(OptionRefused::OutputFile(s.clone()))
             }
         }
         ("option_file_name", _, _) => Ok(()),
-        (other, OptionKind::AnyString { .. }, _) => Err(format!(
-            "wrong name: {other} names a file, and colloc passes no such option to Ipopt"
-        )),
+        (other, OptionKind::AnyString { .. }, _) => Err(OptionRefused::FileOption(other.into())),
         _ => Ok(()),
     }
 }
