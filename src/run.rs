@@ -189,6 +189,26 @@ pub fn run_backend(
     )
 }
 
+/// [`run_backend`], with static optimization on the run's grid from
+/// `statics` (for [`Backend::starts_from_static`]), which can be shared
+/// with other runs on the same grid (the bench's cases on one node count).
+pub fn run_backend_with(
+    problem: &Problem,
+    settings: &RunSettings,
+    backend: &dyn Backend,
+    statics: &Statics,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, BackendError> {
+    solve_with(problem, settings, backend, statics, observer)
+}
+
+/// Refuses a back-end whose name would not be its own key of
+/// `solution.json` ([`solution::check_backend_name`]).
+fn check_name(backend: &dyn Backend) -> Result<(), BackendError> {
+    solution::check_backend_name(backend.name(), backend.shipped())
+        .map_err(|why| BackendError::Name(backend.name().to_string(), why))
+}
+
 fn solve_with(
     problem: &Problem,
     settings: &RunSettings,
@@ -196,6 +216,7 @@ fn solve_with(
     statics: &Statics,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
+    check_name(backend)?;
     let from_static = match &settings.warm_start {
         None if backend.starts_from_static() => {
             let o = statics.outcome().map_err(BackendError::clone)?;
@@ -352,6 +373,7 @@ fn products(
     statics: Statics,
     observer: &mut dyn Observer,
 ) -> Result<Products, BackendError> {
+    check_name(backend)?;
     backend.preflight(&problem.ocp, &settings.grid)?;
     let outcome = std::thread::scope(|s| {
         let solved = s.spawn(|| {
@@ -380,6 +402,13 @@ fn static_solution(problem: &Problem, nodes: usize) -> Option<Solution> {
     Statics::new(problem, grid, &problem.solver.static_opt)
         .solution()
         .cloned()
+}
+
+/// [`solution`], with the findings' static optimization from `statics`
+/// (solved there on first use, or already) if it is on the solution's
+/// grid, else solved apart.
+pub fn solution_from(problem: &Problem, outcome: &Outcome, statics: &Statics) -> Solution {
+    solution_with(problem, outcome, Some(statics))
 }
 
 /// [`solution`], with static optimization on a grid (`statics`), used if

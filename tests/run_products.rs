@@ -177,3 +177,53 @@ fn the_back_end_s_report_is_its_own_key_of_the_solution_file() {
     let back = solution_from_text(file, &other.to_string()).unwrap();
     assert_eq!(back.solver.name(), "");
 }
+
+/// The bench's cases on one node count share one static optimization
+/// ([`colloc::run::Statics`]): solved once for a collocation's static start
+/// over every repeat and for every case's findings, with the numbers of
+/// each case solving it apart.
+#[test]
+fn bench_cases_on_one_grid_solve_static_optimization_once() {
+    use colloc::report::bench::{self, Case};
+    use colloc::run::Statics;
+    use colloc::solution::{Scheme, Solver};
+    let p = common::small();
+    let bar = indicatif::ProgressBar::hidden();
+    let mut from_static = quiet(&p);
+    from_static.solver.collocation.start = Some(StartPoint::Static);
+    from_static.solver.collocation.scheme = Scheme::Trapezoidal;
+    let mut cold = quiet(&p);
+    cold.solver.collocation.start = Some(StartPoint::Constant);
+    cold.solver.collocation.scheme = Scheme::HermiteSimpson;
+    let mut stat = quiet(&p);
+    stat.solver.backend = BackendKind::Static;
+    let case = |s: &RunSettings| Case {
+        backend: Solver::Backend(s.backend()),
+        scheme: (s.backend() == BackendKind::Ipopt).then_some(s.solver.collocation.scheme),
+        nodes: s.grid.nodes,
+    };
+
+    let statics = Statics::of_run(&p, &from_static);
+    let mut shared = Vec::new();
+    for (s, repeats) in [(&from_static, 2), (&cold, 1), (&stat, 1)] {
+        let r = bench::solve_case_with(&p, s, &s.settings(), &statics, &case(s), repeats, &bar)
+            .expect("the case runs")
+            .expect("it solved");
+        assert_eq!(r.walls.len(), repeats);
+        shared.push(r);
+    }
+    assert_eq!(statics.solves(), 1, "static optimization solved apart");
+
+    for (s, r) in [&from_static, &cold, &stat].into_iter().zip(&shared) {
+        let apart = bench::solve_case(&p, s, &s.settings(), &case(s), 1, &bar)
+            .unwrap()
+            .unwrap();
+        assert_eq!(r.sol.status, Status::Solved, "{}", r.sol.message);
+        assert_eq!(r.iterations[0], apart.iterations[0], "{}", r.case.id());
+        assert_eq!(r.sol.objective, apart.sol.objective, "{}", r.case.id());
+        assert_eq!(r.sol.findings, apart.sol.findings, "{}", r.case.id());
+        assert_eq!(r.sol.muscles, apart.sol.muscles, "{}", r.case.id());
+    }
+    assert!(shared[0].sol.findings.is_some() && shared[1].sol.findings.is_some());
+    assert_eq!(shared[0].iterations[0], shared[0].iterations[1]);
+}

@@ -222,3 +222,57 @@ fn a_replay_back_end_goes_through_run_bench_compare_and_plot_untouched() {
         );
     }
 }
+
+/// A back-end that only has a name: its solve says it was reached.
+struct Named(&'static str);
+
+impl Backend for Named {
+    fn name(&self) -> &str {
+        self.0
+    }
+
+    fn solve(
+        &self,
+        _: &Ocp,
+        _: &Grid,
+        _: Option<&WarmStart>,
+        _: &mut dyn Observer,
+    ) -> Result<Outcome, BackendError> {
+        Err(BackendError::Integration(format!("{} solved", self.0)))
+    }
+}
+
+/// A name that would clash in solution.json (one of its own keys, a
+/// shipped back-end's, not a plain identifier) is refused before the
+/// back-end solves anything; `replay` is not.
+#[test]
+fn a_back_end_named_like_a_solution_key_or_a_shipped_back_end_is_refused() {
+    use colloc::run::run_backend;
+    let p = common::small();
+    let s = RunSettings::from_problem(&p);
+    for (name, why) in [
+        ("time", "it is one of solution.json's own keys"),
+        ("status", "it is one of solution.json's own keys"),
+        ("ipopt", "it is a shipped back-end's name"),
+        ("cg", "it is a shipped back-end's name"),
+        ("", "expected a plain identifier"),
+        ("re play", "expected a plain identifier"),
+    ] {
+        let e = run_backend(&p, &s, &Named(name), &mut Silent).unwrap_err();
+        assert!(
+            matches!(&e, BackendError::Name(n, _) if n == name),
+            "{name:?}: {e:?}"
+        );
+        let message = e.to_string();
+        assert!(
+            message.starts_with(&format!("back-end name `{name}`: {why}")),
+            "{name:?}: {message}"
+        );
+        let e = run_backend_to_solution(&p, &s, &Named(name), &mut Silent).unwrap_err();
+        assert_eq!(e.to_string(), message);
+    }
+    let e = run_backend(&p, &s, &Named("replay"), &mut Silent).unwrap_err();
+    assert_eq!(e, BackendError::Integration("replay solved".into()));
+    let e = run_backend_to_solution(&p, &s, &Named("replay"), &mut Silent).unwrap_err();
+    assert_eq!(e, BackendError::Integration("replay solved".into()));
+}

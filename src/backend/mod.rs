@@ -104,9 +104,18 @@ impl Settings {
 /// the three shipped ones are their [`Settings`].
 pub trait Backend {
     /// Its name: `solution.json`'s `solver`, the key of its report section
-    /// ([`Report::Other`]), its column in the bench's table. Not one of a
-    /// solution's own keys (`time`, `status`, ...).
+    /// ([`Report::Other`]), its column in the bench's table: a plain
+    /// identifier that is not one of a solution's own keys (`time`,
+    /// `status`, ..., `crate::solution::KEYS`) nor a shipped back-end's or
+    /// `simulate`; a run refuses any other ([`BackendError::Name`]).
     fn name(&self) -> &str;
+
+    /// The shipped back-end it is (default: none; only the shipped
+    /// [`Settings`] say so). A back-end that is not shipped may not take a
+    /// shipped one's name (`ipopt`, `static`, `cg`).
+    fn shipped(&self) -> Option<BackendKind> {
+        None
+    }
 
     /// The checks it makes before it solves anything (default: none); a
     /// run makes them before it starts anything beside the solve.
@@ -136,6 +145,10 @@ pub trait Backend {
 impl Backend for Settings {
     fn name(&self) -> &str {
         self.kind().name()
+    }
+
+    fn shipped(&self) -> Option<BackendKind> {
+        Some(self.kind())
     }
 
     fn preflight(&self, ocp: &Ocp, grid: &Grid) -> Result<(), BackendError> {
@@ -342,6 +355,10 @@ pub enum BackendError {
     /// Shooting cannot integrate the state equations from its start.
     #[error("{0}")]
     Integration(String),
+    /// A back-end's name that cannot be its own key of `solution.json`:
+    /// the name and why.
+    #[error("back-end name `{0}`: {1}")]
+    Name(String, String),
 }
 
 /// The checks [`solve`] makes before it solves anything: for the

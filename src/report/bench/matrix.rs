@@ -16,7 +16,7 @@ use crate::backend::{Backend, BackendKind, IterationRecord, Observer, Status};
 use crate::interop::osim::OsimModel;
 use crate::problem::Problem;
 use crate::report::{compare, BenchError};
-use crate::run::{run_backend, solution, RunSettings};
+use crate::run::{run_backend_with, solution_from, RunSettings, Statics};
 use crate::solution::writers;
 use crate::transcription::Scheme;
 
@@ -107,10 +107,29 @@ pub fn matrix(args: &BenchArgs) -> Result<bool, BenchError> {
     );
     let bar = progress_bar(matrix.len() * args.repeats, args.quiet);
     let mut results = Vec::new();
+    // Static optimization on each node count, solved at most once for every
+    // case on it (a collocation's static start, the findings).
+    let mut statics: Vec<Statics> = Vec::new();
     for case in matrix {
         let settings = settings_for(&plan.base, case);
         let backend = settings.settings();
-        let Some(r) = solve_case(problem, &settings, &backend, case, args.repeats, &bar)? else {
+        let k = match statics.iter().position(|s| s.grid() == settings.grid) {
+            Some(k) => k,
+            None => {
+                statics.push(Statics::of_run(problem, &settings));
+                statics.len() - 1
+            }
+        };
+        let Some(r) = solve_case_with(
+            problem,
+            &settings,
+            &backend,
+            &statics[k],
+            case,
+            args.repeats,
+            &bar,
+        )?
+        else {
             continue;
         };
         let line = format!(
@@ -177,9 +196,43 @@ pub fn solve_case(
     repeats: usize,
     bar: &ProgressBar,
 ) -> Result<Option<RunResult>, BenchError> {
+    let statics = Statics::of_run(problem, settings);
+    solve_case_with(problem, settings, backend, &statics, case, repeats, bar)
+}
+
+/// [`solve_case`], with static optimization on the case's grid from
+/// `statics` (the one owner of a run's, [`Statics`]), which other cases on
+/// the same grid share: it is solved at most once there, for a
+/// collocation's static start (`solver.start: static`) and for the
+/// findings. A static start's solve time is counted in each solve's wall
+/// time, as when every solve made it. (The static back-end's own solves
+/// are what its case measures: they are not shared.)
+pub fn solve_case_with(
+    problem: &Problem,
+    settings: &RunSettings,
+    backend: &dyn Backend,
+    statics: &Statics,
+    case: &Case,
+    repeats: usize,
+    bar: &ProgressBar,
+) -> Result<Option<RunResult>, BenchError> {
+    let failed = |source| BenchError::Run {
+        run: case.describe(),
+        source,
+    };
     let mut walls = Vec::new();
     let mut iterations = Vec::new();
     let mut first = None;
+    let static_start_s = if repeats > 0
+        && settings.warm_start.is_none()
+        && backend.starts_from_static()
+        && statics.grid() == settings.grid
+    {
+        let o = statics.outcome().map_err(|e| failed(e.clone()))?;
+        o.solve_time_s
+    } else {
+        0.0
+    };
     for r in 0..repeats {
         let mut progress = Progress {
             bar,
@@ -187,13 +240,9 @@ pub fn solve_case(
         };
         progress.bar.set_message(progress.what.clone());
         let started = Instant::now();
-        let outcome = run_backend(problem, settings, backend, &mut progress).map_err(|source| {
-            BenchError::Run {
-                run: case.describe(),
-                source,
-            }
-        })?;
-        walls.push(started.elapsed().as_secs_f64());
+        let outcome =
+            run_backend_with(problem, settings, backend, statics, &mut progress).map_err(failed)?;
+        walls.push(started.elapsed().as_secs_f64() + static_start_s);
         iterations.push(outcome.iterations);
         if first.is_none() {
             first = Some(outcome);
@@ -202,7 +251,7 @@ pub fn solve_case(
     }
     Ok(first.map(|outcome| RunResult {
         case: case.clone(),
-        sol: solution(problem, &outcome),
+        sol: solution_from(problem, &outcome, statics),
         walls,
         iterations,
         distance: None,

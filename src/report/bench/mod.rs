@@ -17,8 +17,12 @@
 //! the CSVs of `colloc run`), from which `colloc plot` draws.
 //!
 //! The wall time is the back-end's whole run (transcription set-up
-//! included), measured around `backend::solve`; building the solution file
-//! and its findings is not timed. The force distance is the RMS over every
+//! included), measured around `backend::solve`, with a static start's
+//! solve time (`solver.start: static`) added; building the solution file
+//! and its findings is not timed. Static optimization on a node count is
+//! solved once for every case on it ([`crate::run::Statics`]: the static
+//! starts and the findings); the static back-end's own solves are its
+//! case's measurement. The force distance is the RMS over every
 //! muscle and node of the difference of the forces, the run's interpolated
 //! linearly onto the reference's grid ([`crate::report::compare`]).
 //!
@@ -45,7 +49,7 @@ pub use csv::{csv, history_csv};
 use format::num;
 pub use format::{machine, median};
 pub use markdown::markdown;
-pub use matrix::{jump_notes, matrix, solve_case, tabulate};
+pub use matrix::{jump_notes, matrix, solve_case, solve_case_with, tabulate};
 pub(crate) use settings::base_settings;
 pub use settings::{cases, nodes, schemes};
 
