@@ -451,7 +451,7 @@ fn a_solution_with_values_the_model_could_not_give_reads_back() {
     // evaluate its start.
     sol.report = Some(colloc::solution::Report::Shooting(Box::new(
         colloc::backend::shooting::ShootingReport {
-            status: "evaluation_failed".into(),
+            status: colloc::backend::shooting::CgStatus::EvaluationFailed,
             integrator: colloc::backend::shooting::Integrator::Hamming,
             substeps: 1,
             step_s: 0.0225,

@@ -467,7 +467,7 @@ fn mutated_sweep_directories_never_panic_or_hang_and_never_pass_a_changed_result
                 let solved: Vec<String> = table
                     .rows
                     .iter()
-                    .filter(|r| r.status == "solved")
+                    .filter(|r| r.status.solved())
                     .map(|r| r.id.clone())
                     .collect();
                 let code = if solved.len() == m.valid().len() {

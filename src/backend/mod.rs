@@ -182,6 +182,28 @@ impl Status {
     }
 }
 
+impl std::str::FromStr for Status {
+    type Err = UnknownStatus;
+
+    /// The status `as_str` names.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        [
+            Status::Solved,
+            Status::Failed,
+            Status::Interrupted,
+            Status::Simulated,
+        ]
+        .into_iter()
+        .find(|st| st.as_str() == s)
+        .ok_or_else(|| UnknownStatus(s.to_string()))
+    }
+}
+
+/// A status name that is none of `Status`'s.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown status '{0}'")]
+pub struct UnknownStatus(pub String);
+
 /// What a back-end produced.
 #[derive(Debug, Clone)]
 pub enum Produced {
@@ -277,7 +299,7 @@ impl Report {
     pub fn status(&self) -> Option<&str> {
         match self {
             Report::Ipopt(r) => Some(&r.status),
-            Report::Shooting(r) => Some(&r.status),
+            Report::Shooting(r) => Some(r.status.as_str()),
             Report::Static(_) => None,
             Report::Other { section, .. } => section.get("status")?.as_str(),
         }

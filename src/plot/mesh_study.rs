@@ -10,6 +10,7 @@ use super::bench::Table;
 use super::draw::{
     letter, series_style, Dash, Figure, LegendEntry, Line, LineStyle, Panel, PlotError, Scale,
 };
+use crate::backend::Status;
 use plotters::style::RGBColor;
 use std::path::{Path, PathBuf};
 
@@ -115,7 +116,7 @@ impl Study<'_> {
             .t
             .rows
             .iter()
-            .filter(|r| r[scheme] == self.schemes[k] && r[status] == "solved")
+            .filter(|r| r[scheme] == self.schemes[k] && r[status].parse() == Ok(Status::Solved))
             .filter_map(pick)
             .filter(|(x, y)| x.is_finite() && y.is_finite())
             .collect();

@@ -147,7 +147,7 @@ fn objective(t: &SweepTable, p: usize, axis: &Axis) -> Figure {
             for (k, (_, rows)) in g.iter().enumerate() {
                 let pts = rows
                     .iter()
-                    .filter(|(_, r)| r.status == "solved")
+                    .filter(|(_, r)| r.status.solved())
                     .filter_map(|(x, r)| r.objective.get(key).copied().flatten().map(|y| (*x, y)))
                     .collect();
                 panel.lines.push(Line {
@@ -186,7 +186,7 @@ fn findings(t: &SweepTable, p: usize, axis: &Axis) -> Option<Figure> {
     for (k, (_, rows)) in g.iter().enumerate() {
         let pts = rows
             .iter()
-            .filter(|(_, r)| r.status == "solved")
+            .filter(|(_, r)| r.status.solved())
             .filter_map(|(x, r)| r.claims_holding.map(|h| (*x, h as f64)))
             .collect();
         holding.lines.push(Line {
@@ -205,7 +205,7 @@ fn findings(t: &SweepTable, p: usize, axis: &Axis) -> Option<Figure> {
         for (k, (_, rows)) in g.iter().enumerate() {
             let pts = rows
                 .iter()
-                .filter(|(_, r)| r.status == "solved")
+                .filter(|(_, r)| r.status.solved())
                 .filter_map(|(x, r)| {
                     r.findings
                         .get(c)

@@ -9,6 +9,7 @@
 //! reported with its JSON path, the others still run); 130 interrupted.
 
 pub mod figures;
+mod order;
 pub mod path;
 pub mod plan;
 pub mod record;
@@ -449,7 +450,7 @@ fn collect(dir: &SweepDir, m: &Manifest, quiet: bool) -> Result<bool, SweepError
             dir.figures().display()
         );
     }
-    let solved = t.rows.iter().filter(|r| r.status == "solved").count();
+    let solved = t.rows.iter().filter(|r| r.status.solved()).count();
     Ok(solved == m.valid().len())
 }
 

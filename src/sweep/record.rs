@@ -6,7 +6,51 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use super::plan::SweepDir;
+use crate::backend::Status;
 use crate::output::{read_regular, InputError};
+
+/// A record's status: the status of the solution the run wrote, or
+/// `error` if it wrote none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
+pub enum RunStatus {
+    Solution(Status),
+    #[default]
+    Error,
+}
+
+impl RunStatus {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            RunStatus::Solution(s) => s.as_str(),
+            RunStatus::Error => "error",
+        }
+    }
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl From<RunStatus> for String {
+    fn from(s: RunStatus) -> String {
+        s.as_str().to_string()
+    }
+}
+
+impl TryFrom<String> for RunStatus {
+    type Error = crate::backend::UnknownStatus;
+
+    fn try_from(s: String) -> Result<Self, <Self as TryFrom<String>>::Error> {
+        if s == RunStatus::Error.as_str() {
+            Ok(RunStatus::Error)
+        } else {
+            s.parse().map(RunStatus::Solution)
+        }
+    }
+}
 
 /// A record that does not read, named with its file.
 #[derive(Debug, thiserror::Error)]
@@ -29,7 +73,7 @@ pub struct Record {
     pub id: String,
     /// The run's status (`solved`, `failed`, `interrupted`), or `error` if
     /// `colloc run` wrote no solution.
-    pub status: String,
+    pub status: RunStatus,
     /// The solved variant it was warm-started from, if any (a failed warm
     /// start is retried cold: then `None` and `warm_start_failed`).
     pub warm_start_from: Option<String>,

@@ -15,8 +15,9 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Deserialize;
 
+use super::order::{nearest_solved, pick_next};
 use super::plan::{Manifest, SweepDir};
-use super::record::{read_record, Record, Resumed};
+use super::record::{read_record, Record, Resumed, RunStatus};
 use super::spec::Variant;
 use super::verify;
 use crate::backend::Status;
@@ -165,8 +166,7 @@ fn fresh_solution(
     let bytes = read_regular(&dir.solution(id), MAX_SOLUTION_BYTES, "solution").ok()?;
     let status = std::str::from_utf8(&bytes)
         .ok()
-        .and_then(verify::solution_status)
-        .and_then(|s| serde_json::from_value::<Status>(serde_json::Value::String(s)).ok())?;
+        .and_then(verify::solution_status)?;
     Some((status, sha256_hex(&bytes)))
 }
 
@@ -311,8 +311,8 @@ impl<'a> Scheduler<'a> {
         let (k, mut warm, earlier_s, warm_failed) = if let Some((k, s)) = self.cold_retry.pop() {
             (k, None, s, true)
         } else {
-            let Some(i) = pick_next(&self.pending, &self.running, &self.solved, &self.variants)
-            else {
+            let running: Vec<usize> = self.running.iter().map(|r| r.k).collect();
+            let Some(i) = pick_next(&self.pending, &running, &self.solved, &self.variants) else {
                 return Ok(false);
             };
             let k = self.pending.remove(i);
@@ -478,9 +478,7 @@ fn finish(
     let status = fresh.as_ref().map(|(s, _)| *s);
     let record = Record {
         id: id.clone(),
-        status: status
-            .map(|s| s.as_str().to_string())
-            .unwrap_or_else(|| "error".into()),
+        status: status.map_or(RunStatus::Error, RunStatus::Solution),
         warm_start_from: r.warm.map(|w| variants[w].id.clone()),
         warm_start_failed: r.warm_failed,
         wall_s: wall,
@@ -521,58 +519,6 @@ fn finish(
     })
 }
 
-/// The next pending variant to start: one with a solved neighbour (the
-/// nearest first); if none has one, the one farthest from every running
-/// variant (seeds spread over the sweep, so later runs find neighbours).
-fn pick_next(
-    pending: &[usize],
-    running: &[Running],
-    solved: &[bool],
-    variants: &[&Variant],
-) -> Option<usize> {
-    if pending.is_empty() {
-        return None;
-    }
-    let mut best: Option<(usize, usize)> = None;
-    for (i, &k) in pending.iter().enumerate() {
-        if let Some(w) = nearest_solved(k, solved, variants) {
-            let d = variants[k].distance(variants[w]);
-            if best.is_none_or(|(_, bd)| d < bd) {
-                best = Some((i, d));
-            }
-        }
-    }
-    if let Some((i, _)) = best {
-        return Some(i);
-    }
-    if running.is_empty() {
-        return Some(0);
-    }
-    let spread = |k: usize| {
-        running
-            .iter()
-            .map(|r| variants[k].distance(variants[r.k]))
-            .min()
-            .unwrap_or(usize::MAX)
-    };
-    (0..pending.len()).max_by_key(|&i| (spread(pending[i]), usize::MAX - i))
-}
-
-/// The nearest solved variant (fewest steps along the sweep; the earlier on
-/// a tie).
-fn nearest_solved(k: usize, solved: &[bool], variants: &[&Variant]) -> Option<usize> {
-    let mut best: Option<(usize, usize)> = None;
-    for (w, v) in variants.iter().enumerate() {
-        if w != k && solved[w] {
-            let d = variants[k].distance(v);
-            if best.is_none_or(|(_, bd)| d < bd) {
-                best = Some((w, d));
-            }
-        }
-    }
-    best.map(|(w, _)| w)
-}
-
 /// Marks what other processes (Slurm tasks of the same sweep) solved since:
 /// their records, written once a run's outputs are in place, and only as
 /// far as the result checks.
@@ -581,7 +527,7 @@ fn refresh_solved(dir: &SweepDir, m: &Manifest, solved: &mut [bool]) {
         if !solved[k]
             && e.invalid.is_none()
             && read_record(dir, &e.variant.id)
-                .is_ok_and(|r| r.is_some_and(|r| r.status == "solved"))
+                .is_ok_and(|r| r.is_some_and(|r| r.status == RunStatus::Solution(Status::Solved)))
             && verify::check(dir, e).solved()
         {
             solved[k] = true;

@@ -9,7 +9,9 @@ use indexmap::IndexMap;
 use serde_json::Value;
 
 use super::plan::{Manifest, SweepDir};
+use super::record::RunStatus;
 use super::verify::{self, Check};
+use crate::backend::Status;
 use crate::report::compare::solution_from_text;
 use crate::solution::Objective;
 
@@ -20,13 +22,65 @@ pub struct Finding {
     pub measured: String,
 }
 
+/// A row's status: its solution's, or why it has none (written as the
+/// text `Display` gives: `solved`, `failed`, ..., `error`, `not run`,
+/// `invalid`, `unreadable`, or the check's `missing`, `foreign`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RowStatus {
+    /// The solution's status (or the record's, when it has no solution).
+    Solution(Status),
+    /// The run wrote no solution (its record's `error`).
+    Error,
+    #[default]
+    NotRun,
+    /// The variant's problem is invalid.
+    Invalid,
+    /// The solution does not read.
+    Unreadable,
+    /// The result does not check (`verify::Check::Bad`).
+    Unchecked(&'static str),
+}
+
+impl RowStatus {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            RowStatus::Solution(s) => s.as_str(),
+            RowStatus::Error => RunStatus::Error.as_str(),
+            RowStatus::NotRun => "not run",
+            RowStatus::Invalid => "invalid",
+            RowStatus::Unreadable => "unreadable",
+            RowStatus::Unchecked(s) => s,
+        }
+    }
+
+    /// Whether the row's solution is solved.
+    pub fn solved(&self) -> bool {
+        *self == RowStatus::Solution(Status::Solved)
+    }
+}
+
+impl From<RunStatus> for RowStatus {
+    fn from(s: RunStatus) -> Self {
+        match s {
+            RunStatus::Solution(s) => RowStatus::Solution(s),
+            RunStatus::Error => RowStatus::Error,
+        }
+    }
+}
+
+impl std::fmt::Display for RowStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// One row: a variant and what its run gave (if it ran).
 #[derive(Debug, Clone, Default)]
 pub struct Row {
     pub id: String,
     pub values: Vec<Value>,
     /// `solved`, `failed`, `interrupted`, `invalid`, `not run`, ...
-    pub status: String,
+    pub status: RowStatus,
     /// Why, when not solved (the solver's message or the validation error).
     pub message: String,
     pub iterations: Option<usize>,
@@ -109,7 +163,7 @@ impl SweepTable {
                     ..Default::default()
                 };
                 if let Some(why) = &e.invalid {
-                    row.status = "invalid".into();
+                    row.status = RowStatus::Invalid;
                     row.message = why.clone();
                     return row;
                 }
@@ -118,8 +172,8 @@ impl SweepTable {
                 match verify::check(dir, e) {
                     Check::NoSolution(record) => {
                         row.status = match &record {
-                            Some(r) => r.status.clone(),
-                            None => "not run".into(),
+                            Some(r) => r.status.into(),
+                            None => RowStatus::NotRun,
                         };
                         if let Some(r) = &record {
                             row.wall_s = Some(r.wall_s);
@@ -128,7 +182,7 @@ impl SweepTable {
                         }
                     }
                     Check::Bad { status, why } => {
-                        row.status = status.into();
+                        row.status = RowStatus::Unchecked(status);
                         row.message = why;
                     }
                     Check::Good { record, text } => {
@@ -139,7 +193,7 @@ impl SweepTable {
                         match solution_from_text(&dir.solution(&v.id), &text) {
                             Ok(sol) => fill(&mut row, &sol),
                             Err(e) => {
-                                row.status = "unreadable".into();
+                                row.status = RowStatus::Unreadable;
                                 row.message = e.to_string();
                             }
                         }
@@ -198,7 +252,7 @@ impl SweepTable {
     pub fn counts(&self) -> IndexMap<String, usize> {
         let mut c = IndexMap::new();
         for r in &self.rows {
-            *c.entry(r.status.clone()).or_insert(0) += 1;
+            *c.entry(r.status.to_string()).or_insert(0) += 1;
         }
         c
     }
@@ -233,7 +287,7 @@ impl SweepTable {
         for r in &self.rows {
             let mut rec: Vec<String> = vec![r.id.clone()];
             rec.extend(r.values.iter().map(plain));
-            rec.push(r.status.clone());
+            rec.push(r.status.to_string());
             rec.push(r.message.clone());
             rec.push(opt(r.iterations));
             rec.push(opt(r.solve_time_s));
@@ -277,7 +331,7 @@ impl SweepTable {
         let failed: Vec<&Row> = self
             .rows
             .iter()
-            .filter(|r| r.status != "solved" && !r.message.is_empty())
+            .filter(|r| !r.status.solved() && !r.message.is_empty())
             .collect();
         if !failed.is_empty() {
             s.push('\n');
@@ -314,7 +368,7 @@ impl SweepTable {
             let part = |p: &str| num(r.objective.get(p).copied().flatten(), 6);
             let mut cells: Vec<String> = vec![r.id.clone()];
             cells.extend(r.values.iter().map(plain));
-            cells.push(r.status.clone());
+            cells.push(r.status.to_string());
             cells.push(opt(r.iterations));
             cells.push(num(r.wall_s.or(r.solve_time_s), 3));
             cells.push(r.warm_start_from.clone().unwrap_or_else(|| "-".into()));
@@ -384,7 +438,7 @@ impl SweepTable {
             let mut solved: Vec<(&Row, f64, f64)> = self
                 .rows
                 .iter()
-                .filter(|r| r.status == "solved")
+                .filter(|r| r.status.solved())
                 .filter_map(|r| {
                     let x = r.values.get(p)?.as_f64()?;
                     let j = r.objective.get("total").copied().flatten()?;
@@ -419,7 +473,7 @@ impl SweepTable {
 }
 
 fn fill(row: &mut Row, sol: &crate::solution::Solution) {
-    row.status = sol.status.as_str().to_string();
+    row.status = RowStatus::Solution(sol.status);
     if sol.status != crate::solution::Status::Solved {
         row.message = sol.message.clone();
     }
@@ -509,7 +563,7 @@ mod tests {
         let mut r = Row {
             id: id.into(),
             values: vec![serde_json::json!(damping)],
-            status: "solved".into(),
+            status: RowStatus::Solution(Status::Solved),
             ..Row::default()
         };
         r.objective.insert("total", Some(objective));

@@ -10,7 +10,8 @@
 //! the status the file claims.
 
 use super::plan::{Entry, SweepDir};
-use super::record::{read_record, Record};
+use super::record::{read_record, Record, RunStatus};
+use crate::backend::Status;
 use crate::output::digest::sha256_hex;
 use crate::output::{check_owned_dir, read_regular, MAX_SOLUTION_BYTES};
 
@@ -34,17 +35,17 @@ impl Check {
     /// Whether this is a good result whose status is `solved`.
     pub fn solved(&self) -> bool {
         match self {
-            Check::Good { text, .. } => solution_status(text).as_deref() == Some("solved"),
+            Check::Good { text, .. } => solution_status(text) == Some(Status::Solved),
             _ => false,
         }
     }
 }
 
 /// The `status` field of a solution's text, if it has one.
-pub fn solution_status(text: &str) -> Option<String> {
+pub fn solution_status(text: &str) -> Option<Status> {
     #[derive(serde::Deserialize)]
     struct Head {
-        status: String,
+        status: Status,
     }
     serde_json::from_str::<Head>(text).ok().map(|h| h.status)
 }
@@ -89,7 +90,7 @@ pub fn check(dir: &SweepDir, e: &Entry) -> Check {
         // A record of a run that wrote a result (a digest, or a status
         // only a solution has) without the result is a missing one.
         return match record {
-            Some(r) if r.solution_sha256.is_some() || r.status != "error" => bad(
+            Some(r) if r.solution_sha256.is_some() || r.status != RunStatus::Error => bad(
                 "missing",
                 format!(
                     "{}: missing, though {} records a `{}` result of the run",

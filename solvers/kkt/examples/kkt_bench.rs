@@ -41,7 +41,55 @@ struct Row {
     note: String,
 }
 
-fn main() {
+/// The median (min, max) times of `reps` factorizations (`factor`) and
+/// of as many solves of `b` with each (`solve`), the last factor (None if
+/// `reps` is 0) and the last solution (`b` if none).
+struct Timed<F> {
+    fact: (f64, f64, f64),
+    solve: (f64, f64, f64),
+    last: Option<F>,
+    x: Vec<f64>,
+}
+
+fn time_reps<S, F>(
+    reps: usize,
+    b: &[f64],
+    s: &mut S,
+    mut factor: impl FnMut(&mut S) -> F,
+    mut solve: impl FnMut(&mut S, &F, &mut [f64]),
+) -> Timed<F> {
+    let (mut tf, mut ts) = (Vec::new(), Vec::new());
+    let (mut last, mut x) = (None, b.to_vec());
+    for _ in 0..reps {
+        // One factor alive at a time, as each is timed.
+        drop(last.take());
+        let t = Instant::now();
+        let fac = factor(s);
+        tf.push(t.elapsed().as_secs_f64());
+        x.copy_from_slice(b);
+        let t = Instant::now();
+        solve(s, &fac, &mut x);
+        ts.push(t.elapsed().as_secs_f64());
+        last = Some(fac);
+    }
+    Timed {
+        fact: median(&mut tf),
+        solve: median(&mut ts),
+        last,
+        x,
+    }
+}
+
+/// The command line.
+struct Args {
+    file: String,
+    reps: usize,
+    block: usize,
+    only: Option<String>,
+    first: Option<String>,
+}
+
+fn parse_args() -> Args {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut file = None;
     let (mut reps, mut block, mut only, mut first) =
@@ -58,8 +106,121 @@ fn main() {
     }
     let file =
         file.expect("usage: kkt_bench FILE [--reps N] [--block B] [--solver mumps|faer|blocktri]");
-    let text = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{file}: {e}"));
-    let a = SymCoo::parse(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
+    Args {
+        file,
+        reps,
+        block,
+        only,
+        first,
+    }
+}
+
+fn read_matrix(file: &str) -> SymCoo {
+    let text = std::fs::read_to_string(file).unwrap_or_else(|e| panic!("{file}: {e}"));
+    SymCoo::parse(&text).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+/// MUMPS, analysed on `first`'s values if given (the same pattern).
+fn bench_mumps(a: &SymCoo, b: &[f64], reps: usize, first: Option<&str>) -> Row {
+    let analysed = match first {
+        Some(f) => {
+            let a0 = read_matrix(f);
+            assert!(
+                a0.n == a.n && a0.row == a.row && a0.col == a.col,
+                "{f}: another pattern"
+            );
+            a0
+        }
+        None => a.clone(),
+    };
+    let t = Instant::now();
+    let mut m = Mumps::new(&analysed, Settings::default()).expect("MUMPS");
+    let analysis = t.elapsed().as_secs_f64();
+    let r = time_reps(
+        reps,
+        b,
+        &mut m,
+        |m| m.factor(&a.val).expect("MUMPS factorization"),
+        |m, _, x| m.solve(x).expect("MUMPS solve"),
+    );
+    let neg = r.last.unwrap_or(0);
+    let (fe, fa) = m.flops();
+    Row {
+        name: "mumps",
+        analysis,
+        fact: r.fact,
+        solve: r.solve,
+        residual: a.residual(&r.x, b),
+        // MUMPS reports the negative pivots only (and no zero ones: it
+        // stops, or with ICNTL(24) 0 as here, takes tiny ones).
+        inertia: Inertia {
+            pos: a.n - neg,
+            neg,
+            zero: 0,
+        },
+        note: format!("{:.1} Mflop estimated, {:.1} actual", fe / 1e6, fa / 1e6),
+    }
+}
+
+fn bench_faer(a: &SymCoo, b: &[f64], reps: usize) -> Row {
+    let t = Instant::now();
+    let mut f = FaerLblt::new(a).expect("faer");
+    let analysis = t.elapsed().as_secs_f64();
+    let r = time_reps(
+        reps,
+        b,
+        &mut f,
+        |f| f.factor(&a.val),
+        |f, fac, x| fac.solve(f, x),
+    );
+    Row {
+        name: "faer",
+        analysis,
+        fact: r.fact,
+        solve: r.solve,
+        residual: a.residual(&r.x, b),
+        inertia: r.last.map_or_else(Inertia::default, |fac| fac.inertia(&f)),
+        note: format!(
+            "{} supernodes, {} factor entries",
+            f.supernodes(),
+            f.factor_entries()
+        ),
+    }
+}
+
+fn bench_blocktri(a: &SymCoo, b: &[f64], reps: usize, nx: usize, block: usize) -> Row {
+    let t = Instant::now();
+    let st = Stages::new(a, nx, block);
+    let bw = st.bandwidth(a);
+    let mut bt = BlockTri::new(a, st);
+    let analysis = t.elapsed().as_secs_f64();
+    let r = time_reps(
+        reps,
+        b,
+        &mut bt,
+        |bt| bt.factor(&a.val),
+        |bt, fac, x| fac.solve(bt, x),
+    );
+    let (lb, li) = bt.largest();
+    Row {
+        name: "blocktri",
+        analysis,
+        fact: r.fact,
+        solve: r.solve,
+        residual: a.residual(&r.x, b),
+        inertia: r.last.map_or_else(Inertia::default, |fac| fac.inertia()),
+        note: format!(
+            "{} blocks, largest {lb} rows, interface {li}, half bandwidth {bw}, {:.1} Mflop",
+            bt.stages.blocks(),
+            bt.flops() / 1e6
+        ),
+    }
+}
+
+fn main() {
+    let args = parse_args();
+    let file = &args.file;
+    let a = read_matrix(file);
     let nx = a.primal_rows();
     let want = Inertia {
         pos: nx,
@@ -74,117 +235,16 @@ fn main() {
         nx,
         a.n - nx
     );
-    let run = |name: &str| only.as_deref().is_none_or(|o| o == name);
+    let run = |name: &str| args.only.as_deref().is_none_or(|o| o == name);
     let mut rows = Vec::new();
-
     if run("mumps") {
-        let analysed = match &first {
-            Some(f) => {
-                let t = std::fs::read_to_string(f).unwrap_or_else(|e| panic!("{f}: {e}"));
-                let a0 = SymCoo::parse(&t).unwrap_or_else(|e| panic!("{f}: {e}"));
-                assert!(
-                    a0.n == a.n && a0.row == a.row && a0.col == a.col,
-                    "{f}: another pattern"
-                );
-                a0
-            }
-            None => a.clone(),
-        };
-        let t = Instant::now();
-        let mut m = Mumps::new(&analysed, Settings::default()).expect("MUMPS");
-        let analysis = t.elapsed().as_secs_f64();
-        let (mut tf, mut ts) = (Vec::new(), Vec::new());
-        let (mut neg, mut x) = (0, b.clone());
-        for _ in 0..reps {
-            let t = Instant::now();
-            neg = m.factor(&a.val).expect("MUMPS factorization");
-            tf.push(t.elapsed().as_secs_f64());
-            x.copy_from_slice(&b);
-            let t = Instant::now();
-            m.solve(&mut x).expect("MUMPS solve");
-            ts.push(t.elapsed().as_secs_f64());
-        }
-        let (fe, fa) = m.flops();
-        rows.push(Row {
-            name: "mumps",
-            analysis,
-            fact: median(&mut tf),
-            solve: median(&mut ts),
-            residual: a.residual(&x, &b),
-            // MUMPS reports the negative pivots only (and no zero ones: it
-            // stops, or with ICNTL(24) 0 as here, takes tiny ones).
-            inertia: Inertia {
-                pos: a.n - neg,
-                neg,
-                zero: 0,
-            },
-            note: format!("{:.1} Mflop estimated, {:.1} actual", fe / 1e6, fa / 1e6),
-        });
+        rows.push(bench_mumps(&a, &b, args.reps, args.first.as_deref()));
     }
     if run("faer") {
-        let t = Instant::now();
-        let mut f = FaerLblt::new(&a).expect("faer");
-        let analysis = t.elapsed().as_secs_f64();
-        let (mut tf, mut ts) = (Vec::new(), Vec::new());
-        let mut x = b.clone();
-        let mut inertia = Inertia::default();
-        for _ in 0..reps {
-            let t = Instant::now();
-            let fac = f.factor(&a.val);
-            tf.push(t.elapsed().as_secs_f64());
-            inertia = fac.inertia(&f);
-            x.copy_from_slice(&b);
-            let t = Instant::now();
-            fac.solve(&f, &mut x);
-            ts.push(t.elapsed().as_secs_f64());
-        }
-        rows.push(Row {
-            name: "faer",
-            analysis,
-            fact: median(&mut tf),
-            solve: median(&mut ts),
-            residual: a.residual(&x, &b),
-            inertia,
-            note: format!(
-                "{} supernodes, {} factor entries",
-                f.supernodes(),
-                f.factor_entries()
-            ),
-        });
+        rows.push(bench_faer(&a, &b, args.reps));
     }
     if run("blocktri") {
-        let t = Instant::now();
-        let st = Stages::new(&a, nx, block);
-        let bw = st.bandwidth(&a);
-        let bt = BlockTri::new(&a, st);
-        let analysis = t.elapsed().as_secs_f64();
-        let (mut tf, mut ts) = (Vec::new(), Vec::new());
-        let mut x = b.clone();
-        let mut inertia = Inertia::default();
-        for _ in 0..reps {
-            let t = Instant::now();
-            let fac = bt.factor(&a.val);
-            tf.push(t.elapsed().as_secs_f64());
-            inertia = fac.inertia();
-            x.copy_from_slice(&b);
-            let t = Instant::now();
-            fac.solve(&bt, &mut x);
-            ts.push(t.elapsed().as_secs_f64());
-        }
-        let (lb, li) = bt.largest();
-        rows.push(Row {
-            name: "blocktri",
-            analysis,
-            fact: median(&mut tf),
-            solve: median(&mut ts),
-            residual: a.residual(&x, &b),
-            inertia,
-            note: format!(
-                "{} blocks, largest {lb} rows, interface {li}, half bandwidth {bw}, {:.1} Mflop",
-                bt.stages.blocks(),
-                bt.flops() / 1e6
-            ),
-        });
+        rows.push(bench_blocktri(&a, &b, args.reps, nx, args.block));
     }
     for r in rows {
         println!(

@@ -52,93 +52,24 @@ impl BunchKaufman {
         self.two.clear();
         self.two.resize(p, false);
         let a = &mut self.a;
-        let at = |i: usize, j: usize| i + j * m;
         let mut k = 0;
         while k < p {
-            let absakk = a[at(k, k)].abs();
-            let (mut imax, mut colmax) = (k, 0.0f64);
-            for i in k + 1..p {
-                let v = a[at(i, k)].abs();
-                if v > colmax {
-                    colmax = v;
-                    imax = i;
-                }
-            }
-            let (kp, kstep);
-            if absakk.max(colmax) == 0.0 {
+            let Some((kp, kstep)) = choose_pivot(a, m, p, k) else {
                 // A zero column among the candidates: a zero pivot (the
                 // border's entries in it stay, unscaled).
                 k += 1;
                 continue;
-            } else if absakk >= ALPHA * colmax {
-                kp = k;
-                kstep = 1;
-            } else {
-                let mut rowmax = 0.0f64;
-                for j in k..imax {
-                    rowmax = rowmax.max(a[at(imax, j)].abs());
-                }
-                for i in imax + 1..p {
-                    rowmax = rowmax.max(a[at(i, imax)].abs());
-                }
-                if absakk >= ALPHA * colmax * (colmax / rowmax) {
-                    kp = k;
-                    kstep = 1;
-                } else if a[at(imax, imax)].abs() >= ALPHA * rowmax {
-                    kp = imax;
-                    kstep = 1;
-                } else {
-                    kp = imax;
-                    kstep = 2;
-                }
-            }
+            };
             let kk = k + kstep - 1;
             if kp != kk {
                 swap_sym(a, m, kk, kp);
                 self.perm.swap(kk, kp);
             }
             if kstep == 1 {
-                let d = a[at(k, k)];
-                let r = 1.0 / d;
-                for j in k + 1..m {
-                    let f = a[at(j, k)];
-                    if f != 0.0 {
-                        let fr = f * r;
-                        let (head, tail) = a.split_at_mut(at(0, j));
-                        let lk = &head[at(j, k)..at(m, k)];
-                        let cj = &mut tail[j..m];
-                        for (c, l) in cj.iter_mut().zip(lk) {
-                            *c -= fr * l;
-                        }
-                    }
-                }
-                for i in k + 1..m {
-                    a[at(i, k)] *= r;
-                }
+                eliminate_one(a, m, k);
             } else {
                 self.two[k] = true;
-                let (d11, d21, d22) = (a[at(k, k)], a[at(k + 1, k)], a[at(k + 1, k + 1)]);
-                let det = d11 * d22 - d21 * d21;
-                let (e11, e21, e22) = (d22 / det, -d21 / det, d11 / det);
-                for j in k + 2..m {
-                    let (w1, w2) = (a[at(j, k)], a[at(j, k + 1)]);
-                    // row j of L = w D⁻¹
-                    let (l1, l2) = (w1 * e11 + w2 * e21, w1 * e21 + w2 * e22);
-                    if l1 == 0.0 && l2 == 0.0 {
-                        continue;
-                    }
-                    let (head, tail) = a.split_at_mut(at(0, j));
-                    let c1 = &head[at(j, k)..at(m, k)];
-                    let c2 = &head[at(j, k + 1)..at(m, k + 1)];
-                    for ((c, x1), x2) in tail[j..m].iter_mut().zip(c1).zip(c2) {
-                        *c -= x1 * l1 + x2 * l2;
-                    }
-                }
-                for i in k + 2..m {
-                    let (w1, w2) = (a[at(i, k)], a[at(i, k + 1)]);
-                    a[at(i, k)] = w1 * e11 + w2 * e21;
-                    a[at(i, k + 1)] = w1 * e21 + w2 * e22;
-                }
+                eliminate_two(a, m, k);
             }
             k += kstep;
         }
@@ -246,6 +177,94 @@ impl BunchKaufman {
         for i in 0..m {
             b[self.perm[i]] = w[i];
         }
+    }
+}
+
+/// Bunch and Kaufman's choice at step `k` among the leading `p` of the
+/// m × m matrix `a`: the row to bring to k (or k+1) and the block's size
+/// (1 or 2); None for a zero column.
+fn choose_pivot(a: &[f64], m: usize, p: usize, k: usize) -> Option<(usize, usize)> {
+    let at = |i: usize, j: usize| i + j * m;
+    let absakk = a[at(k, k)].abs();
+    let (mut imax, mut colmax) = (k, 0.0f64);
+    for i in k + 1..p {
+        let v = a[at(i, k)].abs();
+        if v > colmax {
+            colmax = v;
+            imax = i;
+        }
+    }
+    if absakk.max(colmax) == 0.0 {
+        return None;
+    }
+    if absakk >= ALPHA * colmax {
+        return Some((k, 1));
+    }
+    let mut rowmax = 0.0f64;
+    for j in k..imax {
+        rowmax = rowmax.max(a[at(imax, j)].abs());
+    }
+    for i in imax + 1..p {
+        rowmax = rowmax.max(a[at(i, imax)].abs());
+    }
+    Some(if absakk >= ALPHA * colmax * (colmax / rowmax) {
+        (k, 1)
+    } else if a[at(imax, imax)].abs() >= ALPHA * rowmax {
+        (imax, 1)
+    } else {
+        (imax, 2)
+    })
+}
+
+/// Eliminates with the 1×1 pivot at (k, k): updates the trailing lower
+/// triangle and scales column k below the diagonal into L's.
+fn eliminate_one(a: &mut [f64], m: usize, k: usize) {
+    let at = |i: usize, j: usize| i + j * m;
+    let d = a[at(k, k)];
+    let r = 1.0 / d;
+    for j in k + 1..m {
+        let f = a[at(j, k)];
+        if f != 0.0 {
+            let fr = f * r;
+            let (head, tail) = a.split_at_mut(at(0, j));
+            let lk = &head[at(j, k)..at(m, k)];
+            let cj = &mut tail[j..m];
+            for (c, l) in cj.iter_mut().zip(lk) {
+                *c -= fr * l;
+            }
+        }
+    }
+    for i in k + 1..m {
+        a[at(i, k)] *= r;
+    }
+}
+
+/// Eliminates with the 2×2 pivot at rows and columns k, k+1: updates the
+/// trailing lower triangle and turns columns k, k+1 below the block into
+/// L's.
+fn eliminate_two(a: &mut [f64], m: usize, k: usize) {
+    let at = |i: usize, j: usize| i + j * m;
+    let (d11, d21, d22) = (a[at(k, k)], a[at(k + 1, k)], a[at(k + 1, k + 1)]);
+    let det = d11 * d22 - d21 * d21;
+    let (e11, e21, e22) = (d22 / det, -d21 / det, d11 / det);
+    for j in k + 2..m {
+        let (w1, w2) = (a[at(j, k)], a[at(j, k + 1)]);
+        // row j of L = w D⁻¹
+        let (l1, l2) = (w1 * e11 + w2 * e21, w1 * e21 + w2 * e22);
+        if l1 == 0.0 && l2 == 0.0 {
+            continue;
+        }
+        let (head, tail) = a.split_at_mut(at(0, j));
+        let c1 = &head[at(j, k)..at(m, k)];
+        let c2 = &head[at(j, k + 1)..at(m, k + 1)];
+        for ((c, x1), x2) in tail[j..m].iter_mut().zip(c1).zip(c2) {
+            *c -= x1 * l1 + x2 * l2;
+        }
+    }
+    for i in k + 2..m {
+        let (w1, w2) = (a[at(i, k)], a[at(i, k + 1)]);
+        a[at(i, k)] = w1 * e11 + w2 * e21;
+        a[at(i, k + 1)] = w1 * e21 + w2 * e22;
     }
 }
 

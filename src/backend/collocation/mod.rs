@@ -158,17 +158,13 @@ fn solve_by_mesh_sequence(
                 .map_or(0, |s| s.iterations);
         notes.push(format!("{n} nodes {iterations} iterations"));
         solve_time += o.solve_time_s;
-        let st = stage.get_or_insert(StartStage {
-            scheme: settings.scheme.name().into(),
-            status: String::new(),
-            iterations: 0,
-            objective: None,
-            wall_time_s: 0.0,
-        });
-        st.status = o.ipopt().map(|r| r.status.clone()).unwrap_or_default();
-        st.iterations += iterations;
-        st.objective = o.objective.as_ref().map(|p| p.total);
-        st.wall_time_s += t.elapsed().as_secs_f64();
+        add_to_stage(
+            &mut stage,
+            settings,
+            &o,
+            iterations,
+            t.elapsed().as_secs_f64(),
+        );
         if o.status == Status::Interrupted {
             o.message.push_str(&format!(
                 "; interrupted during the mesh start, on {n} nodes of {}",
@@ -176,16 +172,7 @@ fn solve_by_mesh_sequence(
             ));
             return Ok(o);
         }
-        warm = match (&o.status, &o.produced, o.ipopt()) {
-            (Status::Solved, Produced::Trajectory(tr), Some(r)) if r.point.is_some() => {
-                Some(super::WarmStart {
-                    trajectory: tr.clone(),
-                    ce_velocity: None,
-                    point: r.point.clone(),
-                })
-            }
-            _ => None,
-        };
+        warm = mesh_warm_start(&o);
     }
     let mut o = solve(ocp, grid, &fine, warm.as_ref(), observer)?;
     if meshes.is_empty() {
@@ -216,6 +203,44 @@ fn solve_by_mesh_sequence(
         }
     }
     Ok(o)
+}
+
+/// Adds a coarse mesh's solve, of `iterations` (its start stage's too) and
+/// `wall_s` seconds, to the mesh start's stage: the last one's status and
+/// objective, the sums of iterations and time.
+fn add_to_stage(
+    stage: &mut Option<StartStage>,
+    settings: &CollocationSettings,
+    o: &Outcome,
+    iterations: usize,
+    wall_s: f64,
+) {
+    let st = stage.get_or_insert(StartStage {
+        scheme: settings.scheme.name().into(),
+        status: String::new(),
+        iterations: 0,
+        objective: None,
+        wall_time_s: 0.0,
+    });
+    st.status = o.ipopt().map(|r| r.status.clone()).unwrap_or_default();
+    st.iterations += iterations;
+    st.objective = o.objective.as_ref().map(|p| p.total);
+    st.wall_time_s += wall_s;
+}
+
+/// The next mesh's start from a coarse mesh's solve: its trajectory and
+/// Ipopt's point, if it solved and has one.
+fn mesh_warm_start(o: &Outcome) -> Option<super::WarmStart> {
+    match (&o.status, &o.produced, o.ipopt()) {
+        (Status::Solved, Produced::Trajectory(tr), Some(r)) if r.point.is_some() => {
+            Some(super::WarmStart {
+                trajectory: tr.clone(),
+                ce_velocity: None,
+                point: r.point.clone(),
+            })
+        }
+        _ => None,
+    }
 }
 
 /// The grid's node count and the NLP's estimated memory, checked before
@@ -311,7 +336,9 @@ fn solve_once(
 fn status_of(res: &IpoptSolution) -> Status {
     if res.status.is_success() {
         Status::Solved
-    } else if res.status.name() == "User_Requested_Stop" && res.callback_panic.is_none() {
+    } else if res.status == colloc_ipopt::SolveStatus::UserRequestedStop
+        && res.callback_panic.is_none()
+    {
         Status::Interrupted
     } else {
         Status::Failed

@@ -21,7 +21,7 @@ use super::{
 use crate::choice::SettingError;
 use crate::ocp::{Grid, Ocp};
 use objective::ShootingObjective;
-pub use report::{Score, ShootingReport};
+pub use report::{CgStatus, Score, ShootingReport};
 pub use tape::Integrator;
 
 /// Conjugate-gradient shooting settings (the problem file's `solver.cg`).

@@ -30,6 +30,50 @@ impl From<Option<ObjectiveParts>> for Score {
     }
 }
 
+/// The optimizer's own status (`colloc_cg::Status`) as `solution.json`
+/// names it (`colloc_cg::Status::name`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CgStatus {
+    ConvergedGradient,
+    ConvergedObjective,
+    IterationLimit,
+    TimeLimit,
+    StoppedByObserver,
+    LineSearchFailed,
+    EvaluationFailed,
+}
+
+impl CgStatus {
+    /// The name `solution.json` gives it (`colloc_cg::Status::name`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            CgStatus::ConvergedGradient => "converged_gradient",
+            CgStatus::ConvergedObjective => "converged_objective",
+            CgStatus::IterationLimit => "iteration_limit",
+            CgStatus::TimeLimit => "time_limit",
+            CgStatus::StoppedByObserver => "stopped_by_observer",
+            CgStatus::LineSearchFailed => "line_search_failed",
+            CgStatus::EvaluationFailed => "evaluation_failed",
+        }
+    }
+}
+
+impl From<colloc_cg::Status> for CgStatus {
+    fn from(s: colloc_cg::Status) -> Self {
+        use colloc_cg::Status as S;
+        match s {
+            S::ConvergedGradient => CgStatus::ConvergedGradient,
+            S::ConvergedObjective => CgStatus::ConvergedObjective,
+            S::IterationLimit => CgStatus::IterationLimit,
+            S::TimeLimit => CgStatus::TimeLimit,
+            S::StoppedByObserver => CgStatus::StoppedByObserver,
+            S::LineSearchFailed => CgStatus::LineSearchFailed,
+            S::EvaluationFailed => CgStatus::EvaluationFailed,
+        }
+    }
+}
+
 /// The `cg` section of `solution.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ShootingReport {
@@ -37,7 +81,7 @@ pub struct ShootingReport {
     /// `converged_gradient`, `converged_objective`, `iteration_limit`,
     /// `time_limit`, `stopped_by_observer`, `line_search_failed` or
     /// `evaluation_failed`.
-    pub status: String,
+    pub status: CgStatus,
     pub integrator: Integrator,
     pub substeps: usize,
     /// Integration step, s.
@@ -70,7 +114,7 @@ pub(super) fn shooting_report(
     trapezoid: Option<ObjectiveParts>,
 ) -> ShootingReport {
     ShootingReport {
-        status: result.status.to_string(),
+        status: result.status.into(),
         integrator: settings.integrator,
         substeps,
         step_s: grid.step() / substeps as f64,
@@ -81,5 +125,30 @@ pub(super) fn shooting_report(
         objective_simpson: Score::from(simpson),
         objective_trapezoid: Score::from(trapezoid),
         seconds: result.seconds,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CgStatus;
+    use colloc_cg::Status as S;
+
+    #[test]
+    fn cg_status_names_are_the_optimizers() {
+        for s in [
+            S::ConvergedGradient,
+            S::ConvergedObjective,
+            S::IterationLimit,
+            S::TimeLimit,
+            S::StoppedByObserver,
+            S::LineSearchFailed,
+            S::EvaluationFailed,
+        ] {
+            let c = CgStatus::from(s);
+            assert_eq!(c.as_str(), s.name());
+            let json = serde_json::to_value(c).unwrap();
+            assert_eq!(json, serde_json::json!(s.name()));
+            assert_eq!(serde_json::from_value::<CgStatus>(json).unwrap(), c);
+        }
     }
 }

@@ -167,7 +167,9 @@ pub struct RunResult {
 impl RunResult {
     /// Whether a cg run stopped on its time limit.
     pub fn hit_time_limit(&self) -> bool {
-        self.sol.cg().is_some_and(|c| c.status == "time_limit")
+        self.sol
+            .cg()
+            .is_some_and(|c| c.status == crate::backend::shooting::CgStatus::TimeLimit)
     }
 
     /// The status as the table shows it: `solved`, or what stopped the
