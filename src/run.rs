@@ -206,7 +206,7 @@ pub fn run_backend_with(
 /// `solution.json` ([`solution::check_backend_name`]).
 fn check_name(backend: &dyn Backend) -> Result<(), BackendError> {
     solution::check_backend_name(backend.name(), backend.shipped())
-        .map_err(|why| BackendError::Name(backend.name().to_string(), why))
+        .map_err(|why| BackendError::Name(backend.name().to_string(), why.to_string()))
 }
 
 fn solve_with(

@@ -318,15 +318,15 @@ solution_keys!(
 /// the solution's own [`KEYS`], not a shipped back-end's name (`ipopt`,
 /// `static`, `cg`, unless it is that back-end, `shipped`) nor `simulate`.
 /// The error says why not.
-pub fn check_backend_name(name: &str, shipped: Option<BackendKind>) -> Result<(), String> {
+pub fn check_backend_name(
+    name: &str,
+    shipped: Option<BackendKind>,
+) -> Result<(), BackendNameError> {
     if let Some(k) = shipped {
         return if name == k.name() {
             Ok(())
         } else {
-            Err(format!(
-                "the shipped back-end {} under another name",
-                k.name()
-            ))
+            Err(BackendNameError::Renamed(k))
         };
     }
     let mut chars = name.chars();
@@ -335,22 +335,33 @@ pub fn check_backend_name(name: &str, shipped: Option<BackendKind>) -> Result<()
         .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
     if !plain {
-        return Err(
-            "expected a plain identifier (ASCII letters, digits and _, not starting with a digit)"
-                .into(),
-        );
+        return Err(BackendNameError::NotIdentifier);
     }
     if KEYS.contains(&name) {
-        return Err(
-            "it is one of solution.json's own keys, which its report section would clash with"
-                .into(),
-        );
+        return Err(BackendNameError::SolutionKey);
     }
     match Solver::from(name) {
         Solver::Other(_) => Ok(()),
-        Solver::Simulate => Err("it is the solver of colloc simulate's solutions".into()),
-        _ => Err("it is a shipped back-end's name (ipopt, static, cg)".into()),
+        Solver::Simulate => Err(BackendNameError::Simulate),
+        _ => Err(BackendNameError::Shipped),
     }
+}
+
+/// Why a name cannot be a back-end's ([`check_backend_name`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BackendNameError {
+    #[error("the shipped back-end {} under another name", .0.name())]
+    Renamed(BackendKind),
+    #[error(
+        "expected a plain identifier (ASCII letters, digits and _, not starting with a digit)"
+    )]
+    NotIdentifier,
+    #[error("it is one of solution.json's own keys, which its report section would clash with")]
+    SolutionKey,
+    #[error("it is the solver of colloc simulate's solutions")]
+    Simulate,
+    #[error("it is a shipped back-end's name (ipopt, static, cg)")]
+    Shipped,
 }
 
 /// Who made a solution: a back-end, or `colloc simulate`; `solution.json`'s
@@ -674,77 +685,4 @@ impl Solution {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A solution with every optional key present: `KEYS` is what it
-    /// serializes to, but the back-end's report section.
-    #[test]
-    fn keys_are_the_keys_a_solution_serializes_to() {
-        let series: Named<Vec<f64>> = [("hip".to_string(), vec![0.0])].into_iter().collect();
-        let sol = Solution {
-            problem_sha256: Some("0".repeat(64)),
-            accelerations: series.clone(),
-            inverse_dynamics: series.clone(),
-            controls: Some(series),
-            energy_rate: Some(EnergyRate::default()),
-            energy: Some(energy::EnergyAccount {
-                duration_s: 0.0,
-                muscles_J: Default::default(),
-                per_muscle_J: Named::new(),
-                total_J_per_kg: None,
-                mean_W_per_kg: None,
-                body_mass_kg: None,
-                muscle_mass_kg: Named::new(),
-                joint_damping_J: Named::new(),
-            }),
-            static_solved: Some(vec![true]),
-            findings: Some(findings::Findings {
-                active_threshold: 0.0,
-                muscles: Named::new(),
-                claims: Vec::new(),
-                tracking: Named::new(),
-                claims_holding: 0,
-                negative_forces: Vec::new(),
-            }),
-            report: Some(Report::Other {
-                name: "replay".into(),
-                section: serde_json::json!({}),
-            }),
-            ..Solution::default()
-        };
-        let doc = serde_json::to_value(&sol).unwrap();
-        let mut written: Vec<&str> = doc
-            .as_object()
-            .unwrap()
-            .keys()
-            .map(String::as_str)
-            .collect();
-        written.retain(|k| *k != "replay");
-        written.sort_unstable();
-        let mut keys = KEYS.to_vec();
-        keys.sort_unstable();
-        assert_eq!(written, keys);
-    }
-
-    #[test]
-    fn a_back_end_may_not_be_named_like_a_key_or_a_shipped_back_end() {
-        assert_eq!(check_backend_name("replay", None), Ok(()));
-        assert_eq!(check_backend_name("my_solver2", None), Ok(()));
-        for k in [BackendKind::Ipopt, BackendKind::Static, BackendKind::Cg] {
-            assert_eq!(check_backend_name(k.name(), Some(k)), Ok(()));
-            let e = check_backend_name(k.name(), None).unwrap_err();
-            assert!(e.contains("shipped back-end"), "{e}");
-        }
-        for key in KEYS {
-            let e = check_backend_name(key, None).unwrap_err();
-            assert!(e.contains("solution.json's own keys"), "{key}: {e}");
-        }
-        assert!(check_backend_name("simulate", None).is_err());
-        for bad in ["", "2nd", "my solver", "a-b", "a.b", "é"] {
-            let e = check_backend_name(bad, None).unwrap_err();
-            assert!(e.contains("plain identifier"), "{bad:?}: {e}");
-        }
-        assert!(check_backend_name("static", Some(BackendKind::Ipopt)).is_err());
-    }
-}
+mod tests;
