@@ -84,16 +84,7 @@ fn solve_from_trapezoidal(
         }
         return Ok(pre);
     }
-    let warm = match (&pre.status, &pre.produced, pre.ipopt()) {
-        (Status::Solved, Produced::Trajectory(tr), Some(r)) if r.point.is_some() => {
-            Some(super::WarmStart {
-                trajectory: tr.clone(),
-                ce_velocity: None,
-                point: r.point.clone(),
-            })
-        }
-        _ => None,
-    };
+    let warm = warm_start_from(&pre);
     let mut o = solve_once(ocp, grid, settings, warm.as_ref(), observer)?;
     o.message.push_str(&if warm.is_some() {
         format!(
@@ -172,7 +163,7 @@ fn solve_by_mesh_sequence(
             ));
             return Ok(o);
         }
-        warm = mesh_warm_start(&o);
+        warm = warm_start_from(&o);
     }
     let mut o = solve(ocp, grid, &fine, warm.as_ref(), observer)?;
     if meshes.is_empty() {
@@ -228,9 +219,10 @@ fn add_to_stage(
     st.wall_time_s += wall_s;
 }
 
-/// The next mesh's start from a coarse mesh's solve: its trajectory and
-/// Ipopt's point, if it solved and has one.
-fn mesh_warm_start(o: &Outcome) -> Option<super::WarmStart> {
+/// A start from an earlier solve (the trapezoidal stage of a
+/// Hermite-Simpson run, a coarser mesh): its trajectory and Ipopt's point,
+/// if it solved and has one.
+fn warm_start_from(o: &Outcome) -> Option<super::WarmStart> {
     match (&o.status, &o.produced, o.ipopt()) {
         (Status::Solved, Produced::Trajectory(tr), Some(r)) if r.point.is_some() => {
             Some(super::WarmStart {
