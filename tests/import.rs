@@ -26,7 +26,7 @@ mod common;
 
 use std::process::Command;
 
-use common::cli::{colloc, opensim_script, read_json, solve, stdout_and_stderr};
+use common::cli::{colloc, import_check, read_json, solve, stdout_and_stderr};
 
 const SHIPPED: &str = "problems/gait10dof18musc_subject01_right_swing.json";
 
@@ -133,19 +133,7 @@ fn the_imported_problem_solves_and_opensim_agrees_on_its_geometry() {
         return;
     };
     let osim = common::path("data/opensim/subject01.osim");
-    let log = opensim_script(
-        &py,
-        "import_check.py",
-        &[
-            "--osim",
-            osim.to_str().unwrap(),
-            "--problem",
-            problem.to_str().unwrap(),
-            "--solution",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
+    let log = import_check(&py, &osim, &problem, &out, &[], dir.path());
     assert!(log.contains("poses: 50 of 101 nodes"), "{log}");
 }
 
@@ -234,16 +222,12 @@ fn the_planarised_3d_problem_solves_and_opensim_gives_the_documented_errors() {
         return;
     };
     let [osim, motion, expect] = [MODEL_3D, MOTION_3D, ERRORS_3D].map(common::path);
-    let log = opensim_script(
+    let log = import_check(
         &py,
-        "import_check.py",
+        &osim,
+        &problem,
+        &out,
         &[
-            "--osim",
-            osim.to_str().unwrap(),
-            "--problem",
-            problem.to_str().unwrap(),
-            "--solution",
-            out.to_str().unwrap(),
             "--motion",
             motion.to_str().unwrap(),
             "--expect",

@@ -16,7 +16,7 @@
 
 mod common;
 
-use common::cli::{colloc, opensim_script, read_json, solve, stdout_and_stderr};
+use common::cli::{colloc, import_check, read_json, solve, stdout_and_stderr};
 
 const MODEL: &str = "data/opensim/gait2354_subject01_simbody.osim";
 const MOTION: &str = "data/opensim/gait2354_subject01_walk1_ik.mot";
@@ -101,16 +101,12 @@ fn hold_motion_is_exact_at_the_mean_and_closer_to_opensim_over_the_trial() {
         return;
     };
     let [osim, motion, expect] = [MODEL, MOTION, ERRORS].map(common::path);
-    let log = opensim_script(
+    let log = import_check(
         &py,
-        "import_check.py",
+        &osim,
+        &problem,
+        &out,
         &[
-            "--osim",
-            osim.to_str().unwrap(),
-            "--problem",
-            problem.to_str().unwrap(),
-            "--solution",
-            out.to_str().unwrap(),
             "--motion",
             motion.to_str().unwrap(),
             "--expect",

@@ -8,7 +8,7 @@ mod common;
 
 use serde_json::{json, Value};
 
-use common::cli::{colloc, opensim_script, read_json, solve, stdout_and_stderr};
+use common::cli::{colloc, import_check, read_json, solve, stdout_and_stderr};
 
 const MODEL: &str = "data/opensim/subject01_fbp.osim";
 
@@ -166,20 +166,6 @@ fn imported_function_based_paths_solve_and_opensim_agrees_within_1e_9_m() {
         return;
     };
     let osim = common::path(MODEL);
-    let log = opensim_script(
-        &py,
-        "import_check.py",
-        &[
-            "--osim",
-            osim.to_str().unwrap(),
-            "--problem",
-            problem.to_str().unwrap(),
-            "--solution",
-            out.to_str().unwrap(),
-            "--tol",
-            "1e-9",
-        ],
-        dir.path(),
-    );
+    let log = import_check(&py, &osim, &problem, &out, &["--tol", "1e-9"], dir.path());
     assert!(log.contains("poses: 50 of 101 nodes"), "{log}");
 }

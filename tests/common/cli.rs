@@ -89,6 +89,29 @@ pub fn solve(problem: &Path, out: &Path, extra: &[&str], cwd: &Path) -> Value {
 /// everything it printed (also printed here, for `--nocapture`); the test
 /// fails, naming the script and showing its log, if the script fails.
 #[track_caller]
+/// `tests/opensim/import_check.py` on an imported problem and its solution
+/// against the OpenSim model it came from, with the further `args`
+/// (`--motion`, `--expect`, `--tol`); its log.
+pub fn import_check(
+    py: &Path,
+    osim: &Path,
+    problem: &Path,
+    solution: &Path,
+    args: &[&str],
+    cwd: &Path,
+) -> String {
+    let mut all = vec![
+        "--osim",
+        osim.to_str().unwrap(),
+        "--problem",
+        problem.to_str().unwrap(),
+        "--solution",
+        solution.to_str().unwrap(),
+    ];
+    all.extend_from_slice(args);
+    opensim_script(py, "import_check.py", &all, cwd)
+}
+
 pub fn opensim_script(py: &Path, script: &str, args: &[&str], cwd: &Path) -> String {
     let r = Command::new(py)
         .arg(super::path(&format!("tests/opensim/{script}")))
