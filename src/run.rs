@@ -166,7 +166,7 @@ pub fn run_with(
     statics: &Statics,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
-    solve_with(problem, settings, &settings.settings(), statics, observer)
+    run_backend_with(problem, settings, &settings.settings(), statics, observer)
 }
 
 /// Solves the problem with `backend` (any [`Backend`]) on the run's grid,
@@ -180,26 +180,13 @@ pub fn run_backend(
     backend: &dyn Backend,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
-    solve_with(
+    run_backend_with(
         problem,
         settings,
         backend,
         &Statics::of_run(problem, settings),
         observer,
     )
-}
-
-/// [`run_backend`], with static optimization on the run's grid from
-/// `statics` (for [`Backend::starts_from_static`]), which can be shared
-/// with other runs on the same grid (the bench's cases on one node count).
-pub fn run_backend_with(
-    problem: &Problem,
-    settings: &RunSettings,
-    backend: &dyn Backend,
-    statics: &Statics,
-    observer: &mut dyn Observer,
-) -> Result<Outcome, BackendError> {
-    solve_with(problem, settings, backend, statics, observer)
 }
 
 /// Refuses a back-end whose name would not be its own key of
@@ -209,7 +196,10 @@ fn check_name(backend: &dyn Backend) -> Result<(), BackendError> {
         .map_err(|why| BackendError::Name(backend.name().to_string(), why.to_string()))
 }
 
-fn solve_with(
+/// [`run_backend`], with static optimization on the run's grid from
+/// `statics` (for [`Backend::starts_from_static`]), which can be shared
+/// with other runs on the same grid (the bench's cases on one node count).
+pub fn run_backend_with(
     problem: &Problem,
     settings: &RunSettings,
     backend: &dyn Backend,
@@ -379,7 +369,7 @@ fn products(
         let solved = s.spawn(|| {
             statics.solution();
         });
-        let outcome = solve_with(problem, settings, backend, &statics, observer);
+        let outcome = run_backend_with(problem, settings, backend, &statics, observer);
         solved
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
