@@ -139,8 +139,10 @@ pub struct RunFlags {
     #[arg(long)]
     pub nodes: Option<usize>,
     /// Where a cold collocation solve starts: constant, static, trapezoidal,
-    /// mesh (coarser meshes of at least 101 nodes solved first)
-    /// (default: trapezoidal for Hermite-Simpson, constant for trapezoidal).
+    /// mesh (coarser meshes of at least 201 nodes solved first) (default:
+    /// for trapezoidal, mesh on 400 nodes and more, else constant; for
+    /// Hermite-Simpson, trapezoidal, its trapezoidal solve mesh-started on
+    /// 400 nodes and more).
     #[arg(long)]
     pub start: Option<String>,
     /// Extra Ipopt option NAME=VALUE (repeatable).

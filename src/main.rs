@@ -352,10 +352,40 @@ fn cmd_run(
     if !flags.quiet
         && settings.warm_start.is_none()
         && settings.backend() == colloc::backend::BackendKind::Ipopt
-        && settings.solver.collocation.starts_from_trapezoidal()
+        && settings
+            .solver
+            .collocation
+            .starts_from_trapezoidal(settings.grid.nodes)
     {
+        let mesh = settings
+            .solver
+            .collocation
+            .trapezoidal_stage_start(settings.grid.nodes)
+            == colloc::backend::collocation::StartPoint::Mesh;
         outln!(
-            "Hermite-Simpson from the trapezoidal start: first the trapezoidal NLP on the same grid (--start constant skips it)"
+            "Hermite-Simpson from the trapezoidal start: first the trapezoidal NLP on the same grid{} (--start constant skips it)",
+            if mesh {
+                ", itself mesh-started (the default on 400 nodes and more)"
+            } else {
+                ""
+            }
+        );
+    }
+    let coll = &settings.solver.collocation;
+    if !flags.quiet
+        && settings.warm_start.is_none()
+        && settings.backend() == colloc::backend::BackendKind::Ipopt
+        && coll.start_point_on(settings.grid.nodes)
+            == colloc::backend::collocation::StartPoint::Mesh
+    {
+        let meshes = colloc::backend::collocation::mesh_sequence(settings.grid.nodes);
+        let list: Vec<String> = meshes.iter().map(|n| n.to_string()).collect();
+        outln!(
+            "mesh start{}: {} nodes solved first, each solution the start of the next mesh, up to {} nodes (--start {} skips it)",
+            if coll.start.is_none() { " (the default on 400 nodes and more)" } else { "" },
+            list.join(", "),
+            settings.grid.nodes,
+            coll.scheme_start().name()
         );
     }
     let products =

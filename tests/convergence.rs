@@ -129,44 +129,89 @@ fn the_flagship_converges_on_coarse_meshes_with_both_schemes() {
     );
 }
 
-/// `--start mesh`: on 201 nodes the 101-node solve first, then 201 nodes
-/// warm-started from it, to the cold solve's optimum; on 51 nodes (no
-/// coarser mesh of 101 nodes) the default start, and the message says so.
+/// The mesh start: on 401 nodes the default (no `--start`), the 201-node
+/// solve first, then 401 nodes warm-started from it, to the optimum of a
+/// single solve from the scheme's own start (`--start constant`), whose
+/// first mesh is the run's; on 201 nodes (no coarser mesh of 201 nodes)
+/// `--start mesh` is the default start, and the message says so.
 #[test]
 fn mesh_start_solves_the_coarser_mesh_first() {
     let knee = common::path("problems/knee_small.json");
     let dir = tempfile::tempdir().unwrap();
     let cwd = common::path("");
-    let cold = common::cli::solve(&knee, &dir.path().join("cold"), &["--nodes", "201"], &cwd);
-    let mesh = common::cli::solve(
+    let single = common::cli::solve(
         &knee,
-        &dir.path().join("mesh"),
-        &["--nodes", "201", "--start", "mesh"],
+        &dir.path().join("single"),
+        &["--nodes", "401", "--start", "constant"],
         &cwd,
     );
-    let message = mesh["message"].as_str().unwrap();
-    assert!(
-        message.contains("mesh start: 101 nodes") && message.contains("then 201 nodes"),
-        "{message}"
-    );
-    assert_eq!(mesh["nodes"], 201);
-    let stage = &mesh["ipopt"]["start_stage"];
-    assert_eq!(stage["status"], "Solve_Succeeded", "{stage}");
-    assert!(stage["iterations"].as_u64().unwrap() > 0, "{stage}");
-    let (a, b) = (
-        cold["objective"]["total"].as_f64().unwrap(),
-        mesh["objective"]["total"].as_f64().unwrap(),
-    );
-    assert!((a - b).abs() <= 1e-6 * a.abs(), "cold {a}, mesh start {b}");
+    assert!(single["ipopt"].get("start_stage").is_none(), "{single}");
+    let message = single["message"].as_str().unwrap();
+    assert!(!message.contains("mesh start"), "{message}");
+    for (name, args) in [
+        ("default", &["--nodes", "401"][..]),
+        ("mesh", &["--nodes", "401", "--start", "mesh"][..]),
+    ] {
+        let mesh = common::cli::solve(&knee, &dir.path().join(name), args, &cwd);
+        let message = mesh["message"].as_str().unwrap();
+        assert!(
+            message.contains("mesh start: 201 nodes") && message.contains("then 401 nodes"),
+            "{name}: {message}"
+        );
+        assert_eq!(mesh["nodes"], 401);
+        let stage = &mesh["ipopt"]["start_stage"];
+        assert_eq!(stage["status"], "Solve_Succeeded", "{stage}");
+        assert!(stage["iterations"].as_u64().unwrap() > 0, "{stage}");
+        let (a, b) = (
+            single["objective"]["total"].as_f64().unwrap(),
+            mesh["objective"]["total"].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() <= 1e-6 * a.abs(), "single {a}, {name} {b}");
+    }
     let coarse = common::cli::solve(
         &knee,
         &dir.path().join("coarse"),
-        &["--nodes", "51", "--start", "mesh"],
+        &["--nodes", "201", "--start", "mesh"],
         &cwd,
     );
     let message = coarse["message"].as_str().unwrap();
     assert!(message.contains("no coarser mesh"), "{message}");
     assert!(coarse["ipopt"].get("start_stage").is_none());
+}
+
+/// Hermite-Simpson on 401 nodes: the default trapezoidal start's
+/// trapezoidal solve is itself mesh-started (201 nodes first), its
+/// iterations counted in the start stage, to the optimum of the trapezoidal
+/// start given explicitly (whose trapezoidal solve starts from constant).
+#[test]
+fn hermite_simpsons_trapezoidal_stage_is_mesh_started_on_fine_grids() {
+    let knee = common::path("problems/knee_small.json");
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = common::path("");
+    let hs = ["--scheme", "hermite-simpson", "--nodes", "401"];
+    let given = common::cli::solve(
+        &knee,
+        &dir.path().join("given"),
+        &[&hs[..], &["--start", "trapezoidal"]].concat(),
+        &cwd,
+    );
+    let default = common::cli::solve(&knee, &dir.path().join("default"), &hs, &cwd);
+    let message = default["message"].as_str().unwrap();
+    assert!(
+        message.contains("started from the trapezoidal solution on the same grid")
+            && message.contains("on its mesh start's 201 nodes"),
+        "{message}"
+    );
+    let message = given["message"].as_str().unwrap();
+    assert!(!message.contains("mesh start"), "{message}");
+    let stage = |s: &serde_json::Value| s["ipopt"]["start_stage"]["iterations"].as_u64().unwrap();
+    assert!(stage(&default) > 0 && stage(&given) > 0);
+    assert_eq!(default["ipopt"]["start_stage"]["scheme"], "trapezoidal");
+    let (a, b) = (
+        given["objective"]["total"].as_f64().unwrap(),
+        default["objective"]["total"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() <= 1e-6 * a.abs(), "given {a}, default {b}");
 }
 
 #[test]

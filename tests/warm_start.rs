@@ -84,7 +84,7 @@ fn warm_starts_take_few_iterations() {
             s.solver.collocation.scheme = scheme;
             s.set_ipopt("print_level", OptionValue::Int(0));
             assert_eq!(s.solver.collocation.start_point(), StartPoint::Trapezoidal);
-            assert!(s.solver.collocation.starts_from_trapezoidal());
+            assert!(s.solver.collocation.starts_from_trapezoidal(s.grid.nodes));
             let o = run(&flagship, &s, &mut Silent).expect("the run starts");
             assert_eq!(o.status, Status::Solved, "{}", o.message);
             let stage = o

@@ -36,25 +36,26 @@ pub fn solve(
     observer: &mut dyn Observer,
 ) -> Result<Outcome, BackendError> {
     check_size(ocp, grid, settings)?;
-    if start.is_none() && settings.start_point() == StartPoint::Mesh {
+    if start.is_none() && settings.start_point_on(grid.nodes) == StartPoint::Mesh {
         return solve_by_mesh_sequence(ocp, grid, settings, observer);
     }
-    if start.is_none() && settings.starts_from_trapezoidal() {
+    if start.is_none() && settings.starts_from_trapezoidal(grid.nodes) {
         return solve_from_trapezoidal(ocp, grid, settings, observer);
     }
     solve_once(ocp, grid, settings, start, observer)
 }
 
 /// The trapezoidal start of a Hermite-Simpson solve: the trapezoidal NLP on
-/// the same grid from the constant start (the same Ipopt options, without
-/// an `output_file`, which the second solve writes), then Hermite-Simpson
+/// the same grid from [`CollocationSettings::trapezoidal_stage_start`] (the
+/// constant start, or on 400 nodes and more the mesh start; the same Ipopt
+/// options, without an `output_file`, which the second solve writes), then Hermite-Simpson
 /// from its point and multipliers. If the trapezoidal solve does not
 /// succeed, Hermite-Simpson starts from the constant start; if it was
 /// interrupted, its outcome is the run's. The outcome's iterations and
 /// history (its times from the run's start), and the report's set-up and
 /// evaluation times, are the Hermite-Simpson solve's; its `solve_time_s` and the report's
 /// `wall_time_s` cover both solves; the report's `start_stage` says what
-/// the first one did. Ipopt's limits (`max_iter`, `max_cpu_time`) apply to
+/// the first one did (a mesh start's coarse solves included). Ipopt's limits (`max_iter`, `max_cpu_time`) apply to
 /// each solve.
 fn solve_from_trapezoidal(
     ocp: &Ocp,
@@ -65,12 +66,18 @@ fn solve_from_trapezoidal(
     let started = Instant::now();
     let mut first = settings.clone();
     first.scheme = Scheme::Trapezoidal;
+    first.start = Some(settings.trapezoidal_stage_start(grid.nodes));
     first.ipopt.retain(|(k, _)| k != "output_file");
-    let mut pre = solve_once(ocp, grid, &first, None, observer)?;
+    let mut pre = solve(ocp, grid, &first, None, observer)?;
+    // A mesh-started trapezoidal solve's coarse solves count in the stage.
+    let coarse = pre
+        .ipopt()
+        .and_then(|r| r.start_stage.as_ref())
+        .map_or(0, |s| s.iterations);
     let stage = StartStage {
         scheme: Scheme::Trapezoidal.name().into(),
         status: pre.ipopt().map(|r| r.status.clone()).unwrap_or_default(),
-        iterations: pre.iterations,
+        iterations: pre.iterations + coarse,
         objective: pre.objective.as_ref().map(|o| o.total),
         wall_time_s: started.elapsed().as_secs_f64(),
     };
@@ -86,9 +93,21 @@ fn solve_from_trapezoidal(
     }
     let warm = warm_start_from(&pre);
     let mut o = solve_once(ocp, grid, settings, warm.as_ref(), observer)?;
+    let mesh_note = if coarse > 0 {
+        let meshes: Vec<String> = mesh_sequence(grid.nodes)
+            .iter()
+            .map(|n| n.to_string())
+            .collect();
+        format!(
+            ", {coarse} of them on its mesh start's {} nodes",
+            meshes.join(", ")
+        )
+    } else {
+        String::new()
+    };
     o.message.push_str(&if warm.is_some() {
         format!(
-            "; started from the trapezoidal solution on the same grid ({} iterations, {:.2} s)",
+            "; started from the trapezoidal solution on the same grid ({} iterations, {:.2} s{mesh_note})",
             stage.iterations, stage.wall_time_s
         )
     } else {
@@ -131,7 +150,10 @@ fn solve_by_mesh_sequence(
 ) -> Result<Outcome, BackendError> {
     let started = Instant::now();
     let mut fine = settings.clone();
-    fine.start = None;
+    // The scheme's own default start, which a mesh start never is: for the
+    // coarsest mesh, and for the run's grid if the last coarse solve gave
+    // no usable point.
+    fine.start = Some(settings.scheme_start());
     let mut coarse = fine.clone();
     coarse.ipopt.retain(|(k, _)| k != "output_file");
     let meshes = mesh_sequence(grid.nodes);

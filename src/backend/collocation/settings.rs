@@ -29,20 +29,22 @@ crate::choice::choice_enum! {
         /// [`MESH_START_BASE`] nodes), the coarsest from the scheme's default
         /// start, each finer one warm-started from the coarser one's point
         /// and multipliers (interpolated in time), up to the run's grid. On
-        /// a grid of fewer than 200 nodes there is no coarser mesh,
-        /// and it is the scheme's default start (docs/convergence.md).
+        /// a grid of fewer than 400 nodes there is no coarser mesh, and it
+        /// is the scheme's default start. On 400 nodes and more it is the
+        /// trapezoidal scheme's default, and that of the trapezoidal solve
+        /// of Hermite-Simpson's default start (docs/convergence.md).
         Mesh = "mesh",
     }
 }
 
-/// The coarsest mesh of a `mesh` start: 101 nodes. In the convergence
-/// matrix's warm chains (docs/convergence.md) the warm starts from 101 to
-/// 201 and from 201 to 401 nodes took 8 to 38 iterations on every problem
-/// and scheme, while those from 26 and 51 nodes can cost more than a cold
-/// solve (166 against 56 on the flagship, trapezoidal, 51 to 101 nodes).
-/// Not a guarantee: from a cold 101-node solution `knee_small.json`'s
-/// trapezoidal 201-node warm start takes 95 against 35 cold.
-pub const MESH_START_BASE: usize = 101;
+/// The coarsest mesh of a `mesh` start: 201 nodes. In the convergence
+/// matrix (docs/convergence.md) every warm start from a 201-node solution
+/// to 401 nodes took 8 to 15 iterations, on every problem and scheme, from
+/// the cold 201-node solution as from the warm-started one; from coarser
+/// meshes, which do not resolve the motion, a warm start can cost more than
+/// a cold solve (101 to 201 nodes: 95 against 35 on `knee_small.json`,
+/// trapezoidal; 51 to 101: 166 against 56 on the flagship).
+pub const MESH_START_BASE: usize = 201;
 
 /// The coarser meshes of a `mesh` start on `nodes` nodes, coarsest first:
 /// the interval count halved (rounded up) while the mesh keeps at least
@@ -111,16 +113,51 @@ impl CollocationSettings {
     /// speed").
     pub fn start_point(&self) -> StartPoint {
         match (self.scheme, self.start) {
-            (Scheme::Trapezoidal, Some(StartPoint::Trapezoidal) | None) => StartPoint::Constant,
-            (Scheme::HermiteSimpson, None) => StartPoint::Trapezoidal,
+            (Scheme::Trapezoidal, Some(StartPoint::Trapezoidal)) | (_, None) => self.scheme_start(),
             (_, Some(s)) => s,
         }
     }
 
-    /// Whether a cold solve first solves the trapezoidal NLP on its grid
-    /// (Hermite-Simpson with the trapezoidal start).
-    pub fn starts_from_trapezoidal(&self) -> bool {
-        self.scheme == Scheme::HermiteSimpson && self.start_point() == StartPoint::Trapezoidal
+    /// The scheme's own default start: `constant` for the trapezoidal
+    /// scheme, `trapezoidal` for Hermite-Simpson.
+    pub fn scheme_start(&self) -> StartPoint {
+        match self.scheme {
+            Scheme::Trapezoidal => StartPoint::Constant,
+            Scheme::HermiteSimpson => StartPoint::Trapezoidal,
+        }
+    }
+
+    /// Where a cold solve on a grid of `nodes` nodes starts: the `start`
+    /// given; else, with the trapezoidal scheme, `mesh` where the grid has
+    /// a coarser mesh of at least [`MESH_START_BASE`] nodes (400 nodes and
+    /// more), where it measures faster on every shipped problem
+    /// (docs/convergence.md); else the scheme's default
+    /// ([`Self::start_point`]). Hermite-Simpson's default stays
+    /// `trapezoidal`, whose trapezoidal solve is then mesh-started
+    /// ([`Self::trapezoidal_stage_start`]).
+    pub fn start_point_on(&self, nodes: usize) -> StartPoint {
+        match (self.scheme, self.start) {
+            (Scheme::Trapezoidal, None) if !mesh_sequence(nodes).is_empty() => StartPoint::Mesh,
+            _ => self.start_point(),
+        }
+    }
+
+    /// Where the trapezoidal solve of a Hermite-Simpson run's trapezoidal
+    /// start on `nodes` nodes starts: with the default start, as a
+    /// trapezoidal run on that grid would (`mesh` on 400 nodes and more);
+    /// with `start: trapezoidal` given, `constant`.
+    pub fn trapezoidal_stage_start(&self, nodes: usize) -> StartPoint {
+        match self.start {
+            None if !mesh_sequence(nodes).is_empty() => StartPoint::Mesh,
+            _ => StartPoint::Constant,
+        }
+    }
+
+    /// Whether a cold solve on `nodes` nodes first solves the trapezoidal
+    /// NLP on its grid (Hermite-Simpson with the trapezoidal start).
+    pub fn starts_from_trapezoidal(&self, nodes: usize) -> bool {
+        self.scheme == Scheme::HermiteSimpson
+            && self.start_point_on(nodes) == StartPoint::Trapezoidal
     }
 
     /// Ipopt options of a run: colloc's defaults, then [`Self::ipopt`].
@@ -241,13 +278,13 @@ mod tests {
 
     #[test]
     fn mesh_sequences_halve_the_intervals_down_to_the_base() {
-        assert_eq!(mesh_sequence(401), [101, 201]);
-        assert_eq!(mesh_sequence(201), [101]);
-        assert_eq!(mesh_sequence(801), [101, 201, 401]);
+        assert_eq!(mesh_sequence(401), [201]);
+        assert_eq!(mesh_sequence(801), [201, 401]);
+        assert_eq!(mesh_sequence(1601), [201, 401, 801]);
         // Not nested: the interval count halved and rounded up.
-        assert_eq!(mesh_sequence(300), [151]);
-        assert_eq!(mesh_sequence(200), [101]);
-        for n in [0, 1, 2, 3, 26, 101, 199] {
+        assert_eq!(mesh_sequence(600), [301]);
+        assert_eq!(mesh_sequence(400), [201]);
+        for n in [0, 1, 2, 3, 26, 101, 201, 399] {
             assert!(mesh_sequence(n).is_empty(), "{n}");
         }
     }
@@ -261,8 +298,45 @@ mod tests {
                 ..CollocationSettings::default()
             };
             assert_eq!(s.start_point(), StartPoint::Mesh);
-            assert!(!s.starts_from_trapezoidal());
+            assert!(!s.starts_from_trapezoidal(101));
         }
         assert_eq!("mesh".parse::<StartPoint>().ok(), Some(StartPoint::Mesh));
+    }
+
+    #[test]
+    fn mesh_is_the_trapezoidal_default_where_a_coarser_mesh_of_the_base_exists() {
+        for (scheme, below, above) in [
+            (Scheme::Trapezoidal, StartPoint::Constant, StartPoint::Mesh),
+            (
+                Scheme::HermiteSimpson,
+                StartPoint::Trapezoidal,
+                StartPoint::Trapezoidal,
+            ),
+        ] {
+            let mut s = CollocationSettings {
+                scheme,
+                ..CollocationSettings::default()
+            };
+            for n in [26, 101, 201, 399] {
+                assert_eq!(s.start_point_on(n), below, "{n}");
+                assert_eq!(s.trapezoidal_stage_start(n), StartPoint::Constant);
+            }
+            for n in [400, 401, 801] {
+                assert_eq!(s.start_point_on(n), above, "{n}");
+                assert_eq!(s.trapezoidal_stage_start(n), StartPoint::Mesh);
+                assert_eq!(
+                    s.starts_from_trapezoidal(n),
+                    scheme == Scheme::HermiteSimpson
+                );
+            }
+            // A start the user gives is kept on every grid, and a given
+            // trapezoidal start's trapezoidal solve starts from constant.
+            for given in [StartPoint::Constant, StartPoint::Static] {
+                s.start = Some(given);
+                assert_eq!(s.start_point_on(401), given);
+            }
+            s.start = Some(StartPoint::Trapezoidal);
+            assert_eq!(s.trapezoidal_stage_start(401), StartPoint::Constant);
+        }
     }
 }

@@ -210,7 +210,7 @@ fn notes(
     if results.iter().any(|r| start_stage(r).is_some()) {
         let _ = writeln!(
             s,
-            "- a+b iterations: Hermite-Simpson from the trapezoidal start (`solver.start`), a the trapezoidal solve's on the same grid, b its own; the wall time covers both."
+            "- a+b iterations: a the start's own solves (`solver.start`: Hermite-Simpson's trapezoidal solve on the same grid; on 400 nodes and more, the mesh start's solves on coarser meshes), b the solve on the case's grid; the wall time covers both."
         );
     }
     s

@@ -151,7 +151,7 @@ fn notes(problem: &Problem, cold: bool, jump_tol: f64) -> String {
     );
     let _ = writeln!(
         s,
-        "- iterations: the coarsest mesh from the scheme's default start (a+b: Hermite-Simpson after a trapezoidal solve of a iterations on the same grid), each finer one warm-started from the next coarser mesh's solution{}.",
+        "- iterations: the coarsest mesh from the scheme's default start (a+b: the start's own solves, of a iterations, then b on the mesh: Hermite-Simpson after a trapezoidal solve on the same grid; on 400 nodes and more, the mesh start's solves on coarser meshes), each finer one warm-started from the next coarser mesh's solution{}.",
         if cold {
             "; cold: the same mesh from its default start"
         } else {
