@@ -302,6 +302,30 @@ impl colloc::backend::Observer for ProgressTable {
     }
 }
 
+/// The line before a cold collocation run's first solve when its start
+/// solves something else first: Hermite-Simpson's trapezoidal start, the
+/// mesh start.
+fn start_line(coll: &colloc::backend::collocation::CollocationSettings, nodes: usize) {
+    use colloc::backend::collocation::{mesh_sequence_text, StartPoint};
+    if coll.starts_from_trapezoidal(nodes) {
+        outln!(
+            "Hermite-Simpson from the trapezoidal start: first the trapezoidal NLP on the same grid{} (--start constant skips it)",
+            if coll.trapezoidal_stage_start(nodes) == StartPoint::Mesh {
+                ", itself mesh-started (the default on 400 nodes and more)"
+            } else {
+                ""
+            }
+        );
+    } else if coll.start_point_on(nodes) == StartPoint::Mesh {
+        outln!(
+            "mesh start{}: {} nodes solved first, each solution the start of the next mesh, up to {nodes} nodes (--start {} skips it)",
+            if coll.start.is_none() { " (the default on 400 nodes and more)" } else { "" },
+            mesh_sequence_text(nodes),
+            coll.scheme_start().name()
+        );
+    }
+}
+
 /// `colloc run`; `flag` is set by Ctrl-C or SIGTERM (see `interrupt_flag`,
 /// installed before anything else).
 fn cmd_run(
@@ -352,41 +376,8 @@ fn cmd_run(
     if !flags.quiet
         && settings.warm_start.is_none()
         && settings.backend() == colloc::backend::BackendKind::Ipopt
-        && settings
-            .solver
-            .collocation
-            .starts_from_trapezoidal(settings.grid.nodes)
     {
-        let mesh = settings
-            .solver
-            .collocation
-            .trapezoidal_stage_start(settings.grid.nodes)
-            == colloc::backend::collocation::StartPoint::Mesh;
-        outln!(
-            "Hermite-Simpson from the trapezoidal start: first the trapezoidal NLP on the same grid{} (--start constant skips it)",
-            if mesh {
-                ", itself mesh-started (the default on 400 nodes and more)"
-            } else {
-                ""
-            }
-        );
-    }
-    let coll = &settings.solver.collocation;
-    if !flags.quiet
-        && settings.warm_start.is_none()
-        && settings.backend() == colloc::backend::BackendKind::Ipopt
-        && coll.start_point_on(settings.grid.nodes)
-            == colloc::backend::collocation::StartPoint::Mesh
-    {
-        let meshes = colloc::backend::collocation::mesh_sequence(settings.grid.nodes);
-        let list: Vec<String> = meshes.iter().map(|n| n.to_string()).collect();
-        outln!(
-            "mesh start{}: {} nodes solved first, each solution the start of the next mesh, up to {} nodes (--start {} skips it)",
-            if coll.start.is_none() { " (the default on 400 nodes and more)" } else { "" },
-            list.join(", "),
-            settings.grid.nodes,
-            coll.scheme_start().name()
-        );
+        start_line(&settings.solver.collocation, settings.grid.nodes);
     }
     let products =
         match run_to_solution(&problem, &settings, &mut Interruptible::new(observer, flag)) {

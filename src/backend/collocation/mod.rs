@@ -18,8 +18,8 @@ use crate::ocp::{Grid, Ocp};
 use crate::transcription::{memory_limit, EvalFailure, NlpSize, Scheme, Transcription};
 pub use report::{EvaluationTimes, IpoptReport, KktResiduals, PerEvaluation, StartStage};
 pub use settings::{
-    check_ipopt_option, mesh_sequence, CollocationSettings, OptionRefused, StartPoint,
-    MESH_START_BASE,
+    check_ipopt_option, mesh_sequence, mesh_sequence_text, CollocationSettings, OptionRefused,
+    StartPoint, MESH_START_BASE,
 };
 pub use warm::NlpPoint;
 
@@ -71,14 +71,11 @@ fn solve_from_trapezoidal(
     first.ipopt.retain(|(k, _)| k != "output_file");
     let mut pre = solve(ocp, grid, &first, None, observer)?;
     // A mesh-started trapezoidal solve's coarse solves count in the stage.
-    let coarse = pre
-        .ipopt()
-        .and_then(|r| r.start_stage.as_ref())
-        .map_or(0, |s| s.iterations);
+    let coarse = all_iterations(&pre) - pre.iterations;
     let stage = StartStage {
         scheme: Scheme::Trapezoidal.name().into(),
         status: pre.ipopt().map(|r| r.status.clone()).unwrap_or_default(),
-        iterations: pre.iterations + coarse,
+        iterations: all_iterations(&pre),
         objective: pre.objective.as_ref().map(|o| o.total),
         wall_time_s: started.elapsed().as_secs_f64(),
     };
@@ -95,13 +92,9 @@ fn solve_from_trapezoidal(
     let warm = warm_start_from(&pre);
     let mut o = solve_once(ocp, grid, settings, warm.as_ref(), observer)?;
     let mesh_note = if coarse > 0 {
-        let meshes: Vec<String> = mesh_sequence(grid.nodes)
-            .iter()
-            .map(|n| n.to_string())
-            .collect();
         format!(
             ", {coarse} of them on its mesh start's {} nodes",
-            meshes.join(", ")
+            mesh_sequence_text(grid.nodes)
         )
     } else {
         String::new()
@@ -166,10 +159,7 @@ fn solve_by_mesh_sequence(
         let g = grid.with_nodes(n);
         let t = Instant::now();
         let mut o = solve(ocp, &g, &coarse, warm.as_ref(), observer)?;
-        let iterations = o.iterations
-            + o.ipopt()
-                .and_then(|r| r.start_stage.as_ref())
-                .map_or(0, |s| s.iterations);
+        let iterations = all_iterations(&o);
         notes.push(format!("{n} nodes {iterations} iterations"));
         solve_time += o.solve_time_s;
         add_to_stage(
@@ -217,6 +207,15 @@ fn solve_by_mesh_sequence(
         }
     }
     Ok(o)
+}
+
+/// A solve's iterations with those of its start stage (Hermite-Simpson's
+/// trapezoidal solve, a mesh start's coarse solves).
+fn all_iterations(o: &Outcome) -> usize {
+    o.iterations
+        + o.ipopt()
+            .and_then(|r| r.start_stage.as_ref())
+            .map_or(0, |s| s.iterations)
 }
 
 /// Adds a coarse mesh's solve, of `iterations` (its start stage's too) and

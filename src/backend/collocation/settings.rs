@@ -64,6 +64,13 @@ pub fn mesh_sequence(nodes: usize) -> Vec<usize> {
     out
 }
 
+/// The coarser meshes of a `mesh` start on `nodes` nodes as the messages
+/// name them: "201" or "201, 401".
+pub fn mesh_sequence_text(nodes: usize) -> String {
+    let meshes: Vec<String> = mesh_sequence(nodes).iter().map(|n| n.to_string()).collect();
+    meshes.join(", ")
+}
+
 /// How the collocation back-end transcribes and solves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CollocationSettings {
