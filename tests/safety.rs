@@ -326,6 +326,12 @@ fn ipopt_options_are_checked_with_their_path_or_flag() {
         ("max_iter", json!(2.5), "wrong value type"),
         ("mu_strategy", json!("fast"), "not a valid setting"),
         ("linear_solver", json!("ma27"), "only mumps"),
+        (
+            "nlp_scaling_method",
+            json!("equilibration-based"),
+            "needs HSL's MC19",
+        ),
+        ("warm_start_target_mu", json!(1e-4), "crashes this Ipopt"),
         ("option_file_name", json!("ipopt.opt"), "expected \"\""),
     ];
     for (name, value, needle) in cases {

@@ -4,7 +4,7 @@
 
 use std::path::{Component, Path, PathBuf};
 
-use crate::error::{FileOptionFault, IpoptError, OptionFault};
+use crate::error::{FileOptionFault, IpoptError, OptionFault, Unsupported};
 use crate::options::Options;
 use crate::registry::{self, OptionKind, OptionSpec};
 use crate::value::OptionValue;
@@ -70,14 +70,54 @@ pub(crate) fn checked_options(
                 }
                 _ => value.clone(),
             };
-            if let (true, OptionValue::Str(s)) = (spec.name == "linear_solver", &value) {
-                if !s.eq_ignore_ascii_case("mumps") {
-                    return Err(IpoptError::UnsupportedLinearSolver(s.clone()));
-                }
+            if let Some(why) = unsupported(spec, &value) {
+                return Err(IpoptError::Unsupported(why));
             }
             Ok((name.to_string(), value))
         })
         .collect()
+}
+
+/// Why this Ipopt build cannot run the option `spec` at `value`, a value its option table accepts; `None` if it can. Found by
+/// running every option of the table at its other settings and at values
+/// across its range, cold and warm-started, through colloc (Ipopt 3.11.9,
+/// Debian 12): these were the settings that ended or crashed the process
+/// or that Ipopt refused for a missing library.
+pub fn unsupported(spec: &OptionSpec, value: &OptionValue) -> Option<Unsupported> {
+    let setting = |s: &str| matches!(value, OptionValue::Str(v) if v.eq_ignore_ascii_case(s));
+    let missing = |library, instead| {
+        Some(Unsupported::MissingLibrary {
+            name: spec.name,
+            value: match value {
+                OptionValue::Str(v) => v.clone(),
+                other => other.to_string(),
+            },
+            library,
+            instead,
+        })
+    };
+    match (spec.name, value) {
+        ("linear_solver", OptionValue::Str(s)) if !s.eq_ignore_ascii_case("mumps") => {
+            Some(Unsupported::LinearSolver(s.clone()))
+        }
+        ("nlp_scaling_method", _) if setting("equilibration-based") => missing(
+            "HSL's MC19 (without it Ipopt ends the process)",
+            "use gradient-based (the default), user-scaling or none",
+        ),
+        ("linear_system_scaling", _) if setting("mc19") => {
+            missing("HSL's MC19", "use none (the default) or slack-based")
+        }
+        ("dependency_detector", _) if setting("ma28") => {
+            missing("HSL's MA28", "use none (the default) or mumps")
+        }
+        ("dependency_detector", _) if setting("wsmp") => {
+            missing("the WSMP library", "use none (the default) or mumps")
+        }
+        ("warm_start_target_mu", OptionValue::Num(v)) if *v > 0.0 => {
+            Some(Unsupported::WarmStartTargetMu(*v))
+        }
+        _ => None,
+    }
 }
 
 /// The rules for a file-valued option (`base` is its registered name): the
@@ -127,8 +167,8 @@ fn output_path(name: &str, dir: &Path) -> Result<String, FileOptionFault> {
 impl Options {
     /// Checks every option, defaults included, as a solve would before it
     /// starts Ipopt: the name, the type and the range or setting against
-    /// Ipopt's option table; finite numbers; `linear_solver mumps` only; the
-    /// file rules above. Touches no Ipopt (only the file system, to look at
+    /// Ipopt's option table; finite numbers; the settings this Ipopt build
+    /// cannot run ([`unsupported`]); the file rules above. Touches no Ipopt (only the file system, to look at
     /// the output directory).
     pub fn check(&self) -> Result<(), crate::IpoptError> {
         checked_options(&self.effective()).map(|_| ())
@@ -199,6 +239,60 @@ mod tests {
             .unwrap_err()
             .is_name_fault());
         assert!(!check_option("tol", &num(-1.0)).unwrap_err().is_name_fault());
+    }
+
+    #[test]
+    fn settings_this_build_cannot_run() {
+        let refused = |name: &str, value: OptionValue| {
+            let spec = registry::option_spec(name).unwrap();
+            assert!(check_option(name, &value).is_ok(), "{name}: in the table");
+            unsupported(spec, &value)
+        };
+        assert_eq!(
+            refused("linear_solver", "MA27".into()),
+            Some(Unsupported::LinearSolver("MA27".into()))
+        );
+        assert_eq!(refused("linear_solver", "Mumps".into()), None);
+        for (name, value, library) in [
+            ("nlp_scaling_method", "equilibration-based", "MC19"),
+            ("resto.nlp_scaling_method", "Equilibration-Based", "MC19"),
+            ("linear_system_scaling", "mc19", "MC19"),
+            ("dependency_detector", "ma28", "MA28"),
+            ("dependency_detector", "wsmp", "WSMP"),
+        ] {
+            let why = refused(name, value.into()).expect(name);
+            let text = why.to_string();
+            assert!(text.contains(library) && text.contains(value), "{text}");
+            assert!(text.contains("use "), "{text}: says what to use instead");
+        }
+        for (name, value) in [
+            ("nlp_scaling_method", "gradient-based"),
+            ("nlp_scaling_method", "none"),
+            ("linear_system_scaling", "slack-based"),
+            ("dependency_detector", "mumps"),
+        ] {
+            assert_eq!(refused(name, value.into()), None, "{name} {value}");
+        }
+        for v in [1e-20, 1e-4, 1.0, 1e10] {
+            assert_eq!(
+                refused("warm_start_target_mu", OptionValue::Num(v)),
+                Some(Unsupported::WarmStartTargetMu(v))
+            );
+        }
+        for v in [0.0, -1e-4, -1e10] {
+            assert_eq!(refused("warm_start_target_mu", OptionValue::Num(v)), None);
+        }
+        // Refused before Ipopt, with the option's name in the error.
+        let err = checked_options(
+            &Options::new()
+                .with("nlp_scaling_method", "equilibration-based")
+                .effective(),
+        )
+        .unwrap_err();
+        assert!(matches!(err, IpoptError::Unsupported(_)), "{err}");
+        assert!(err
+            .to_string()
+            .starts_with("nlp_scaling_method equilibration-based needs"));
     }
 
     #[test]

@@ -20,9 +20,10 @@ pub enum IpoptError {
         value: OptionValue,
         fault: OptionFault,
     },
-    /// A `linear_solver` other than `mumps` (the only one in this Ipopt build).
-    #[error("linear_solver {0} is not available in this Ipopt build; only mumps is supported")]
-    UnsupportedLinearSolver(String),
+    /// A setting the option table accepts but this Ipopt build cannot run
+    /// (see [`Unsupported`]).
+    #[error("{0}")]
+    Unsupported(Unsupported),
     /// An option that names a file, refused (see [`crate::Options`]).
     #[error("Ipopt option {name} = \"{value}\" refused: {fault}")]
     FileOption {
@@ -51,6 +52,33 @@ impl IpoptError {
             _ => None,
         }
     }
+}
+
+/// A setting that Ipopt's option table accepts but that the Ipopt this crate
+/// links (Debian's 3.11.9, built with MUMPS and without HSL) cannot run:
+/// refused before Ipopt is touched, because Ipopt would refuse it only after
+/// the solve has started, end the process, or crash.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Unsupported {
+    /// A `linear_solver` other than `mumps` (the only one in this build).
+    #[error("linear_solver {0} is not available in this Ipopt build; only mumps is")]
+    LinearSolver(String),
+    /// A setting that needs a library this build lacks. With
+    /// `nlp_scaling_method equilibration-based` Ipopt ends the whole process
+    /// (HSL's MC19 is loaded at the first scaling); the others make it stop
+    /// with `Invalid_Option` after the problem was set up.
+    #[error("{name} {value} needs {library}, which this Ipopt build lacks; {instead}")]
+    MissingLibrary {
+        name: &'static str,
+        value: String,
+        library: &'static str,
+        instead: &'static str,
+    },
+    /// `warm_start_target_mu` above 0 (an option Ipopt marks unsupported):
+    /// Ipopt 3.11.9's warm-start initializer then crashes the process
+    /// (SIGSEGV) on every warm start.
+    #[error("warm_start_target_mu {0} crashes this Ipopt (3.11.9) on a warm start; only values <= 0 (the default 0: off) are supported")]
+    WarmStartTargetMu(f64),
 }
 
 /// What is wrong with one option: its name ([`OptionFault::UnknownName`]) or

@@ -47,11 +47,11 @@ mod start;
 mod status;
 mod value;
 
-pub use check::check_option;
+pub use check::{check_option, unsupported};
 pub use driver::Solver;
 pub use error::{
     BoundArray, CreationFault, FileOptionFault, IpoptError, OptionFault, ProblemFault, StartFault,
-    StartPart, StructureKind,
+    StartPart, StructureKind, Unsupported,
 };
 pub use options::Options;
 pub use registry::{

@@ -4,7 +4,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use colloc_ipopt::{
     solve, solve_with_observer, FileOptionFault, IpoptError, OptionFault, OptionValue, Options,
-    SolveStatus, Solver, Start, StartFault, StartPart, ValueType,
+    SolveStatus, Solver, Start, StartFault, StartPart, Unsupported, ValueType,
 };
 use colloc_nlp::{Nlp, Scaling};
 
@@ -241,7 +241,10 @@ fn other_linear_solvers_rejected_before_ipopt() {
     for s in ["ma27", "ma57", "ma97", "pardiso"] {
         let mut nlp = Hs071::default();
         let err = solve(&mut nlp, &quiet().with("linear_solver", s)).unwrap_err();
-        assert_eq!(err, IpoptError::UnsupportedLinearSolver(s.into()));
+        assert_eq!(
+            err,
+            IpoptError::Unsupported(Unsupported::LinearSolver(s.into()))
+        );
         assert!(err.to_string().contains("only mumps"));
         assert_eq!(nlp.calls, 0, "Ipopt must not have run");
     }

@@ -222,7 +222,8 @@ impl CollocationSettings {
 /// Checks one Ipopt option as a run would, before anything is solved: its
 /// name, type and range against Ipopt's option table (the wrapper's
 /// [`colloc_ipopt::check_option`]: the message says whether the name or the
-/// value is wrong, and what was expected), and colloc's rules for the
+/// value is wrong, and what was expected), the settings this Ipopt build
+/// cannot run ([`colloc_ipopt::unsupported`]), and colloc's rules for the
 /// options that name files: `option_file_name` must be "" (no options file
 /// is read), `output_file` a plain file name (written inside the output
 /// directory, not one of the names in `reserved`, the run's own outputs).
@@ -242,8 +243,10 @@ pub enum OptionRefused {
     /// of range).
     #[error("{0}")]
     Ipopt(#[from] colloc_ipopt::OptionFault),
-    #[error("wrong value: linear_solver {0} is not available in this Ipopt build; only mumps is")]
-    LinearSolver(String),
+    /// A setting this Ipopt build cannot run (another linear solver, a
+    /// missing library, a setting that crashes it).
+    #[error("wrong value: {0}")]
+    Unsupported(#[from] colloc_ipopt::Unsupported),
     #[error("wrong value: expected \"\" (colloc never reads an Ipopt options file; give the options in solver.ipopt or with --ipopt)")]
     OptionsFile,
     #[error("wrong value: expected a plain file name (no directory part, not . or .., not one of colloc's own output files), got \"{0}\"; Ipopt writes it inside the output directory")]
@@ -254,10 +257,10 @@ pub enum OptionRefused {
 
 fn check(name: &str, value: &OptionValue, reserved: &[&str]) -> Result<(), OptionRefused> {
     let spec = colloc_ipopt::check_option(name, value)?;
+    if let Some(why) = colloc_ipopt::unsupported(spec, value) {
+        return Err(why.into());
+    }
     match (spec.name, spec.kind, value) {
-        ("linear_solver", _, OptionValue::Str(s)) if !s.eq_ignore_ascii_case("mumps") => {
-            Err(OptionRefused::LinearSolver(s.clone()))
-        }
         ("option_file_name", _, OptionValue::Str(s)) if !s.is_empty() => {
             Err(OptionRefused::OptionsFile)
         }
