@@ -77,12 +77,13 @@ fn study(problem: &str, args: &[&str]) -> Vec<HashMap<String, String>> {
             (warm - cold).abs() <= 1e-3 * cold.abs(),
             "{cell}: warm {warm}, cold {cold}"
         );
-        // Hermite-Simpson warm-started from the coarser mesh takes fewer
-        // iterations than its cold solve (the trapezoidal stage and
-        // Hermite-Simpson), as in every cell of docs/convergence.md's
-        // matrix. (Trapezoidal warm starts from 26 and 51 nodes can cost
-        // more than cold ones, as docs/convergence.md explains.)
-        if r["scheme"] == "hermite-simpson" && !r["warm_from_nodes"].is_empty() {
+        // A mesh warm-started from the coarser one takes fewer iterations
+        // than its cold solve (Hermite-Simpson's: the trapezoidal stage
+        // and Hermite-Simpson), as in every cell of docs/convergence.md's
+        // matrix but Gait2354's trapezoidal 51 nodes. (Before the warm
+        // starts' alpha_for_y, the flagship's and knee_small's trapezoidal
+        // 101-node cells took 166 and 35 against 56 and 31 cold.)
+        if !r["warm_from_nodes"].is_empty() {
             let n = |k: &str| r[k].parse::<usize>().unwrap_or(0);
             let (w, c) = (
                 n("iterations"),

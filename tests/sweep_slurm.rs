@@ -323,6 +323,14 @@ fn cancel_and_resubmit(cluster: &Cluster, cwd: &Path) {
     assert_eq!(r0["warm_start_from"], serde_json::Value::Null, "{r0}");
     let resumed = read_json(&dir.join("runs/0000/solution.json"));
     assert_eq!(resumed["ipopt"]["warm_start"], "primal and multipliers");
+    // With the cancelled (cold) run's rule for the multipliers' step, not
+    // the warm start's.
+    assert_eq!(resumed["ipopt"]["options"]["alpha_for_y"], "primal");
+    assert_eq!(
+        stopped["ipopt"]["options"].get("alpha_for_y"),
+        None,
+        "the cold run has Ipopt's default"
+    );
     // It starts where the cancelled run stopped: the same objective
     // (Ipopt's primal infeasibility there includes its slacks, which a
     // restart sets anew), not the problem's own start.

@@ -57,13 +57,16 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RunnerError + '_ {
 
 /// The variant's own interrupted result, if it has one that checks (see
 /// `verify`) and holds Ipopt's point: what a resumed run starts from.
-fn interrupted_result(
-    dir: &SweepDir,
-    e: &super::plan::Entry,
-) -> Option<(String, usize, Option<f64>)> {
+fn interrupted_result(dir: &SweepDir, e: &super::plan::Entry) -> Option<Interrupted> {
     #[derive(Deserialize)]
     struct Point {
         point: Option<serde::de::IgnoredAny>,
+        #[serde(default)]
+        options: Options,
+    }
+    #[derive(Deserialize, Default)]
+    struct Options {
+        alpha_for_y: Option<String>,
     }
     #[derive(Deserialize)]
     struct Iter {
@@ -81,7 +84,8 @@ fn interrupted_result(
         return None;
     };
     let h: Head = serde_json::from_str(&text).ok()?;
-    if h.status != Status::Interrupted || h.ipopt.and_then(|p| p.point).is_none() {
+    let ipopt = h.ipopt.filter(|p| p.point.is_some())?;
+    if h.status != Status::Interrupted {
         return None;
     }
     let mu = h
@@ -89,7 +93,25 @@ fn interrupted_result(
         .last()
         .and_then(|i| i.mu)
         .filter(|m| m.is_finite() && *m > 0.0);
-    Some((text, h.iterations, mu))
+    let alpha_for_y = ipopt.options.alpha_for_y.unwrap_or_else(|| "primal".into());
+    Some(Interrupted {
+        text,
+        iterations: h.iterations,
+        mu,
+        alpha_for_y,
+    })
+}
+
+/// A variant's interrupted result that its next run resumes from: the
+/// `solution.json` text, its iterations, and what the resumed run keeps of
+/// the interrupted one's Ipopt (its barrier parameter at the last iterate
+/// and its rule for the constraint multipliers' step, which a warm start
+/// would otherwise set to its own, [`colloc_ipopt::Start::warm_start_options`]).
+struct Interrupted {
+    text: String,
+    iterations: usize,
+    mu: Option<f64>,
+    alpha_for_y: String,
 }
 
 /// The signals that stop a sweep. Ctrl-C at a terminal reaches only the
@@ -330,7 +352,13 @@ impl<'a> Scheduler<'a> {
         let mut warm_file = warm.map(|w| self.dir.solution(&self.variants[w].id));
         let mut extra = Vec::new();
         if !warm_failed && !self.settings.cold {
-            if let Some((text, n, mu)) = interrupted_result(self.dir, &self.manifest.variants[k]) {
+            if let Some(Interrupted {
+                text,
+                iterations: n,
+                mu,
+                alpha_for_y,
+            }) = interrupted_result(self.dir, &self.manifest.variants[k])
+            {
                 let copy = self.dir.resume(id);
                 let parent = copy.parent().expect("a file in resume/");
                 crate::output::check_owned_dir(parent)?;
@@ -339,6 +367,7 @@ impl<'a> Scheduler<'a> {
                 if let Some(mu) = mu {
                     extra = vec!["--ipopt".into(), format!("mu_init={mu:e}")];
                 }
+                extra.extend(["--ipopt".into(), format!("alpha_for_y={alpha_for_y}")]);
                 resumed = Some(Resumed {
                     interrupted_after: n,
                     mu,

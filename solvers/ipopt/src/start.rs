@@ -69,9 +69,22 @@ impl Start {
     /// - `warm_start_mult_bound_push` 1e-6: bound multipliers at least this;
     /// - `mu_init` 1e-6: start the barrier near where a converged solve
     ///   ends (Ipopt's 0.1 pulls the point back towards the centre; used by
-    ///   `mu_strategy monotone`, hardly by `adaptive`).
+    ///   `mu_strategy monotone`, hardly by `adaptive`);
+    /// - `alpha_for_y safer-min-dual-infeas`: step the constraint
+    ///   multipliers by the length, between the primal and the bound
+    ///   multipliers' step, that most reduces the dual infeasibility, not
+    ///   by the primal step (Ipopt's `primal`). Multipliers carried from
+    ///   another NLP (a coarser mesh, another parameter value) are not
+    ///   those of the new one, and the primal step, cut short while the
+    ///   point is still infeasible, left them stale: over the warm chains of
+    ///   colloc's convergence matrix (four problems, both schemes, 26 to 401
+    ///   nodes, 48 warm starts) 1062 iterations with `primal`, 785 with
+    ///   this, 785 with `min` (which cost 73 instead of 11 on Gait2354's
+    ///   401-node mesh start), 910 with `bound-mult`, 968 with
+    ///   `min-dual-infeas`, 3683 with `full`.
     ///
-    /// Measured (iterations, Ipopt 3.11.9) on colloc's flagship problem
+    /// Measured before `alpha_for_y` was set (iterations, Ipopt 3.11.9, an
+    /// earlier model) on colloc's flagship problem
     /// (trapezoidal, 101 nodes, its `mu_strategy adaptive`), warm-started
     /// from its own solution / then solving it with the knee damping 5 %
     /// higher / solving its low-knee-damping variant: 1 / 14 / 54, against
@@ -80,7 +93,9 @@ impl Start {
     /// 6 / 28 / 75. With `mu_strategy monotone`, `mu_init` 1e-3 / 1e-6 /
     /// 1e-9 gave 17 / 8 / 4 (own), 81 / 13 / 15 (damping +5 %), 101 / 94 /
     /// 201 (low damping): 1e-6 is the compromise. HS071 re-solved from its
-    /// own solution (tol 1e-6) takes 2 iterations (8 cold).
+    /// own solution (tol 1e-6) takes 2 iterations (8 cold). With it, on
+    /// today's flagship: 1 / 12 / 27 (35 with `primal`), against 56 / 58
+    /// / 65 cold.
     pub fn warm_start_options() -> Options {
         Options::new()
             .with("warm_start_init_point", "yes")
@@ -90,6 +105,7 @@ impl Start {
             .with("warm_start_slack_bound_frac", 1e-6)
             .with("warm_start_mult_bound_push", 1e-6)
             .with("mu_init", 1e-6)
+            .with("alpha_for_y", "safer-min-dual-infeas")
     }
 
     /// Checks the start against an NLP with `n` variables and `m`

@@ -58,6 +58,20 @@ pub fn solve(
 /// `start_stage` says what the first one did (a mesh start's coarse solves
 /// included). Ipopt's limits (`max_iter`, `max_cpu_time`) apply to each
 /// solve.
+/// The Hermite-Simpson solve's settings after its trapezoidal start: Ipopt's
+/// own rule for the constraint multipliers' step (`alpha_for_y primal`)
+/// instead of the warm starts' `safer-min-dual-infeas`, unless the caller
+/// sets one (a later option of the same name wins). The start is the
+/// solution of the same grid, its multipliers mapped node for node, not
+/// interpolated from another mesh; over the 25 Hermite-Simpson cells of
+/// docs/convergence.md's matrix the warm starts' rule took 798 iterations
+/// here against 760 (the flagship's 51 nodes 125 against 75).
+fn same_grid_start(settings: &CollocationSettings) -> CollocationSettings {
+    let mut s = settings.clone();
+    s.ipopt.insert(0, ("alpha_for_y".into(), "primal".into()));
+    s
+}
+
 fn solve_from_trapezoidal(
     ocp: &Ocp,
     grid: &Grid,
@@ -90,7 +104,13 @@ fn solve_from_trapezoidal(
         return Ok(pre);
     }
     let warm = warm_start_from(&pre);
-    let mut o = solve_once(ocp, grid, settings, warm.as_ref(), observer)?;
+    let mut o = solve_once(
+        ocp,
+        grid,
+        &same_grid_start(settings),
+        warm.as_ref(),
+        observer,
+    )?;
     let mesh_note = if coarse > 0 {
         format!(
             ", {coarse} of them on its mesh start's {} nodes",
