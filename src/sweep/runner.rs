@@ -58,6 +58,15 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RunnerError + '_ {
 /// The variant's own interrupted result, if it has one that checks (see
 /// `verify`) and holds Ipopt's point: what a resumed run starts from.
 fn interrupted_result(dir: &SweepDir, e: &super::plan::Entry) -> Option<Interrupted> {
+    let verify::Check::Good { text, .. } = verify::check(dir, e) else {
+        return None;
+    };
+    interrupted(text)
+}
+
+/// [`Interrupted`] from a `solution.json`'s text: None unless its status is
+/// `interrupted` and it holds Ipopt's point.
+fn interrupted(text: String) -> Option<Interrupted> {
     #[derive(Deserialize)]
     struct Point {
         point: Option<serde::de::IgnoredAny>,
@@ -80,9 +89,6 @@ fn interrupted_result(dir: &SweepDir, e: &super::plan::Entry) -> Option<Interrup
         #[serde(default)]
         history: Vec<Iter>,
     }
-    let verify::Check::Good { text, .. } = verify::check(dir, e) else {
-        return None;
-    };
     let h: Head = serde_json::from_str(&text).ok()?;
     let ipopt = h.ipopt.filter(|p| p.point.is_some())?;
     if h.status != Status::Interrupted {
@@ -677,5 +683,38 @@ fn say(bar: &ProgressBar, line: String) {
         crate::errln!("{line}");
     } else {
         bar.println(line);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::interrupted;
+
+    fn solution(status: &str, options: &str) -> String {
+        format!(
+            r#"{{"status": "{status}", "iterations": 7,
+                "ipopt": {{"point": {{"x": [1.0]}}{options}}},
+                "history": [{{"mu": 1e-3}}, {{"mu": 2.5e-4}}]}}"#
+        )
+    }
+
+    #[test]
+    fn a_resume_keeps_the_interrupted_runs_barrier_and_multiplier_step() {
+        // A cold run records no alpha_for_y: Ipopt's default, primal.
+        let r = interrupted(solution("interrupted", "")).unwrap();
+        assert_eq!((r.iterations, r.mu), (7, Some(2.5e-4)));
+        assert_eq!(r.alpha_for_y, "primal");
+        let r = interrupted(solution("interrupted", r#", "options": {"tol": 1e-6}"#)).unwrap();
+        assert_eq!(r.alpha_for_y, "primal");
+        // A warm-started one records the warm starts' rule (or the user's).
+        let warm = r#", "options": {"alpha_for_y": "safer-min-dual-infeas"}"#;
+        let r = interrupted(solution("interrupted", warm)).unwrap();
+        assert_eq!(r.alpha_for_y, "safer-min-dual-infeas");
+        assert!(r.text.contains("safer-min-dual-infeas"));
+        // Not interrupted, or no point: nothing to resume.
+        assert!(interrupted(solution("solved", warm)).is_none());
+        let no_point = r#"{"status": "interrupted", "iterations": 7, "ipopt": {}}"#;
+        assert!(interrupted(no_point.into()).is_none());
+        assert!(interrupted("not json".into()).is_none());
     }
 }

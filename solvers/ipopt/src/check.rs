@@ -70,7 +70,7 @@ pub(crate) fn checked_options(
                 }
                 _ => value.clone(),
             };
-            if let Some(why) = unsupported(spec, &value) {
+            if let Some(why) = unsupported(name, &value) {
                 return Err(IpoptError::Unsupported(why));
             }
             Ok((name.to_string(), value))
@@ -78,16 +78,18 @@ pub(crate) fn checked_options(
         .collect()
 }
 
-/// Why this Ipopt build cannot run the option `spec` at `value`, a value its option table accepts; `None` if it can. Found by
+/// Why this Ipopt build cannot run the option `name` (as given: a `resto.`
+/// prefix is kept in the message) at `value`, a value its option table accepts; `None` if it can. Found by
 /// running every option of the table at its other settings and at values
 /// across its range, cold and warm-started, through colloc (Ipopt 3.11.9,
 /// Debian 12): these were the settings that ended or crashed the process
 /// or that Ipopt refused for a missing library.
-pub fn unsupported(spec: &OptionSpec, value: &OptionValue) -> Option<Unsupported> {
+pub fn unsupported(name: &str, value: &OptionValue) -> Option<Unsupported> {
+    let spec = registry::option_spec(name)?;
     let setting = |s: &str| matches!(value, OptionValue::Str(v) if v.eq_ignore_ascii_case(s));
     let missing = |library, instead| {
         Some(Unsupported::MissingLibrary {
-            name: spec.name,
+            name: name.to_string(),
             value: match value {
                 OptionValue::Str(v) => v.clone(),
                 other => other.to_string(),
@@ -244,9 +246,8 @@ mod tests {
     #[test]
     fn settings_this_build_cannot_run() {
         let refused = |name: &str, value: OptionValue| {
-            let spec = registry::option_spec(name).unwrap();
             assert!(check_option(name, &value).is_ok(), "{name}: in the table");
-            unsupported(spec, &value)
+            unsupported(name, &value)
         };
         assert_eq!(
             refused("linear_solver", "MA27".into()),
@@ -262,7 +263,8 @@ mod tests {
         ] {
             let why = refused(name, value.into()).expect(name);
             let text = why.to_string();
-            assert!(text.contains(library) && text.contains(value), "{text}");
+            assert!(text.starts_with(&format!("{name} {value} needs")), "{text}");
+            assert!(text.contains(library), "{text}");
             assert!(text.contains("use "), "{text}: says what to use instead");
         }
         for (name, value) in [
@@ -279,6 +281,9 @@ mod tests {
                 Some(Unsupported::WarmStartTargetMu(v))
             );
         }
+        assert!(Unsupported::WarmStartTargetMu(1e-20)
+            .to_string()
+            .starts_with("warm_start_target_mu 1e-20 crashes"));
         for v in [0.0, -1e-4, -1e10] {
             assert_eq!(refused("warm_start_target_mu", OptionValue::Num(v)), None);
         }

@@ -69,7 +69,7 @@ pub enum Unsupported {
     /// with `Invalid_Option` after the problem was set up.
     #[error("{name} {value} needs {library}, which this Ipopt build lacks; {instead}")]
     MissingLibrary {
-        name: &'static str,
+        name: String,
         value: String,
         library: &'static str,
         instead: &'static str,
@@ -77,7 +77,7 @@ pub enum Unsupported {
     /// `warm_start_target_mu` above 0 (an option Ipopt marks unsupported):
     /// Ipopt 3.11.9's warm-start initializer then crashes the process
     /// (SIGSEGV) on every warm start.
-    #[error("warm_start_target_mu {0} crashes this Ipopt (3.11.9) on a warm start; only values <= 0 (the default 0: off) are supported")]
+    #[error("warm_start_target_mu {0:e} crashes this Ipopt (3.11.9) on a warm start; only values <= 0 (the default 0: off) are supported")]
     WarmStartTargetMu(f64),
 }
 

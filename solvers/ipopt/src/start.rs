@@ -77,7 +77,7 @@ impl Start {
     ///   another NLP (a coarser mesh, another parameter value) are not
     ///   those of the new one, and the primal step, cut short while the
     ///   point is still infeasible, left them stale: over the warm chains of
-    ///   colloc's convergence matrix (four problems, both schemes, 26 to 401
+    ///   colloc's convergence matrix (four problems, both schemes, 51 to 401
     ///   nodes, 48 warm starts) 1062 iterations with `primal`, 785 with
     ///   this, 785 with `min` (which cost 73 instead of 11 on Gait2354's
     ///   401-node mesh start), 910 with `bound-mult`, 968 with

@@ -45,19 +45,6 @@ pub fn solve(
     solve_once(ocp, grid, settings, start, observer)
 }
 
-/// The trapezoidal start of a Hermite-Simpson solve: the trapezoidal NLP on
-/// the same grid from [`CollocationSettings::trapezoidal_stage_start`] (the
-/// constant start, or on 400 nodes and more the mesh start; the same Ipopt
-/// options, without an `output_file`, which the second solve writes), then
-/// Hermite-Simpson from its point and multipliers. If the trapezoidal solve
-/// does not succeed, Hermite-Simpson starts from the constant start; if it
-/// was interrupted, its outcome is the run's. The outcome's iterations and
-/// history (its times from the run's start), and the report's set-up and
-/// evaluation times, are the Hermite-Simpson solve's; its `solve_time_s`
-/// and the report's `wall_time_s` cover both solves; the report's
-/// `start_stage` says what the first one did (a mesh start's coarse solves
-/// included). Ipopt's limits (`max_iter`, `max_cpu_time`) apply to each
-/// solve.
 /// The Hermite-Simpson solve's settings after its trapezoidal start: Ipopt's
 /// own rule for the constraint multipliers' step (`alpha_for_y primal`)
 /// instead of the warm starts' `safer-min-dual-infeas`, unless the caller
@@ -72,6 +59,19 @@ fn same_grid_start(settings: &CollocationSettings) -> CollocationSettings {
     s
 }
 
+/// The trapezoidal start of a Hermite-Simpson solve: the trapezoidal NLP on
+/// the same grid from [`CollocationSettings::trapezoidal_stage_start`] (the
+/// constant start, or on 400 nodes and more the mesh start; the same Ipopt
+/// options, without an `output_file`, which the second solve writes), then
+/// Hermite-Simpson from its point and multipliers. If the trapezoidal solve
+/// does not succeed, Hermite-Simpson starts from the constant start; if it
+/// was interrupted, its outcome is the run's. The outcome's iterations and
+/// history (its times from the run's start), and the report's set-up and
+/// evaluation times, are the Hermite-Simpson solve's; its `solve_time_s`
+/// and the report's `wall_time_s` cover both solves; the report's
+/// `start_stage` says what the first one did (a mesh start's coarse solves
+/// included). Ipopt's limits (`max_iter`, `max_cpu_time`) apply to each
+/// solve.
 fn solve_from_trapezoidal(
     ocp: &Ocp,
     grid: &Grid,

@@ -257,7 +257,7 @@ pub enum OptionRefused {
 
 fn check(name: &str, value: &OptionValue, reserved: &[&str]) -> Result<(), OptionRefused> {
     let spec = colloc_ipopt::check_option(name, value)?;
-    if let Some(why) = colloc_ipopt::unsupported(spec, value) {
+    if let Some(why) = colloc_ipopt::unsupported(name, value) {
         return Err(why.into());
     }
     match (spec.name, spec.kind, value) {
