@@ -79,7 +79,8 @@ pub(crate) fn checked_options(
 }
 
 /// Why this Ipopt build cannot run the option `name` (as given: a `resto.`
-/// prefix is kept in the message) at `value`, a value its option table accepts; `None` if it can. Found by
+/// prefix is kept in the message) at `value`, a value its option table
+/// accepts; `None` if it can (or if the table has no such name). Found by
 /// running every option of the table at its other settings and at values
 /// across its range, cold and warm-started, through colloc (Ipopt 3.11.9,
 /// Debian 12): these were the settings that ended or crashed the process
@@ -99,7 +100,7 @@ pub fn unsupported(name: &str, value: &OptionValue) -> Option<Unsupported> {
         })
     };
     match (spec.name, value) {
-        ("linear_solver", OptionValue::Str(s)) if !s.eq_ignore_ascii_case("mumps") => {
+        ("linear_solver", OptionValue::Str(s)) if !setting("mumps") => {
             Some(Unsupported::LinearSolver(s.clone()))
         }
         ("nlp_scaling_method", _) if setting("equilibration-based") => missing(
@@ -170,8 +171,8 @@ impl Options {
     /// Checks every option, defaults included, as a solve would before it
     /// starts Ipopt: the name, the type and the range or setting against
     /// Ipopt's option table; finite numbers; the settings this Ipopt build
-    /// cannot run ([`unsupported`]); the file rules above. Touches no Ipopt (only the file system, to look at
-    /// the output directory).
+    /// cannot run ([`unsupported`]); the file rules above. Touches no Ipopt
+    /// (only the file system, to look at the output directory).
     pub fn check(&self) -> Result<(), crate::IpoptError> {
         checked_options(&self.effective()).map(|_| ())
     }

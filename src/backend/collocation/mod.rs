@@ -104,13 +104,13 @@ fn solve_from_trapezoidal(
         return Ok(pre);
     }
     let warm = warm_start_from(&pre);
-    let mut o = solve_once(
-        ocp,
-        grid,
-        &same_grid_start(settings),
-        warm.as_ref(),
-        observer,
-    )?;
+    // (From the constant start, when the trapezoidal solve gave no point,
+    // the settings are the run's own.)
+    let hs = match &warm {
+        Some(_) => same_grid_start(settings),
+        None => settings.clone(),
+    };
+    let mut o = solve_once(ocp, grid, &hs, warm.as_ref(), observer)?;
     let mesh_note = if coarse > 0 {
         format!(
             ", {coarse} of them on its mesh start's {} nodes",

@@ -41,9 +41,13 @@ crate::choice::choice_enum! {
 /// matrix (docs/convergence.md) every warm start from a 201-node solution
 /// to 401 nodes took 8 to 15 iterations, on every problem and scheme, from
 /// the cold 201-node solution as from the warm-started one; from coarser
-/// meshes, which do not resolve the motion, a warm start can cost more than
-/// a cold solve (101 to 201 nodes: 95 against 35 on `knee_small.json`,
-/// trapezoidal; 51 to 101: 166 against 56 on the flagship).
+/// meshes, which do not resolve the motion, a warm start could cost more
+/// than a cold solve (101 to 201 nodes: 95 against 35 on `knee_small.json`,
+/// trapezoidal; 51 to 101: 166 against 56 on the flagship). Measured with
+/// Ipopt's `alpha_for_y primal`; with the warm starts' rule since (see
+/// [`colloc_ipopt::Start::warm_start_options`]) those two take 16 and 21,
+/// and the mesh start's 401-node solves 10 to 12. The base was not
+/// measured again.
 pub const MESH_START_BASE: usize = 201;
 
 /// The coarser meshes of a `mesh` start on `nodes` nodes, coarsest first:
